@@ -1,0 +1,16 @@
+//! The flight controller that runs on the flight processor.
+//!
+//! `fc-core` is `#![no_std]` with no allocator: it holds every message exchanged with the plant
+//! (sensor frame, actuator command, telemetry and health records), the format of the
+//! gain-scheduled tables that `gen` writes, and the fixed-order control tick that runs them
+//! (frame validation, scheduling, gain interpolation, notch filters, Kalman filter, LQR command,
+//! limits). The same code builds for the host and for Cortex-M targets.
+//!
+//! This crate is the foundation layer of the workspace: it depends on nothing that needs `std`.
+//! The messages, tables and tick arrive with the fc-core issue; until then it only states the
+//! crate's contract.
+#![no_std]
+#![forbid(unsafe_code)]
+
+/// Version of the controller table format this build reads; `gen` writes the same number.
+pub const TABLE_FORMAT_VERSION: u16 = 1;

@@ -1,0 +1,187 @@
+//! Lowest eigenpairs of the banded generalized symmetric problem `K x = lambda M x`.
+//!
+//! Shift-invert Lanczos (Ericsson & Ruhe 1980; the ARPACK "mode 3" idea): with a shift sigma
+//! below the spectrum, the operator `(K - sigma M)^-1 M` is symmetric in the M inner product and
+//! its largest eigenvalues `theta = 1/(lambda - sigma)` are the wanted lowest lambdas, which a
+//! Krylov space finds in a few dozen steps. Each step is one banded Cholesky solve. Known null
+//! vectors (the beam's rigid motions) are deflated: every Krylov vector is kept M-orthogonal to
+//! them, so the free-free singularity never reaches the iteration. Full reorthogonalization
+//! (twice, "twice is enough") keeps the basis orthogonal. The answer is checked by its true
+//! residual `|K x - lambda M x| / (|K x| + |lambda| |M x|)`; an unconverged space is enlarged,
+//! and a failure is reported, never returned.
+//!
+//! Written here because no maintained Rust crate solves banded generalized eigenproblems
+//! (nalgebra's `SymmetricEigen` is dense, O(n^3), and serves as the cross-check).
+
+use crate::band::SymBand;
+
+/// Eigenvalues (ascending) and M-orthonormal eigenvectors.
+#[derive(Debug, Clone)]
+pub struct EigenPairs {
+    pub values: Vec<f64>,
+    pub vectors: Vec<Vec<f64>>,
+    /// Worst relative residual of the returned pairs.
+    pub residual: f64,
+}
+
+/// Why the solve failed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum EigenFailure {
+    /// `K - sigma M` had a non-positive pivot.
+    NotPositiveDefinite { dof: usize, pivot: f64 },
+    NotConverged { residual: f64 },
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+fn axpy(y: &mut [f64], s: f64, x: &[f64]) {
+    for (a, b) in y.iter_mut().zip(x) {
+        *a += s * b;
+    }
+}
+
+/// M-orthonormalizes `basis` in place (modified Gram-Schmidt).
+fn m_orthonormalize(m: &SymBand, basis: &mut [Vec<f64>]) {
+    let mut mv = vec![0.0; m.n];
+    for i in 0..basis.len() {
+        let (done, rest) = basis.split_at_mut(i);
+        let v = &mut rest[0];
+        for u in done.iter() {
+            m.mul(u, &mut mv);
+            let c = dot(&mv, v);
+            axpy(v, -c, u);
+        }
+        m.mul(v, &mut mv);
+        let norm = dot(&mv, v).sqrt();
+        v.iter_mut().for_each(|x| *x /= norm);
+    }
+}
+
+/// The `count` lowest eigenpairs of `K x = lambda M x` in the M-orthogonal complement of
+/// `deflate`. `sigma` must lie below the wanted eigenvalues (K - sigma M positive definite).
+pub fn lowest(k: &SymBand, m: &SymBand, count: usize, mut deflate: Vec<Vec<f64>>, sigma: f64, tol: f64) -> Result<EigenPairs, EigenFailure> {
+    let n = k.n;
+    m_orthonormalize(m, &mut deflate);
+    let shifted = k.plus_scaled(-sigma, m);
+    let chol = shifted.cholesky().map_err(|(dof, pivot)| EigenFailure::NotPositiveDefinite { dof, pivot })?;
+    let room = n - deflate.len();
+    let mut steps = (2 * count + 20).min(room);
+    let mut mv = vec![0.0; n];
+    loop {
+        // Deterministic, generic start vector.
+        let mut seed: u64 = 0x9E37_79B9_7F4A_7C15;
+        let mut q0: Vec<f64> = (0..n)
+            .map(|_| {
+                seed ^= seed << 13;
+                seed ^= seed >> 7;
+                seed ^= seed << 17;
+                (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            })
+            .collect();
+        let project = |v: &mut Vec<f64>, basis: &[Vec<f64>], mv: &mut Vec<f64>| {
+            for u in basis {
+                m.mul(u, mv);
+                let c = dot(mv, v);
+                axpy(v, -c, u);
+            }
+        };
+        project(&mut q0, &deflate, &mut mv);
+        m.mul(&q0, &mut mv);
+        let norm = dot(&mv, &q0).sqrt();
+        q0.iter_mut().for_each(|x| *x /= norm);
+        let mut q: Vec<Vec<f64>> = vec![q0];
+        let mut alpha = Vec::with_capacity(steps);
+        let mut beta: Vec<f64> = Vec::with_capacity(steps);
+        for j in 0..steps {
+            m.mul(&q[j], &mut mv);
+            let mut w = mv.clone();
+            chol.solve(&mut w);
+            project(&mut w, &deflate, &mut mv);
+            m.mul(&w, &mut mv);
+            let a = dot(&mv, &q[j]);
+            alpha.push(a);
+            for _ in 0..2 {
+                project(&mut w, &q, &mut mv);
+            }
+            m.mul(&w, &mut mv);
+            let b = dot(&mv, &w).max(0.0).sqrt();
+            if j + 1 == steps || b <= 1e-14 * a.abs() {
+                break;
+            }
+            beta.push(b);
+            w.iter_mut().for_each(|x| *x /= b);
+            q.push(w);
+        }
+        let t = nalgebra::DMatrix::from_fn(alpha.len(), alpha.len(), |i, j| match i.abs_diff(j) {
+            0 => alpha[i],
+            1 => beta[i.min(j)],
+            _ => 0.0,
+        });
+        let eig = nalgebra::SymmetricEigen::new(t);
+        let mut order: Vec<usize> = (0..alpha.len()).filter(|&i| eig.eigenvalues[i] > 0.0).collect();
+        order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
+        order.truncate(count);
+        let mut values = Vec::with_capacity(count);
+        let mut vectors = Vec::with_capacity(count);
+        let mut worst: f64 = 0.0;
+        let (mut kx, mut mx) = (vec![0.0; n], vec![0.0; n]);
+        for &i in &order {
+            let lambda = sigma + 1.0 / eig.eigenvalues[i];
+            let mut x = vec![0.0; n];
+            for (j, qj) in q.iter().enumerate().take(alpha.len()) {
+                axpy(&mut x, eig.eigenvectors[(j, i)], qj);
+            }
+            m.mul(&x, &mut mx);
+            let norm = dot(&mx, &x).sqrt();
+            x.iter_mut().for_each(|v| *v /= norm);
+            k.mul(&x, &mut kx);
+            m.mul(&x, &mut mx);
+            let r: f64 = kx.iter().zip(&mx).map(|(a, b)| (a - lambda * b).powi(2)).sum::<f64>().sqrt();
+            let scale = dot(&kx, &kx).sqrt() + lambda.abs() * dot(&mx, &mx).sqrt();
+            worst = worst.max(r / scale);
+            values.push(lambda);
+            vectors.push(x);
+        }
+        if values.len() == count && worst <= tol {
+            return Ok(EigenPairs { values, vectors, residual: worst });
+        }
+        if steps >= room {
+            return Err(EigenFailure::NotConverged { residual: worst });
+        }
+        steps = (2 * steps).min(room);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn matches_dense_generalized_solve() {
+        // Random-ish SPD banded pair, no deflation.
+        let n = 40;
+        let (mut k, mut m) = (SymBand::zeros(n, 3), SymBand::zeros(n, 3));
+        for i in 0..n {
+            k.add(i, i, 4.0 + (i as f64 * 0.37).sin());
+            m.add(i, i, 2.0 + (i as f64 * 0.11).cos());
+            for d in 1..=3 {
+                if i + d < n {
+                    k.add(i + d, i, -0.3 / d as f64);
+                    m.add(i + d, i, 0.1 / d as f64);
+                }
+            }
+        }
+        let got = lowest(&k, &m, 6, vec![], 0.0, 1e-10).unwrap();
+        // Dense reference: L^-1 K L^-T.
+        let l = m.to_dense().cholesky().unwrap();
+        let li = l.l().try_inverse().unwrap();
+        let a = &li * k.to_dense() * li.transpose();
+        let mut dense: Vec<f64> = nalgebra::SymmetricEigen::new(a).eigenvalues.iter().copied().collect();
+        dense.sort_by(f64::total_cmp);
+        for (g, d) in got.values.iter().zip(&dense) {
+            assert!((g - d).abs() < 1e-10 * d.abs(), "{g} vs {d}");
+        }
+    }
+}

@@ -1,0 +1,80 @@
+//! Piecewise-linear interpolation on increasing breakpoints, clamped at the ends.
+//!
+//! Every tabulated quantity in the model (structure, thrust, drag, pitch program) is linear
+//! between its rows and held constant beyond the first and last row, which is what engineers
+//! expect from a test table and keeps every lookup continuous.
+
+/// Index `i` of the interval `[xs[i], xs[i+1]]` holding `x` and the fraction within it.
+/// `xs` must be increasing and hold at least one value.
+pub fn locate(xs: &[f64], x: f64) -> (usize, f64) {
+    let n = xs.len();
+    if n < 2 || x <= xs[0] {
+        return (0, 0.0);
+    }
+    if x >= xs[n - 1] {
+        return (n - 2, 1.0);
+    }
+    let i = xs.partition_point(|&v| v <= x) - 1;
+    let frac = (x - xs[i]) / (xs[i + 1] - xs[i]);
+    (i, frac)
+}
+
+/// Linear interpolation of `ys(xs)` at `x`, clamped to the end values.
+pub fn linear(xs: &[f64], ys: &[f64], x: f64) -> f64 {
+    if ys.len() == 1 {
+        return ys[0];
+    }
+    let (i, f) = locate(xs, x);
+    ys[i] + f * (ys[i + 1] - ys[i])
+}
+
+/// Integral of the piecewise-linear `ys(xs)` over `[a, b]` (`a <= b`), using the clamped
+/// extension outside the table.
+pub fn integral(xs: &[f64], ys: &[f64], a: f64, b: f64) -> f64 {
+    moment_integral(xs, ys, a, b, 0)
+}
+
+/// Integral of `ys(x) * x^power` (power 0, 1 or 2) over `[a, b]` of the piecewise-linear
+/// function, exact (Simpson on each linear piece is exact up to cubics).
+pub fn moment_integral(xs: &[f64], ys: &[f64], a: f64, b: f64, power: i32) -> f64 {
+    if b <= a {
+        return 0.0;
+    }
+    let mut cuts: Vec<f64> = vec![a];
+    cuts.extend(xs.iter().copied().filter(|&x| x > a && x < b));
+    cuts.push(b);
+    let f = |x: f64| linear(xs, ys, x) * x.powi(power);
+    cuts.windows(2)
+        .map(|w| {
+            let (l, r) = (w[0], w[1]);
+            (r - l) / 6.0 * (f(l) + 4.0 * f(0.5 * (l + r)) + f(r))
+        })
+        .sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn interpolates_and_clamps() {
+        let xs = [0.0, 1.0, 3.0];
+        let ys = [0.0, 2.0, 6.0];
+        assert_eq!(linear(&xs, &ys, -1.0), 0.0);
+        assert_eq!(linear(&xs, &ys, 0.5), 1.0);
+        assert_eq!(linear(&xs, &ys, 2.0), 4.0);
+        assert_eq!(linear(&xs, &ys, 9.0), 6.0);
+    }
+
+    #[test]
+    fn integrals_are_exact_for_linear_pieces() {
+        // y = 2x on [0, 3]: integral 9, first moment 18, second moment 40.5.
+        let xs = [0.0, 1.0, 3.0];
+        let ys = [0.0, 2.0, 6.0];
+        assert!((integral(&xs, &ys, 0.0, 3.0) - 9.0).abs() < 1e-12);
+        assert!((moment_integral(&xs, &ys, 0.0, 3.0, 1) - 18.0).abs() < 1e-12);
+        assert!((moment_integral(&xs, &ys, 0.0, 3.0, 2) - 40.5).abs() < 1e-12);
+        // Clamped beyond the table: y = 6 on [3, 4].
+        assert!((integral(&xs, &ys, 3.0, 4.0) - 6.0).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,36 @@
+//! The physical model of a flexible launch vehicle and its environment.
+//!
+//! `plant-sim` reads the vehicle description (`vehicle`: TOML plus CSV tables, checked on
+//! load) and gives its mathematical model at any flight time (`model`): mass properties from
+//! structure, point masses and draining propellant (`mass`, `burn`, `tank`); free-free bending
+//! modes of a beam finite-element model, tracked over flight time (`beam`, `band`, `eigen`,
+//! `modes`); slosh pendulums (`slosh`); distributed and integral aerodynamics (`aero`) in the
+//! US 1976 atmosphere (`atmosphere`) and inverse-square gravity (`gravity`); the flight
+//! condition along the flight program (`ascent`). `gen` linearizes this very model and the
+//! closed-loop simulation flies it, so there is one source of truth for the physics.
+//! Units are SI, angles radians; stations x are measured from the nose tip, positive aft.
+
+pub mod aero;
+pub mod ascent;
+pub mod atmosphere;
+pub mod band;
+pub mod beam;
+pub mod burn;
+pub mod eigen;
+pub mod engine;
+pub mod error;
+pub mod geometry;
+pub mod gravity;
+pub mod interp;
+pub mod mass;
+pub mod model;
+pub mod modes;
+pub mod provenance;
+pub mod slosh;
+pub mod table;
+pub mod tank;
+pub mod vehicle;
+
+pub use error::{InputError, ModelError};
+pub use model::Model;
+pub use vehicle::Vehicle;

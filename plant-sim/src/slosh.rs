@@ -1,0 +1,201 @@
+//! Propellant slosh: the pendulum analog of a settled liquid in a cylindrical tank.
+//!
+//! For a flat-bottom circular cylinder of radius R holding liquid of depth h under axial
+//! acceleration g*, the n-th lateral slosh mode (Abramson, NASA SP-106, 1966, ch. 6; seed paper
+//! section 3) has, with xi_n the n-th root of J1' and `t_n = tanh(xi_n h / R)`:
+//! - frequency `omega_n^2 = (g* xi_n / R) t_n`,
+//! - sloshing mass `m_n = m_liquid * 2 t_n / (xi_n (xi_n^2 - 1) h / R)`,
+//! - pendulum length `L_n = R / (xi_n t_n)`,
+//! - hinge height above the liquid centre `h/2 - (R/xi_n) [tanh(xi_n h/(2R)) - csch(xi_n h/R)]`,
+//!   bob height `hinge - L_n`;
+//! - the fixed (non-sloshing) mass `m_0 = m_liquid - sum m_n` sits where it keeps the liquid's
+//!   centre of mass: `m_0 h_0 + sum m_n h_bob,n = 0` (heights above the liquid centre).
+//!
+//! Damping defaults to the Mikishev-Dorozhkin correlation for a smooth-wall cylinder
+//! `zeta = 0.79 sqrt(nu / sqrt(g* R^3)) [1 + 0.318/sinh(1.84 h/R) (1 + (1 - h/R)/cosh(1.84 h/R))]`
+//! (SP-106, eq. 4.11), which is stated for the first mode and applied to every harmonic here.
+//! Without settling acceleration (g* <= 0, coast) the frequencies are zero and the damping is
+//! whatever the vehicle file gives (zero otherwise). A domed tank uses the flat-bottom column of
+//! the same volume (see `tank`).
+
+use serde::Serialize;
+
+/// Roots of J1'(x) = 0 (Abramowitz & Stegun, table 9.5); the seed paper's 8.564 is a misprint.
+pub const J1_PRIME_ROOTS: [f64; 4] = [1.841_183_8, 5.331_442_8, 8.536_316_4, 11.706_004_9];
+
+/// One pendulum of a tank.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Pendulum {
+    pub harmonic: usize,
+    pub freq_hz: f64,
+    pub omega_rad_s: f64,
+    pub mass_kg: f64,
+    pub length_m: f64,
+    pub hinge_station_m: f64,
+    /// Station of the bob at rest.
+    pub bob_station_m: f64,
+    pub damping: f64,
+}
+
+/// The analog of one tank: pendulums plus the fixed mass.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TankSlosh {
+    pub tank: String,
+    pub liquid_mass_kg: f64,
+    pub liquid_cg_station_m: f64,
+    pub depth_m: f64,
+    pub pendulums: Vec<Pendulum>,
+    pub fixed_mass_kg: f64,
+    pub fixed_mass_station_m: f64,
+}
+
+/// Inputs of the analogy for one tank at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SloshInput {
+    pub radius_m: f64,
+    /// Flat-bottom equivalent depth.
+    pub depth_m: f64,
+    pub liquid_mass_kg: f64,
+    pub liquid_cg_station_m: f64,
+    pub axial_accel_m_s2: f64,
+    pub kinematic_viscosity_m2_s: f64,
+    pub harmonics: usize,
+    /// Damping from data; `None` for the correlation.
+    pub damping: Option<f64>,
+}
+
+/// Mikishev-Dorozhkin damping ratio.
+pub fn mikishev_damping(nu_m2_s: f64, g_m_s2: f64, radius_m: f64, depth_m: f64) -> f64 {
+    let hr = depth_m / radius_m;
+    let bracket = 1.0 + 0.318 / (1.84 * hr).sinh() * (1.0 + (1.0 - hr) / (1.84 * hr).cosh());
+    0.79 * (nu_m2_s / (g_m_s2 * radius_m.powi(3)).sqrt()).sqrt() * bracket
+}
+
+/// The pendulum analog of one tank (`tank` names it in the output).
+pub fn analog(tank: &str, s: &SloshInput) -> TankSlosh {
+    let (r, h, m) = (s.radius_m, s.depth_m, s.liquid_mass_kg);
+    let mut pendulums = Vec::new();
+    if h > 0.0 && m > 0.0 {
+        for (n, &xi) in J1_PRIME_ROOTS.iter().take(s.harmonics).enumerate() {
+            let t = (xi * h / r).tanh();
+            let omega2 = s.axial_accel_m_s2.max(0.0) * xi / r * t;
+            let length = r / (xi * t);
+            let hinge = h / 2.0 - r / xi * ((xi * h / (2.0 * r)).tanh() - 1.0 / (xi * h / r).sinh());
+            let damping = match s.damping {
+                Some(z) => z,
+                None if s.axial_accel_m_s2 > 0.0 => mikishev_damping(s.kinematic_viscosity_m2_s, s.axial_accel_m_s2, r, h),
+                None => 0.0,
+            };
+            // Heights are positive up, that is towards the nose: station = centre - height.
+            pendulums.push(Pendulum {
+                harmonic: n + 1,
+                freq_hz: omega2.sqrt() / std::f64::consts::TAU,
+                omega_rad_s: omega2.sqrt(),
+                mass_kg: m * 2.0 * t / (xi * (xi * xi - 1.0) * h / r),
+                length_m: length,
+                hinge_station_m: s.liquid_cg_station_m - hinge,
+                bob_station_m: s.liquid_cg_station_m - (hinge - length),
+                damping,
+            });
+        }
+    }
+    let moving: f64 = pendulums.iter().map(|p| p.mass_kg).sum();
+    let fixed_mass_kg = m - moving;
+    let moment: f64 = pendulums.iter().map(|p| p.mass_kg * p.bob_station_m).sum();
+    let fixed_mass_station_m = if fixed_mass_kg > 0.0 { (m * s.liquid_cg_station_m - moment) / fixed_mass_kg } else { s.liquid_cg_station_m };
+    TankSlosh {
+        tank: tank.to_owned(),
+        liquid_mass_kg: m,
+        liquid_cg_station_m: s.liquid_cg_station_m,
+        depth_m: h,
+        pendulums,
+        fixed_mass_kg,
+        fixed_mass_station_m,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Reference cylinders (water, R = 1 m, g = 9.80665), derived from the closed-form formulas
+    /// of NASA SP-106 ch. 6 and given to 4 digits in the project's reference set.
+    struct Case {
+        h: f64,
+        omega_1: f64,
+        f_1_hz: f64,
+        m1_over_m: f64,
+        l_1: f64,
+        hinge_above_cg: f64,
+        bob_above_cg: f64,
+        zeta_1: f64,
+        m2_over_m: f64,
+    }
+
+    const CASES: [Case; 2] = [
+        Case { h: 1.0, omega_1: 4.1436, f_1_hz: 0.6595, m1_over_m: 0.4322, l_1: 0.5712, hinge_above_cg: 0.2824, bob_above_cg: -0.2888, zeta_1: 0.000_493, m2_over_m: 0.0137 },
+        Case { h: 2.0, omega_1: 4.2465, f_1_hz: 0.6759, m1_over_m: 0.227, l_1: 0.5438, hinge_above_cg: 0.5109, bob_above_cg: -0.0329, zeta_1: 0.000_453, m2_over_m: 0.0068 },
+    ];
+
+    /// Agreement to the digits the reference states: half a unit in its last decimal.
+    fn close(got: f64, want: f64, what: &str) {
+        let decimals = format!("{want}").split_once('.').map_or(0, |(_, d)| d.len());
+        let tol = 0.5 * 10f64.powi(-(decimals as i32));
+        assert!((got - want).abs() <= tol * (1.0 + 1e-9), "{what}: {got} vs {want} (tolerance {tol:e})");
+    }
+
+    #[test]
+    fn reference_cylinders_to_four_digits() {
+        for c in CASES {
+            let m = 1000.0 * std::f64::consts::PI * c.h;
+            let input = SloshInput {
+                radius_m: 1.0,
+                depth_m: c.h,
+                liquid_mass_kg: m,
+                liquid_cg_station_m: 10.0,
+                axial_accel_m_s2: 9.80665,
+                kinematic_viscosity_m2_s: 1e-6,
+                harmonics: 2,
+                damping: None,
+            };
+            let a = analog("t", &input);
+            let p = &a.pendulums[0];
+            close(p.omega_rad_s, c.omega_1, "omega_1");
+            close(p.freq_hz, c.f_1_hz, "f_1");
+            close(p.mass_kg / m, c.m1_over_m, "m1/m");
+            close(p.length_m, c.l_1, "L_1");
+            close(10.0 - p.hinge_station_m, c.hinge_above_cg, "hinge");
+            close(10.0 - p.bob_station_m, c.bob_above_cg, "bob");
+            close(p.damping, c.zeta_1, "zeta_1");
+            close(a.pendulums[1].mass_kg / m, c.m2_over_m, "m2/m");
+            // The analog keeps the liquid's mass and centre.
+            let total = a.fixed_mass_kg + a.pendulums.iter().map(|p| p.mass_kg).sum::<f64>();
+            let moment = a.fixed_mass_kg * a.fixed_mass_station_m + a.pendulums.iter().map(|p| p.mass_kg * p.bob_station_m).sum::<f64>();
+            assert!((total - m).abs() < 1e-9 * m);
+            assert!((moment / total - 10.0).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn mikishev_bracket_check_value() {
+        // Published check value of the bracket at h/R = 0.5: 1.405.
+        let bracket = mikishev_damping(1.0, 1.0, 1.0, 0.5) / 0.79;
+        assert!((bracket - 1.405).abs() < 5e-4, "{bracket}");
+    }
+
+    #[test]
+    fn second_harmonic_frequency() {
+        // omega_2 for h = R = 1 m: 7.2306 rad/s.
+        let input = SloshInput {
+            radius_m: 1.0,
+            depth_m: 1.0,
+            liquid_mass_kg: 1.0,
+            liquid_cg_station_m: 0.0,
+            axial_accel_m_s2: 9.80665,
+            kinematic_viscosity_m2_s: 1e-6,
+            harmonics: 2,
+            damping: None,
+        };
+        close(analog("t", &input).pendulums[1].omega_rad_s, 7.2306, "omega_2");
+    }
+}

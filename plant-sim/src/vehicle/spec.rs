@@ -1,0 +1,359 @@
+//! The vehicle description as written in the TOML file (see `docs/vehicle-format.md`).
+//!
+//! These structs mirror the file one to one: every field name carries its unit, every table
+//! refuses unknown fields (typo protection), and optional fields hold `Option` so that the
+//! model can say when it falls back to a default theory. Values are checked in `validate`.
+
+use serde::Deserialize;
+
+/// The whole vehicle file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleSpec {
+    #[serde(default)]
+    pub vehicle: VehicleInfo,
+    /// Outer mould line from the nose aft. Absent for a bare structure.
+    #[serde(default)]
+    pub sections: Vec<Section>,
+    pub structure: StructureSpec,
+    #[serde(default)]
+    pub stages: Vec<Stage>,
+    #[serde(default)]
+    pub point_masses: Vec<PointMass>,
+    #[serde(default)]
+    pub tanks: Vec<Tank>,
+    #[serde(default)]
+    pub engines: Vec<Engine>,
+    #[serde(default)]
+    pub aero: AeroSpec,
+    #[serde(default)]
+    pub sensors: Vec<Sensor>,
+    pub flight_program: Option<FlightProgram>,
+    #[serde(default)]
+    pub design: Design,
+    #[serde(default)]
+    pub corrections: Corrections,
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleInfo {
+    #[serde(default)]
+    pub name: String,
+    /// Reference diameter for aerodynamic coefficients; default: the largest section diameter.
+    pub reference_diameter_m: Option<f64>,
+}
+
+/// One body section of the outer mould line.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, tag = "kind", rename_all = "snake_case")]
+pub enum Section {
+    /// Pointed cone from diameter 0 to `diameter_m`.
+    Cone { length_m: f64, diameter_m: f64 },
+    Cylinder { length_m: f64, diameter_m: f64 },
+    /// Linear change from `fore_diameter_m` to `aft_diameter_m` (flare or boat-tail).
+    Frustum { length_m: f64, fore_diameter_m: f64, aft_diameter_m: f64 },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MassMatrix {
+    /// Hermite-consistent element mass matrix.
+    #[default]
+    Consistent,
+    /// HRZ diagonal lumping of the consistent matrix (keeps element mass and rotary terms).
+    Lumped,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StructureSpec {
+    /// CSV with `x_m, mass_per_length_kg_m, ei_n_m2` and optional `ga_n` (shear stiffness kappa*G*A).
+    pub table: String,
+    /// Number of beam finite elements over the body (default 100).
+    pub elements: Option<usize>,
+    #[serde(default)]
+    pub mass_matrix: MassMatrix,
+    /// Timoshenko shear flexibility from the `ga_n` column.
+    #[serde(default)]
+    pub shear: bool,
+    /// Modal damping ratio of every bending mode unless corrected (default 0.005).
+    pub modal_damping: Option<f64>,
+}
+
+/// A stage: everything aft of `separation_station_m` leaves the vehicle at `separation_time_s`.
+/// Stages are listed first stage first; the last stage has neither field.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Stage {
+    pub name: String,
+    pub separation_station_m: Option<f64>,
+    pub separation_time_s: Option<f64>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PointMass {
+    pub name: String,
+    pub station_m: f64,
+    pub mass_kg: f64,
+    /// Pitch/yaw moment of inertia about the mass's own centre (default 0).
+    #[serde(default)]
+    pub inertia_kg_m2: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Bottom {
+    #[default]
+    Flat,
+    /// Ellipsoidal domes of height `dome_height_m` at both ends.
+    Dome,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Propellant {
+    Lox,
+    Rp1,
+    Lh2,
+    Water,
+    /// Give `density_kg_m3` and `kinematic_viscosity_m2_s`.
+    Custom,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Tank {
+    pub name: String,
+    pub propellant: Propellant,
+    pub density_kg_m3: Option<f64>,
+    pub kinematic_viscosity_m2_s: Option<f64>,
+    pub radius_m: f64,
+    /// Station of the lowest (aftmost) point of the tank: the flat bottom, or the dome apex.
+    pub bottom_station_m: f64,
+    /// Length of the cylindrical barrel.
+    pub cylinder_length_m: f64,
+    #[serde(default)]
+    pub bottom: Bottom,
+    #[serde(default)]
+    pub dome_height_m: f64,
+    /// Propellant loaded at lift-off.
+    pub initial_mass_kg: f64,
+    /// Engines that drain the tank, and the share of their mass flow it supplies.
+    #[serde(default)]
+    pub engines: Vec<String>,
+    #[serde(default = "one")]
+    pub flow_fraction: f64,
+    /// Number of slosh harmonics kept per plane (default 1).
+    pub slosh_harmonics: Option<usize>,
+    /// Slosh damping ratio; default from the Mikishev-Dorozhkin correlation.
+    pub slosh_damping: Option<f64>,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Engine {
+    pub name: String,
+    pub gimbal_station_m: f64,
+    /// CSV `time_s, thrust_vac_n, mass_flow_kg_s` (time from ignition). Or the three constants below.
+    pub thrust_table: Option<String>,
+    pub thrust_vac_n: Option<f64>,
+    pub mass_flow_kg_s: Option<f64>,
+    pub burn_time_s: Option<f64>,
+    /// Nozzle exit area: thrust = vacuum thrust - ambient pressure * exit area.
+    #[serde(default)]
+    pub exit_area_m2: f64,
+    #[serde(default)]
+    pub ignition_time_s: f64,
+    pub mass_kg: f64,
+    /// Engine centre of mass aft of the gimbal point.
+    #[serde(default)]
+    pub cg_aft_of_gimbal_m: f64,
+    /// Moment of inertia of the engine about the gimbal point.
+    #[serde(default)]
+    pub inertia_about_gimbal_kg_m2: f64,
+    pub gimbal_limit_deg: f64,
+    pub gimbal_rate_limit_deg_s: f64,
+    pub actuator_bandwidth_hz: f64,
+    pub actuator_damping: f64,
+    #[serde(default)]
+    pub misalignment_deg: f64,
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AeroSpec {
+    /// CSV of dC_N/dalpha per unit length (1/rad/m, on the reference area): `x_m` then one
+    /// column per Mach number named `mach_<M>`, e.g. `mach_0.8`. Default: slender-body theory.
+    pub cn_table: Option<String>,
+    /// CSV `mach, cd`. Default: a generic launch-vehicle drag curve.
+    pub cd_table: Option<String>,
+    /// Number of aerodynamic stations for the distributed load (default 50).
+    pub stations: Option<usize>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SensorKind {
+    /// Inertial attitude (rad).
+    Ins,
+    /// Rate gyro (rad/s).
+    RateGyro,
+    /// Lateral accelerometer (m/s^2).
+    Accelerometer,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sensor {
+    pub name: String,
+    pub kind: SensorKind,
+    pub station_m: f64,
+    /// White-noise standard deviation in the sensor's unit (rad, rad/s or m/s^2).
+    #[serde(default)]
+    pub noise_std: f64,
+    #[serde(default)]
+    pub bias: f64,
+    #[serde(default = "one")]
+    pub scale_factor: f64,
+    /// Quantization step in the sensor's unit (0: none).
+    #[serde(default)]
+    pub quantization: f64,
+    pub bandwidth_hz: f64,
+    pub sample_rate_hz: f64,
+    #[serde(default)]
+    pub delay_s: f64,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FlightProgram {
+    #[serde(default)]
+    pub launch_latitude_deg: f64,
+    #[serde(default)]
+    pub launch_longitude_deg: f64,
+    #[serde(default = "ninety")]
+    pub launch_azimuth_deg: f64,
+    #[serde(default)]
+    pub launch_altitude_m: f64,
+    /// Vertical rise, then a linear pitch-over by `pitch_kick_deg` over `kick_duration_s`, then
+    /// a zero-angle-of-attack gravity turn. Or a tabulated program (`pitch_table`).
+    pub vertical_rise_s: Option<f64>,
+    pub pitch_kick_deg: Option<f64>,
+    pub kick_duration_s: Option<f64>,
+    /// CSV `time_s, pitch_deg` (pitch from the local horizontal; 90 is vertical).
+    pub pitch_table: Option<String>,
+}
+
+fn ninety() -> f64 {
+    90.0
+}
+
+/// Design schedule and margin targets.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Design {
+    /// Schedule flight times; default 31 evenly spaced points over the first-stage burn.
+    pub schedule_times_s: Option<Vec<f64>>,
+    #[serde(default = "default_rate")]
+    pub controller_rate_hz: f64,
+    #[serde(default = "default_gm")]
+    pub rigid_gain_margin_db: f64,
+    #[serde(default = "default_pm")]
+    pub rigid_phase_margin_deg: f64,
+    #[serde(default = "default_gm")]
+    pub flex_attenuation_db: f64,
+    #[serde(default = "default_pm")]
+    pub flex_phase_margin_deg: f64,
+    /// Bending modes per plane in the plant (default 4).
+    #[serde(default = "default_modes")]
+    pub bending_modes: usize,
+}
+
+fn default_rate() -> f64 {
+    100.0
+}
+fn default_gm() -> f64 {
+    6.0
+}
+fn default_pm() -> f64 {
+    30.0
+}
+fn default_modes() -> usize {
+    4
+}
+
+impl Default for Design {
+    fn default() -> Self {
+        Self {
+            schedule_times_s: None,
+            controller_rate_hz: default_rate(),
+            rigid_gain_margin_db: default_gm(),
+            rigid_phase_margin_deg: default_pm(),
+            flex_attenuation_db: default_gm(),
+            flex_phase_margin_deg: default_pm(),
+            bending_modes: default_modes(),
+        }
+    }
+}
+
+/// Measured data that overrides model values.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Corrections {
+    #[serde(default)]
+    pub bending: Vec<BendingCorrection>,
+    #[serde(default)]
+    pub slosh: Vec<SloshCorrection>,
+    #[serde(default)]
+    pub table: Vec<TableCorrection>,
+}
+
+/// Measured frequency (scales that mode's modal stiffness) and/or damping of bending mode `mode`
+/// (1 = first flexible mode). Ratios at several times are interpolated in time.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BendingCorrection {
+    pub mode: usize,
+    pub time_s: f64,
+    pub measured_freq_hz: Option<f64>,
+    pub damping: Option<f64>,
+    #[serde(default)]
+    pub note: String,
+}
+
+/// Measured slosh frequency (at a flight time) and/or damping of a tank's harmonic.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SloshCorrection {
+    pub tank: String,
+    #[serde(default = "first")]
+    pub harmonic: usize,
+    pub time_s: Option<f64>,
+    pub measured_freq_hz: Option<f64>,
+    pub damping: Option<f64>,
+    #[serde(default)]
+    pub note: String,
+}
+
+fn first() -> usize {
+    1
+}
+
+/// Replaces one value of a CSV table: the file as named in the vehicle file, the CSV line
+/// (header is line 1) and the column.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TableCorrection {
+    pub file: String,
+    pub line: usize,
+    pub column: String,
+    pub value: f64,
+    #[serde(default)]
+    pub note: String,
+}
