@@ -324,7 +324,11 @@ impl<'v> Model<'v> {
             out.push(Source::new(format!("{} density", t.name), origin(t.density_kg_m3.is_some()), format!("{} kg/m^3", density_kg_m3(t))));
             let damping = s.corrections.slosh.iter().find(|c| c.tank == t.name && c.damping.is_some());
             match (damping, t.slosh_damping) {
-                (Some(c), _) => out.push(Source::new(format!("{} slosh damping", t.name), Origin::Correction, format!("{:?} {}", c.damping, c.note).trim().to_owned())),
+                (Some(c), _) => out.push(Source::new(
+                    format!("{} slosh damping", t.name),
+                    Origin::Correction,
+                    format!("{} {}", c.damping.unwrap_or_default(), c.note).trim().to_owned(),
+                )),
                 (None, Some(z)) => out.push(Source::new(format!("{} slosh damping", t.name), Origin::Data, format!("{z}"))),
                 (None, None) => out.push(Source::new(
                     format!("{} slosh damping", t.name),
@@ -337,7 +341,14 @@ impl<'v> Model<'v> {
                 out.push(Source::new(
                     format!("{} slosh harmonic {} frequency", t.name, c.harmonic),
                     Origin::Correction,
-                    format!("measured {:?} Hz at {:?} s scales the analog's frequency {}", c.measured_freq_hz, c.time_s, c.note).trim().to_owned(),
+                    format!(
+                        "measured {} Hz at {} s scales the analog's frequency {}",
+                        c.measured_freq_hz.unwrap_or_default(),
+                        c.time_s.unwrap_or_default(),
+                        c.note
+                    )
+                    .trim()
+                    .to_owned(),
                 ));
             }
         }
