@@ -56,6 +56,11 @@ impl SymBand {
         }
     }
 
+    /// 1-norm (largest absolute column sum; equal to the infinity-norm by symmetry).
+    pub fn norm1(&self) -> f64 {
+        (0..self.n).map(|j| (j.saturating_sub(self.kd)..(j + self.kd + 1).min(self.n)).map(|i| self.get(i, j).abs()).sum::<f64>()).fold(0.0, f64::max)
+    }
+
     /// Dense copy (for the reference dense eigen-solve and tests).
     pub fn to_dense(&self) -> nalgebra::DMatrix<f64> {
         nalgebra::DMatrix::from_fn(self.n, self.n, |i, j| self.get(i, j))

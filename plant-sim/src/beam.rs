@@ -4,7 +4,8 @@
 //! degrees of freedom per node: lateral deflection w and slope theta = dw/dx (Timoshenko: the
 //! section rotation). Element matrices use cubic Hermite shape functions N(xi):
 //! `K_e = int EI N''^T N'' dx`, `M_e = int m' N^T N dx`, integrated by 4-point Gauss-Legendre
-//! with the tabulated EI(x) and m'(x) (exact for linear m' within the element). A point mass m
+//! on each piece of the element between table stations, so the tabulated (piecewise-linear)
+//! m'(x) is integrated exactly, steps included. A point mass m
 //! with inertia J at x adds `m N(x)^T N(x) + J N'(x)^T N'(x)`, which is exact for a rigid
 //! attachment anywhere in an element. Lumped mode diagonalizes each element matrix by HRZ
 //! scaling (Hinton, Rock & Zienkiewicz 1976: diagonal terms scaled so the translational terms add
@@ -81,6 +82,15 @@ fn shape_dxx(xi: f64, h: f64) -> [f64; 4] {
     [(12.0 * xi - 6.0) / (h * h), (6.0 * xi - 4.0) / h, (6.0 - 12.0 * xi) / (h * h), (6.0 * xi - 2.0) / h]
 }
 
+/// Gauss points (station, weight) over `[x0, x1]`, split at the table stations inside it so
+/// that a piecewise-linear property is integrated exactly against the cubic shape functions.
+fn gauss_points(stations_m: &[f64], x0: f64, x1: f64) -> Vec<(f64, f64)> {
+    let mut cuts = vec![x0];
+    cuts.extend(stations_m.iter().copied().filter(|&x| x > x0 && x < x1));
+    cuts.push(x1);
+    cuts.windows(2).flat_map(|c| GAUSS_XI.iter().zip(GAUSS_W).map(move |(g, w)| (c[0] + g * (c[1] - c[0]), w * (c[1] - c[0])))).collect()
+}
+
 fn outer_add(e: &mut [[f64; 4]; 4], a: &[f64; 4], s: f64) {
     for i in 0..4 {
         for j in 0..4 {
@@ -111,16 +121,15 @@ impl Beam {
             match spec.ga_n {
                 Some(ga) => timoshenko_stiffness(&mut ke, mean(spec.stations_m, spec.ei_n_m2, x0, x1), mean(spec.stations_m, ga, x0, x1), h),
                 None => {
-                    for (xi, w) in GAUSS_XI.iter().zip(GAUSS_W) {
-                        let ei = interp::linear(spec.stations_m, spec.ei_n_m2, x0 + xi * h);
-                        outer_add(&mut ke, &shape_dxx(*xi, h), w * h * ei);
+                    for (x, w) in gauss_points(spec.stations_m, x0, x1) {
+                        let ei = interp::linear(spec.stations_m, spec.ei_n_m2, x);
+                        outer_add(&mut ke, &shape_dxx((x - x0) / h, h), w * ei);
                     }
                 }
             }
-            for (xi, w) in GAUSS_XI.iter().zip(GAUSS_W) {
-                let x = x0 + xi * h;
+            for (x, w) in gauss_points(spec.stations_m, x0, x1) {
                 let mp = interp::linear(spec.stations_m, spec.mass_per_length_kg_m, x);
-                outer_add(&mut me, &shape(*xi, h), w * h * mp);
+                outer_add(&mut me, &shape((x - x0) / h, h), w * mp);
             }
             // Line masses are integrated over their overlap with the element, exactly.
             for l in &spec.line_masses {

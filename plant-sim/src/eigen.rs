@@ -6,9 +6,11 @@
 //! Krylov space finds in a few dozen steps. Each step is one banded Cholesky solve. Known null
 //! vectors (the beam's rigid motions) are deflated: every Krylov vector is kept M-orthogonal to
 //! them, so the free-free singularity never reaches the iteration. Full reorthogonalization
-//! (twice, "twice is enough") keeps the basis orthogonal. The answer is checked by its true
-//! residual `|K x - lambda M x| / (|K x| + |lambda| |M x|)`; an unconverged space is enlarged,
-//! and a failure is reported, never returned.
+//! (twice, "twice is enough") keeps the basis orthogonal. The answer is checked by the normwise
+//! backward error of each pair, `|K x - lambda M x| / ((|K| + |lambda| |M|) |x|)` (Higham &
+//! Higham 1998): it is near machine precision for a correct pair however ill-conditioned the
+//! beam (an EI entered a million times too large still solves). An unconverged space is
+//! enlarged, and a failure is reported, never returned.
 //!
 //! Written here because no maintained Rust crate solves banded generalized eigenproblems
 //! (nalgebra's `SymmetricEigen` is dense, O(n^3), and serves as the cross-check).
@@ -20,7 +22,7 @@ use crate::band::SymBand;
 pub struct EigenPairs {
     pub values: Vec<f64>,
     pub vectors: Vec<Vec<f64>>,
-    /// Worst relative residual of the returned pairs.
+    /// Worst normwise backward error of the returned pairs.
     pub residual: f64,
 }
 
@@ -69,6 +71,7 @@ pub fn lowest(k: &SymBand, m: &SymBand, count: usize, mut deflate: Vec<Vec<f64>>
     let room = n - deflate.len();
     let mut steps = (2 * count + 20).min(room);
     let mut mv = vec![0.0; n];
+    let (k_norm, m_norm) = (k.norm1(), m.norm1());
     loop {
         // Deterministic, generic start vector.
         let mut seed: u64 = 0x9E37_79B9_7F4A_7C15;
@@ -139,7 +142,7 @@ pub fn lowest(k: &SymBand, m: &SymBand, count: usize, mut deflate: Vec<Vec<f64>>
             k.mul(&x, &mut kx);
             m.mul(&x, &mut mx);
             let r: f64 = kx.iter().zip(&mx).map(|(a, b)| (a - lambda * b).powi(2)).sum::<f64>().sqrt();
-            let scale = dot(&kx, &kx).sqrt() + lambda.abs() * dot(&mx, &mx).sqrt();
+            let scale = (k_norm + lambda.abs() * m_norm) * dot(&x, &x).sqrt();
             worst = worst.max(r / scale);
             values.push(lambda);
             vectors.push(x);

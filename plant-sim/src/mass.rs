@@ -89,7 +89,7 @@ pub fn combine(items: &[MassItem]) -> (f64, f64, f64) {
 pub fn at(v: &Vehicle, burn: &Burn, t_s: f64) -> MassProperties {
     let items = items(v, burn, t_s);
     let (mass_kg, cg_station_m, pitch_inertia_kg_m2) = combine(&items);
-    let propellant_kg = items.iter().filter(|i| i.kind == MassKind::Propellant).map(|i| i.mass_kg).sum();
+    let propellant_kg = items.iter().filter(|i| i.kind == MassKind::Propellant).fold(0.0, |s, i| s + i.mass_kg);
     MassProperties { mass_kg, cg_station_m, pitch_inertia_kg_m2, dry_mass_kg: mass_kg - propellant_kg, propellant_kg, items }
 }
 

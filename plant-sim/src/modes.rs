@@ -39,10 +39,9 @@ pub struct ModeSet {
     pub residual: f64,
 }
 
-/// Relative residual accepted from the eigen-solver. The solve's accuracy is bounded by the
-/// conditioning of `K - sigma M` (about eps * lambda_max / lambda_1, 1e-8 for a 300-element
-/// beam); a symmetric problem's eigenvalue error is of the order of the squared residual.
-const RESIDUAL_TOL: f64 = 1e-7;
+/// Normwise backward error accepted from the eigen-solver: a pair that is exact for matrices
+/// within 1e-11 (relative) of K and M. Typical solves reach 1e-15.
+const RESIDUAL_TOL: f64 = 1e-11;
 
 /// The `count` lowest flexible modes, ordered by frequency and signed by the convention.
 /// `time_s` only labels errors.
