@@ -13,7 +13,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Debug, Parser)]
-#[command(name = "gen", version, about = "Model, design and verify the stabilization system of a flexible launch vehicle")]
+#[command(
+    name = "gen",
+    version,
+    about = "Model, design and verify the stabilization system of a flexible launch vehicle"
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -90,32 +94,49 @@ fn load(common: &Common) -> Result<Vehicle> {
 }
 
 fn output<T: Serialize>(json: bool, value: &T, render: impl Fn(&T) -> String) -> Result<String> {
-    if json { Ok(serde_json::to_string_pretty(value)? + "\n") } else { Ok(render(value)) }
+    if json {
+        Ok(serde_json::to_string_pretty(value)? + "\n")
+    } else {
+        Ok(render(value))
+    }
 }
 
 /// Runs a parsed command and returns what it prints on stdout.
 pub fn run(cli: &Cli) -> Result<String> {
     match &cli.command {
-        Command::Model { common, time, count } => {
+        Command::Model {
+            common,
+            time,
+            count,
+        } => {
             let vehicle = load(common)?;
             let model = Model::new(&vehicle);
             let count = count.unwrap_or(vehicle.spec.design.bending_modes);
-            let report = inspect::model_report(&model, *time, count).with_context(|| common.vehicle.display().to_string())?;
+            let report = inspect::model_report(&model, *time, count)
+                .with_context(|| common.vehicle.display().to_string())?;
             output(common.json, &report, inspect::ModelReport::render)
         }
-        Command::Modes { common, time, times: range, count } => {
+        Command::Modes {
+            common,
+            time,
+            times: range,
+            count,
+        } => {
             let vehicle = load(common)?;
             let model = Model::new(&vehicle);
             let count = count.unwrap_or(vehicle.spec.design.bending_modes);
             let context = || common.vehicle.display().to_string();
             match range {
                 Some(range) => {
-                    let list = times::parse(range).map_err(anyhow::Error::msg).context("--times")?;
+                    let list = times::parse(range)
+                        .map_err(anyhow::Error::msg)
+                        .context("--times")?;
                     let table = inspect::modes_table(&model, &list, count).with_context(context)?;
                     output(common.json, &table, inspect::ModesTable::render)
                 }
                 None => {
-                    let report = inspect::modes_report(&model, time.unwrap_or(0.0), count).with_context(context)?;
+                    let report = inspect::modes_report(&model, time.unwrap_or(0.0), count)
+                        .with_context(context)?;
                     output(common.json, &report, inspect::ModesReport::render)
                 }
             }
@@ -123,7 +144,8 @@ pub fn run(cli: &Cli) -> Result<String> {
         Command::Slosh { common, time } => {
             let vehicle = load(common)?;
             let model = Model::new(&vehicle);
-            let report = inspect::slosh_report(&model, *time).with_context(|| common.vehicle.display().to_string())?;
+            let report = inspect::slosh_report(&model, *time)
+                .with_context(|| common.vehicle.display().to_string())?;
             output(common.json, &report, inspect::SloshReport::render)
         }
     }

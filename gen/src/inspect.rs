@@ -82,7 +82,10 @@ pub struct ModelReport {
 /// Mode shapes at one time, sampled at the beam nodes.
 pub fn modes_report(model: &Model, t_s: f64, count: usize) -> Result<ModesReport, ModelError> {
     let history = model.modes(&[t_s], count)?;
-    Ok(ModesReport { time_s: t_s, modes: shapes(&history, 0) })
+    Ok(ModesReport {
+        time_s: t_s,
+        modes: shapes(&history, 0),
+    })
 }
 
 fn shapes(history: &ModeHistory, at: usize) -> Vec<ModeShape> {
@@ -113,17 +116,36 @@ pub fn modes_table(model: &Model, times_s: &[f64], count: usize) -> Result<Modes
     let modes = (0..count)
         .map(|k| ModeSeries {
             index: k + 1,
-            freq_hz: history.sets.iter().map(|s| s.modes.get(k).map_or(f64::NAN, |m| m.freq_hz())).collect(),
-            damping: history.damping.iter().map(|d| d.get(k).copied().unwrap_or(f64::NAN)).collect(),
-            tracking_mac: history.tracking_mac.iter().map(|d| d.get(k).copied().unwrap_or(f64::NAN)).collect(),
+            freq_hz: history
+                .sets
+                .iter()
+                .map(|s| s.modes.get(k).map_or(f64::NAN, |m| m.freq_hz()))
+                .collect(),
+            damping: history
+                .damping
+                .iter()
+                .map(|d| d.get(k).copied().unwrap_or(f64::NAN))
+                .collect(),
+            tracking_mac: history
+                .tracking_mac
+                .iter()
+                .map(|d| d.get(k).copied().unwrap_or(f64::NAN))
+                .collect(),
         })
         .collect();
-    Ok(ModesTable { times_s: history.times_s, modes })
+    Ok(ModesTable {
+        times_s: history.times_s,
+        modes,
+    })
 }
 
 pub fn slosh_report(model: &Model, t_s: f64) -> Result<SloshReport, ModelError> {
     model.check_time(t_s)?;
-    Ok(SloshReport { time_s: t_s, axial_accel_m_s2: model.flight(t_s).axial_accel_m_s2, tanks: model.slosh(t_s) })
+    Ok(SloshReport {
+        time_s: t_s,
+        axial_accel_m_s2: model.flight(t_s).axial_accel_m_s2,
+        tanks: model.slosh(t_s),
+    })
 }
 
 pub fn model_report(model: &Model, t_s: f64, count: usize) -> Result<ModelReport, ModelError> {
@@ -136,7 +158,14 @@ pub fn model_report(model: &Model, t_s: f64, count: usize) -> Result<ModelReport
         flight: (!v.spec.engines.is_empty()).then(|| model.flight(t_s)),
         mass: model.mass(t_s),
         aero: model.aero(t_s),
-        modes: shapes(&history, 0).into_iter().map(|m| ModeSummary { index: m.index, freq_hz: m.freq_hz, damping: m.damping }).collect(),
+        modes: shapes(&history, 0)
+            .into_iter()
+            .map(|m| ModeSummary {
+                index: m.index,
+                freq_hz: m.freq_hz,
+                damping: m.damping,
+            })
+            .collect(),
         slosh: model.slosh(t_s),
         sources: model.sources(),
         warnings: v.warnings.clone(),
@@ -146,7 +175,11 @@ pub fn model_report(model: &Model, t_s: f64, count: usize) -> Result<ModelReport
 // ---- Human-readable renderings -------------------------------------------------------------
 
 fn slosh_lines(out: &mut String, tanks: &[TankSlosh]) {
-    let _ = writeln!(out, "  {:<20} {:>3} {:>9} {:>10} {:>9} {:>11} {:>9}", "tank", "n", "freq_Hz", "mass_kg", "length_m", "hinge_x_m", "damping");
+    let _ = writeln!(
+        out,
+        "  {:<20} {:>3} {:>9} {:>10} {:>9} {:>11} {:>9}",
+        "tank", "n", "freq_Hz", "mass_kg", "length_m", "hinge_x_m", "damping"
+    );
     for t in tanks {
         for p in &t.pendulums {
             let _ = writeln!(
@@ -155,14 +188,27 @@ fn slosh_lines(out: &mut String, tanks: &[TankSlosh]) {
                 t.tank, p.harmonic, p.freq_hz, p.mass_kg, p.length_m, p.hinge_station_m, p.damping
             );
         }
-        let _ = writeln!(out, "  {:<20} fixed {:>10.1} kg at x = {:.3} m (liquid {:.1} kg, depth {:.3} m)", t.tank, t.fixed_mass_kg, t.fixed_mass_station_m, t.liquid_mass_kg, t.depth_m);
+        let _ = writeln!(
+            out,
+            "  {:<20} fixed {:>10.1} kg at x = {:.3} m (liquid {:.1} kg, depth {:.3} m)",
+            t.tank, t.fixed_mass_kg, t.fixed_mass_station_m, t.liquid_mass_kg, t.depth_m
+        );
     }
 }
 
 impl ModelReport {
     pub fn render(&self) -> String {
         let mut o = String::new();
-        let _ = writeln!(o, "{} at t = {} s", if self.vehicle.is_empty() { "vehicle" } else { &self.vehicle }, self.time_s);
+        let _ = writeln!(
+            o,
+            "{} at t = {} s",
+            if self.vehicle.is_empty() {
+                "vehicle"
+            } else {
+                &self.vehicle
+            },
+            self.time_s
+        );
         if let Some(f) = &self.flight {
             let _ = writeln!(o, "flight condition (point-mass ascent estimate)");
             let _ = writeln!(
@@ -170,7 +216,11 @@ impl ModelReport {
                 "  altitude {:.0} m, speed {:.1} m/s, Mach {:.3}, q {:.0} Pa, flight path {:.2} deg",
                 f.altitude_m, f.speed_m_s, f.mach, f.dynamic_pressure_pa, f.flight_path_deg
             );
-            let _ = writeln!(o, "  thrust {:.0} N, drag {:.0} N, axial acceleration {:.3} m/s^2", f.thrust_n, f.drag_n, f.axial_accel_m_s2);
+            let _ = writeln!(
+                o,
+                "  thrust {:.0} N, drag {:.0} N, axial acceleration {:.3} m/s^2",
+                f.thrust_n, f.drag_n, f.axial_accel_m_s2
+            );
         }
         let m = &self.mass;
         let _ = writeln!(o, "mass properties");
@@ -180,22 +230,42 @@ impl ModelReport {
             m.mass_kg, m.dry_mass_kg, m.propellant_kg, m.cg_station_m, m.pitch_inertia_kg_m2
         );
         for i in &m.items {
-            let _ = writeln!(o, "  {:<26} {:>12.1} kg at x = {:>8.3} m", i.name, i.mass_kg, i.cg_station_m);
+            let _ = writeln!(
+                o,
+                "  {:<26} {:>12.1} kg at x = {:>8.3} m",
+                i.name, i.mass_kg, i.cg_station_m
+            );
         }
         if let Some(a) = &self.aero {
             let c = &a.coefficients;
-            let _ = writeln!(o, "aerodynamics (S_ref {:.3} m^2, d_ref {:.3} m)", a.reference_area_m2, a.reference_diameter_m);
+            let _ = writeln!(
+                o,
+                "aerodynamics (S_ref {:.3} m^2, d_ref {:.3} m)",
+                a.reference_area_m2, a.reference_diameter_m
+            );
             let _ = writeln!(
                 o,
                 "  C_N_alpha {:.4} /rad, x_cp {:.3} m, C_m_alpha {:.4} /rad, C_m_q {:.3}, C_D {:.3}",
                 c.cn_alpha_per_rad, c.x_cp_m, c.cm_alpha_per_rad, c.cmq, a.drag_coefficient
             );
-            let verdict = if a.static_margin_cal < 0.0 { "statically unstable" } else { "statically stable" };
-            let _ = writeln!(o, "  static margin {:.2} calibres ({verdict}), rigid divergence root {:.4} rad/s", a.static_margin_cal, a.divergence_rad_s);
+            let verdict = if a.static_margin_cal < 0.0 {
+                "statically unstable"
+            } else {
+                "statically stable"
+            };
+            let _ = writeln!(
+                o,
+                "  static margin {:.2} calibres ({verdict}), rigid divergence root {:.4} rad/s",
+                a.static_margin_cal, a.divergence_rad_s
+            );
         }
         let _ = writeln!(o, "bending modes (each lateral plane)");
         for md in &self.modes {
-            let _ = writeln!(o, "  mode {}: {:.4} Hz, damping {:.4}", md.index, md.freq_hz, md.damping);
+            let _ = writeln!(
+                o,
+                "  mode {}: {:.4} Hz, damping {:.4}",
+                md.index, md.freq_hz, md.damping
+            );
         }
         if !self.slosh.is_empty() {
             let _ = writeln!(o, "slosh pendulums (each lateral plane)");
@@ -203,7 +273,13 @@ impl ModelReport {
         }
         let _ = writeln!(o, "sources");
         for s in &self.sources {
-            let _ = writeln!(o, "  {:<40} {:<10} {}", s.quantity, format!("{:?}", s.origin).to_lowercase(), s.detail);
+            let _ = writeln!(
+                o,
+                "  {:<40} {:<10} {}",
+                s.quantity,
+                format!("{:?}", s.origin).to_lowercase(),
+                s.detail
+            );
         }
         o
     }
@@ -212,8 +288,16 @@ impl ModelReport {
 impl ModesReport {
     pub fn render(&self) -> String {
         let mut o = String::new();
-        let _ = writeln!(o, "bending modes at t = {} s (unit generalized mass; aft-end translation positive at the stage start)", self.time_s);
-        let _ = writeln!(o, "  {:>4} {:>10} {:>9} {:>9} {:>12} {:>12}", "mode", "freq_Hz", "damping", "MAC", "shape_fwd", "shape_aft");
+        let _ = writeln!(
+            o,
+            "bending modes at t = {} s (unit generalized mass; aft-end translation positive at the stage start)",
+            self.time_s
+        );
+        let _ = writeln!(
+            o,
+            "  {:>4} {:>10} {:>9} {:>9} {:>12} {:>12}",
+            "mode", "freq_Hz", "damping", "MAC", "shape_fwd", "shape_aft"
+        );
         for m in &self.modes {
             let _ = writeln!(
                 o,
@@ -243,7 +327,11 @@ impl ModesTable {
             for m in &self.modes {
                 let _ = write!(o, " {:>10.4}", m.freq_hz[i]);
             }
-            let mac = self.modes.iter().map(|m| m.tracking_mac[i]).fold(1.0, f64::min);
+            let mac = self
+                .modes
+                .iter()
+                .map(|m| m.tracking_mac[i])
+                .fold(1.0, f64::min);
             let _ = writeln!(o, " {mac:>9.5}");
         }
         o
@@ -253,7 +341,11 @@ impl ModesTable {
 impl SloshReport {
     pub fn render(&self) -> String {
         let mut o = String::new();
-        let _ = writeln!(o, "slosh at t = {} s, axial acceleration {:.3} m/s^2", self.time_s, self.axial_accel_m_s2);
+        let _ = writeln!(
+            o,
+            "slosh at t = {} s, axial acceleration {:.3} m/s^2",
+            self.time_s, self.axial_accel_m_s2
+        );
         slosh_lines(&mut o, &self.tanks);
         o
     }

@@ -56,8 +56,17 @@ struct State {
 impl Ascent {
     /// Flies the program from lift-off to `end_s`.
     pub fn fly(v: &Vehicle, burn: &Burn, end_s: f64) -> Self {
-        let r0 = gravity::R_EARTH_M + v.spec.flight_program.as_ref().map_or(0.0, |p| p.launch_altitude_m);
-        let mut s = State { r: r0, v: 0.0, gamma: std::f64::consts::FRAC_PI_2, on_pad: true };
+        let r0 = gravity::R_EARTH_M
+            + v.spec
+                .flight_program
+                .as_ref()
+                .map_or(0.0, |p| p.launch_altitude_m);
+        let mut s = State {
+            r: r0,
+            v: 0.0,
+            gamma: std::f64::consts::FRAC_PI_2,
+            on_pad: true,
+        };
         let steps = (end_s / STEP_S).ceil() as usize;
         let mut samples = Vec::with_capacity(steps + 1);
         for i in 0..=steps {
@@ -67,7 +76,10 @@ impl Ascent {
             if i == steps {
                 break;
             }
-            if s.on_pad && cond.thrust_n > cond.mass_kg * gravity::acceleration_m_s2(s.r - gravity::R_EARTH_M) {
+            if s.on_pad
+                && cond.thrust_n
+                    > cond.mass_kg * gravity::acceleration_m_s2(s.r - gravity::R_EARTH_M)
+            {
                 s.on_pad = false;
             }
             s = rk4(v, burn, t, &s);
@@ -101,7 +113,9 @@ impl Ascent {
 /// Pitch attitude commanded by the flight program at t for current flight-path angle gamma.
 fn pitch_rad(v: &Vehicle, t_s: f64, gamma: f64) -> f64 {
     let vertical = std::f64::consts::FRAC_PI_2;
-    let Some(fp) = &v.spec.flight_program else { return vertical };
+    let Some(fp) = &v.spec.flight_program else {
+        return vertical;
+    };
     if let Some(table) = &v.pitch_table {
         return interp::linear(table.column("time_s"), table.column("pitch_deg"), t_s).to_radians();
     }
@@ -120,19 +134,39 @@ fn pitch_rad(v: &Vehicle, t_s: f64, gamma: f64) -> f64 {
 fn derivatives(v: &Vehicle, burn: &Burn, t_s: f64, s: &State) -> ([f64; 3], FlightCondition) {
     let h = s.r - gravity::R_EARTH_M;
     let air = atmosphere::at_altitude(h);
-    let thrust: f64 = v.spec.engines.iter().enumerate().map(|(e, eng)| engine::thrust_at_pressure_n(burn.thrust_vac_n(v, e, t_s), eng.exit_area_m2, air.pressure_pa)).sum();
+    let thrust: f64 = v
+        .spec
+        .engines
+        .iter()
+        .enumerate()
+        .map(|(e, eng)| {
+            engine::thrust_at_pressure_n(
+                burn.thrust_vac_n(v, e, t_s),
+                eng.exit_area_m2,
+                air.pressure_pa,
+            )
+        })
+        .sum();
     let m = mass::total_kg(v, burn, t_s);
     let g = gravity::MU_EARTH_M3_S2 / (s.r * s.r);
     let q = 0.5 * air.density_kg_m3 * s.v * s.v;
     let mach = s.v / air.speed_of_sound_m_s;
     let drag = q * v.reference_area_m2() * crate::aero::drag_coefficient(v.cd_table.as_ref(), mach);
-    let alpha = if s.on_pad { 0.0 } else { pitch_rad(v, t_s, s.gamma) - s.gamma };
+    let alpha = if s.on_pad {
+        0.0
+    } else {
+        pitch_rad(v, t_s, s.gamma) - s.gamma
+    };
     let (dr, dv, dgamma, axial) = if s.on_pad {
         (0.0, 0.0, 0.0, g.max(thrust / m))
     } else {
         let dv = (thrust * alpha.cos() - drag) / m - g * s.gamma.sin();
         // Below 1 m/s the flight-path angle is undefined: hold it (vertical rise).
-        let dgamma = if s.v > 1.0 { thrust * alpha.sin() / (m * s.v) - (g / s.v - s.v / s.r) * s.gamma.cos() } else { 0.0 };
+        let dgamma = if s.v > 1.0 {
+            thrust * alpha.sin() / (m * s.v) - (g / s.v - s.v / s.r) * s.gamma.cos()
+        } else {
+            0.0
+        };
         (s.v * s.gamma.sin(), dv, dgamma, (thrust - drag) / m)
     };
     let cond = FlightCondition {
@@ -151,7 +185,12 @@ fn derivatives(v: &Vehicle, burn: &Burn, t_s: f64, s: &State) -> ([f64; 3], Flig
 }
 
 fn rk4(v: &Vehicle, burn: &Burn, t: f64, s: &State) -> State {
-    let step = |s: &State, k: &[f64; 3], h: f64| State { r: s.r + h * k[0], v: (s.v + h * k[1]).max(0.0), gamma: s.gamma + h * k[2], on_pad: s.on_pad };
+    let step = |s: &State, k: &[f64; 3], h: f64| State {
+        r: s.r + h * k[0],
+        v: (s.v + h * k[1]).max(0.0),
+        gamma: s.gamma + h * k[2],
+        on_pad: s.on_pad,
+    };
     let (k1, _) = derivatives(v, burn, t, s);
     let (k2, _) = derivatives(v, burn, t + 0.5 * STEP_S, &step(s, &k1, 0.5 * STEP_S));
     let (k3, _) = derivatives(v, burn, t + 0.5 * STEP_S, &step(s, &k2, 0.5 * STEP_S));

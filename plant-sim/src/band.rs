@@ -16,7 +16,11 @@ pub struct SymBand {
 
 impl SymBand {
     pub fn zeros(n: usize, kd: usize) -> Self {
-        Self { n, kd, data: vec![0.0; n * (kd + 1)] }
+        Self {
+            n,
+            kd,
+            data: vec![0.0; n * (kd + 1)],
+        }
     }
 
     fn idx(&self, i: usize, j: usize) -> usize {
@@ -27,7 +31,11 @@ impl SymBand {
 
     /// `A[i][j]` (zero outside the band).
     pub fn get(&self, i: usize, j: usize) -> f64 {
-        if i.abs_diff(j) > self.kd { 0.0 } else { self.data[self.idx(i, j)] }
+        if i.abs_diff(j) > self.kd {
+            0.0
+        } else {
+            self.data[self.idx(i, j)]
+        }
     }
 
     /// Adds `v` to `A[i][j]` (and so to `A[j][i]`); i and j must be inside the band.
@@ -38,8 +46,17 @@ impl SymBand {
 
     /// `self + s * other` for matrices of the same shape.
     pub fn plus_scaled(&self, s: f64, other: &Self) -> Self {
-        let data = self.data.iter().zip(&other.data).map(|(a, b)| a + s * b).collect();
-        Self { n: self.n, kd: self.kd, data }
+        let data = self
+            .data
+            .iter()
+            .zip(&other.data)
+            .map(|(a, b)| a + s * b)
+            .collect();
+        Self {
+            n: self.n,
+            kd: self.kd,
+            data,
+        }
     }
 
     /// `y = A x`.
@@ -54,11 +71,6 @@ impl SymBand {
                 y[j] += col[d] * x[j + d];
             }
         }
-    }
-
-    /// 1-norm (largest absolute column sum; equal to the infinity-norm by symmetry).
-    pub fn norm1(&self) -> f64 {
-        (0..self.n).map(|j| (j.saturating_sub(self.kd)..(j + self.kd + 1).min(self.n)).map(|i| self.get(i, j).abs()).sum::<f64>()).fold(0.0, f64::max)
     }
 
     /// Dense copy (for the reference dense eigen-solve and tests).
@@ -149,7 +161,11 @@ mod tests {
         for (p, q) in ax.iter().zip(&b) {
             assert!((p - q).abs() < 1e-12);
         }
-        let dense = a.to_dense().lu().solve(&nalgebra::DVector::from_vec(b)).unwrap();
+        let dense = a
+            .to_dense()
+            .lu()
+            .solve(&nalgebra::DVector::from_vec(b))
+            .unwrap();
         for (p, q) in x.iter().zip(dense.iter()) {
             assert!((p - q).abs() < 1e-12);
         }

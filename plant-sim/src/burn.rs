@@ -32,19 +32,32 @@ impl Burn {
             .map(|(e, c)| {
                 let end = e.ignition_time_s + c.end_s();
                 // Staging ends the burn of every engine it removes.
-                v.spec.stages.iter().filter_map(|s| match (s.separation_station_m, s.separation_time_s) {
-                    (Some(x), Some(t)) if e.gimbal_station_m > x => Some(t),
-                    _ => None,
-                }).fold(end, f64::min)
+                v.spec
+                    .stages
+                    .iter()
+                    .filter_map(|s| match (s.separation_station_m, s.separation_time_s) {
+                        (Some(x), Some(t)) if e.gimbal_station_m > x => Some(t),
+                        _ => None,
+                    })
+                    .fold(end, f64::min)
             })
             .collect();
         let feeds: Vec<Vec<usize>> = v
             .spec
             .tanks
             .iter()
-            .map(|t| t.engines.iter().filter_map(|n| engines.iter().position(|e| &e.name == n)).collect())
+            .map(|t| {
+                t.engines
+                    .iter()
+                    .filter_map(|n| engines.iter().position(|e| &e.name == n))
+                    .collect()
+            })
             .collect();
-        let mut burn = Self { ignition_s, cutoff_s: cutoff_s.clone(), feeds };
+        let mut burn = Self {
+            ignition_s,
+            cutoff_s: cutoff_s.clone(),
+            feeds,
+        };
         for _ in 0..=v.spec.tanks.len() {
             let mut changed = false;
             for (k, tank) in v.spec.tanks.iter().enumerate() {
@@ -70,20 +83,29 @@ impl Burn {
         let fraction = v.spec.tanks[k].flow_fraction;
         self.feeds[k]
             .iter()
-            .map(|&e| fraction * v.thrust[e].used_kg(t_s.min(self.cutoff_s[e]) - self.ignition_s[e]))
+            .map(|&e| {
+                fraction * v.thrust[e].used_kg(t_s.min(self.cutoff_s[e]) - self.ignition_s[e])
+            })
             .sum()
     }
 
     /// First time the tank runs dry under the current cutoffs, if it does.
     fn dry_time_s(&self, v: &Vehicle, k: usize, initial_kg: f64) -> Option<f64> {
-        let end = self.feeds[k].iter().map(|&e| self.cutoff_s[e]).fold(0.0, f64::max);
+        let end = self.feeds[k]
+            .iter()
+            .map(|&e| self.cutoff_s[e])
+            .fold(0.0, f64::max);
         if self.drawn_kg(v, k, end) < initial_kg {
             return None;
         }
         let (mut lo, mut hi) = (0.0, end);
         for _ in 0..100 {
             let mid = 0.5 * (lo + hi);
-            if self.drawn_kg(v, k, mid) < initial_kg { lo = mid } else { hi = mid }
+            if self.drawn_kg(v, k, mid) < initial_kg {
+                lo = mid
+            } else {
+                hi = mid
+            }
         }
         Some(hi)
     }
@@ -108,6 +130,10 @@ impl Burn {
 
     /// Vacuum thrust of engine e at t (0 when not burning).
     pub fn thrust_vac_n(&self, v: &Vehicle, e: usize, t_s: f64) -> f64 {
-        if self.burning(e, t_s) { v.thrust[e].thrust_vac_n(t_s - self.ignition_s[e]) } else { 0.0 }
+        if self.burning(e, t_s) {
+            v.thrust[e].thrust_vac_n(t_s - self.ignition_s[e])
+        } else {
+            0.0
+        }
     }
 }

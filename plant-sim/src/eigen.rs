@@ -6,11 +6,13 @@
 //! Krylov space finds in a few dozen steps. Each step is one banded Cholesky solve. Known null
 //! vectors (the beam's rigid motions) are deflated: every Krylov vector is kept M-orthogonal to
 //! them, so the free-free singularity never reaches the iteration. Full reorthogonalization
-//! (twice, "twice is enough") keeps the basis orthogonal. The answer is checked by the normwise
-//! backward error of each pair, `|K x - lambda M x| / ((|K| + |lambda| |M|) |x|)` (Higham &
-//! Higham 1998): it is near machine precision for a correct pair however ill-conditioned the
-//! beam (an EI entered a million times too large still solves). An unconverged space is
-//! enlarged, and a failure is reported, never returned.
+//! (twice, "twice is enough") keeps the basis orthogonal. Each pair is checked by its true
+//! residual in the operator, `|OP x - theta x|_M / theta`: this bounds the relative error of
+//! `lambda - sigma` and so of the low eigenvalues, which a residual scaled by |K| cannot do (a
+//! stiff beam's |K| is 10^8 times its lowest eigenvalue). Solves with the Cholesky factor are
+//! backward stable, so the check holds however ill-conditioned the beam (an EI entered a
+//! million times too large still solves). An unconverged space is enlarged, and a failure is
+//! reported, never returned.
 //!
 //! Written here because no maintained Rust crate solves banded generalized eigenproblems
 //! (nalgebra's `SymmetricEigen` is dense, O(n^3), and serves as the cross-check).
@@ -22,7 +24,7 @@ use crate::band::SymBand;
 pub struct EigenPairs {
     pub values: Vec<f64>,
     pub vectors: Vec<Vec<f64>>,
-    /// Worst normwise backward error of the returned pairs.
+    /// Worst relative operator residual of the returned pairs.
     pub residual: f64,
 }
 
@@ -30,8 +32,13 @@ pub struct EigenPairs {
 #[derive(Debug, Clone, PartialEq)]
 pub enum EigenFailure {
     /// `K - sigma M` had a non-positive pivot.
-    NotPositiveDefinite { dof: usize, pivot: f64 },
-    NotConverged { residual: f64 },
+    NotPositiveDefinite {
+        dof: usize,
+        pivot: f64,
+    },
+    NotConverged {
+        residual: f64,
+    },
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
@@ -63,15 +70,42 @@ fn m_orthonormalize(m: &SymBand, basis: &mut [Vec<f64>]) {
 
 /// The `count` lowest eigenpairs of `K x = lambda M x` in the M-orthogonal complement of
 /// `deflate`. `sigma` must lie below the wanted eigenvalues (K - sigma M positive definite).
-pub fn lowest(k: &SymBand, m: &SymBand, count: usize, mut deflate: Vec<Vec<f64>>, sigma: f64, tol: f64) -> Result<EigenPairs, EigenFailure> {
+pub fn lowest(
+    k: &SymBand,
+    m: &SymBand,
+    count: usize,
+    mut deflate: Vec<Vec<f64>>,
+    sigma: f64,
+    tol: f64,
+) -> Result<EigenPairs, EigenFailure> {
     let n = k.n;
     m_orthonormalize(m, &mut deflate);
+    let m_times = |v: &[f64]| {
+        let mut out = vec![0.0; n];
+        m.mul(v, &mut out);
+        out
+    };
+    // Each basis vector is kept with its product by M, so projections cost two dot products.
+    let m_deflate: Vec<Vec<f64>> = deflate.iter().map(|u| m_times(u)).collect();
+    let project = |w: &mut [f64], basis: &[Vec<f64>], m_basis: &[Vec<f64>]| {
+        for (u, mu) in basis.iter().zip(m_basis) {
+            let c = dot(mu, w);
+            axpy(w, -c, u);
+        }
+    };
     let shifted = k.plus_scaled(-sigma, m);
-    let chol = shifted.cholesky().map_err(|(dof, pivot)| EigenFailure::NotPositiveDefinite { dof, pivot })?;
+    let chol = shifted
+        .cholesky()
+        .map_err(|(dof, pivot)| EigenFailure::NotPositiveDefinite { dof, pivot })?;
+    // The operator (K - sigma M)^-1 M restricted to the complement of the deflated vectors.
+    let op = |x: &[f64]| {
+        let mut w = m_times(x);
+        chol.solve(&mut w);
+        project(&mut w, &deflate, &m_deflate);
+        w
+    };
     let room = n - deflate.len();
-    let mut steps = (2 * count + 20).min(room);
-    let mut mv = vec![0.0; n];
-    let (k_norm, m_norm) = (k.norm1(), m.norm1());
+    let mut steps = (count + count / 2 + 12).min(room);
     loop {
         // Deterministic, generic start vector.
         let mut seed: u64 = 0x9E37_79B9_7F4A_7C15;
@@ -83,72 +117,64 @@ pub fn lowest(k: &SymBand, m: &SymBand, count: usize, mut deflate: Vec<Vec<f64>>
                 (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
             })
             .collect();
-        let project = |v: &mut Vec<f64>, basis: &[Vec<f64>], mv: &mut Vec<f64>| {
-            for u in basis {
-                m.mul(u, mv);
-                let c = dot(mv, v);
-                axpy(v, -c, u);
-            }
-        };
-        project(&mut q0, &deflate, &mut mv);
-        m.mul(&q0, &mut mv);
-        let norm = dot(&mv, &q0).sqrt();
+        project(&mut q0, &deflate, &m_deflate);
+        let norm = dot(&m_times(&q0), &q0).sqrt();
         q0.iter_mut().for_each(|x| *x /= norm);
+        let mut mq = vec![m_times(&q0)];
         let mut q: Vec<Vec<f64>> = vec![q0];
         let mut alpha = Vec::with_capacity(steps);
         let mut beta: Vec<f64> = Vec::with_capacity(steps);
         for j in 0..steps {
-            m.mul(&q[j], &mut mv);
-            let mut w = mv.clone();
-            chol.solve(&mut w);
-            project(&mut w, &deflate, &mut mv);
-            m.mul(&w, &mut mv);
-            let a = dot(&mv, &q[j]);
+            let mut w = op(&q[j]);
+            let a = dot(&mq[j], &w);
             alpha.push(a);
             for _ in 0..2 {
-                project(&mut w, &q, &mut mv);
+                project(&mut w, &q, &mq);
             }
-            m.mul(&w, &mut mv);
-            let b = dot(&mv, &w).max(0.0).sqrt();
+            let mw = m_times(&w);
+            let b = dot(&mw, &w).max(0.0).sqrt();
             if j + 1 == steps || b <= 1e-14 * a.abs() {
                 break;
             }
             beta.push(b);
             w.iter_mut().for_each(|x| *x /= b);
+            mq.push(mw.into_iter().map(|x| x / b).collect());
             q.push(w);
         }
-        let t = nalgebra::DMatrix::from_fn(alpha.len(), alpha.len(), |i, j| match i.abs_diff(j) {
+        let size = alpha.len();
+        let t = nalgebra::DMatrix::from_fn(size, size, |i, j| match i.abs_diff(j) {
             0 => alpha[i],
             1 => beta[i.min(j)],
             _ => 0.0,
         });
         let eig = nalgebra::SymmetricEigen::new(t);
-        let mut order: Vec<usize> = (0..alpha.len()).filter(|&i| eig.eigenvalues[i] > 0.0).collect();
+        let mut order: Vec<usize> = (0..size).filter(|&i| eig.eigenvalues[i] > 0.0).collect();
         order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
         order.truncate(count);
         let mut values = Vec::with_capacity(count);
         let mut vectors = Vec::with_capacity(count);
         let mut worst: f64 = 0.0;
-        let (mut kx, mut mx) = (vec![0.0; n], vec![0.0; n]);
         for &i in &order {
-            let lambda = sigma + 1.0 / eig.eigenvalues[i];
+            let theta = eig.eigenvalues[i];
             let mut x = vec![0.0; n];
-            for (j, qj) in q.iter().enumerate().take(alpha.len()) {
+            for (j, qj) in q.iter().enumerate().take(size) {
                 axpy(&mut x, eig.eigenvectors[(j, i)], qj);
             }
-            m.mul(&x, &mut mx);
-            let norm = dot(&mx, &x).sqrt();
+            let norm = dot(&m_times(&x), &x).sqrt();
             x.iter_mut().for_each(|v| *v /= norm);
-            k.mul(&x, &mut kx);
-            m.mul(&x, &mut mx);
-            let r: f64 = kx.iter().zip(&mx).map(|(a, b)| (a - lambda * b).powi(2)).sum::<f64>().sqrt();
-            let scale = (k_norm + lambda.abs() * m_norm) * dot(&x, &x).sqrt();
-            worst = worst.max(r / scale);
-            values.push(lambda);
+            // True residual of the operator, relative: |OP x - theta x|_M / theta.
+            let mut r = op(&x);
+            axpy(&mut r, -theta, &x);
+            worst = worst.max(dot(&m_times(&r), &r).max(0.0).sqrt() / theta);
+            values.push(sigma + 1.0 / theta);
             vectors.push(x);
         }
         if values.len() == count && worst <= tol {
-            return Ok(EigenPairs { values, vectors, residual: worst });
+            return Ok(EigenPairs {
+                values,
+                vectors,
+                residual: worst,
+            });
         }
         if steps >= room {
             return Err(EigenFailure::NotConverged { residual: worst });
@@ -181,7 +207,11 @@ mod tests {
         let l = m.to_dense().cholesky().unwrap();
         let li = l.l().try_inverse().unwrap();
         let a = &li * k.to_dense() * li.transpose();
-        let mut dense: Vec<f64> = nalgebra::SymmetricEigen::new(a).eigenvalues.iter().copied().collect();
+        let mut dense: Vec<f64> = nalgebra::SymmetricEigen::new(a)
+            .eigenvalues
+            .iter()
+            .copied()
+            .collect();
         dense.sort_by(f64::total_cmp);
         for (g, d) in got.values.iter().zip(&dense) {
             assert!((g - d).abs() < 1e-10 * d.abs(), "{g} vs {d}");

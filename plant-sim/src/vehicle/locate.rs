@@ -14,12 +14,19 @@ pub fn line_of(text: &str, path: &str) -> Option<usize> {
     let lines: Vec<&str> = text.lines().collect();
     // Range of lines that belong to the table `head`.
     let (start, end) = match head {
-        None => (0, lines.iter().position(|l| l.trim_start().starts_with('[')).unwrap_or(lines.len())),
+        None => (
+            0,
+            lines
+                .iter()
+                .position(|l| l.trim_start().starts_with('['))
+                .unwrap_or(lines.len()),
+        ),
         Some(h) => table_range(&lines, h)?,
     };
     let key_line = (start..end).find(|&i| {
         let l = lines[i].trim_start();
-        l.strip_prefix(key).is_some_and(|rest| rest.trim_start().starts_with('='))
+        l.strip_prefix(key)
+            .is_some_and(|rest| rest.trim_start().starts_with('='))
     });
     Some(key_line.unwrap_or(start.saturating_sub(1)) + 1)
 }
@@ -37,7 +44,10 @@ fn table_range(lines: &[&str], head: &str) -> Option<(usize, usize)> {
         let t = l.trim();
         if t == array_header || t == table_header {
             if seen == index {
-                let end = lines[i + 1..].iter().position(|l| l.trim_start().starts_with('[')).map_or(lines.len(), |p| i + 1 + p);
+                let end = lines[i + 1..]
+                    .iter()
+                    .position(|l| l.trim_start().starts_with('['))
+                    .map_or(lines.len(), |p| i + 1 + p);
                 return Some((i + 1, end));
             }
             seen += 1;

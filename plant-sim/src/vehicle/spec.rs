@@ -49,10 +49,20 @@ pub struct VehicleInfo {
 #[serde(deny_unknown_fields, tag = "kind", rename_all = "snake_case")]
 pub enum Section {
     /// Pointed cone from diameter 0 to `diameter_m`.
-    Cone { length_m: f64, diameter_m: f64 },
-    Cylinder { length_m: f64, diameter_m: f64 },
+    Cone {
+        length_m: f64,
+        diameter_m: f64,
+    },
+    Cylinder {
+        length_m: f64,
+        diameter_m: f64,
+    },
     /// Linear change from `fore_diameter_m` to `aft_diameter_m` (flare or boat-tail).
-    Frustum { length_m: f64, fore_diameter_m: f64, aft_diameter_m: f64 },
+    Frustum {
+        length_m: f64,
+        fore_diameter_m: f64,
+        aft_diameter_m: f64,
+    },
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, serde::Serialize)]
