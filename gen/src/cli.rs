@@ -4,7 +4,7 @@
 //! line `error: ...` on stderr and exits 1 (2 for bad arguments, from clap). Vehicle warnings
 //! go to stderr as `warning: ...` lines and never change the exit code.
 
-use crate::{inspect, times};
+use crate::{inspect, plot, times};
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use plant_sim::{Model, Vehicle};
@@ -58,6 +58,9 @@ pub enum Command {
         /// Flexible modes per plane (default: the vehicle's design.bending_modes).
         #[arg(long)]
         count: Option<usize>,
+        /// Also draw the shapes (or, with --times, the frequencies) to this SVG file.
+        #[arg(long)]
+        plot: Option<PathBuf>,
     },
     /// Slosh pendulum analog of every tank at one flight time.
     Slosh {
@@ -93,6 +96,15 @@ fn load(common: &Common) -> Result<Vehicle> {
     Ok(vehicle)
 }
 
+/// The vehicle's name for figure titles (its file name when it has none).
+fn title(vehicle: &Vehicle) -> String {
+    if vehicle.spec.vehicle.name.is_empty() {
+        vehicle.file.clone()
+    } else {
+        vehicle.spec.vehicle.name.clone()
+    }
+}
+
 fn output<T: Serialize>(json: bool, value: &T, render: impl Fn(&T) -> String) -> Result<String> {
     if json {
         Ok(serde_json::to_string_pretty(value)? + "\n")
@@ -121,6 +133,7 @@ pub fn run(cli: &Cli) -> Result<String> {
             time,
             times: range,
             count,
+            plot: figure,
         } => {
             let vehicle = load(common)?;
             let model = Model::new(&vehicle);
@@ -132,11 +145,17 @@ pub fn run(cli: &Cli) -> Result<String> {
                         .map_err(anyhow::Error::msg)
                         .context("--times")?;
                     let table = inspect::modes_table(&model, &list, count).with_context(context)?;
+                    if let Some(path) = figure {
+                        plot::frequencies(&table, &title(&vehicle), path)?;
+                    }
                     output(common.json, &table, inspect::ModesTable::render)
                 }
                 None => {
                     let report = inspect::modes_report(&model, time.unwrap_or(0.0), count)
                         .with_context(context)?;
+                    if let Some(path) = figure {
+                        plot::mode_shapes(&report, &title(&vehicle), path)?;
+                    }
                     output(common.json, &report, inspect::ModesReport::render)
                 }
             }

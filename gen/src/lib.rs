@@ -9,4 +9,5 @@
 
 pub mod cli;
 pub mod inspect;
+pub mod plot;
 pub mod times;

@@ -184,6 +184,19 @@ impl Vehicle {
             .unwrap_or_else(|| self.end_time_s())
     }
 
+    /// Flight times of the gain schedule: the file's list, or 31 evenly spaced points over the
+    /// first-stage burn.
+    pub fn schedule_times_s(&self) -> Vec<f64> {
+        self.spec
+            .design
+            .schedule_times_s
+            .clone()
+            .unwrap_or_else(|| {
+                let end = self.first_stage_end_s();
+                (0..31).map(|i| end * f64::from(i) / 30.0).collect()
+            })
+    }
+
     /// Reference area for aerodynamic coefficients.
     pub fn reference_area_m2(&self) -> f64 {
         let d = self.reference_diameter_m();
