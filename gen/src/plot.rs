@@ -6,6 +6,7 @@
 use crate::inspect::{ModesReport, ModesTable};
 use anyhow::{Context, Result};
 use plotters::prelude::*;
+use std::ops::Range;
 use std::path::Path;
 
 const COLORS: [RGBColor; 6] = [
@@ -17,118 +18,128 @@ const COLORS: [RGBColor; 6] = [
     RGBColor(23, 190, 207),
 ];
 
-/// Writes `svg` to `path` through a temporary file in the same folder.
-fn write_atomically(path: &Path, svg: &str) -> Result<()> {
-    let tmp = path.with_extension("svg.partial");
-    std::fs::write(&tmp, svg).with_context(|| format!("cannot write {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))
+/// One labelled curve.
+struct Curve {
+    label: String,
+    points: Vec<(f64, f64)>,
 }
 
-fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+/// Axis titles of a figure.
+struct Axes<'a> {
+    caption: String,
+    x: &'a str,
+    y: &'a str,
+}
+
+/// Smallest range holding every finite value (widened when they are all equal).
+fn range(values: impl Iterator<Item = f64>) -> Range<f64> {
     let (lo, hi) = values
         .filter(|v| v.is_finite())
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
             (a.min(v), b.max(v))
         });
     if lo < hi {
-        (lo, hi)
+        lo..hi
     } else {
-        (lo - 1.0, lo + 1.0)
+        (lo - 1.0)..(lo + 1.0)
     }
+}
+
+/// Draws the curves and writes the figure to `path` through a temporary file.
+fn line_chart(
+    path: &Path,
+    axes: &Axes,
+    x: Range<f64>,
+    y: Range<f64>,
+    curves: &[Curve],
+) -> Result<()> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 480)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(&axes.caption, ("sans-serif", 20))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x, y)?;
+        chart
+            .configure_mesh()
+            .x_desc(axes.x)
+            .y_desc(axes.y)
+            .draw()?;
+        for (k, curve) in curves.iter().enumerate() {
+            let color = COLORS[k % COLORS.len()];
+            chart
+                .draw_series(LineSeries::new(
+                    curve.points.iter().copied(),
+                    color.stroke_width(2),
+                ))?
+                .label(&curve.label)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+        root.present()?;
+    }
+    let tmp = path.with_extension("svg.partial");
+    std::fs::write(&tmp, svg).with_context(|| format!("cannot write {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))
 }
 
 /// Translation of each mode against station.
 pub fn mode_shapes(report: &ModesReport, title: &str, path: &Path) -> Result<()> {
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (900, 480)).into_drawing_area();
-        root.fill(&WHITE)?;
-        let (x0, x1) = range(
-            report
-                .modes
+    let curves: Vec<Curve> = report
+        .modes
+        .iter()
+        .map(|m| Curve {
+            label: format!("mode {}: {:.3} Hz", m.index, m.freq_hz),
+            points: m
+                .stations_m
                 .iter()
-                .flat_map(|m| m.stations_m.iter().copied()),
-        );
-        let (y0, y1) = range(report.modes.iter().flat_map(|m| m.shape.iter().copied()));
-        let pad = 0.1 * (y1 - y0);
-        let mut chart = ChartBuilder::on(&root)
-            .caption(
-                format!("{title}: bending modes at t = {} s", report.time_s),
-                ("sans-serif", 20),
-            )
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(70)
-            .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))?;
-        chart
-            .configure_mesh()
-            .x_desc("station x from the nose [m]")
-            .y_desc("translation [1/sqrt(kg)]")
-            .draw()?;
-        for (k, m) in report.modes.iter().enumerate() {
-            let color = COLORS[k % COLORS.len()];
-            chart
-                .draw_series(LineSeries::new(
-                    m.stations_m.iter().copied().zip(m.shape.iter().copied()),
-                    color.stroke_width(2),
-                ))?
-                .label(format!("mode {}: {:.3} Hz", m.index, m.freq_hz))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                });
-        }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()?;
-        root.present()?;
-    }
-    write_atomically(path, &svg)
+                .copied()
+                .zip(m.shape.iter().copied())
+                .collect(),
+        })
+        .collect();
+    let x = range(curves.iter().flat_map(|c| c.points.iter().map(|p| p.0)));
+    let y = range(curves.iter().flat_map(|c| c.points.iter().map(|p| p.1)));
+    let pad = 0.1 * (y.end - y.start);
+    let axes = Axes {
+        caption: format!("{title}: bending modes at t = {} s", report.time_s),
+        x: "station x from the nose [m]",
+        y: "translation [1/sqrt(kg)]",
+    };
+    line_chart(path, &axes, x, (y.start - pad)..(y.end + pad), &curves)
 }
 
 /// Frequency of each tracked mode against flight time.
 pub fn frequencies(table: &ModesTable, title: &str, path: &Path) -> Result<()> {
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (900, 480)).into_drawing_area();
-        root.fill(&WHITE)?;
-        let (t0, t1) = range(table.times_s.iter().copied());
-        let (_, f1) = range(table.modes.iter().flat_map(|m| m.freq_hz.iter().copied()));
-        let mut chart = ChartBuilder::on(&root)
-            .caption(
-                format!("{title}: bending frequencies over flight time"),
-                ("sans-serif", 20),
-            )
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d(t0..t1, 0.0..(1.1 * f1))?;
-        chart
-            .configure_mesh()
-            .x_desc("flight time [s]")
-            .y_desc("frequency [Hz]")
-            .draw()?;
-        for (k, m) in table.modes.iter().enumerate() {
-            let color = COLORS[k % COLORS.len()];
-            chart
-                .draw_series(LineSeries::new(
-                    table.times_s.iter().copied().zip(m.freq_hz.iter().copied()),
-                    color.stroke_width(2),
-                ))?
-                .label(format!("mode {}", m.index))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                });
-        }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()?;
-        root.present()?;
-    }
-    write_atomically(path, &svg)
+    let curves: Vec<Curve> = table
+        .modes
+        .iter()
+        .map(|m| Curve {
+            label: format!("mode {}", m.index),
+            points: table
+                .times_s
+                .iter()
+                .copied()
+                .zip(m.freq_hz.iter().copied())
+                .collect(),
+        })
+        .collect();
+    let x = range(table.times_s.iter().copied());
+    let top = range(curves.iter().flat_map(|c| c.points.iter().map(|p| p.1))).end;
+    let axes = Axes {
+        caption: format!("{title}: bending frequencies over flight time"),
+        x: "flight time [s]",
+        y: "frequency [Hz]",
+    };
+    line_chart(path, &axes, x, 0.0..(1.1 * top), &curves)
 }

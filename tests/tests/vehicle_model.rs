@@ -249,3 +249,12 @@ fn bare_structure_is_a_valid_beam() {
     assert!(model.aero(0.0).is_none());
     assert!(model.slosh(0.0).is_empty());
 }
+
+#[test]
+fn default_schedule_spans_the_first_stage_burn() {
+    let v = launcher();
+    let times = v.schedule_times_s();
+    assert_eq!(times.len(), 31);
+    assert_eq!(times[0], 0.0);
+    assert_eq!(times[30], 151.0);
+}

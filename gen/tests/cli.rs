@@ -1,0 +1,160 @@
+//! The `gen` commands on the shipped examples: JSON shapes of docs/cli.md, figures, errors.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn example(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../examples")
+        .join(rel)
+}
+
+fn gen_cmd(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_gen"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn json(args: &[&str]) -> Value {
+    let out = gen_cmd(args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn modes_json_of_the_uniform_beam() {
+    let beam = example("beam/uniform-beam.toml");
+    let v = json(&["modes", beam.to_str().unwrap(), "--time", "0", "--json"]);
+    assert_eq!(v["time_s"], 0.0);
+    let modes = v["modes"].as_array().unwrap();
+    assert_eq!(modes.len(), 4);
+    // omega_1 = 4.730041^2 sqrt(EI/(m' L^4)) = 13.0 Hz for the example beam.
+    let f1 = 4.730041_f64.powi(2) * (2.0e7_f64 / (150.0 * 1e4)).sqrt() / std::f64::consts::TAU;
+    let m1 = &modes[0];
+    assert_eq!(m1["index"], 1);
+    assert!((m1["freq_hz"].as_f64().unwrap() / f1 - 1.0).abs() < 1e-3);
+    assert!((m1["generalized_mass_kg"].as_f64().unwrap() - 1.0).abs() < 1e-9);
+    let n = m1["stations_m"].as_array().unwrap().len();
+    assert_eq!(n, 41);
+    assert_eq!(m1["shape"].as_array().unwrap().len(), n);
+    assert_eq!(m1["slope"].as_array().unwrap().len(), n);
+    assert!(m1["damping"].as_f64().is_some());
+}
+
+#[test]
+fn modes_table_over_time_and_figure() {
+    let dir = tempfile::tempdir().unwrap();
+    let svg = dir.path().join("f.svg");
+    let launcher = example("launcher/kestrel2.toml");
+    let v = json(&[
+        "modes",
+        launcher.to_str().unwrap(),
+        "--times",
+        "0:150:6",
+        "--count",
+        "3",
+        "--plot",
+        svg.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(v["times_s"].as_array().unwrap().len(), 6);
+    let modes = v["modes"].as_array().unwrap();
+    assert_eq!(modes.len(), 3);
+    for m in modes {
+        assert_eq!(m["freq_hz"].as_array().unwrap().len(), 6);
+        assert!(
+            m["tracking_mac"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .all(|x| x.as_f64().unwrap() >= 0.9)
+        );
+    }
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.starts_with("<svg") && text.contains("bending frequencies"));
+    assert!(!dir.path().join("f.svg.partial").exists());
+}
+
+#[test]
+fn model_and_slosh_json() {
+    let launcher = example("launcher/kestrel2.toml");
+    let v = json(&[
+        "model",
+        launcher.to_str().unwrap(),
+        "--time",
+        "60",
+        "--json",
+    ]);
+    assert!(v["mass"]["mass_kg"].as_f64().unwrap() > 1.0e5);
+    assert!(
+        v["aero"]["coefficients"]["cn_alpha_per_rad"]
+            .as_f64()
+            .is_some()
+    );
+    assert!(v["flight"]["dynamic_pressure_pa"].as_f64().unwrap() > 1.0e4);
+    assert!(
+        v["sources"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|s| s["origin"] == "correction")
+    );
+    let s = json(&[
+        "slosh",
+        launcher.to_str().unwrap(),
+        "--time",
+        "60",
+        "--json",
+    ]);
+    let tank = &s["tanks"][0];
+    for key in [
+        "tank",
+        "liquid_mass_kg",
+        "fixed_mass_kg",
+        "fixed_mass_station_m",
+    ] {
+        assert!(!tank[key].is_null(), "{key}");
+    }
+    for key in [
+        "freq_hz",
+        "mass_kg",
+        "length_m",
+        "hinge_station_m",
+        "damping",
+    ] {
+        assert!(!tank["pendulums"][0][key].is_null(), "{key}");
+    }
+}
+
+#[test]
+fn time_outside_the_flight_is_one_line_error() {
+    let launcher = example("launcher/kestrel2.toml");
+    let out = gen_cmd(&["model", launcher.to_str().unwrap(), "--time", "9000"]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.lines().count(), 1);
+    assert!(
+        err.contains("kestrel2.toml") && err.contains("9000") && err.contains("outside"),
+        "{err}"
+    );
+}
+
+#[test]
+fn every_command_has_help() {
+    for cmd in [
+        vec!["--help"],
+        vec!["model", "--help"],
+        vec!["modes", "--help"],
+        vec!["slosh", "--help"],
+    ] {
+        let out = gen_cmd(&cmd);
+        assert!(out.status.success());
+        assert!(String::from_utf8_lossy(&out.stdout).contains("Usage"));
+    }
+}
