@@ -211,6 +211,26 @@ mod tests {
     }
 
     #[test]
+    fn tabulated_distribution_integrates_exactly_and_interpolates_in_mach() {
+        // c_n = 0.5 /rad/m on [0, 4] m at Mach 0.5 and 1.0 /rad/m at Mach 1.5, zero aft of 4.01 m.
+        let csv = "x_m,mach_0.5,mach_1.5\n0,0.5,1.0\n4,0.5,1.0\n4.01,0,0\n20,0,0\n";
+        let table = Table::parse(csv, "cn.csv", &["x_m"], &["mach_0.5", "mach_1.5"]).unwrap();
+        let tail = 0.5 * 0.01; // the linear ramp from 4 to 4.01 m
+        for (mach, level) in [(0.0, 0.5), (0.5, 0.5), (1.0, 0.75), (3.0, 1.0)] {
+            let c = coefficients(&table_strips(&table, mach, 20.0, 40), 10.0, 2.0);
+            let want = level * (4.0 + tail);
+            assert!(
+                (c.cn_alpha_per_rad - want).abs() < 1e-12,
+                "Mach {mach}: {}",
+                c.cn_alpha_per_rad
+            );
+            // Centre of the rectangle plus the ramp's small triangle at 4.00333 m.
+            let x_cp = (level * 4.0 * 2.0 + level * tail * (4.0 + 0.01 / 3.0)) / want;
+            assert!((c.x_cp_m - x_cp).abs() < 1e-9, "{} vs {x_cp}", c.x_cp_m);
+        }
+    }
+
+    #[test]
     fn pitch_damping_converges_to_the_analytic_cone_integral() {
         // c_n(x) = 4 x / Lc^2 on the cone (S_ref = base area): the exact
         // -2/d^2 int c_n (x_cg - x)^2 dx = -2/d^2 * 4/Lc^2 (x_cg^2 Lc^2/2 - 2 x_cg Lc^3/3 + Lc^4/4).
