@@ -7,10 +7,12 @@
 //! limits). The same code builds for the host and for Cortex-M targets.
 //!
 //! This crate is the foundation layer of the workspace: it depends on nothing that needs `std`.
-//! The messages, tables and tick arrive with the fc-core issue; until then it only states the
-//! crate's contract.
+//! `msg` defines the frames every transport carries; the tables and the tick arrive with the
+//! fc-core issue.
 #![no_std]
 #![forbid(unsafe_code)]
+
+pub mod msg;
 
 /// Version of the controller table format this build reads; `gen` writes the same number.
 pub const TABLE_FORMAT_VERSION: u16 = 1;

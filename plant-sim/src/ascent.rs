@@ -4,7 +4,7 @@
 //! Planar flight over a spherical, non-rotating Earth, state (r, downrange angle, speed V,
 //! flight-path angle gamma), with thrust T along the body axis at pitch attitude theta and
 //! angle of attack `alpha = theta - gamma`:
-//! `r' = V sin(gamma)`, `V' = (T cos(alpha) - D)/m - g sin(gamma)`,
+//! `r' = V sin(gamma)`, `downrange' = V cos(gamma) / r`, `V' = (T cos(alpha) - D)/m - g sin(gamma)`,
 //! `gamma' = T sin(alpha)/(m V) - (g/V - V/r) cos(gamma)`, with `g = mu/r^2` and `D = q S C_D`.
 //! The flight program sets theta: vertical rise, a linear pitch-over by the kick angle, then a
 //! gravity turn (alpha = 0), or a tabulated pitch program. The vehicle stays on the pad until
@@ -28,6 +28,8 @@ pub struct FlightCondition {
     pub altitude_m: f64,
     pub speed_m_s: f64,
     pub flight_path_deg: f64,
+    /// Angle travelled around the Earth's centre since lift-off.
+    pub downrange_angle_rad: f64,
     pub mach: f64,
     pub dynamic_pressure_pa: f64,
     pub mass_kg: f64,
@@ -48,6 +50,7 @@ const STEP_S: f64 = 0.01;
 #[derive(Clone, Copy)]
 struct State {
     r: f64,
+    downrange: f64,
     v: f64,
     gamma: f64,
     on_pad: bool,
@@ -63,6 +66,7 @@ impl Ascent {
                 .map_or(0.0, |p| p.launch_altitude_m);
         let mut s = State {
             r: r0,
+            downrange: 0.0,
             v: 0.0,
             gamma: std::f64::consts::FRAC_PI_2,
             on_pad: true,
@@ -100,6 +104,7 @@ impl Ascent {
             altitude_m: mix(a.altitude_m, b.altitude_m),
             speed_m_s: mix(a.speed_m_s, b.speed_m_s),
             flight_path_deg: mix(a.flight_path_deg, b.flight_path_deg),
+            downrange_angle_rad: mix(a.downrange_angle_rad, b.downrange_angle_rad),
             mach: mix(a.mach, b.mach),
             dynamic_pressure_pa: mix(a.dynamic_pressure_pa, b.dynamic_pressure_pa),
             mass_kg: mix(a.mass_kg, b.mass_kg),
@@ -110,8 +115,9 @@ impl Ascent {
     }
 }
 
-/// Pitch attitude commanded by the flight program at t for current flight-path angle gamma.
-fn pitch_rad(v: &Vehicle, t_s: f64, gamma: f64) -> f64 {
+/// Pitch attitude above the local horizontal commanded by the flight program at t, for the
+/// current flight-path angle gamma.
+pub fn pitch_rad(v: &Vehicle, t_s: f64, gamma: f64) -> f64 {
     let vertical = std::f64::consts::FRAC_PI_2;
     let Some(fp) = &v.spec.flight_program else {
         return vertical;
@@ -131,7 +137,7 @@ fn pitch_rad(v: &Vehicle, t_s: f64, gamma: f64) -> f64 {
     }
 }
 
-fn derivatives(v: &Vehicle, burn: &Burn, t_s: f64, s: &State) -> ([f64; 3], FlightCondition) {
+fn derivatives(v: &Vehicle, burn: &Burn, t_s: f64, s: &State) -> ([f64; 4], FlightCondition) {
     let h = s.r - gravity::R_EARTH_M;
     let air = atmosphere::at_altitude(h);
     let thrust: f64 = v
@@ -174,6 +180,7 @@ fn derivatives(v: &Vehicle, burn: &Burn, t_s: f64, s: &State) -> ([f64; 3], Flig
         altitude_m: h,
         speed_m_s: s.v,
         flight_path_deg: s.gamma.to_degrees(),
+        downrange_angle_rad: s.downrange,
         mach,
         dynamic_pressure_pa: q,
         mass_kg: m,
@@ -181,20 +188,21 @@ fn derivatives(v: &Vehicle, burn: &Burn, t_s: f64, s: &State) -> ([f64; 3], Flig
         drag_n: drag,
         axial_accel_m_s2: axial,
     };
-    ([dr, dv, dgamma], cond)
+    ([dr, s.v * s.gamma.cos() / s.r, dv, dgamma], cond)
 }
 
 fn rk4(v: &Vehicle, burn: &Burn, t: f64, s: &State) -> State {
-    let step = |s: &State, k: &[f64; 3], h: f64| State {
+    let step = |s: &State, k: &[f64; 4], h: f64| State {
         r: s.r + h * k[0],
-        v: (s.v + h * k[1]).max(0.0),
-        gamma: s.gamma + h * k[2],
+        downrange: s.downrange + h * k[1],
+        v: (s.v + h * k[2]).max(0.0),
+        gamma: s.gamma + h * k[3],
         on_pad: s.on_pad,
     };
     let (k1, _) = derivatives(v, burn, t, s);
     let (k2, _) = derivatives(v, burn, t + 0.5 * STEP_S, &step(s, &k1, 0.5 * STEP_S));
     let (k3, _) = derivatives(v, burn, t + 0.5 * STEP_S, &step(s, &k2, 0.5 * STEP_S));
     let (k4, _) = derivatives(v, burn, t + STEP_S, &step(s, &k3, STEP_S));
-    let k: [f64; 3] = std::array::from_fn(|i| (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) / 6.0);
+    let k: [f64; 4] = std::array::from_fn(|i| (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) / 6.0);
     step(s, &k, STEP_S)
 }

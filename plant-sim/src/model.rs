@@ -335,20 +335,29 @@ impl<'v> Model<'v> {
         modes::solve(beam, (count + EXTRA_MODES).min(available).max(count), t_s)
     }
 
+    /// The strips of the distributed aerodynamic load at t and Mach number `mach`.
+    pub fn strips(&self, t_s: f64, mach: f64) -> Vec<Strip> {
+        let v = self.vehicle;
+        let Some(body) = v.body.as_ref() else {
+            return Vec::new();
+        };
+        let count = v.spec.aero.stations.unwrap_or(DEFAULT_AERO_STATIONS);
+        let x_aft = v.aft_station_at_m(t_s);
+        match &v.cn_table {
+            Some(t) => aero::table_strips(t, mach, x_aft, count),
+            None => aero::slender_body_strips(body, x_aft, count, v.reference_area_m2()),
+        }
+    }
+
     /// Aerodynamics at t about the current centre of mass.
     pub fn aero(&self, t_s: f64) -> Option<Aero> {
         let v = self.vehicle;
-        let body = v.body.as_ref()?;
+        v.body.as_ref()?;
         let flight = self.flight(t_s);
         let mass = self.mass(t_s);
-        let count = v.spec.aero.stations.unwrap_or(DEFAULT_AERO_STATIONS);
-        let x_aft = v.aft_station_at_m(t_s);
         let s_ref = v.reference_area_m2();
         let d = v.reference_diameter_m();
-        let strips = match &v.cn_table {
-            Some(t) => aero::table_strips(t, flight.mach, x_aft, count),
-            None => aero::slender_body_strips(body, x_aft, count, s_ref),
-        };
+        let strips = self.strips(t_s, flight.mach);
         let coefficients = aero::coefficients(&strips, mass.cg_station_m, d);
         let arm = mass.cg_station_m - coefficients.x_cp_m;
         let k = coefficients.cn_alpha_per_rad * flight.dynamic_pressure_pa * s_ref * arm

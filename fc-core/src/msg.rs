@@ -1,0 +1,64 @@
+//! Every message between the plant and the controller, defined once.
+//!
+//! The plant (in-process, another process, or the emulated flight processor's UART) sends one
+//! `SensorFrame` per controller tick and receives one `ActuatorCommand` for it. Values are `f32`,
+//! the controller's arithmetic; angles in radians, times in integer microseconds. Both derive
+//! serde so that postcard carries them unchanged over every transport.
+
+use serde::{Deserialize, Serialize};
+
+/// Most sensors of each kind a frame carries.
+pub const MAX_GYROS: usize = 4;
+pub const MAX_ACCELEROMETERS: usize = 2;
+/// Most gimballed engines a command drives.
+pub const MAX_ENGINES: usize = 2;
+
+/// Validity bit of each sensor channel in `SensorFrame::valid`.
+pub mod valid {
+    pub const INS: u32 = 1;
+    /// Gyro i is bit `GYRO0 << i`.
+    pub const GYRO0: u32 = 1 << 1;
+    /// Accelerometer i is bit `ACCEL0 << i`.
+    pub const ACCEL0: u32 = 1 << (1 + super::MAX_GYROS as u32);
+}
+
+/// What the sensors read at one controller tick.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct SensorFrame {
+    pub sequence: u32,
+    /// Flight time of the sample, microseconds from lift-off.
+    pub time_us: u64,
+    /// INS attitude of the body in the launch frame, quaternion (w, x, y, z).
+    pub attitude: [f32; 4],
+    /// Body rates of each rate gyro (x roll, y pitch, z yaw), rad/s.
+    pub gyro_rad_s: [[f32; 3]; MAX_GYROS],
+    /// Lateral specific force of each accelerometer (body y, z), m/s^2.
+    pub accel_m_s2: [[f32; 2]; MAX_ACCELEROMETERS],
+    /// Bit set of valid channels (see [`valid`]).
+    pub valid: u32,
+}
+
+/// Controller mode reported with each command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum Mode {
+    /// Normal closed-loop control.
+    #[default]
+    Nominal,
+    /// Running on held estimates after a sensor fault.
+    Degraded,
+    /// Gimbals commanded to their safe position.
+    Safe,
+}
+
+/// What the controller commands for one tick.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ActuatorCommand {
+    /// Sequence number of the frame this answers.
+    pub sequence: u32,
+    pub time_us: u64,
+    /// Gimbal angle commands per engine: [pitch, yaw], rad.
+    pub gimbal_rad: [[f32; 2]; MAX_ENGINES],
+    pub mode: Mode,
+    /// Fault bits (defined with the controller's fault logic).
+    pub faults: u32,
+}

@@ -1,0 +1,408 @@
+//! The time-varying coefficients of the flying vehicle, precomputed on a flight-time grid.
+//!
+//! The 6-DOF simulation needs, at every step, the body's mass properties, the bending modes
+//! (frequency, damping, and shape and slope at the stations where forces act or sensors sit),
+//! the slosh pendulums and the distributed aerodynamics projected on the modes. All come from
+//! `Model` at grid times (1 s steps within each stage, plus both sides of each separation), with
+//! the modes tracked so that interpolating linearly between neighbouring grid times is
+//! meaningful. The body is the beam: mass, centre and pitch inertia are taken from its mass matrix
+//! (structure, point masses, engines and the non-sloshing liquid), so the modes are exactly
+//! orthogonal to its rigid motions (mean axes); the pendulum bobs are separate bodies.
+//!
+//! Aerodynamics: the strip load `q S (c_n dx)_i alpha_i` with alpha_i linear in the states
+//! (seed eq. 14) makes every force, moment and generalized force a bilinear form in the strip
+//! values; the strip sums of `c_n`, `c_n x`, `c_n x^2`, `c_n phi_k`, `c_n x phi_k`, `c_n phi'_k`,
+//! `c_n x phi'_k`, `c_n phi_k phi_l` and `c_n phi_k phi'_l` are therefore precomputed, which is
+//! exactly the strip sum for a wind that varies linearly along the body. For a tabulated c_n the
+//! sums are kept per Mach column and interpolated in Mach (c_n is linear in Mach between them).
+
+use crate::error::ModelError;
+use crate::model::Model;
+use crate::vehicle::Vehicle;
+
+/// Strip sums of one c_n distribution (see module doc), N modes.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct AeroSums {
+    pub s0: f64,
+    pub s1: f64,
+    pub s2: f64,
+    pub p: Vec<f64>,
+    pub px: Vec<f64>,
+    pub d: Vec<f64>,
+    pub dx: Vec<f64>,
+    /// `w[k * n + l] = sum c_n phi_k phi_l`.
+    pub w: Vec<f64>,
+    /// `wd[k * n + l] = sum c_n phi_k phi'_l`.
+    pub wd: Vec<f64>,
+}
+
+/// One slosh pendulum (both planes have the same one).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PendulumData {
+    pub mass_kg: f64,
+    pub hinge_station_m: f64,
+    pub bob_station_m: f64,
+    /// omega^2 / g*: 1/L, times the square of a measured-frequency correction.
+    pub omega2_per_g: f64,
+    pub damping: f64,
+}
+
+/// Everything the dynamics needs at one grid time. Arrays with modes are indexed
+/// `[point * modes + k]`; points are every engine's gimbal, then each pendulum's hinge and bob,
+/// then every sensor (see `Coefficients::point`). Parts that have left the vehicle keep their
+/// slot with zero mass or thrust.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Sample {
+    pub time_s: f64,
+    pub body_mass_kg: f64,
+    pub total_mass_kg: f64,
+    pub cg_station_m: f64,
+    pub pitch_inertia_kg_m2: f64,
+    pub roll_inertia_kg_m2: f64,
+    pub omega_rad_s: Vec<f64>,
+    pub damping: Vec<f64>,
+    pub phi: Vec<f64>,
+    pub slope: Vec<f64>,
+    pub pendulums: Vec<PendulumData>,
+    /// One per Mach breakpoint (a single one for slender-body theory).
+    pub aero: Vec<AeroSums>,
+}
+
+impl Sample {
+    /// `self + f (other - self)`, elementwise (both from the same stage).
+    fn blend_into(&self, other: &Self, f: f64, out: &mut Self) {
+        let mix = |a: f64, b: f64| a + f * (b - a);
+        let mix_vec = |a: &[f64], b: &[f64], o: &mut Vec<f64>| {
+            o.clear();
+            o.extend(a.iter().zip(b).map(|(x, y)| x + f * (y - x)));
+        };
+        out.time_s = mix(self.time_s, other.time_s);
+        out.body_mass_kg = mix(self.body_mass_kg, other.body_mass_kg);
+        out.total_mass_kg = mix(self.total_mass_kg, other.total_mass_kg);
+        out.cg_station_m = mix(self.cg_station_m, other.cg_station_m);
+        out.pitch_inertia_kg_m2 = mix(self.pitch_inertia_kg_m2, other.pitch_inertia_kg_m2);
+        out.roll_inertia_kg_m2 = mix(self.roll_inertia_kg_m2, other.roll_inertia_kg_m2);
+        mix_vec(&self.omega_rad_s, &other.omega_rad_s, &mut out.omega_rad_s);
+        mix_vec(&self.damping, &other.damping, &mut out.damping);
+        mix_vec(&self.phi, &other.phi, &mut out.phi);
+        mix_vec(&self.slope, &other.slope, &mut out.slope);
+        out.pendulums.clear();
+        out.pendulums
+            .extend(
+                self.pendulums
+                    .iter()
+                    .zip(&other.pendulums)
+                    .map(|(a, b)| PendulumData {
+                        mass_kg: mix(a.mass_kg, b.mass_kg),
+                        hinge_station_m: mix(a.hinge_station_m, b.hinge_station_m),
+                        bob_station_m: mix(a.bob_station_m, b.bob_station_m),
+                        omega2_per_g: mix(a.omega2_per_g, b.omega2_per_g),
+                        damping: mix(a.damping, b.damping),
+                    }),
+            );
+        out.aero.resize(self.aero.len(), AeroSums::default());
+        for ((a, b), o) in self.aero.iter().zip(&other.aero).zip(out.aero.iter_mut()) {
+            o.s0 = mix(a.s0, b.s0);
+            o.s1 = mix(a.s1, b.s1);
+            o.s2 = mix(a.s2, b.s2);
+            mix_vec(&a.p, &b.p, &mut o.p);
+            mix_vec(&a.px, &b.px, &mut o.px);
+            mix_vec(&a.d, &b.d, &mut o.d);
+            mix_vec(&a.dx, &b.dx, &mut o.dx);
+            mix_vec(&a.w, &b.w, &mut o.w);
+            mix_vec(&a.wd, &b.wd, &mut o.wd);
+        }
+    }
+}
+
+/// The grid of samples of one vehicle.
+#[derive(Debug, Clone)]
+pub struct Coefficients {
+    pub modes: usize,
+    /// Mach breakpoints of `Sample::aero` (`[0]` for slender-body theory).
+    pub machs: Vec<f64>,
+    /// Per stage: its samples in time order.
+    pub stages: Vec<Vec<Sample>>,
+    /// Flight times at which each later stage starts.
+    pub stage_starts_s: Vec<f64>,
+    /// (tank, harmonic) of every pendulum slot: those of lift-off, when every tank is attached.
+    pub pendulum_labels: Vec<(String, usize)>,
+    pub engine_count: usize,
+}
+
+/// Which station a point index of `Sample::phi` stands for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Point {
+    Gimbal(usize),
+    Hinge(usize),
+    Bob(usize),
+    Sensor(usize),
+}
+
+/// Grid step within a stage.
+pub const GRID_STEP_S: f64 = 1.0;
+
+impl Coefficients {
+    /// Precomputes the samples with `modes` bending modes per plane.
+    pub fn new(model: &Model, modes: usize) -> Result<Self, ModelError> {
+        let v = model.vehicle;
+        let end = v.end_time_s();
+        let separations: Vec<f64> = v
+            .spec
+            .stages
+            .iter()
+            .filter_map(|s| s.separation_time_s)
+            .filter(|&t| t < end)
+            .collect();
+        let mut bounds = vec![0.0];
+        bounds.extend(&separations);
+        bounds.push(end);
+        let machs = match &v.cn_table {
+            Some(t) => {
+                let mut m: Vec<f64> = t
+                    .names()
+                    .iter()
+                    .filter_map(|n| n.strip_prefix("mach_")?.parse().ok())
+                    .collect();
+                m.sort_by(f64::total_cmp);
+                m
+            }
+            None => vec![0.0],
+        };
+        let pendulum_labels: Vec<(String, usize)> = model
+            .slosh(0.0)
+            .iter()
+            .flat_map(|s| {
+                s.pendulums
+                    .iter()
+                    .map(|p| (s.tank.clone(), p.harmonic))
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        let mut out = Self {
+            modes,
+            machs,
+            stages: Vec::new(),
+            stage_starts_s: separations.clone(),
+            pendulum_labels,
+            engine_count: v.spec.engines.len(),
+        };
+        for w in bounds.windows(2) {
+            let (t0, t1) = (w[0], w[1]);
+            // Just before the next separation, still this stage.
+            let last = if t1 < end { t1 - 1e-6 } else { t1 };
+            let steps = ((last - t0) / GRID_STEP_S).ceil().max(1.0) as usize;
+            let times: Vec<f64> = (0..=steps)
+                .map(|i| {
+                    if i == steps {
+                        last
+                    } else {
+                        t0 + GRID_STEP_S * i as f64
+                    }
+                })
+                .collect();
+            let history = model.modes(&times, modes)?;
+            let samples = times
+                .iter()
+                .enumerate()
+                .map(|(i, &t)| {
+                    sample(
+                        model,
+                        &out.machs,
+                        t,
+                        &history.sets[i],
+                        &history.damping[i],
+                        &out.pendulum_labels,
+                    )
+                })
+                .collect();
+            out.stages.push(samples);
+        }
+        Ok(out)
+    }
+
+    /// Index of a point in `Sample::phi` / `Sample::slope` (times `modes`).
+    pub fn point(&self, p: Point) -> usize {
+        let pendulums = self.pendulum_labels.len();
+        match p {
+            Point::Gimbal(e) => e,
+            Point::Hinge(j) => self.engine_count + 2 * j,
+            Point::Bob(j) => self.engine_count + 2 * j + 1,
+            Point::Sensor(s) => self.engine_count + 2 * pendulums + s,
+        }
+    }
+
+    /// Stage index flying at time t.
+    pub fn stage_at(&self, t_s: f64) -> usize {
+        self.stage_starts_s.iter().filter(|&&s| t_s >= s).count()
+    }
+
+    /// Interpolates the coefficients at t into `out` (reusing its buffers).
+    pub fn at(&self, t_s: f64, out: &mut Sample) {
+        let samples = &self.stages[self.stage_at(t_s)];
+        let i = samples
+            .partition_point(|s| s.time_s <= t_s)
+            .saturating_sub(1)
+            .min(samples.len().saturating_sub(2));
+        if samples.len() == 1 {
+            samples[0].blend_into(&samples[0], 0.0, out);
+            return;
+        }
+        let (a, b) = (&samples[i], &samples[i + 1]);
+        let f = ((t_s - a.time_s) / (b.time_s - a.time_s)).clamp(0.0, 1.0);
+        a.blend_into(b, f, out);
+    }
+}
+
+/// Stations where the dynamics needs mode values, in the order of `Sample::phi`.
+fn points(v: &Vehicle, pendulums: &[PendulumData]) -> Vec<f64> {
+    let mut x: Vec<f64> = v.spec.engines.iter().map(|e| e.gimbal_station_m).collect();
+    for p in pendulums {
+        x.push(p.hinge_station_m);
+        x.push(p.bob_station_m);
+    }
+    x.extend(v.spec.sensors.iter().map(|s| s.station_m));
+    x
+}
+
+fn sample(
+    model: &Model,
+    machs: &[f64],
+    t_s: f64,
+    set: &crate::modes::ModeSet,
+    damping: &[f64],
+    labels: &[(String, usize)],
+) -> Sample {
+    let v = model.vehicle;
+    let beam = &set.beam;
+    let n = set.modes.len();
+    // Body mass properties from the beam's own mass matrix.
+    let [translation, about_nose] = beam.rigid_modes(0.0);
+    let mut mt = vec![0.0; translation.len()];
+    beam.m.mul(&translation, &mut mt);
+    let mass: f64 = mt.iter().zip(&translation).map(|(a, b)| a * b).sum();
+    let first: f64 = mt.iter().zip(&about_nose).map(|(a, b)| a * b).sum();
+    let cg = first / mass;
+    let [_, rotation] = beam.rigid_modes(cg);
+    let mut mr = vec![0.0; rotation.len()];
+    beam.m.mul(&rotation, &mut mr);
+    let pitch_inertia: f64 = mr.iter().zip(&rotation).map(|(a, b)| a * b).sum();
+    let full = model.mass(t_s);
+    let roll = roll_inertia(model, t_s).max(1e-6 * pitch_inertia);
+    // Slosh pendulums, with measured-frequency ratios.
+    let g = model.flight(t_s).axial_accel_m_s2;
+    let tanks = model.slosh(t_s);
+    let pendulums: Vec<PendulumData> = labels
+        .iter()
+        .map(|(tank, h)| {
+            let p = tanks
+                .iter()
+                .find(|s| &s.tank == tank)
+                .and_then(|s| s.pendulums.iter().find(|p| p.harmonic == *h));
+            p.map_or_else(PendulumData::default, |p| PendulumData {
+                mass_kg: p.mass_kg,
+                hinge_station_m: p.hinge_station_m,
+                bob_station_m: p.bob_station_m,
+                omega2_per_g: if g > 0.0 && p.omega_rad_s > 0.0 {
+                    p.omega_rad_s.powi(2) / g
+                } else {
+                    1.0 / p.length_m
+                },
+                damping: p.damping,
+            })
+        })
+        .collect();
+    let stations = points(v, &pendulums);
+    let mut phi = Vec::with_capacity(stations.len() * n);
+    let mut slope = Vec::with_capacity(stations.len() * n);
+    for &x in &stations {
+        for m in &set.modes {
+            let (w, s) = beam.interpolate(&m.dofs, x);
+            phi.push(w);
+            slope.push(s);
+        }
+    }
+    let aero = machs
+        .iter()
+        .map(|&mach| aero_sums(model, set, t_s, mach))
+        .collect();
+    Sample {
+        time_s: t_s,
+        body_mass_kg: mass,
+        total_mass_kg: full.mass_kg,
+        cg_station_m: cg,
+        pitch_inertia_kg_m2: pitch_inertia,
+        roll_inertia_kg_m2: roll,
+        omega_rad_s: set.modes.iter().map(|m| m.omega_rad_s).collect(),
+        damping: damping.to_vec(),
+        phi,
+        slope,
+        pendulums,
+        aero,
+    }
+}
+
+fn aero_sums(model: &Model, set: &crate::modes::ModeSet, t_s: f64, mach: f64) -> AeroSums {
+    let n = set.modes.len();
+    let mut s = AeroSums {
+        p: vec![0.0; n],
+        px: vec![0.0; n],
+        d: vec![0.0; n],
+        dx: vec![0.0; n],
+        w: vec![0.0; n * n],
+        wd: vec![0.0; n * n],
+        ..AeroSums::default()
+    };
+    for strip in model.strips(t_s, mach) {
+        let (c, x) = (strip.cn_alpha_dx, strip.x_center_m);
+        s.s0 += c;
+        s.s1 += c * x;
+        s.s2 += c * x * x;
+        let values: Vec<(f64, f64)> = set
+            .modes
+            .iter()
+            .map(|m| set.beam.interpolate(&m.dofs, x))
+            .collect();
+        for (k, &(pk, dk)) in values.iter().enumerate() {
+            s.p[k] += c * pk;
+            s.px[k] += c * x * pk;
+            s.d[k] += c * dk;
+            s.dx[k] += c * x * dk;
+            for (l, &(pl, dl)) in values.iter().enumerate() {
+                s.w[k * n + l] += c * pk * pl;
+                s.wd[k * n + l] += c * pk * dl;
+            }
+        }
+    }
+    s
+}
+
+/// Roll inertia estimate: structure as thin shells at the body radius, liquids as solid
+/// cylinders `m R^2 / 2`, point masses and engines on the axis.
+fn roll_inertia(model: &Model, t_s: f64) -> f64 {
+    let v = model.vehicle;
+    let Some(body) = &v.body else { return 0.0 };
+    let xs = v.structure.column("x_m");
+    let mp = v.structure.column("mass_per_length_kg_m");
+    let x_aft = v.aft_station_at_m(t_s);
+    let count = 400;
+    let dx = (x_aft - xs[0]) / f64::from(count);
+    let shell: f64 = (0..count)
+        .map(|i| {
+            let x = xs[0] + (f64::from(i) + 0.5) * dx;
+            crate::interp::linear(xs, mp, x) * body.radius_m(x).powi(2) * dx
+        })
+        .sum();
+    let liquids: f64 = model
+        .slosh(t_s)
+        .iter()
+        .filter_map(|s| {
+            v.spec
+                .tanks
+                .iter()
+                .find(|t| t.name == s.tank)
+                .map(|t| 0.5 * s.liquid_mass_kg * t.radius_m * t.radius_m)
+        })
+        .sum();
+    shell + liquids
+}

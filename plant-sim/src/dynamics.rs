@@ -1,0 +1,449 @@
+//! Equations of motion of the flexible vehicle: rigid body, bending, slosh, actuators.
+//!
+//! Rigid body (seed eqs. 1-2), body axes X forward along the axis, Y right, Z down (the pitch
+//! plane is X-Z), at the body's centre of mass; position and velocity in an Earth-centred inertial
+//! frame, attitude as the unit quaternion body -> inertial:
+//! `r' = v`, `v' = C_IB f + g(r)`, `I w' + w x I w = M`, `q' = q (0, w) / 2`.
+//! The body is the beam (structure, point masses, engines, non-sloshing liquid); its bending modes
+//! are free-free and so orthogonal to its rigid motions (mean axes). Axial specific force uses the
+//! total mass (the pendulum bobs ride axially with the tank); lateral forces act on the body mass,
+//! the bobs being separate bodies on their hinges. Variable-mass effects other than thrust (jet
+//! damping, the rate of change of inertia) are neglected.
+//!
+//! Bending, per plane and mode, unit generalized mass: `eta'' + 2 zeta omega eta' + omega^2 eta = Q`,
+//! `Q = sum F phi(x) + sum M phi'(x)` over the forces and moments acting at stations x: thrust at
+//! the gimbal along the locally bent axis, the engine's inertial reaction, the distributed
+//! aerodynamic load, the slosh hinge forces. A deflection w_z(x) rotates the section nose-up by
+//! `dw_z/dx`; w_y(x) rotates it nose-left by `dw_y/dx`.
+//!
+//! Aerodynamics per strip i (seed eqs. 11, 14): local angle of attack
+//! `alpha_i = (u_z - w_y xi_i + sum phi_k eta'_k - dW_z/dxi xi_i) / u_x + sum phi'_k eta_k`,
+//! with `xi_i = x_cg - x_i` and u the air-relative velocity of the centre of mass; normal force
+//! `-q S (c_n dx)_i alpha_i` along Z (Y for the yaw plane); axial force `-q S C_D`. The strip
+//! sums are precomputed (`coefficients`), so the load costs O(modes^2) per evaluation.
+//!
+//! Slosh pendulum j, per plane, as a bob of mass m_j displaced y_j laterally from rest:
+//! `y'' = -(k y + c y')/m - f_lat(x_bob)` with `k = m omega^2`, `omega^2 = g*/L_j` (g* the axial
+//! specific force), `c = 2 zeta omega m`, and f_lat the lateral specific force of the body point at
+//! the bob; the hinge carries `k y + c y'` to the body.
+//!
+//! Gimbal actuator, per engine and axis: `delta'' = wa^2 (delta_cmd - delta) - 2 za wa delta'`,
+//! rate limited (`|delta'| <= r`) and position limited (no motion beyond the stop). A positive
+//! pitch gimbal angle pitches the nose up, a positive yaw angle yaws it right. The engine's
+//! reaction ("tail wags dog"): force `m_e l_e delta''` along the thrust's lateral direction and
+//! moment `I_g delta''` at the gimbal, which opposes the thrust moment above
+//! `omega^2 = T l_g / (m_e l_e l_g + I_g)`.
+
+use crate::coefficients::{Coefficients, Point, Sample};
+use crate::gravity::{MU_EARTH_M3_S2, R_EARTH_M};
+use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
+
+/// Earth's rotation rate (WGS-84).
+pub const OMEGA_EARTH_RAD_S: f64 = 7.292_115e-5;
+/// Earth's J2 (WGS-84).
+pub const J2: f64 = 1.082_63e-3;
+
+/// Gravity model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Gravity {
+    Off,
+    InverseSquare,
+    J2,
+}
+
+/// Environment switches (tests turn effects off one by one).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Environment {
+    pub gravity: Gravity,
+    pub rotating_earth: bool,
+    pub aerodynamics: bool,
+}
+
+impl Default for Environment {
+    fn default() -> Self {
+        Self {
+            gravity: Gravity::InverseSquare,
+            rotating_earth: false,
+            aerodynamics: true,
+        }
+    }
+}
+
+/// Where each part of the state lives in the flat state vector.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Layout {
+    pub modes: usize,
+    pub pendulums: usize,
+    pub engines: usize,
+}
+
+impl Layout {
+    pub const R: usize = 0;
+    pub const V: usize = 3;
+    pub const Q: usize = 6;
+    pub const W: usize = 10;
+    const RIGID: usize = 13;
+
+    /// Start of plane p's (0 pitch, 1 yaw) modal displacements; velocities follow them.
+    pub fn eta(&self, plane: usize) -> usize {
+        Self::RIGID + 2 * plane * self.modes
+    }
+    pub fn eta_dot(&self, plane: usize) -> usize {
+        self.eta(plane) + self.modes
+    }
+    /// Pendulum j: [y_z, y_z', y_y, y_y'].
+    pub fn slosh(&self, j: usize) -> usize {
+        Self::RIGID + 4 * self.modes + 4 * j
+    }
+    /// Engine e: [delta_pitch, delta_pitch', delta_yaw, delta_yaw'].
+    pub fn actuator(&self, e: usize) -> usize {
+        Self::RIGID + 4 * self.modes + 4 * self.pendulums + 4 * e
+    }
+    pub fn len(&self) -> usize {
+        self.actuator(self.engines)
+    }
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+}
+
+/// Constant properties of one engine.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EngineData {
+    pub gimbal_station_m: f64,
+    pub mass_kg: f64,
+    pub cg_aft_of_gimbal_m: f64,
+    pub inertia_about_gimbal_kg_m2: f64,
+    pub limit_rad: f64,
+    pub rate_limit_rad_s: f64,
+    pub bandwidth_rad_s: f64,
+    pub damping: f64,
+    pub misalignment_rad: f64,
+}
+
+/// What is held constant over one integration step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepInputs {
+    /// Thrust of each engine at the current ambient pressure.
+    pub thrust_n: Vec<f64>,
+    /// Gimbal commands per engine [pitch, yaw], from the controller (zero-order hold).
+    pub gimbal_cmd_rad: Vec<[f64; 2]>,
+    pub density_kg_m3: f64,
+    pub drag_coefficient: f64,
+    /// Wind (steady, gust and turbulence) at the centre of mass and its change per metre of
+    /// altitude, inertial frame.
+    pub wind_m_s: Vector3<f64>,
+    pub wind_gradient_per_m: Vector3<f64>,
+    pub reference_area_m2: f64,
+    /// Mach number for tabulated c_n (index into `Coefficients::machs`, fraction).
+    pub mach_slot: (usize, f64),
+    /// Still held on the pad.
+    pub on_pad: bool,
+}
+
+/// Quantities computed along with the derivative (for sensors, logs and tests).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Outputs {
+    /// Specific force at the centre of mass, body axes.
+    pub specific_force: Vector3<f64>,
+    pub angular_accel: Vector3<f64>,
+    pub dynamic_pressure_pa: f64,
+    pub airspeed_m_s: f64,
+    /// Rigid-body angle of attack (pitch plane) and sideslip (yaw plane), rad.
+    pub alpha_rad: f64,
+    pub beta_rad: f64,
+    pub altitude_m: f64,
+}
+
+/// Everything the derivative needs besides the state.
+pub struct Dynamics<'a> {
+    pub coefficients: &'a Coefficients,
+    pub layout: Layout,
+    pub engines: Vec<EngineData>,
+    pub environment: Environment,
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Gravitational acceleration at r.
+pub fn gravity(model: Gravity, r: &Vector3<f64>) -> Vector3<f64> {
+    match model {
+        Gravity::Off => Vector3::zeros(),
+        Gravity::InverseSquare => -MU_EARTH_M3_S2 / r.norm().powi(3) * r,
+        Gravity::J2 => {
+            let rn = r.norm();
+            let k = 1.5 * J2 * (R_EARTH_M / rn).powi(2);
+            let z2 = (r.z / rn).powi(2);
+            let c = -MU_EARTH_M3_S2 / rn.powi(3);
+            Vector3::new(
+                c * r.x * (1.0 + k * (1.0 - 5.0 * z2)),
+                c * r.y * (1.0 + k * (1.0 - 5.0 * z2)),
+                c * r.z * (1.0 + k * (3.0 - 5.0 * z2)),
+            )
+        }
+    }
+}
+
+/// Actuator response: (delta', delta'') with rate and position limits.
+fn actuator(e: &EngineData, cmd: f64, delta: f64, rate: f64) -> (f64, f64) {
+    let cmd = cmd.clamp(-e.limit_rad, e.limit_rad);
+    let wa = e.bandwidth_rad_s;
+    let mut accel = wa * wa * (cmd - delta) - 2.0 * e.damping * wa * rate;
+    // Against a stop the gimbal cannot move further out, nor be pushed out.
+    let outward = |s: f64| (delta >= e.limit_rad && s > 0.0) || (delta <= -e.limit_rad && s < 0.0);
+    let mut d_delta = rate.clamp(-e.rate_limit_rad_s, e.rate_limit_rad_s);
+    if outward(d_delta) {
+        d_delta = 0.0;
+    }
+    // At the rate limit the rate cannot grow; at a stop it cannot be pushed outward.
+    if (rate.abs() >= e.rate_limit_rad_s && accel * rate > 0.0)
+        || (outward(accel) && !outward(-rate))
+    {
+        accel = 0.0;
+    }
+    (d_delta, accel)
+}
+
+impl Dynamics<'_> {
+    /// Writes the time derivative of `x` into `dx` and returns the side outputs.
+    pub fn derivative(&self, c: &Sample, u: &StepInputs, x: &[f64], dx: &mut [f64]) -> Outputs {
+        let l = self.layout;
+        let n = l.modes;
+        let co = self.coefficients;
+        let r = Vector3::new(x[0], x[1], x[2]);
+        let v = Vector3::new(x[3], x[4], x[5]);
+        let q = UnitQuaternion::from_quaternion(Quaternion::new(x[6], x[7], x[8], x[9]));
+        let w = Vector3::new(x[10], x[11], x[12]);
+        let c_bi = q.inverse().to_rotation_matrix().into_inner();
+        let eta = [&x[l.eta(0)..l.eta(0) + n], &x[l.eta(1)..l.eta(1) + n]];
+        let eta_dot = [
+            &x[l.eta_dot(0)..l.eta_dot(0) + n],
+            &x[l.eta_dot(1)..l.eta_dot(1) + n],
+        ];
+        let phi = |p: Point| &c.phi[co.point(p) * n..co.point(p) * n + n];
+        let slope = |p: Point| &c.slope[co.point(p) * n..co.point(p) * n + n];
+        let x_cg = c.cg_station_m;
+
+        let mut force = Vector3::zeros();
+        let mut moment = Vector3::zeros();
+        // Generalized forces, pitch plane (z) and yaw plane (y).
+        let mut qz = [0.0; 16];
+        let mut qy = [0.0; 16];
+        let qz = &mut qz[..n];
+        let qy = &mut qy[..n];
+
+        // Engines: thrust along the bent axis, gimballed, and the inertial reaction.
+        for (e, eng) in self.engines.iter().enumerate() {
+            let a = l.actuator(e);
+            let cmd = u.gimbal_cmd_rad[e];
+            let (d_p, dd_p) = actuator(eng, cmd[0], x[a], x[a + 1]);
+            let (d_y, dd_y) = actuator(eng, cmd[1], x[a + 2], x[a + 3]);
+            dx[a] = d_p;
+            dx[a + 1] = dd_p;
+            dx[a + 2] = d_y;
+            dx[a + 3] = dd_y;
+            let g = Point::Gimbal(e);
+            let (ph, sl) = (phi(g), slope(g));
+            let xi = x_cg - eng.gimbal_station_m;
+            let thrust = u.thrust_n[e];
+            let (dp, dy) = (x[a] + eng.misalignment_rad, x[a + 2]);
+            let f_t = Vector3::new(
+                thrust * dp.cos() * dy.cos(),
+                -thrust * dy.sin() - thrust * dot(sl, eta[1]),
+                thrust * dp.sin() - thrust * dot(sl, eta[0]),
+            );
+            let s_e = eng.mass_kg * eng.cg_aft_of_gimbal_m;
+            let f_r = Vector3::new(0.0, -s_e * dd_y, s_e * dd_p);
+            let m_r = Vector3::new(
+                0.0,
+                eng.inertia_about_gimbal_kg_m2 * dd_p,
+                eng.inertia_about_gimbal_kg_m2 * dd_y,
+            );
+            let f = f_t + f_r;
+            let arm = Vector3::new(xi, dot(ph, eta[1]), dot(ph, eta[0]));
+            force += f;
+            moment += arm.cross(&f) + m_r;
+            for k in 0..n {
+                qz[k] += f.z * ph[k] + m_r.y * sl[k];
+                qy[k] += f.y * ph[k] - m_r.z * sl[k];
+            }
+        }
+
+        // Aerodynamics.
+        let v_air_i = v
+            - u.wind_m_s
+            - if self.environment.rotating_earth {
+                Vector3::new(0.0, 0.0, OMEGA_EARTH_RAD_S).cross(&r)
+            } else {
+                Vector3::zeros()
+            };
+        let ub = c_bi * v_air_i;
+        let airspeed = ub.norm();
+        let qbar = 0.5 * u.density_kg_m3 * airspeed * airspeed;
+        let mut out = Outputs {
+            dynamic_pressure_pa: qbar,
+            airspeed_m_s: airspeed,
+            altitude_m: r.norm() - R_EARTH_M,
+            ..Outputs::default()
+        };
+        if self.environment.aerodynamics && airspeed > 1.0 && ub.x > 0.0 {
+            let qs = qbar * u.reference_area_m2;
+            let (slot, frac) = u.mach_slot;
+            let a0 = &c.aero[slot];
+            let a1 = &c.aero[(slot + 1).min(c.aero.len() - 1)];
+            let mix = |p: f64, q: f64| p + frac * (q - p);
+            let s0 = mix(a0.s0, a1.s0);
+            let s1 = mix(a0.s1, a1.s1);
+            let s2 = mix(a0.s2, a1.s2);
+            // Sums over xi = x_cg - x.
+            let c_xi = s0 * x_cg - s1;
+            let c_xi2 = s0 * x_cg * x_cg - 2.0 * x_cg * s1 + s2;
+            // Wind change along the body: dW/dxi = (dW/dh) (X_b . up).
+            let up = r / r.norm();
+            let x_b_up = (q * Vector3::x()).dot(&up);
+            let grad_b = c_bi * u.wind_gradient_per_m * x_b_up;
+            let inv_u = 1.0 / ub.x;
+            out.alpha_rad = ub.z.atan2(ub.x);
+            out.beta_rad = ub.y.atan2(ub.x);
+            // Per plane: rigid alpha, rate term per xi, elastic terms.
+            for (plane, (lat, rate_per_xi)) in [
+                (ub.z * inv_u, (-w.y - grad_b.z) * inv_u),
+                (ub.y * inv_u, (w.z - grad_b.y) * inv_u),
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                let mut total = s0 * lat + c_xi * rate_per_xi;
+                let mut arm = c_xi * lat + c_xi2 * rate_per_xi;
+                for k in 0..n {
+                    let p = mix(a0.p[k], a1.p[k]);
+                    let d = mix(a0.d[k], a1.d[k]);
+                    let pxi = x_cg * p - mix(a0.px[k], a1.px[k]);
+                    let dxi = x_cg * d - mix(a0.dx[k], a1.dx[k]);
+                    total += p * eta_dot[plane][k] * inv_u + d * eta[plane][k];
+                    arm += pxi * eta_dot[plane][k] * inv_u + dxi * eta[plane][k];
+                }
+                // Normal force -qS sum(c alpha) at the strips; moment sum(xi F) with sign per axis.
+                let f_lat = -qs * total;
+                let generalized = if plane == 0 { &mut *qz } else { &mut *qy };
+                for k in 0..n {
+                    let p = mix(a0.p[k], a1.p[k]);
+                    let pxi = x_cg * p - mix(a0.px[k], a1.px[k]);
+                    let mut g = lat * p + rate_per_xi * pxi;
+                    for m in 0..n {
+                        let wkm = mix(a0.w[k * n + m], a1.w[k * n + m]);
+                        let wdkm = mix(a0.wd[k * n + m], a1.wd[k * n + m]);
+                        g += wkm * eta_dot[plane][m] * inv_u + wdkm * eta[plane][m];
+                    }
+                    generalized[k] += -qs * g;
+                }
+                if plane == 0 {
+                    force.z += f_lat;
+                    moment.y += qs * arm;
+                } else {
+                    force.y += f_lat;
+                    moment.z -= qs * arm;
+                }
+            }
+            force.x -= qs * u.drag_coefficient;
+        }
+
+        // Axial specific force (bobs ride axially with the tanks); drives the pendulums.
+        let f_axial = force.x / c.total_mass_kg;
+        let g_star = f_axial.max(0.0);
+
+        // Slosh hinge forces.
+        let mut spring = [[0.0; 2]; 32];
+        for (j, p) in c.pendulums.iter().enumerate().take(l.pendulums) {
+            if p.mass_kg <= 0.0 {
+                continue;
+            }
+            let s = l.slosh(j);
+            let omega = (g_star * p.omega2_per_g).sqrt();
+            let k_s = p.mass_kg * omega * omega;
+            let c_s = 2.0 * p.damping * omega * p.mass_kg;
+            let fz = k_s * x[s] + c_s * x[s + 1];
+            let fy = k_s * x[s + 2] + c_s * x[s + 3];
+            spring[j] = [fz, fy];
+            let xi = x_cg - p.hinge_station_m;
+            force.z += fz;
+            force.y += fy;
+            moment.y -= xi * fz;
+            moment.z += xi * fy;
+            let ph = phi(Point::Hinge(j));
+            for k in 0..n {
+                qz[k] += fz * ph[k];
+                qy[k] += fy * ph[k];
+            }
+        }
+
+        // Rigid body.
+        let f_cg = Vector3::new(f_axial, force.y / c.body_mass_kg, force.z / c.body_mass_kg);
+        let inertia = Matrix3::from_diagonal(&Vector3::new(
+            c.roll_inertia_kg_m2,
+            c.pitch_inertia_kg_m2,
+            c.pitch_inertia_kg_m2,
+        ));
+        let w_dot = if u.on_pad {
+            Vector3::zeros()
+        } else {
+            Vector3::new(
+                (moment.x - (w.cross(&(inertia * w))).x) / c.roll_inertia_kg_m2,
+                (moment.y - (w.cross(&(inertia * w))).y) / c.pitch_inertia_kg_m2,
+                (moment.z - (w.cross(&(inertia * w))).z) / c.pitch_inertia_kg_m2,
+            )
+        };
+        let accel_i = if u.on_pad {
+            if self.environment.rotating_earth {
+                Vector3::new(0.0, 0.0, OMEGA_EARTH_RAD_S).cross(&v)
+            } else {
+                Vector3::zeros()
+            }
+        } else {
+            q * f_cg + gravity(self.environment.gravity, &r)
+        };
+        dx[0..3].copy_from_slice(v.as_slice());
+        dx[3..6].copy_from_slice(accel_i.as_slice());
+        let qd = q.quaternion() * Quaternion::new(0.0, w.x, w.y, w.z) * 0.5;
+        dx[6] = qd.w;
+        dx[7] = qd.i;
+        dx[8] = qd.j;
+        dx[9] = qd.k;
+        dx[10..13].copy_from_slice(w_dot.as_slice());
+        out.specific_force = f_cg;
+        out.angular_accel = w_dot;
+
+        // Bending.
+        let mut eta_ddot = [[0.0; 16]; 2];
+        for (plane, generalized) in [&*qz, &*qy].into_iter().enumerate() {
+            for k in 0..n {
+                let (om, z) = (c.omega_rad_s[k], c.damping[k]);
+                let acc =
+                    generalized[k] - 2.0 * z * om * eta_dot[plane][k] - om * om * eta[plane][k];
+                eta_ddot[plane][k] = acc;
+                dx[l.eta(plane) + k] = eta_dot[plane][k];
+                dx[l.eta_dot(plane) + k] = acc;
+            }
+        }
+
+        // Pendulum bobs: driven by the lateral specific force of the body point at the bob.
+        for (j, p) in c.pendulums.iter().enumerate().take(l.pendulums) {
+            let s = l.slosh(j);
+            if p.mass_kg <= 0.0 {
+                dx[s..s + 4].fill(0.0);
+                continue;
+            }
+            let xi = x_cg - p.bob_station_m;
+            let ph = phi(Point::Bob(j));
+            let f_z = f_cg.z - w_dot.y * xi + w.x * w.z * xi + dot(ph, &eta_ddot[0][..n]);
+            let f_y = f_cg.y + w_dot.z * xi + w.x * w.y * xi + dot(ph, &eta_ddot[1][..n]);
+            dx[s] = x[s + 1];
+            dx[s + 1] = -spring[j][0] / p.mass_kg - f_z;
+            dx[s + 2] = x[s + 3];
+            dx[s + 3] = -spring[j][1] / p.mass_kg - f_y;
+        }
+        out
+    }
+}

@@ -1,0 +1,161 @@
+//! `plant-sim`: fly a vehicle closed loop and handle run logs (see `docs/cli.md`).
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use plant_sim::baseline::Baseline;
+use plant_sim::coefficients::Coefficients;
+use plant_sim::log::{LogFile, write_atomically};
+use plant_sim::sim::{Scenario, Simulation};
+use plant_sim::wind::Wind;
+use plant_sim::{Model, Vehicle};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "plant-sim",
+    version,
+    about = "Fly the flexible launch vehicle closed loop"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Fly the vehicle with the baseline attitude controller and print the run summary.
+    Run {
+        /// Vehicle description (TOML).
+        vehicle: PathBuf,
+        /// Flight time to simulate, s (default: the first-stage burn).
+        #[arg(long)]
+        duration: Option<f64>,
+        /// Seed of the run's random streams (turbulence, sensor noise).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Wind file (TOML: profile, gusts, turbulence).
+        #[arg(long)]
+        wind: Option<PathBuf>,
+        /// Write the run log (postcard) here.
+        #[arg(long)]
+        log: Option<PathBuf>,
+        /// Turn sensor noise off.
+        #[arg(long)]
+        no_noise: bool,
+        /// Machine-readable summary.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Convert a run log to CSV (one column per channel).
+    Csv {
+        /// Log written by `plant-sim run --log`.
+        log: PathBuf,
+        /// Output CSV file.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(text) => {
+            print!("{text}");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            let chain: Vec<String> = e.chain().map(ToString::to_string).collect();
+            eprintln!("error: {}", chain.join(": ").replace('\n', " "));
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<String> {
+    match cli.command {
+        Command::Run {
+            vehicle,
+            duration,
+            seed,
+            wind,
+            log,
+            no_noise,
+            json,
+        } => {
+            let v = Vehicle::load(&vehicle)?;
+            for w in &v.warnings {
+                eprintln!("warning: {w}");
+            }
+            let wind = match &wind {
+                Some(path) => Wind::load(path)?,
+                None => Wind::default(),
+            };
+            let model = Model::new(&v);
+            let coefficients = Coefficients::new(&model, v.spec.design.bending_modes)
+                .with_context(|| vehicle.display().to_string())?;
+            let duration = duration.unwrap_or_else(|| v.first_stage_end_s());
+            let mut scenario = Scenario::nominal(&model, duration);
+            scenario.seed = seed;
+            scenario.wind = wind;
+            scenario.sensor_noise = !no_noise;
+            let period_s = scenario.controller_period_us as f64 * 1e-6;
+            let mut controller = Baseline::new(&model, &coefficients, period_s);
+            let mut sim = Simulation::new(&model, &coefficients, scenario);
+            let mut log_file = LogFile::new(sim.channel_names());
+            let summary = sim.run(&mut controller, log.as_ref().map(|_| &mut log_file));
+            if let Some(path) = &log {
+                write_atomically(path, &log_file.to_bytes())
+                    .with_context(|| format!("cannot write {}", path.display()))?;
+            }
+            if !summary.finite {
+                anyhow::bail!(
+                    "{}: the state became non-finite at t = {} s",
+                    vehicle.display(),
+                    summary.duration_s
+                );
+            }
+            if json {
+                return Ok(serde_json::to_string_pretty(&summary)? + "\n");
+            }
+            Ok(format!(
+                "flew {:.1} s ({} steps), lift-off at {:.2} s, staging at {:?} s\n\
+                 max q {:.0} Pa at {:.1} s (Mach {:.2}), max q-alpha {:.0} Pa rad, max alpha {:.2} deg\n\
+                 max gimbal {:.2} deg, max gimbal rate {:.2} deg/s, max body rate {:.2} deg/s\n\
+                 max modal amplitude {:.3e}, max slosh displacement {:.3} m\n\
+                 final altitude {:.0} m, speed {:.1} m/s, mass {:.0} kg\n",
+                summary.duration_s,
+                summary.steps,
+                summary.liftoff_s,
+                summary.staging_times_s,
+                summary.max_dynamic_pressure_pa,
+                summary.max_q_time_s,
+                summary.max_q_mach,
+                summary.max_q_alpha_pa_rad,
+                summary.max_alpha_deg,
+                summary.max_gimbal_deg,
+                summary.max_gimbal_rate_deg_s,
+                summary.max_rate_deg_s,
+                summary.max_bending_eta,
+                summary.max_slosh_m,
+                summary.final_altitude_m,
+                summary.final_speed_m_s,
+                summary.final_mass_kg
+            ))
+        }
+        Command::Csv { log, output } => {
+            let bytes =
+                std::fs::read(&log).with_context(|| format!("cannot read {}", log.display()))?;
+            let file = LogFile::from_bytes(&bytes)
+                .map_err(anyhow::Error::msg)
+                .with_context(|| log.display().to_string())?;
+            write_atomically(&output, file.to_csv().as_bytes())
+                .with_context(|| format!("cannot write {}", output.display()))?;
+            Ok(format!(
+                "{} rows of {} channels written to {}\n",
+                file.rows.len(),
+                file.names.len(),
+                output.display()
+            ))
+        }
+    }
+}

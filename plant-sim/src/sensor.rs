@@ -1,0 +1,128 @@
+//! Sensors at their stations: INS attitude, rate gyros, lateral accelerometers.
+//!
+//! Each sensor sees the rigid motion plus the bending at its station: the INS the rigid attitude
+//! rotated by the local slope (pitch `sum phi'_k eta_z,k`, yaw `-sum phi'_k eta_y,k`), a rate gyro
+//! the body rate plus the slope rate, an accelerometer the lateral specific force of its body
+//! point (rigid, rotational and elastic). The true signal passes a first-order low-pass of the
+//! sensor's bandwidth (INS excepted), is sampled at the sensor's rate, scaled, biased, given white
+//! noise drawn from the run's seeded stream at that step boundary, quantized, and reported
+//! `delay_s` later (sample-and-hold).
+
+use crate::vehicle::spec::{Sensor, SensorKind};
+use nalgebra::{UnitQuaternion, Vector3};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use std::collections::VecDeque;
+
+/// What a sensor reads: up to three components in its unit.
+pub type Reading = [f64; 3];
+
+/// The true signal of every sensor kind at one instant.
+#[derive(Debug, Clone, Copy)]
+pub struct Truth {
+    /// INS: attitude of the body in the launch frame, with the local slope rotation applied.
+    pub attitude: UnitQuaternion<f64>,
+    pub signal: Reading,
+}
+
+/// One sensor's state: filter, latest samples waiting for their delay.
+#[derive(Debug, Clone)]
+struct Channel {
+    filtered: Reading,
+    started: bool,
+    pending: VecDeque<(u64, Reading, UnitQuaternion<f64>)>,
+    latest: Option<(Reading, UnitQuaternion<f64>)>,
+}
+
+/// All sensors of a run.
+#[derive(Debug, Clone)]
+pub struct Sensors {
+    pub specs: Vec<Sensor>,
+    channels: Vec<Channel>,
+    rng: ChaCha8Rng,
+    noise: bool,
+}
+
+/// Sample period in microseconds.
+fn period_us(s: &Sensor) -> u64 {
+    ((1e6 / s.sample_rate_hz).round() as u64).max(1)
+}
+
+impl Sensors {
+    pub fn new(specs: &[Sensor], seed: u64, noise: bool) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        rng.set_stream(2);
+        let channels = specs
+            .iter()
+            .map(|_| Channel {
+                filtered: [0.0; 3],
+                started: false,
+                pending: VecDeque::new(),
+                latest: None,
+            })
+            .collect();
+        Self {
+            specs: specs.to_vec(),
+            channels,
+            rng,
+            noise,
+        }
+    }
+
+    /// Whether any sensor samples at `t_us` (the caller then computes the truth).
+    pub fn samples_at(&self, t_us: u64) -> bool {
+        self.specs.iter().any(|s| t_us % period_us(s) == 0)
+    }
+
+    /// Advances every channel over one plant step ending at `t_us` with the true signals.
+    pub fn update(&mut self, t_us: u64, dt_s: f64, truth: &[Truth]) {
+        for ((spec, ch), tr) in self.specs.iter().zip(self.channels.iter_mut()).zip(truth) {
+            if spec.kind != SensorKind::Ins {
+                let a = if ch.started {
+                    1.0 - (-std::f64::consts::TAU * spec.bandwidth_hz * dt_s).exp()
+                } else {
+                    1.0
+                };
+                for k in 0..3 {
+                    ch.filtered[k] += a * (tr.signal[k] - ch.filtered[k]);
+                }
+            } else {
+                ch.filtered = tr.signal;
+            }
+            ch.started = true;
+            if t_us % period_us(spec) == 0 {
+                let mut reading = [0.0; 3];
+                let mut noise = [0.0; 3];
+                if self.noise {
+                    for n in &mut noise {
+                        let z: f64 = StandardNormal.sample(&mut self.rng);
+                        *n = spec.noise_std * z;
+                    }
+                }
+                for k in 0..3 {
+                    let mut v = spec.scale_factor * ch.filtered[k] + spec.bias + noise[k];
+                    if spec.quantization > 0.0 {
+                        v = (v / spec.quantization).round() * spec.quantization;
+                    }
+                    reading[k] = v;
+                }
+                // INS noise is a small rotation.
+                let attitude = tr.attitude
+                    * UnitQuaternion::from_scaled_axis(Vector3::new(noise[0], noise[1], noise[2]));
+                let due = t_us + (spec.delay_s * 1e6).round() as u64;
+                ch.pending.push_back((due, reading, attitude));
+            }
+            while ch.pending.front().is_some_and(|p| p.0 <= t_us) {
+                if let Some((_, r, q)) = ch.pending.pop_front() {
+                    ch.latest = Some((r, q));
+                }
+            }
+        }
+    }
+
+    /// The latest delivered reading of sensor i, if any.
+    pub fn latest(&self, i: usize) -> Option<(Reading, UnitQuaternion<f64>)> {
+        self.channels[i].latest
+    }
+}

@@ -1,0 +1,659 @@
+//! The closed loop: the flexible plant, its sensors and a controller behind one trait.
+//!
+//! Time is an integer count of microseconds. The plant advances by fixed RK4 steps of
+//! `plant_step_us` (1000 by default); the controller runs every `controller_period_us` (a
+//! multiple of the plant step), receives one `SensorFrame` and returns one `ActuatorCommand`,
+//! held constant until its next tick (zero-order hold). The coefficients of the time-varying
+//! vehicle, the atmosphere, thrust and wind are evaluated once per step, at mid-step for the
+//! coefficients; random numbers (turbulence, sensor noise) are drawn only at step boundaries from
+//! streams seeded per run, so a run is a pure function of (vehicle, scenario, controller).
+//! At a stage separation the new stage's bending modes start at rest; the rigid state and the
+//! remaining pendulums carry over.
+
+use crate::aero;
+use crate::atmosphere;
+use crate::coefficients::{Coefficients, Point, Sample};
+use crate::dynamics::{
+    Dynamics, EngineData, Environment, Layout, OMEGA_EARTH_RAD_S, Outputs, StepInputs,
+};
+use crate::engine;
+use crate::gravity::R_EARTH_M;
+use crate::integrate::Rk4;
+use crate::interp;
+use crate::log::LogFile;
+use crate::model::Model;
+use crate::sensor::{Sensors, Truth};
+use crate::vehicle::spec::SensorKind;
+use crate::wind::{TurbulenceState, Wind};
+use fc_core::msg::{
+    ActuatorCommand, MAX_ACCELEROMETERS, MAX_ENGINES, MAX_GYROS, SensorFrame, valid,
+};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+
+/// A flight controller as the plant sees it: one frame in, one command out, per tick.
+/// The in-process fc-core controller, a controller in another process and one on an emulated
+/// flight processor all sit behind this trait.
+pub trait Controller {
+    fn tick(&mut self, frame: &SensorFrame) -> ActuatorCommand;
+}
+
+/// The conditions of one run.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    pub duration_s: f64,
+    pub seed: u64,
+    pub wind: Wind,
+    pub environment: Environment,
+    pub sensor_noise: bool,
+    pub plant_step_us: u64,
+    pub controller_period_us: u64,
+}
+
+impl Scenario {
+    /// Nominal run of a vehicle: its controller rate, 1 ms plant step, calm air, noisy sensors.
+    pub fn nominal(model: &Model, duration_s: f64) -> Self {
+        let rate = model.vehicle.spec.design.controller_rate_hz;
+        Self {
+            duration_s,
+            seed: 1,
+            wind: Wind::default(),
+            environment: Environment::default(),
+            sensor_noise: true,
+            plant_step_us: 1000,
+            controller_period_us: ((1e6 / rate).round() as u64).max(1000),
+        }
+    }
+}
+
+/// Peak values and events of a run.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct Summary {
+    pub duration_s: f64,
+    pub steps: u64,
+    pub liftoff_s: f64,
+    pub max_dynamic_pressure_pa: f64,
+    pub max_q_time_s: f64,
+    pub max_q_mach: f64,
+    pub max_q_alpha_pa_rad: f64,
+    pub max_alpha_deg: f64,
+    pub max_gimbal_deg: f64,
+    pub max_gimbal_rate_deg_s: f64,
+    pub max_rate_deg_s: f64,
+    pub max_bending_eta: f64,
+    pub max_slosh_m: f64,
+    pub staging_times_s: Vec<f64>,
+    pub final_altitude_m: f64,
+    pub final_speed_m_s: f64,
+    pub final_mass_kg: f64,
+    /// Whether every state stayed finite.
+    pub finite: bool,
+}
+
+/// One run in progress.
+pub struct Simulation<'a> {
+    model: &'a Model<'a>,
+    dynamics: Dynamics<'a>,
+    pub scenario: Scenario,
+    pub state: Vec<f64>,
+    pub t_us: u64,
+    rk: Rk4,
+    sample: Sample,
+    inputs: StepInputs,
+    sensors: Sensors,
+    turbulence: TurbulenceState,
+    /// Launch frame (body axes at lift-off) to inertial.
+    q_ir: UnitQuaternion<f64>,
+    stage: usize,
+    on_pad: bool,
+    sequence: u32,
+    pub last_outputs: Outputs,
+    pub summary: Summary,
+}
+
+/// Inertial position and attitude at lift-off: body X up, Z downrange along the azimuth.
+fn launch_state(model: &Model) -> (Vector3<f64>, UnitQuaternion<f64>) {
+    let fp = model.vehicle.spec.flight_program.as_ref();
+    let lat = fp.map_or(0.0, |p| p.launch_latitude_deg).to_radians();
+    let lon = fp.map_or(0.0, |p| p.launch_longitude_deg).to_radians();
+    let az = fp.map_or(90.0, |p| p.launch_azimuth_deg).to_radians();
+    let alt = fp.map_or(0.0, |p| p.launch_altitude_m);
+    let up = Vector3::new(lat.cos() * lon.cos(), lat.cos() * lon.sin(), lat.sin());
+    let east = Vector3::new(-lon.sin(), lon.cos(), 0.0);
+    let north = up.cross(&east);
+    let downrange = north * az.cos() + east * az.sin();
+    let y = downrange.cross(&up);
+    let rot = nalgebra::Rotation3::from_basis_unchecked(&[up, y, downrange]);
+    (
+        (R_EARTH_M + alt) * up,
+        UnitQuaternion::from_rotation_matrix(&rot),
+    )
+}
+
+impl<'a> Simulation<'a> {
+    pub fn new(model: &'a Model<'a>, coefficients: &'a Coefficients, scenario: Scenario) -> Self {
+        let v = model.vehicle;
+        let layout = Layout {
+            modes: coefficients.modes,
+            pendulums: coefficients.pendulum_labels.len(),
+            engines: v.spec.engines.len(),
+        };
+        let engines = v
+            .spec
+            .engines
+            .iter()
+            .map(|e| EngineData {
+                gimbal_station_m: e.gimbal_station_m,
+                mass_kg: e.mass_kg,
+                cg_aft_of_gimbal_m: e.cg_aft_of_gimbal_m,
+                inertia_about_gimbal_kg_m2: e.inertia_about_gimbal_kg_m2,
+                limit_rad: e.gimbal_limit_deg.to_radians(),
+                rate_limit_rad_s: e.gimbal_rate_limit_deg_s.to_radians(),
+                bandwidth_rad_s: std::f64::consts::TAU * e.actuator_bandwidth_hz,
+                damping: e.actuator_damping,
+                misalignment_rad: e.misalignment_deg.to_radians(),
+            })
+            .collect();
+        let (r0, q_ir) = launch_state(model);
+        let mut state = vec![0.0; layout.len()];
+        state[0..3].copy_from_slice(r0.as_slice());
+        let earth = Vector3::new(0.0, 0.0, OMEGA_EARTH_RAD_S);
+        if scenario.environment.rotating_earth {
+            state[3..6].copy_from_slice(earth.cross(&r0).as_slice());
+            let w_b = q_ir.inverse() * earth;
+            state[10..13].copy_from_slice(w_b.as_slice());
+        }
+        let qq = q_ir.quaternion();
+        state[6] = qq.w;
+        state[7] = qq.i;
+        state[8] = qq.j;
+        state[9] = qq.k;
+        let mut sample = Sample::default();
+        coefficients.at(0.0, &mut sample);
+        let inputs = StepInputs {
+            thrust_n: vec![0.0; layout.engines],
+            gimbal_cmd_rad: vec![[0.0; 2]; layout.engines],
+            density_kg_m3: 0.0,
+            drag_coefficient: 0.0,
+            wind_m_s: Vector3::zeros(),
+            wind_gradient_per_m: Vector3::zeros(),
+            reference_area_m2: v.reference_area_m2(),
+            mach_slot: (0, 0.0),
+            on_pad: true,
+        };
+        let sensors = Sensors::new(&v.spec.sensors, scenario.seed, scenario.sensor_noise);
+        let turbulence = TurbulenceState::new(scenario.seed, scenario.wind.turbulence.as_ref());
+        let rk = Rk4::new(layout.len());
+        Self {
+            model,
+            dynamics: Dynamics {
+                coefficients,
+                layout,
+                engines,
+                environment: scenario.environment,
+            },
+            scenario,
+            state,
+            t_us: 0,
+            rk,
+            sample,
+            inputs,
+            sensors,
+            turbulence,
+            q_ir,
+            stage: 0,
+            on_pad: true,
+            sequence: 0,
+            last_outputs: Outputs::default(),
+            summary: Summary {
+                finite: true,
+                ..Summary::default()
+            },
+        }
+    }
+
+    pub fn layout(&self) -> Layout {
+        self.dynamics.layout
+    }
+
+    /// Attitude of the body in the launch frame.
+    pub fn attitude(&self) -> UnitQuaternion<f64> {
+        let s = &self.state;
+        self.q_ir.inverse()
+            * UnitQuaternion::from_quaternion(Quaternion::new(s[6], s[7], s[8], s[9]))
+    }
+
+    /// The coefficients used in the current step.
+    pub fn coefficients(&self) -> &Sample {
+        &self.sample
+    }
+
+    /// Runs to the scenario's end with `controller`, logging every tick into `log` if given.
+    pub fn run(
+        &mut self,
+        controller: &mut dyn Controller,
+        mut log: Option<&mut LogFile>,
+    ) -> Summary {
+        let end_us = (self.scenario.duration_s * 1e6).round() as u64;
+        let mut command = ActuatorCommand::default();
+        while self.t_us < end_us && self.summary.finite {
+            if self.t_us % self.scenario.controller_period_us == 0 {
+                let frame = self.frame();
+                command = controller.tick(&frame);
+                if let Some(log) = log.as_deref_mut() {
+                    let row = self.record(&frame, &command);
+                    log.rows.push(row);
+                }
+            }
+            self.set_command(&command);
+            self.step();
+        }
+        self.finish()
+    }
+
+    /// Applies a command to every engine it names (ZOH until the next call).
+    pub fn set_command(&mut self, command: &ActuatorCommand) {
+        for (e, cmd) in self.inputs.gimbal_cmd_rad.iter_mut().enumerate() {
+            *cmd = if e < MAX_ENGINES {
+                [
+                    f64::from(command.gimbal_rad[e][0]),
+                    f64::from(command.gimbal_rad[e][1]),
+                ]
+            } else {
+                [0.0; 2]
+            };
+        }
+    }
+
+    /// Final values of the summary.
+    pub fn finish(&mut self) -> Summary {
+        let r = Vector3::new(self.state[0], self.state[1], self.state[2]);
+        let v = Vector3::new(self.state[3], self.state[4], self.state[5]);
+        self.summary.duration_s = self.t_us as f64 * 1e-6;
+        self.summary.final_altitude_m = r.norm() - R_EARTH_M;
+        self.summary.final_speed_m_s = v.norm();
+        self.summary.final_mass_kg = self.sample.total_mass_kg;
+        self.summary.clone()
+    }
+
+    /// Sets the per-step inputs for the step starting now.
+    fn prepare(&mut self) {
+        let v = self.model.vehicle;
+        let co = self.dynamics.coefficients;
+        let h_us = self.scenario.plant_step_us;
+        let t = self.t_us as f64 * 1e-6;
+        let t_mid = (self.t_us as f64 + 0.5 * h_us as f64) * 1e-6;
+        let stage = co.stage_at(t);
+        if stage != self.stage {
+            self.stage = stage;
+            self.summary.staging_times_s.push(t);
+            let l = self.dynamics.layout;
+            self.state[l.eta(0)..l.slosh(0)].fill(0.0);
+        }
+        co.at(t_mid, &mut self.sample);
+        let r = Vector3::new(self.state[0], self.state[1], self.state[2]);
+        let altitude = r.norm() - R_EARTH_M;
+        let air = atmosphere::at_altitude(altitude);
+        let burn = &self.model.burn;
+        for (e, eng) in v.spec.engines.iter().enumerate() {
+            self.inputs.thrust_n[e] = engine::thrust_at_pressure_n(
+                burn.thrust_vac_n(v, e, t_mid),
+                eng.exit_area_m2,
+                air.pressure_pa,
+            );
+        }
+        self.inputs.density_kg_m3 = if self.scenario.environment.aerodynamics {
+            air.density_kg_m3
+        } else {
+            0.0
+        };
+        let mach = self.last_outputs.airspeed_m_s / air.speed_of_sound_m_s;
+        self.inputs.drag_coefficient = aero::drag_coefficient(v.cd_table.as_ref(), mach);
+        let (slot, frac) = interp::locate(&co.machs, mach);
+        self.inputs.mach_slot = (slot, frac);
+        // Wind at the centre of mass and its altitude gradient, in the inertial frame.
+        let up = r / r.norm();
+        let east = Vector3::new(0.0, 0.0, 1.0).cross(&up).normalize();
+        let north = up.cross(&east);
+        let wind = &self.scenario.wind;
+        let at = |h: f64| {
+            let (e, n) = wind.steady_en_m_s(h);
+            east * e + north * n
+        };
+        self.inputs.wind_m_s =
+            at(altitude) + east * self.turbulence.east_m_s + north * self.turbulence.north_m_s;
+        self.inputs.wind_gradient_per_m = (at(altitude + 5.0) - at(altitude - 5.0)) / 10.0;
+        if self.on_pad {
+            let weight = self.sample.total_mass_kg * crate::gravity::acceleration_m_s2(altitude);
+            let thrust: f64 = self.inputs.thrust_n.iter().sum();
+            if thrust > weight || self.scenario.environment.gravity == crate::dynamics::Gravity::Off
+            {
+                self.on_pad = false;
+                self.summary.liftoff_s = t;
+            }
+        }
+        self.inputs.on_pad = self.on_pad;
+    }
+
+    /// Advances the plant by one step.
+    pub fn step(&mut self) {
+        self.prepare();
+        let h = self.scenario.plant_step_us as f64 * 1e-6;
+        let mut first: Option<Outputs> = None;
+        let (dynamics, sample, inputs) = (&self.dynamics, &self.sample, &self.inputs);
+        self.rk.step(&mut self.state, h, |x, dx| {
+            let out = dynamics.derivative(sample, inputs, x, dx);
+            first.get_or_insert(out);
+        });
+        // Keep the quaternion unit and the gimbals inside their stops.
+        let norm = self.state[6..10].iter().map(|v| v * v).sum::<f64>().sqrt();
+        self.state[6..10].iter_mut().for_each(|v| *v /= norm);
+        let l = self.dynamics.layout;
+        for (e, eng) in self.dynamics.engines.iter().enumerate() {
+            for axis in [0, 2] {
+                let a = l.actuator(e) + axis;
+                self.state[a] = self.state[a].clamp(-eng.limit_rad, eng.limit_rad);
+                self.state[a + 1] =
+                    self.state[a + 1].clamp(-eng.rate_limit_rad_s, eng.rate_limit_rad_s);
+            }
+        }
+        let out = first.unwrap_or_default();
+        self.last_outputs = out;
+        self.t_us += self.scenario.plant_step_us;
+        self.turbulence
+            .step(self.scenario.wind.turbulence.as_ref(), out.airspeed_m_s, h);
+        if self.sensors.samples_at(self.t_us) {
+            let truth = self.truth();
+            self.sensors.update(self.t_us, h, &truth);
+        }
+        self.track_peaks(&out);
+    }
+
+    fn track_peaks(&mut self, out: &Outputs) {
+        let s = &mut self.summary;
+        s.steps += 1;
+        if !self.state.iter().all(|v| v.is_finite()) {
+            s.finite = false;
+        }
+        let t = self.t_us as f64 * 1e-6;
+        if out.dynamic_pressure_pa > s.max_dynamic_pressure_pa {
+            s.max_dynamic_pressure_pa = out.dynamic_pressure_pa;
+            s.max_q_time_s = t;
+            s.max_q_mach =
+                out.airspeed_m_s / atmosphere::at_altitude(out.altitude_m).speed_of_sound_m_s;
+        }
+        let alpha = out.alpha_rad.hypot(out.beta_rad);
+        if out.dynamic_pressure_pa > 100.0 {
+            s.max_alpha_deg = s.max_alpha_deg.max(alpha.to_degrees());
+        }
+        s.max_q_alpha_pa_rad = s.max_q_alpha_pa_rad.max(out.dynamic_pressure_pa * alpha);
+        let l = self.dynamics.layout;
+        for e in 0..l.engines {
+            let a = l.actuator(e);
+            s.max_gimbal_deg = s
+                .max_gimbal_deg
+                .max(self.state[a].hypot(self.state[a + 2]).to_degrees());
+            s.max_gimbal_rate_deg_s = s
+                .max_gimbal_rate_deg_s
+                .max(self.state[a + 1].hypot(self.state[a + 3]).to_degrees());
+        }
+        s.max_rate_deg_s = s
+            .max_rate_deg_s
+            .max(self.state[11].hypot(self.state[12]).to_degrees());
+        for i in l.eta(0)..l.slosh(0) {
+            s.max_bending_eta = s.max_bending_eta.max(self.state[i].abs());
+        }
+        for j in 0..l.pendulums {
+            let k = l.slosh(j);
+            s.max_slosh_m = s.max_slosh_m.max(self.state[k].hypot(self.state[k + 2]));
+        }
+    }
+
+    /// Mode values of the current coefficients at a point.
+    fn modal(&self, p: Point) -> (&[f64], &[f64]) {
+        let n = self.dynamics.layout.modes;
+        let k = self.dynamics.coefficients.point(p) * n;
+        (&self.sample.phi[k..k + n], &self.sample.slope[k..k + n])
+    }
+
+    /// The true signal of every sensor at the current state.
+    fn truth(&mut self) -> Vec<Truth> {
+        let l = self.dynamics.layout;
+        let n = l.modes;
+        let needs_accel = self
+            .sensors
+            .specs
+            .iter()
+            .any(|s| s.kind == SensorKind::Accelerometer);
+        let (outputs, eta_ddot) = if needs_accel {
+            let mut dx = vec![0.0; self.state.len()];
+            let out = self
+                .dynamics
+                .derivative(&self.sample, &self.inputs, &self.state, &mut dx);
+            (
+                out,
+                [
+                    dx[l.eta_dot(0)..l.eta_dot(0) + n].to_vec(),
+                    dx[l.eta_dot(1)..l.eta_dot(1) + n].to_vec(),
+                ],
+            )
+        } else {
+            (self.last_outputs, [vec![0.0; n], vec![0.0; n]])
+        };
+        let s = &self.state;
+        let eta = [&s[l.eta(0)..l.eta(0) + n], &s[l.eta(1)..l.eta(1) + n]];
+        let eta_dot = [
+            &s[l.eta_dot(0)..l.eta_dot(0) + n],
+            &s[l.eta_dot(1)..l.eta_dot(1) + n],
+        ];
+        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+        let attitude = self.attitude();
+        let w = Vector3::new(s[10], s[11], s[12]);
+        let x_cg = self.sample.cg_station_m;
+        (0..self.sensors.specs.len())
+            .map(|i| {
+                let spec = &self.sensors.specs[i];
+                let (phi, slope) = self.modal(Point::Sensor(i));
+                let signal = match spec.kind {
+                    SensorKind::Ins => [0.0; 3],
+                    SensorKind::RateGyro => [
+                        w.x,
+                        w.y + dot(slope, eta_dot[0]),
+                        w.z - dot(slope, eta_dot[1]),
+                    ],
+                    SensorKind::Accelerometer => {
+                        let xi = x_cg - spec.station_m;
+                        let wd = outputs.angular_accel;
+                        let f = outputs.specific_force;
+                        [
+                            0.0,
+                            f.y + wd.z * xi + w.x * w.y * xi + dot(phi, &eta_ddot[1]),
+                            f.z - wd.y * xi + w.x * w.z * xi + dot(phi, &eta_ddot[0]),
+                        ]
+                    }
+                };
+                let local = UnitQuaternion::from_scaled_axis(Vector3::new(
+                    0.0,
+                    dot(slope, eta[0]),
+                    -dot(slope, eta[1]),
+                ));
+                Truth {
+                    attitude: attitude * local,
+                    signal,
+                }
+            })
+            .collect()
+    }
+
+    /// The sensor frame for the tick at the current time.
+    pub fn frame(&mut self) -> SensorFrame {
+        let mut f = SensorFrame {
+            sequence: self.sequence,
+            time_us: self.t_us,
+            ..SensorFrame::default()
+        };
+        self.sequence = self.sequence.wrapping_add(1);
+        let (mut gyros, mut accels) = (0, 0);
+        for (i, spec) in self.sensors.specs.iter().enumerate() {
+            let Some((reading, attitude)) = self.sensors.latest(i) else {
+                if spec.kind == SensorKind::RateGyro {
+                    gyros += 1;
+                } else if spec.kind == SensorKind::Accelerometer {
+                    accels += 1;
+                }
+                continue;
+            };
+            match spec.kind {
+                SensorKind::Ins if f.valid & valid::INS == 0 => {
+                    let q = attitude.quaternion();
+                    f.attitude = [q.w as f32, q.i as f32, q.j as f32, q.k as f32];
+                    f.valid |= valid::INS;
+                }
+                SensorKind::RateGyro if gyros < MAX_GYROS => {
+                    f.gyro_rad_s[gyros] = [reading[0] as f32, reading[1] as f32, reading[2] as f32];
+                    f.valid |= valid::GYRO0 << gyros;
+                    gyros += 1;
+                }
+                SensorKind::Accelerometer if accels < MAX_ACCELEROMETERS => {
+                    f.accel_m_s2[accels] = [reading[1] as f32, reading[2] as f32];
+                    f.valid |= valid::ACCEL0 << accels;
+                    accels += 1;
+                }
+                _ => {}
+            }
+        }
+        f
+    }
+
+    /// Names of the logged channels, in the order of `record`.
+    pub fn channel_names(&self) -> Vec<String> {
+        let l = self.dynamics.layout;
+        let mut names: Vec<String> = [
+            "t_s",
+            "altitude_m",
+            "airspeed_m_s",
+            "dynamic_pressure_pa",
+            "alpha_deg",
+            "beta_deg",
+            "pitch_deg",
+            "yaw_deg",
+            "roll_deg",
+            "rate_x_rad_s",
+            "rate_y_rad_s",
+            "rate_z_rad_s",
+            "pos_x_m",
+            "pos_y_m",
+            "pos_z_m",
+            "vel_x_m_s",
+            "vel_y_m_s",
+            "vel_z_m_s",
+            "mass_kg",
+            "cg_station_m",
+            "axial_accel_m_s2",
+        ]
+        .iter()
+        .map(|s| (*s).to_owned())
+        .collect();
+        for plane in ["pitch", "yaw"] {
+            for k in 1..=l.modes {
+                names.push(format!("eta_{plane}_{k}"));
+            }
+        }
+        for (tank, h) in &self.dynamics.coefficients.pendulum_labels {
+            let label = tank.replace(' ', "_");
+            names.push(format!("slosh_z_m_{label}_{h}"));
+            names.push(format!("slosh_y_m_{label}_{h}"));
+        }
+        for e in &self.model.vehicle.spec.engines {
+            let label = e.name.replace(' ', "_");
+            names.extend([
+                format!("gimbal_pitch_rad_{label}"),
+                format!("gimbal_yaw_rad_{label}"),
+                format!("cmd_pitch_rad_{label}"),
+                format!("cmd_yaw_rad_{label}"),
+                format!("thrust_n_{label}"),
+            ]);
+        }
+        for g in 0..MAX_GYROS {
+            names.extend([format!("gyro{g}_y_rad_s"), format!("gyro{g}_z_rad_s")]);
+        }
+        for a in 0..MAX_ACCELEROMETERS {
+            names.extend([format!("accel{a}_y_m_s2"), format!("accel{a}_z_m_s2")]);
+        }
+        names.extend(["ins_q_w", "ins_q_x", "ins_q_y", "ins_q_z"].map(String::from));
+        names
+    }
+
+    /// One log row at the current tick.
+    fn record(&self, frame: &SensorFrame, command: &ActuatorCommand) -> Vec<f64> {
+        let s = &self.state;
+        let l = self.dynamics.layout;
+        let o = &self.last_outputs;
+        let q = self.attitude();
+        let x_b = q * Vector3::x();
+        let (roll, _, _) = q.euler_angles();
+        let mut row = vec![
+            self.t_us as f64 * 1e-6,
+            o.altitude_m,
+            o.airspeed_m_s,
+            o.dynamic_pressure_pa,
+            o.alpha_rad.to_degrees(),
+            o.beta_rad.to_degrees(),
+            x_b.x.atan2(x_b.z).to_degrees(),
+            x_b.y.asin().to_degrees(),
+            roll.to_degrees(),
+            s[10],
+            s[11],
+            s[12],
+            s[0],
+            s[1],
+            s[2],
+            s[3],
+            s[4],
+            s[5],
+            self.sample.total_mass_kg,
+            self.sample.cg_station_m,
+            o.specific_force.x,
+        ];
+        row.extend_from_slice(
+            &s[l.eta(0)..l.slosh(0)]
+                .chunks(l.modes)
+                .enumerate()
+                .filter(|(i, _)| i % 2 == 0)
+                .flat_map(|(_, c)| c.to_vec())
+                .collect::<Vec<_>>(),
+        );
+        for j in 0..l.pendulums {
+            row.push(s[l.slosh(j)]);
+            row.push(s[l.slosh(j) + 2]);
+        }
+        for e in 0..l.engines {
+            let a = l.actuator(e);
+            let cmd = if e < MAX_ENGINES {
+                command.gimbal_rad[e]
+            } else {
+                [0.0; 2]
+            };
+            row.extend([
+                s[a],
+                s[a + 2],
+                f64::from(cmd[0]),
+                f64::from(cmd[1]),
+                self.inputs.thrust_n[e],
+            ]);
+        }
+        for g in 0..MAX_GYROS {
+            row.extend([
+                f64::from(frame.gyro_rad_s[g][1]),
+                f64::from(frame.gyro_rad_s[g][2]),
+            ]);
+        }
+        for a in 0..MAX_ACCELEROMETERS {
+            row.extend([
+                f64::from(frame.accel_m_s2[a][0]),
+                f64::from(frame.accel_m_s2[a][1]),
+            ]);
+        }
+        row.extend(frame.attitude.map(f64::from));
+        row
+    }
+}
