@@ -75,6 +75,7 @@ pub struct Summary {
     pub max_q_time_s: f64,
     pub max_q_mach: f64,
     pub max_q_alpha_pa_rad: f64,
+    /// Largest total angle of attack while the dynamic pressure exceeds 1 kPa.
     pub max_alpha_deg: f64,
     pub max_gimbal_deg: f64,
     pub max_gimbal_rate_deg_s: f64,
@@ -382,7 +383,7 @@ impl<'a> Simulation<'a> {
                 out.airspeed_m_s / atmosphere::at_altitude(out.altitude_m).speed_of_sound_m_s;
         }
         let alpha = out.alpha_rad.hypot(out.beta_rad);
-        if out.dynamic_pressure_pa > 100.0 {
+        if out.dynamic_pressure_pa > 1000.0 {
             s.max_alpha_deg = s.max_alpha_deg.max(alpha.to_degrees());
         }
         s.max_q_alpha_pa_rad = s.max_q_alpha_pa_rad.max(out.dynamic_pressure_pa * alpha);

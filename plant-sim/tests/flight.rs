@@ -1,0 +1,424 @@
+//! The nonlinear flexible plant against analytic results: conservation laws and RK4 order in
+//! free flight, a released bending mode and slosh pendulum, rigid pitch divergence, sensors at
+//! their stations; then the example launcher's closed-loop first-stage flight and determinism.
+
+use fc_core::msg::{ActuatorCommand, SensorFrame};
+use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
+use plant_sim::baseline::Baseline;
+use plant_sim::coefficients::Coefficients;
+use plant_sim::dynamics::{Environment, Gravity, Layout};
+use plant_sim::log::LogFile;
+use plant_sim::sim::{Controller, Scenario, Simulation};
+use plant_sim::wind::Wind;
+use plant_sim::{Model, Vehicle};
+use std::path::Path;
+
+/// Commands nothing and records the frames it receives.
+#[derive(Default)]
+struct Recorder {
+    frames: Vec<SensorFrame>,
+}
+
+impl Controller for Recorder {
+    fn tick(&mut self, frame: &SensorFrame) -> ActuatorCommand {
+        self.frames.push(*frame);
+        ActuatorCommand::default()
+    }
+}
+
+/// A 40 m cylinder (uniform 500 kg/m, EI 1e10), optional extra TOML; files in `dir`.
+fn cylinder(dir: &Path, extra: &str) -> Vehicle {
+    std::fs::write(
+        dir.join("s.csv"),
+        "x_m,mass_per_length_kg_m,ei_n_m2\n0,500,1e10\n40,500,1e10\n",
+    )
+    .unwrap();
+    std::fs::write(dir.join("cd0.csv"), "mach,cd\n0,0\n10,0\n").unwrap();
+    let text = format!(
+        "[[sections]]\nkind = \"cylinder\"\nlength_m = 40.0\ndiameter_m = 3.0\n\n[structure]\ntable = \"s.csv\"\nelements = 40\nmodal_damping = 0.01\n{extra}"
+    );
+    Vehicle::from_text(&text, "test.toml", dir).unwrap()
+}
+
+fn vacuum() -> Environment {
+    Environment {
+        gravity: Gravity::Off,
+        rotating_earth: false,
+        aerodynamics: false,
+    }
+}
+
+fn scenario(model: &Model, duration_s: f64, step_us: u64) -> Scenario {
+    let mut s = Scenario::nominal(model, duration_s);
+    s.environment = vacuum();
+    s.sensor_noise = false;
+    s.plant_step_us = step_us;
+    s.controller_period_us = step_us.max(1000) * (10_000 / step_us.max(1000)).max(1);
+    s
+}
+
+/// Rigid kinetic energy and inertial angular momentum of the body.
+fn energy_and_momentum(sim: &Simulation) -> (f64, Vector3<f64>) {
+    let c = sim.coefficients();
+    let s = &sim.state;
+    let inertia = Matrix3::from_diagonal(&Vector3::new(
+        c.roll_inertia_kg_m2,
+        c.pitch_inertia_kg_m2,
+        c.pitch_inertia_kg_m2,
+    ));
+    let w = Vector3::new(s[10], s[11], s[12]);
+    let v = Vector3::new(s[3], s[4], s[5]);
+    let q = UnitQuaternion::from_quaternion(Quaternion::new(s[6], s[7], s[8], s[9]));
+    (
+        0.5 * c.body_mass_kg * v.norm_squared() + 0.5 * w.dot(&(inertia * w)),
+        q * (inertia * w),
+    )
+}
+
+fn tumbling(dir: &Path, step_us: u64, duration_s: f64) -> Vec<f64> {
+    let v = cylinder(dir, "");
+    let model = Model::new(&v);
+    let co = Coefficients::new(&model, 2).unwrap();
+    let mut sim = Simulation::new(&model, &co, scenario(&model, duration_s, step_us));
+    sim.state[3..6].copy_from_slice(&[10.0, -3.0, 2.0]);
+    sim.state[10..13].copy_from_slice(&[0.8, 0.3, -0.2]);
+    sim.run(&mut Recorder::default(), None);
+    sim.state.clone()
+}
+
+#[test]
+fn free_flight_conserves_energy_and_angular_momentum() {
+    let dir = tempfile::tempdir().unwrap();
+    let v = cylinder(dir.path(), "");
+    let model = Model::new(&v);
+    let co = Coefficients::new(&model, 2).unwrap();
+    let mut sim = Simulation::new(&model, &co, scenario(&model, 100.0, 1000));
+    sim.state[3..6].copy_from_slice(&[10.0, -3.0, 2.0]);
+    // Spin about the axis with a nutating transverse rate (roll and pitch inertia differ).
+    sim.state[10..13].copy_from_slice(&[0.8, 0.3, -0.2]);
+    sim.step();
+    let (e0, h0) = energy_and_momentum(&sim);
+    while sim.t_us < 100_000_000 {
+        sim.step();
+    }
+    let (e1, h1) = energy_and_momentum(&sim);
+    assert!(
+        ((e1 - e0) / e0).abs() < 1e-9,
+        "energy drift {:e}",
+        (e1 - e0) / e0
+    );
+    assert!(
+        (h1 - h0).norm() / h0.norm() < 1e-9,
+        "momentum drift {:e}",
+        (h1 - h0).norm() / h0.norm()
+    );
+}
+
+#[test]
+fn rk4_error_falls_sixteen_times_per_halving() {
+    let dir = tempfile::tempdir().unwrap();
+    // Large steps so that truncation, not round-off, dominates.
+    let reference = tumbling(dir.path(), 6_250, 20.0);
+    let err = |step_us: u64| {
+        let s = tumbling(dir.path(), step_us, 20.0);
+        (10..13)
+            .map(|i| (s[i] - reference[i]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    let (e1, e2, e3) = (err(100_000), err(50_000), err(25_000));
+    for (a, b) in [(e1, e2), (e2, e3)] {
+        let ratio = a / b;
+        assert!(
+            (12.0..20.0).contains(&ratio),
+            "ratio {ratio} ({e1:e}, {e2:e}, {e3:e})"
+        );
+    }
+}
+
+/// Zero-crossing frequency (Hz) and log-decrement damping of a decaying oscillation.
+fn frequency_and_damping(t: &[f64], y: &[f64]) -> (f64, f64) {
+    let mut ups = Vec::new();
+    for i in 1..y.len() {
+        if y[i - 1] < 0.0 && y[i] >= 0.0 {
+            ups.push(t[i - 1] + (t[i] - t[i - 1]) * (-y[i - 1]) / (y[i] - y[i - 1]));
+        }
+    }
+    let periods = (ups.len() - 1) as f64;
+    let f = periods / (ups[ups.len() - 1] - ups[0]);
+    // Peak amplitudes in the first and last full period.
+    let peak = |t0: f64, t1: f64| {
+        t.iter()
+            .zip(y)
+            .filter(|(tt, _)| **tt >= t0 && **tt < t1)
+            .map(|(_, v)| v.abs())
+            .fold(0.0, f64::max)
+    };
+    let (a0, a1) = (
+        peak(ups[0], ups[1]),
+        peak(ups[ups.len() - 2], ups[ups.len() - 1]),
+    );
+    let delta = (a0 / a1).ln() / (periods - 1.0);
+    (
+        f,
+        delta / (4.0 * std::f64::consts::PI * std::f64::consts::PI + delta * delta).sqrt(),
+    )
+}
+
+#[test]
+fn released_bending_mode_rings_at_its_eigenfrequency_and_damping() {
+    let dir = tempfile::tempdir().unwrap();
+    let v = cylinder(dir.path(), "");
+    let model = Model::new(&v);
+    let co = Coefficients::new(&model, 2).unwrap();
+    let mut sim = Simulation::new(&model, &co, scenario(&model, 5.0, 1000));
+    let l: Layout = sim.layout();
+    sim.state[l.eta(0)] = 0.01;
+    let (mut t, mut y) = (Vec::new(), Vec::new());
+    while sim.t_us < 5_000_000 {
+        sim.step();
+        t.push(sim.t_us as f64 * 1e-6);
+        y.push(sim.state[l.eta(0)]);
+    }
+    let omega = sim.coefficients().omega_rad_s[0];
+    let zeta = sim.coefficients().damping[0];
+    let (f, z) = frequency_and_damping(&t, &y);
+    let f_damped = omega * (1.0 - zeta * zeta).sqrt() / std::f64::consts::TAU;
+    assert!((f / f_damped - 1.0).abs() < 1e-3, "{f} Hz vs {f_damped} Hz");
+    assert!((z / zeta - 1.0).abs() < 0.02, "damping {z} vs {zeta}");
+    // Mean axes: the mode moves no rigid coordinate.
+    assert!(sim.state[11].abs() < 1e-12 && sim.state[12].abs() < 1e-12);
+}
+
+#[test]
+fn gyro_sees_slope_times_mode_rate_and_nothing_at_zero_slope() {
+    let dir = tempfile::tempdir().unwrap();
+    let gyros = "[[sensors]]\nname = \"mid\"\nkind = \"rate_gyro\"\nstation_m = 20.0\nbandwidth_hz = 1e9\nsample_rate_hz = 1000.0\n\n\
+                 [[sensors]]\nname = \"end\"\nkind = \"rate_gyro\"\nstation_m = 4.0\nbandwidth_hz = 1e9\nsample_rate_hz = 1000.0\n";
+    let v = cylinder(dir.path(), gyros);
+    let model = Model::new(&v);
+    let co = Coefficients::new(&model, 2).unwrap();
+    let mut sc = scenario(&model, 1.0, 1000);
+    sc.controller_period_us = 1000;
+    let mut sim = Simulation::new(&model, &co, sc);
+    let l = sim.layout();
+    // The first (symmetric) mode of a uniform beam has zero slope at mid-length.
+    sim.state[l.eta(0)] = 0.01;
+    let mut checked = 0;
+    for _ in 0..500 {
+        sim.step();
+        let frame = sim.frame();
+        let eta_dot = sim.state[l.eta_dot(0)];
+        let n = l.modes;
+        let slope_end =
+            sim.coefficients().slope[co.point(plant_sim::coefficients::Point::Sensor(1)) * n];
+        if eta_dot.abs() > 1e-3 {
+            let mid = f64::from(frame.gyro_rad_s[0][1]);
+            let end = f64::from(frame.gyro_rad_s[1][1]);
+            assert!(
+                mid.abs() < 1e-6 * end.abs().max(1e-9) + 1e-12,
+                "mid-length gyro sees {mid}"
+            );
+            assert!(
+                (end - slope_end * eta_dot).abs() <= 1e-6 * end.abs(),
+                "{end} vs {}",
+                slope_end * eta_dot
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 100);
+}
+
+#[test]
+fn released_slosh_pendulum_swings_at_its_frequency() {
+    let dir = tempfile::tempdir().unwrap();
+    // A small tank in a heavy vehicle: the bob hardly moves the body, so the swing is the
+    // pendulum's own. Thrust 2 MN on about 700 t.
+    let extra = "[[point_masses]]\nname = \"ballast\"\nstation_m = 20.0\nmass_kg = 680000.0\ninertia_kg_m2 = 9.0e7\n\n\
+                 [[tanks]]\nname = \"t\"\npropellant = \"water\"\nradius_m = 0.5\nbottom_station_m = 21.0\ncylinder_length_m = 2.0\ninitial_mass_kg = 785.0\nengines = [\"e\"]\nslosh_damping = 0.0\n\n\
+                 [[engines]]\nname = \"e\"\ngimbal_station_m = 39.0\nthrust_vac_n = 2.0e6\nmass_flow_kg_s = 1.0e-3\nburn_time_s = 100.0\nmass_kg = 100.0\n\
+                 gimbal_limit_deg = 5.0\ngimbal_rate_limit_deg_s = 10.0\nactuator_bandwidth_hz = 10.0\nactuator_damping = 0.7\n";
+    let v = cylinder(dir.path(), extra);
+    let model = Model::new(&v);
+    let co = Coefficients::new(&model, 2).unwrap();
+    let mut sim = Simulation::new(&model, &co, scenario(&model, 10.0, 1000));
+    let l = sim.layout();
+    sim.state[l.slosh(0)] = 0.01;
+    let (mut t, mut y, mut g) = (Vec::new(), Vec::new(), Vec::new());
+    while sim.t_us < 10_000_000 {
+        sim.step();
+        t.push(sim.t_us as f64 * 1e-6);
+        y.push(sim.state[l.slosh(0)]);
+        g.push(sim.last_outputs.specific_force.x);
+    }
+    let g_star = g.iter().sum::<f64>() / g.len() as f64;
+    let p = sim.coefficients().pendulums[0];
+    let expected = (g_star * p.omega2_per_g).sqrt() / std::f64::consts::TAU;
+    let (f, _) = frequency_and_damping(&t, &y);
+    // The bob is 1e-4 of the vehicle: the coupled frequency is within 0.1 % of the pendulum's.
+    assert!(
+        (f / expected - 1.0).abs() < 1e-3,
+        "{f} Hz vs {expected} Hz (g* = {g_star})"
+    );
+}
+
+#[test]
+fn rigid_pitch_divergence_matches_the_static_stability_derivative() {
+    let dir = tempfile::tempdir().unwrap();
+    // Cone-cylinder, no engines, no drag: a frozen flight condition at 30 km and 1500 m/s, where
+    // pitch damping and path turning shift the root by about 0.5 %.
+    std::fs::write(
+        dir.path().join("s.csv"),
+        "x_m,mass_per_length_kg_m,ei_n_m2\n0,2000,1e11\n46,2000,1e11\n",
+    )
+    .unwrap();
+    std::fs::write(dir.path().join("cd0.csv"), "mach,cd\n0,0\n10,0\n").unwrap();
+    let text = "[[sections]]\nkind = \"cone\"\nlength_m = 6.0\ndiameter_m = 3.0\n[[sections]]\nkind = \"cylinder\"\nlength_m = 40.0\ndiameter_m = 3.0\n\
+                [structure]\ntable = \"s.csv\"\nelements = 30\n[aero]\ncd_table = \"cd0.csv\"\nstations = 200\n";
+    let v = Vehicle::from_text(text, "test.toml", dir.path()).unwrap();
+    let model = Model::new(&v);
+    let co = Coefficients::new(&model, 1).unwrap();
+    let mut sc = scenario(&model, 8.0, 1000);
+    sc.environment.aerodynamics = true;
+    let mut sim = Simulation::new(&model, &co, sc);
+    // Put the vehicle at 30 km flying level along its axis (so that the density stays put), with a
+    // 0.01 deg pitch offset.
+    let r = sim.state[0..3].to_vec();
+    let up = Vector3::new(r[0], r[1], r[2]).normalize();
+    sim.state[0..3].copy_from_slice((up * (6_378_137.0 + 30_000.0)).as_slice());
+    let vertical = UnitQuaternion::from_quaternion(Quaternion::new(
+        sim.state[6],
+        sim.state[7],
+        sim.state[8],
+        sim.state[9],
+    ));
+    let q = vertical
+        * UnitQuaternion::from_scaled_axis(Vector3::new(0.0, -std::f64::consts::FRAC_PI_2, 0.0));
+    let axis = q * Vector3::x();
+    sim.state[3..6].copy_from_slice((axis * 1500.0).as_slice());
+    let tilted =
+        q * UnitQuaternion::from_scaled_axis(Vector3::new(0.0, 1e-4_f64.to_radians() * 100.0, 0.0));
+    let tq = tilted.quaternion();
+    sim.state[6..10].copy_from_slice(&[tq.w, tq.i, tq.j, tq.k]);
+    let mut alpha = Vec::new();
+    while sim.t_us < 8_000_000 {
+        sim.step();
+        alpha.push((sim.t_us as f64 * 1e-6, sim.last_outputs.alpha_rad));
+    }
+    // Growth rate between 5 s and 8 s, when the divergent root dominates (the decaying root's
+    // share has fallen below 1e-3) and alpha is still small (a few degrees).
+    let at = |t: f64| alpha.iter().find(|(tt, _)| *tt >= t).map(|p| p.1).unwrap();
+    let growth = (at(7.999) / at(5.0)).ln() / 2.999;
+    let c = sim.coefficients();
+    let a = model.aero(0.0).unwrap();
+    let air = plant_sim::atmosphere::at_altitude(30_000.0);
+    let qbar = 0.5 * air.density_kg_m3 * 1500.0 * 1500.0;
+    let s = a.reference_area_m2;
+    let strips = model.strips(0.0, 0.0);
+    let cn: f64 = strips.iter().map(|s| s.cn_alpha_dx).sum();
+    let x_cp = strips
+        .iter()
+        .map(|s| s.cn_alpha_dx * s.x_center_m)
+        .sum::<f64>()
+        / cn;
+    let m_alpha = cn * qbar * s * (c.cg_station_m - x_cp);
+    let simple = (m_alpha / c.pitch_inertia_kg_m2).sqrt();
+    assert!(
+        (growth / simple - 1.0).abs() < 0.01,
+        "growth {growth} vs sqrt(M_alpha/I) {simple}"
+    );
+    // With pitch damping and path turning: s^2 + (a - Mq/I) s - (M_alpha + a Mq)/I = 0.
+    let m_q = -qbar
+        * s
+        * strips
+            .iter()
+            .map(|st| st.cn_alpha_dx * (c.cg_station_m - st.x_center_m).powi(2))
+            .sum::<f64>()
+        / 1500.0;
+    let turn = cn * qbar * s / (c.body_mass_kg * 1500.0);
+    let (b, k) = (
+        turn - m_q / c.pitch_inertia_kg_m2,
+        -(m_alpha + turn * m_q) / c.pitch_inertia_kg_m2,
+    );
+    let root = (-b + (b * b - 4.0 * k).sqrt()) / 2.0;
+    assert!(
+        (growth / root - 1.0).abs() < 2e-3,
+        "growth {growth} vs root {root}"
+    );
+}
+
+fn launcher() -> Vehicle {
+    Vehicle::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher/kestrel2.toml"))
+        .unwrap()
+}
+
+fn fly(
+    model: &Model,
+    co: &Coefficients,
+    seed: u64,
+    noise: bool,
+    wind: Wind,
+    duration_s: f64,
+) -> (plant_sim::sim::Summary, LogFile) {
+    let mut sc = Scenario::nominal(model, duration_s);
+    sc.seed = seed;
+    sc.sensor_noise = noise;
+    sc.wind = wind;
+    let mut controller = Baseline::new(model, co, sc.controller_period_us as f64 * 1e-6);
+    let mut sim = Simulation::new(model, co, sc);
+    let mut log = LogFile::new(sim.channel_names());
+    let summary = sim.run(&mut controller, Some(&mut log));
+    (summary, log)
+}
+
+#[test]
+fn example_launcher_flies_its_first_stage_burn() {
+    let v = launcher();
+    let model = Model::new(&v);
+    let co = Coefficients::new(&model, 4).unwrap();
+    let wind = Wind::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/wind/design-wind.toml"),
+    )
+    .unwrap();
+    let (summary, log) = fly(&model, &co, 1, true, wind.clone(), v.first_stage_end_s());
+    assert!(summary.finite);
+    assert!(log.rows.iter().all(|r| r.iter().all(|x| x.is_finite())));
+    assert!(
+        (20e3..50e3).contains(&summary.max_dynamic_pressure_pa),
+        "{}",
+        summary.max_dynamic_pressure_pa
+    );
+    assert!(
+        (0.9..2.0).contains(&summary.max_q_mach),
+        "{}",
+        summary.max_q_mach
+    );
+    assert!(summary.max_gimbal_deg < 6.0);
+    assert!(summary.final_altitude_m > 50e3);
+    // Same seed: the same log, bit for bit.
+    let (_, again) = fly(&model, &co, 1, true, wind.clone(), v.first_stage_end_s());
+    assert_eq!(log.to_bytes(), again.to_bytes());
+    // Another seed changes the random streams (turbulence, noise) and so the flight.
+    let (_, other) = fly(&model, &co, 2, true, wind, v.first_stage_end_s());
+    assert_ne!(log.to_bytes(), other.to_bytes());
+}
+
+#[test]
+fn seed_touches_only_the_random_streams() {
+    let v = launcher();
+    let model = Model::new(&v);
+    let co = Coefficients::new(&model, 4).unwrap();
+    // Without turbulence and noise the seed has nothing to act on.
+    let (_, a) = fly(&model, &co, 1, false, Wind::default(), 20.0);
+    let (_, b) = fly(&model, &co, 99, false, Wind::default(), 20.0);
+    assert_eq!(a.to_bytes(), b.to_bytes());
+    // With noise the sensor channels differ from the first readings on (t = 0.01 s), while the
+    // plant's state there is still the same: the loop has not yet acted on a noisy reading.
+    let (_, c) = fly(&model, &co, 1, true, Wind::default(), 0.05);
+    let (_, d) = fly(&model, &co, 2, true, Wind::default(), 0.05);
+    let gyro = c.names.iter().position(|n| n == "gyro0_y_rad_s").unwrap();
+    let altitude = c.names.iter().position(|n| n == "altitude_m").unwrap();
+    assert_ne!(c.rows[1][gyro], d.rows[1][gyro]);
+    assert_eq!(c.rows[1][altitude], d.rows[1][altitude]);
+}
