@@ -7,6 +7,7 @@
 use crate::{inspect, plot, times};
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
+use plant_sim::log::write_atomically;
 use plant_sim::{Model, Vehicle};
 use serde::Serialize;
 use std::path::PathBuf;
@@ -62,6 +63,14 @@ pub enum Command {
         #[arg(long)]
         plot: Option<PathBuf>,
     },
+    /// Fly the reference trajectory (baseline attitude loop, calm air) and save its history.
+    Trajectory {
+        #[command(flatten)]
+        common: Common,
+        /// CSV file of the state history; the binary log goes beside it with extension `.bin`.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
     /// Slosh pendulum analog of every tank at one flight time.
     Slosh {
         #[command(flatten)]
@@ -98,74 +107,72 @@ fn load(common: &Common) -> Result<Vehicle> {
 
 /// The vehicle's name for figure titles (its file name when it has none).
 fn title(vehicle: &Vehicle) -> String {
-    if vehicle.spec.vehicle.name.is_empty() {
-        vehicle.file.clone()
-    } else {
-        vehicle.spec.vehicle.name.clone()
-    }
+    if vehicle.spec.vehicle.name.is_empty() { vehicle.file.clone() } else { vehicle.spec.vehicle.name.clone() }
 }
 
-fn output<T: Serialize>(json: bool, value: &T, render: impl Fn(&T) -> String) -> Result<String> {
-    if json {
-        Ok(serde_json::to_string_pretty(value)? + "\n")
-    } else {
-        Ok(render(value))
-    }
+fn output_fmt<T: Serialize>(json: bool, value: &T, render: impl Fn(&T) -> String) -> Result<String> {
+    if json { Ok(serde_json::to_string_pretty(value)? + "\n") } else { Ok(render(value)) }
 }
 
 /// Runs a parsed command and returns what it prints on stdout.
 pub fn run(cli: &Cli) -> Result<String> {
     match &cli.command {
-        Command::Model {
-            common,
-            time,
-            count,
-        } => {
+        Command::Model { common, time, count } => {
             let vehicle = load(common)?;
             let model = Model::new(&vehicle);
             let count = count.unwrap_or(vehicle.spec.design.bending_modes);
-            let report = inspect::model_report(&model, *time, count)
-                .with_context(|| common.vehicle.display().to_string())?;
-            output(common.json, &report, inspect::ModelReport::render)
+            let report =
+                inspect::model_report(&model, *time, count).with_context(|| common.vehicle.display().to_string())?;
+            output_fmt(common.json, &report, inspect::ModelReport::render)
         }
-        Command::Modes {
-            common,
-            time,
-            times: range,
-            count,
-            plot: figure,
-        } => {
+        Command::Modes { common, time, times: range, count, plot: figure } => {
             let vehicle = load(common)?;
             let model = Model::new(&vehicle);
             let count = count.unwrap_or(vehicle.spec.design.bending_modes);
             let context = || common.vehicle.display().to_string();
             match range {
                 Some(range) => {
-                    let list = times::parse(range)
-                        .map_err(anyhow::Error::msg)
-                        .context("--times")?;
+                    let list = times::parse(range).map_err(anyhow::Error::msg).context("--times")?;
                     let table = inspect::modes_table(&model, &list, count).with_context(context)?;
                     if let Some(path) = figure {
                         plot::frequencies(&table, &title(&vehicle), path)?;
                     }
-                    output(common.json, &table, inspect::ModesTable::render)
+                    output_fmt(common.json, &table, inspect::ModesTable::render)
                 }
                 None => {
-                    let report = inspect::modes_report(&model, time.unwrap_or(0.0), count)
-                        .with_context(context)?;
+                    let report = inspect::modes_report(&model, time.unwrap_or(0.0), count).with_context(context)?;
                     if let Some(path) = figure {
                         plot::mode_shapes(&report, &title(&vehicle), path)?;
                     }
-                    output(common.json, &report, inspect::ModesReport::render)
+                    output_fmt(common.json, &report, inspect::ModesReport::render)
                 }
             }
+        }
+        Command::Trajectory { common, output } => {
+            let vehicle = load(common)?;
+            let model = Model::new(&vehicle);
+            let reference = plant_sim::trajectory::fly(&model, vehicle.spec.design.bending_modes)
+                .with_context(|| common.vehicle.display().to_string())?;
+            if !reference.summary.finite {
+                anyhow::bail!(
+                    "{}: the reference flight diverged at t = {} s",
+                    common.vehicle.display(),
+                    reference.summary.duration_s
+                );
+            }
+            let binary = output.with_extension("bin");
+            write_atomically(output, reference.log.to_csv().as_bytes())
+                .with_context(|| format!("cannot write {}", output.display()))?;
+            write_atomically(&binary, &reference.log.to_bytes())
+                .with_context(|| format!("cannot write {}", binary.display()))?;
+            let report = inspect::TrajectoryReport::new(&vehicle, &reference, output, &binary);
+            output_fmt(common.json, &report, inspect::TrajectoryReport::render)
         }
         Command::Slosh { common, time } => {
             let vehicle = load(common)?;
             let model = Model::new(&vehicle);
-            let report = inspect::slosh_report(&model, *time)
-                .with_context(|| common.vehicle.display().to_string())?;
-            output(common.json, &report, inspect::SloshReport::render)
+            let report = inspect::slosh_report(&model, *time).with_context(|| common.vehicle.display().to_string())?;
+            output_fmt(common.json, &report, inspect::SloshReport::render)
         }
     }
 }

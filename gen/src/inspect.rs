@@ -82,10 +82,7 @@ pub struct ModelReport {
 /// Mode shapes at one time, sampled at the beam nodes.
 pub fn modes_report(model: &Model, t_s: f64, count: usize) -> Result<ModesReport, ModelError> {
     let history = model.modes(&[t_s], count)?;
-    Ok(ModesReport {
-        time_s: t_s,
-        modes: shapes(&history, 0),
-    })
+    Ok(ModesReport { time_s: t_s, modes: shapes(&history, 0) })
 }
 
 fn shapes(history: &ModeHistory, at: usize) -> Vec<ModeShape> {
@@ -116,36 +113,17 @@ pub fn modes_table(model: &Model, times_s: &[f64], count: usize) -> Result<Modes
     let modes = (0..count)
         .map(|k| ModeSeries {
             index: k + 1,
-            freq_hz: history
-                .sets
-                .iter()
-                .map(|s| s.modes.get(k).map_or(f64::NAN, |m| m.freq_hz()))
-                .collect(),
-            damping: history
-                .damping
-                .iter()
-                .map(|d| d.get(k).copied().unwrap_or(f64::NAN))
-                .collect(),
-            tracking_mac: history
-                .tracking_mac
-                .iter()
-                .map(|d| d.get(k).copied().unwrap_or(f64::NAN))
-                .collect(),
+            freq_hz: history.sets.iter().map(|s| s.modes.get(k).map_or(f64::NAN, |m| m.freq_hz())).collect(),
+            damping: history.damping.iter().map(|d| d.get(k).copied().unwrap_or(f64::NAN)).collect(),
+            tracking_mac: history.tracking_mac.iter().map(|d| d.get(k).copied().unwrap_or(f64::NAN)).collect(),
         })
         .collect();
-    Ok(ModesTable {
-        times_s: history.times_s,
-        modes,
-    })
+    Ok(ModesTable { times_s: history.times_s, modes })
 }
 
 pub fn slosh_report(model: &Model, t_s: f64) -> Result<SloshReport, ModelError> {
     model.check_time(t_s)?;
-    Ok(SloshReport {
-        time_s: t_s,
-        axial_accel_m_s2: model.flight(t_s).axial_accel_m_s2,
-        tanks: model.slosh(t_s),
-    })
+    Ok(SloshReport { time_s: t_s, axial_accel_m_s2: model.flight(t_s).axial_accel_m_s2, tanks: model.slosh(t_s) })
 }
 
 pub fn model_report(model: &Model, t_s: f64, count: usize) -> Result<ModelReport, ModelError> {
@@ -160,11 +138,7 @@ pub fn model_report(model: &Model, t_s: f64, count: usize) -> Result<ModelReport
         aero: model.aero(t_s),
         modes: shapes(&history, 0)
             .into_iter()
-            .map(|m| ModeSummary {
-                index: m.index,
-                freq_hz: m.freq_hz,
-                damping: m.damping,
-            })
+            .map(|m| ModeSummary { index: m.index, freq_hz: m.freq_hz, damping: m.damping })
             .collect(),
         slosh: model.slosh(t_s),
         sources: model.sources(),
@@ -199,16 +173,8 @@ fn slosh_lines(out: &mut String, tanks: &[TankSlosh]) {
 impl ModelReport {
     pub fn render(&self) -> String {
         let mut o = String::new();
-        let _ = writeln!(
-            o,
-            "{} at t = {} s",
-            if self.vehicle.is_empty() {
-                "vehicle"
-            } else {
-                &self.vehicle
-            },
-            self.time_s
-        );
+        let _ =
+            writeln!(o, "{} at t = {} s", if self.vehicle.is_empty() { "vehicle" } else { &self.vehicle }, self.time_s);
         if let Some(f) = &self.flight {
             let _ = writeln!(o, "flight condition (point-mass ascent estimate)");
             let _ = writeln!(
@@ -230,11 +196,7 @@ impl ModelReport {
             m.mass_kg, m.dry_mass_kg, m.propellant_kg, m.cg_station_m, m.pitch_inertia_kg_m2
         );
         for i in &m.items {
-            let _ = writeln!(
-                o,
-                "  {:<26} {:>12.1} kg at x = {:>8.3} m",
-                i.name, i.mass_kg, i.cg_station_m
-            );
+            let _ = writeln!(o, "  {:<26} {:>12.1} kg at x = {:>8.3} m", i.name, i.mass_kg, i.cg_station_m);
         }
         if let Some(a) = &self.aero {
             let c = &a.coefficients;
@@ -248,11 +210,7 @@ impl ModelReport {
                 "  C_N_alpha {:.4} /rad, x_cp {:.3} m, C_m_alpha {:.4} /rad, C_m_q {:.3}, C_D {:.3}",
                 c.cn_alpha_per_rad, c.x_cp_m, c.cm_alpha_per_rad, c.cmq, a.drag_coefficient
             );
-            let verdict = if a.static_margin_cal < 0.0 {
-                "statically unstable"
-            } else {
-                "statically stable"
-            };
+            let verdict = if a.static_margin_cal < 0.0 { "statically unstable" } else { "statically stable" };
             let _ = writeln!(
                 o,
                 "  static margin {:.2} calibres ({verdict}), rigid divergence root {:.4} rad/s",
@@ -261,11 +219,7 @@ impl ModelReport {
         }
         let _ = writeln!(o, "bending modes (each lateral plane)");
         for md in &self.modes {
-            let _ = writeln!(
-                o,
-                "  mode {}: {:.4} Hz, damping {:.4}",
-                md.index, md.freq_hz, md.damping
-            );
+            let _ = writeln!(o, "  mode {}: {:.4} Hz, damping {:.4}", md.index, md.freq_hz, md.damping);
         }
         if !self.slosh.is_empty() {
             let _ = writeln!(o, "slosh pendulums (each lateral plane)");
@@ -273,13 +227,7 @@ impl ModelReport {
         }
         let _ = writeln!(o, "sources");
         for s in &self.sources {
-            let _ = writeln!(
-                o,
-                "  {:<40} {:<10} {}",
-                s.quantity,
-                format!("{:?}", s.origin).to_lowercase(),
-                s.detail
-            );
+            let _ = writeln!(o, "  {:<40} {:<10} {}", s.quantity, format!("{:?}", s.origin).to_lowercase(), s.detail);
         }
         o
     }
@@ -327,11 +275,7 @@ impl ModesTable {
             for m in &self.modes {
                 let _ = write!(o, " {:>10.4}", m.freq_hz[i]);
             }
-            let mac = self
-                .modes
-                .iter()
-                .map(|m| m.tracking_mac[i])
-                .fold(1.0, f64::min);
+            let mac = self.modes.iter().map(|m| m.tracking_mac[i]).fold(1.0, f64::min);
             let _ = writeln!(o, " {mac:>9.5}");
         }
         o
@@ -341,12 +285,75 @@ impl ModesTable {
 impl SloshReport {
     pub fn render(&self) -> String {
         let mut o = String::new();
+        let _ = writeln!(o, "slosh at t = {} s, axial acceleration {:.3} m/s^2", self.time_s, self.axial_accel_m_s2);
+        slosh_lines(&mut o, &self.tanks);
+        o
+    }
+}
+
+/// `gen trajectory`: the events of the reference flight.
+#[derive(Debug, Clone, Serialize)]
+pub struct TrajectoryReport {
+    pub csv: String,
+    pub binary: String,
+    pub rows: usize,
+    pub summary: plant_sim::sim::Summary,
+    pub burnouts: Vec<plant_sim::trajectory::Burnout>,
+    pub engines: Vec<String>,
+}
+
+impl TrajectoryReport {
+    pub fn new(
+        vehicle: &plant_sim::Vehicle,
+        reference: &plant_sim::trajectory::Reference,
+        csv: &std::path::Path,
+        binary: &std::path::Path,
+    ) -> Self {
+        Self {
+            csv: csv.display().to_string(),
+            binary: binary.display().to_string(),
+            rows: reference.log.rows.len(),
+            summary: reference.summary.clone(),
+            burnouts: reference.burnouts.clone(),
+            engines: vehicle.spec.engines.iter().map(|e| e.name.clone()).collect(),
+        }
+    }
+
+    pub fn render(&self) -> String {
+        let s = &self.summary;
+        let mut o = String::new();
         let _ = writeln!(
             o,
-            "slosh at t = {} s, axial acceleration {:.3} m/s^2",
-            self.time_s, self.axial_accel_m_s2
+            "reference trajectory: {} s flown, {} rows in {} (binary {})",
+            s.duration_s, self.rows, self.csv, self.binary
         );
-        slosh_lines(&mut o, &self.tanks);
+        let _ = writeln!(
+            o,
+            "  max dynamic pressure {:.0} Pa at {:.1} s, Mach {:.2}",
+            s.max_dynamic_pressure_pa, s.max_q_time_s, s.max_q_mach
+        );
+        let _ = writeln!(
+            o,
+            "  max q-alpha {:.0} Pa rad, max angle of attack above 1 kPa {:.2} deg",
+            s.max_q_alpha_pa_rad, s.max_alpha_deg
+        );
+        let _ = writeln!(o, "  staging at {:?} s", s.staging_times_s);
+        for b in &self.burnouts {
+            let _ = writeln!(
+                o,
+                "  burnout of {}: t = {:.1} s, altitude {:.0} m, speed {:.1} m/s, flight path {:.2} deg",
+                self.engines.get(b.engine).map_or("?", String::as_str),
+                b.time_s,
+                b.altitude_m,
+                b.speed_m_s,
+                b.flight_path_deg
+            );
+        }
+        let _ = writeln!(
+            o,
+            "  final: altitude {:.0} m, speed {:.1} m/s, mass {:.0} kg",
+            s.final_altitude_m, s.final_speed_m_s, s.final_mass_kg
+        );
         o
     }
 }

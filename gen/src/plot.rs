@@ -33,26 +33,13 @@ struct Axes<'a> {
 
 /// Smallest range holding every finite value (widened when they are all equal).
 fn range(values: impl Iterator<Item = f64>) -> Range<f64> {
-    let (lo, hi) = values
-        .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-            (a.min(v), b.max(v))
-        });
-    if lo < hi {
-        lo..hi
-    } else {
-        (lo - 1.0)..(lo + 1.0)
-    }
+    let (lo, hi) =
+        values.filter(|v| v.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    if lo < hi { lo..hi } else { (lo - 1.0)..(lo + 1.0) }
 }
 
 /// Draws the curves and writes the figure to `path` through a temporary file.
-fn line_chart(
-    path: &Path,
-    axes: &Axes,
-    x: Range<f64>,
-    y: Range<f64>,
-    curves: &[Curve],
-) -> Result<()> {
+fn line_chart(path: &Path, axes: &Axes, x: Range<f64>, y: Range<f64>, curves: &[Curve]) -> Result<()> {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (900, 480)).into_drawing_area();
@@ -63,22 +50,13 @@ fn line_chart(
             .x_label_area_size(40)
             .y_label_area_size(70)
             .build_cartesian_2d(x, y)?;
-        chart
-            .configure_mesh()
-            .x_desc(axes.x)
-            .y_desc(axes.y)
-            .draw()?;
+        chart.configure_mesh().x_desc(axes.x).y_desc(axes.y).draw()?;
         for (k, curve) in curves.iter().enumerate() {
             let color = COLORS[k % COLORS.len()];
             chart
-                .draw_series(LineSeries::new(
-                    curve.points.iter().copied(),
-                    color.stroke_width(2),
-                ))?
+                .draw_series(LineSeries::new(curve.points.iter().copied(), color.stroke_width(2)))?
                 .label(&curve.label)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                });
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
         }
         chart
             .configure_series_labels()
@@ -100,12 +78,7 @@ pub fn mode_shapes(report: &ModesReport, title: &str, path: &Path) -> Result<()>
         .iter()
         .map(|m| Curve {
             label: format!("mode {}: {:.3} Hz", m.index, m.freq_hz),
-            points: m
-                .stations_m
-                .iter()
-                .copied()
-                .zip(m.shape.iter().copied())
-                .collect(),
+            points: m.stations_m.iter().copied().zip(m.shape.iter().copied()).collect(),
         })
         .collect();
     let x = range(curves.iter().flat_map(|c| c.points.iter().map(|p| p.0)));
@@ -126,12 +99,7 @@ pub fn frequencies(table: &ModesTable, title: &str, path: &Path) -> Result<()> {
         .iter()
         .map(|m| Curve {
             label: format!("mode {}", m.index),
-            points: table
-                .times_s
-                .iter()
-                .copied()
-                .zip(m.freq_hz.iter().copied())
-                .collect(),
+            points: table.times_s.iter().copied().zip(m.freq_hz.iter().copied()).collect(),
         })
         .collect();
     let x = range(table.times_s.iter().copied());

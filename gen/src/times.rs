@@ -3,33 +3,18 @@
 /// Parses `T` or `a:b:n`.
 pub fn parse(text: &str) -> Result<Vec<f64>, String> {
     let number = |s: &str| {
-        s.trim()
-            .parse::<f64>()
-            .ok()
-            .filter(|v| v.is_finite())
-            .ok_or_else(|| format!("`{s}` is not a number"))
+        s.trim().parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| format!("`{s}` is not a number"))
     };
     let parts: Vec<&str> = text.split(':').collect();
     match parts.as_slice() {
         [t] => Ok(vec![number(t)?]),
         [a, b, n] => {
             let (a, b) = (number(a)?, number(b)?);
-            let n: usize = n
-                .trim()
-                .parse()
-                .map_err(|_| format!("`{n}` is not a count"))?;
+            let n: usize = n.trim().parse().map_err(|_| format!("`{n}` is not a count"))?;
             if n < 2 || b <= a {
                 return Err(format!("`{text}`: need a < b and n >= 2"));
             }
-            Ok((0..n)
-                .map(|i| {
-                    if i + 1 == n {
-                        b
-                    } else {
-                        a + (b - a) * i as f64 / (n - 1) as f64
-                    }
-                })
-                .collect())
+            Ok((0..n).map(|i| if i + 1 == n { b } else { a + (b - a) * i as f64 / (n - 1) as f64 }).collect())
         }
         _ => Err(format!("`{text}` is neither a time nor a:b:n")),
     }

@@ -24,10 +24,7 @@ fn run_edited(file: &str, edit: impl Fn(&str) -> String) -> (i32, String) {
         .args(["model", "kestrel2.toml", "--time", "10"])
         .output()
         .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
 }
 
 /// Replaces the first occurrence of `from` (which must exist) in the vehicle file.
@@ -60,26 +57,15 @@ fn missing_field() {
 #[test]
 fn wrong_type() {
     assert_error(
-        run_edited(
-            "kestrel2.toml",
-            toml_edit("mass_kg = 4000.0", "mass_kg = \"heavy\""),
-        ),
-        &[
-            "kestrel2.toml",
-            "line",
-            "point_masses[0].mass_kg",
-            "invalid type",
-        ],
+        run_edited("kestrel2.toml", toml_edit("mass_kg = 4000.0", "mass_kg = \"heavy\"")),
+        &["kestrel2.toml", "line", "point_masses[0].mass_kg", "invalid type"],
     );
 }
 
 #[test]
 fn unknown_field_is_a_typo() {
     assert_error(
-        run_edited(
-            "kestrel2.toml",
-            toml_edit("dome_height_m = 0.9", "dome_heigth_m = 0.9"),
-        ),
+        run_edited("kestrel2.toml", toml_edit("dome_height_m = 0.9", "dome_heigth_m = 0.9")),
         &["kestrel2.toml", "tanks[0]", "unknown field `dome_heigth_m`"],
     );
 }
@@ -87,17 +73,11 @@ fn unknown_field_is_a_typo() {
 #[test]
 fn nan_and_inf_are_refused() {
     assert_error(
-        run_edited(
-            "kestrel2.toml",
-            toml_edit("mass_kg = 4000.0", "mass_kg = nan"),
-        ),
+        run_edited("kestrel2.toml", toml_edit("mass_kg = 4000.0", "mass_kg = nan")),
         &["kestrel2.toml", "point_masses[0].mass_kg", "not finite"],
     );
     assert_error(
-        run_edited(
-            "kestrel2.toml",
-            toml_edit("radius_m = 1.78", "radius_m = inf"),
-        ),
+        run_edited("kestrel2.toml", toml_edit("radius_m = 1.78", "radius_m = inf")),
         &["tanks[0].radius_m", "not finite"],
     );
 }
@@ -105,38 +85,22 @@ fn nan_and_inf_are_refused() {
 #[test]
 fn non_positive_mass_density_radius() {
     assert_error(
-        run_edited(
-            "kestrel2.toml",
-            toml_edit("mass_kg = 4000.0", "mass_kg = -4000.0"),
-        ),
-        &[
-            "line 37",
-            "point_masses[0].mass_kg",
-            "-4000 must be positive",
-        ],
+        run_edited("kestrel2.toml", toml_edit("mass_kg = 4000.0", "mass_kg = -4000.0")),
+        &["line 37", "point_masses[0].mass_kg", "-4000 must be positive"],
     );
     assert_error(
-        run_edited(
-            "kestrel2.toml",
-            toml_edit("radius_m = 1.78", "radius_m = 0.0"),
-        ),
+        run_edited("kestrel2.toml", toml_edit("radius_m = 1.78", "radius_m = 0.0")),
         &["tanks[0].radius_m", "0 must be positive"],
     );
     assert_error(
         run_edited(
             "kestrel2.toml",
-            toml_edit(
-                "propellant = \"lox\"\n",
-                "propellant = \"lox\"\ndensity_kg_m3 = -1141.0\n",
-            ),
+            toml_edit("propellant = \"lox\"\n", "propellant = \"lox\"\ndensity_kg_m3 = -1141.0\n"),
         ),
         &["tanks[0].density_kg_m3", "must be positive"],
     );
     assert_error(
-        run_edited(
-            "kestrel2.toml",
-            toml_edit("mass_kg = 3500.0", "mass_kg = 0.0"),
-        ),
+        run_edited("kestrel2.toml", toml_edit("mass_kg = 3500.0", "mass_kg = 0.0")),
         &["engines[1].mass_kg", "must be positive"],
     );
 }
@@ -144,39 +108,23 @@ fn non_positive_mass_density_radius() {
 #[test]
 fn zero_stiffness_in_csv_names_the_line() {
     assert_error(
-        run_edited("structure.csv", |t| {
-            t.replacen("6.0,250,5.0e9", "6.0,250,0", 1)
-        }),
-        &[
-            "structure.csv",
-            "line 6",
-            "column `ei_n_m2`",
-            "0 must be positive",
-        ],
+        run_edited("structure.csv", |t| t.replacen("6.0,250,5.0e9", "6.0,250,0", 1)),
+        &["structure.csv", "line 6", "column `ei_n_m2`", "0 must be positive"],
     );
 }
 
 #[test]
 fn stations_not_increasing() {
     assert_error(
-        run_edited("structure.csv", |t| {
-            t.replacen("9.0,250,5.0e9", "5.5,250,5.0e9", 1)
-        }),
-        &[
-            "structure.csv",
-            "line 7",
-            "column `x_m`",
-            "5.5 does not increase",
-        ],
+        run_edited("structure.csv", |t| t.replacen("9.0,250,5.0e9", "5.5,250,5.0e9", 1)),
+        &["structure.csv", "line 7", "column `x_m`", "5.5 does not increase"],
     );
 }
 
 #[test]
 fn ragged_csv_row() {
     assert_error(
-        run_edited("s1_thrust.csv", |t| {
-            t.replacen("45,4.10e6,1344", "45,4.10e6", 1)
-        }),
+        run_edited("s1_thrust.csv", |t| t.replacen("45,4.10e6,1344", "45,4.10e6", 1)),
         &["s1_thrust.csv", "line 5", "ragged row"],
     );
 }
@@ -184,20 +132,11 @@ fn ragged_csv_row() {
 #[test]
 fn tank_and_point_mass_outside_the_body() {
     assert_error(
-        run_edited(
-            "kestrel2.toml",
-            toml_edit("bottom_station_m = 43.6", "bottom_station_m = 60.0"),
-        ),
-        &[
-            "tanks[3].bottom_station_m",
-            "outside the body (0 m to 50 m)",
-        ],
+        run_edited("kestrel2.toml", toml_edit("bottom_station_m = 43.6", "bottom_station_m = 60.0")),
+        &["tanks[3].bottom_station_m", "outside the body (0 m to 50 m)"],
     );
     assert_error(
-        run_edited(
-            "kestrel2.toml",
-            toml_edit("station_m = 5.0", "station_m = -2.0"),
-        ),
+        run_edited("kestrel2.toml", toml_edit("station_m = 5.0", "station_m = -2.0")),
         &["point_masses[0].station_m", "outside the body"],
     );
 }
@@ -205,10 +144,7 @@ fn tank_and_point_mass_outside_the_body() {
 #[test]
 fn overfilled_tank() {
     assert_error(
-        run_edited(
-            "kestrel2.toml",
-            toml_edit("initial_mass_kg = 141600.0", "initial_mass_kg = 180000.0"),
-        ),
+        run_edited("kestrel2.toml", toml_edit("initial_mass_kg = 141600.0", "initial_mass_kg = 180000.0")),
         &["tanks[2].initial_mass_kg", "overfills the tank"],
     );
 }
@@ -216,10 +152,7 @@ fn overfilled_tank() {
 #[test]
 fn engine_outside_the_body() {
     assert_error(
-        run_edited(
-            "kestrel2.toml",
-            toml_edit("gimbal_station_m = 47.5", "gimbal_station_m = 51.0"),
-        ),
+        run_edited("kestrel2.toml", toml_edit("gimbal_station_m = 47.5", "gimbal_station_m = 51.0")),
         &["engines[1].gimbal_station_m", "outside the body"],
     );
 }
@@ -227,28 +160,17 @@ fn engine_outside_the_body() {
 #[test]
 fn missing_table_and_syntax_error() {
     assert_error(
-        run_edited(
-            "kestrel2.toml",
-            toml_edit("table = \"structure.csv\"", "table = \"structur.csv\""),
-        ),
+        run_edited("kestrel2.toml", toml_edit("table = \"structure.csv\"", "table = \"structur.csv\"")),
         &["structur.csv", "cannot read table"],
     );
-    assert_error(
-        run_edited("kestrel2.toml", toml_edit("[design]", "[design")),
-        &["kestrel2.toml", "line"],
-    );
+    assert_error(run_edited("kestrel2.toml", toml_edit("[design]", "[design")), &["kestrel2.toml", "line"]);
 }
 
 #[test]
 fn stiffness_in_the_wrong_unit_is_a_warning() {
     // EI given in N mm^2 (10^6 too large) for the nose region.
-    let (code, stderr) = run_edited("structure.csv", |t| {
-        t.replacen("3.0,150,1.5e9", "3.0,150,1.5e15", 1)
-    });
+    let (code, stderr) = run_edited("structure.csv", |t| t.replacen("3.0,150,1.5e9", "3.0,150,1.5e15", 1));
     assert_eq!(code, 0, "{stderr}");
-    assert!(
-        stderr.starts_with("warning: structure.csv: line 5, column `ei_n_m2`"),
-        "{stderr}"
-    );
+    assert!(stderr.starts_with("warning: structure.csv: line 5, column `ei_n_m2`"), "{stderr}");
     assert!(stderr.contains("check the unit"));
 }

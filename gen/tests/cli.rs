@@ -5,25 +5,16 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn example(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../examples")
-        .join(rel)
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples").join(rel)
 }
 
 fn gen_cmd(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_gen"))
-        .args(args)
-        .output()
-        .unwrap()
+    Command::new(env!("CARGO_BIN_EXE_gen")).args(args).output().unwrap()
 }
 
 fn json(args: &[&str]) -> Value {
     let out = gen_cmd(args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
@@ -68,13 +59,7 @@ fn modes_table_over_time_and_figure() {
     assert_eq!(modes.len(), 3);
     for m in modes {
         assert_eq!(m["freq_hz"].as_array().unwrap().len(), 6);
-        assert!(
-            m["tracking_mac"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .all(|x| x.as_f64().unwrap() >= 0.9)
-        );
+        assert!(m["tracking_mac"].as_array().unwrap().iter().all(|x| x.as_f64().unwrap() >= 0.9));
     }
     let text = std::fs::read_to_string(&svg).unwrap();
     assert!(text.starts_with("<svg") && text.contains("bending frequencies"));
@@ -84,50 +69,17 @@ fn modes_table_over_time_and_figure() {
 #[test]
 fn model_and_slosh_json() {
     let launcher = example("launcher/kestrel2.toml");
-    let v = json(&[
-        "model",
-        launcher.to_str().unwrap(),
-        "--time",
-        "60",
-        "--json",
-    ]);
+    let v = json(&["model", launcher.to_str().unwrap(), "--time", "60", "--json"]);
     assert!(v["mass"]["mass_kg"].as_f64().unwrap() > 1.0e5);
-    assert!(
-        v["aero"]["coefficients"]["cn_alpha_per_rad"]
-            .as_f64()
-            .is_some()
-    );
+    assert!(v["aero"]["coefficients"]["cn_alpha_per_rad"].as_f64().is_some());
     assert!(v["flight"]["dynamic_pressure_pa"].as_f64().unwrap() > 1.0e4);
-    assert!(
-        v["sources"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .any(|s| s["origin"] == "correction")
-    );
-    let s = json(&[
-        "slosh",
-        launcher.to_str().unwrap(),
-        "--time",
-        "60",
-        "--json",
-    ]);
+    assert!(v["sources"].as_array().unwrap().iter().any(|s| s["origin"] == "correction"));
+    let s = json(&["slosh", launcher.to_str().unwrap(), "--time", "60", "--json"]);
     let tank = &s["tanks"][0];
-    for key in [
-        "tank",
-        "liquid_mass_kg",
-        "fixed_mass_kg",
-        "fixed_mass_station_m",
-    ] {
+    for key in ["tank", "liquid_mass_kg", "fixed_mass_kg", "fixed_mass_station_m"] {
         assert!(!tank[key].is_null(), "{key}");
     }
-    for key in [
-        "freq_hz",
-        "mass_kg",
-        "length_m",
-        "hinge_station_m",
-        "damping",
-    ] {
+    for key in ["freq_hz", "mass_kg", "length_m", "hinge_station_m", "damping"] {
         assert!(!tank["pendulums"][0][key].is_null(), "{key}");
     }
 }
@@ -139,20 +91,12 @@ fn time_outside_the_flight_is_one_line_error() {
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(err.lines().count(), 1);
-    assert!(
-        err.contains("kestrel2.toml") && err.contains("9000") && err.contains("outside"),
-        "{err}"
-    );
+    assert!(err.contains("kestrel2.toml") && err.contains("9000") && err.contains("outside"), "{err}");
 }
 
 #[test]
 fn every_command_has_help() {
-    for cmd in [
-        vec!["--help"],
-        vec!["model", "--help"],
-        vec!["modes", "--help"],
-        vec!["slosh", "--help"],
-    ] {
+    for cmd in [vec!["--help"], vec!["model", "--help"], vec!["modes", "--help"], vec!["slosh", "--help"]] {
         let out = gen_cmd(&cmd);
         assert!(out.status.success());
         assert!(String::from_utf8_lossy(&out.stdout).contains("Usage"));

@@ -57,28 +57,20 @@ fn main() {
     }
     let dense_per_time = t0.elapsed().as_secs_f64() / dense_times.len() as f64;
 
-    println!(
-        "lowest 10 flexible modes, 200-node beam (400 DOF), Kestrel-2 mass at 100 flight times"
-    );
+    println!("lowest 10 flexible modes, 200-node beam (400 DOF), Kestrel-2 mass at 100 flight times");
     println!(
         "  banded Lanczos, 100 independent solves : {:8.1} ms total, {:6.3} ms per time (assembly {:.3} ms)",
         banded * 1e3,
         banded * 10.0,
         assembly * 10.0
     );
-    println!(
-        "  banded Lanczos, tracked by MAC          : {:8.1} ms total (151 solves)",
-        tracked * 1e3
-    );
+    println!("  banded Lanczos, tracked by MAC          : {:8.1} ms total (151 solves)", tracked * 1e3);
     println!(
         "  dense SymmetricEigen, same matrices     : {:8.1} ms per time, {:8.1} ms for 100 times",
         dense_per_time * 1e3,
         dense_per_time * 100.0 * 1e3
     );
-    println!(
-        "  speed-up over dense                     : {:8.0}x",
-        dense_per_time * 100.0 / banded
-    );
+    println!("  speed-up over dense                     : {:8.0}x", dense_per_time * 100.0 / banded);
     println!("  largest relative frequency difference   : {worst_rel:.1e}");
     println!("  target: 100 times in <= 500 ms on one core");
 }

@@ -60,27 +60,15 @@ pub const DEFAULT_CD: [(f64, f64); 9] = [
 ];
 
 /// The strips of the slender-body distribution over `[0, x_aft]`.
-pub fn slender_body_strips(
-    body: &Body,
-    x_aft_m: f64,
-    count: usize,
-    ref_area_m2: f64,
-) -> Vec<Strip> {
+pub fn slender_body_strips(body: &Body, x_aft_m: f64, count: usize, ref_area_m2: f64) -> Vec<Strip> {
     let area = |x: f64| std::f64::consts::PI * body.radius_m(x).powi(2);
     // Integral of A(x) over [a, b]: A is quadratic per segment, Simpson per piece is exact.
     let area_integral = |a: f64, b: f64| {
         let mut cuts = vec![a];
-        cuts.extend(
-            body.segments
-                .iter()
-                .map(|s| s.x_fore_m)
-                .filter(|&x| x > a && x < b),
-        );
+        cuts.extend(body.segments.iter().map(|s| s.x_fore_m).filter(|&x| x > a && x < b));
         cuts.push(b);
         cuts.windows(2)
-            .map(|w| {
-                (w[1] - w[0]) / 6.0 * (area(w[0]) + 4.0 * area(0.5 * (w[0] + w[1])) + area(w[1]))
-            })
+            .map(|w| (w[1] - w[0]) / 6.0 * (area(w[0]) + 4.0 * area(0.5 * (w[0] + w[1])) + area(w[1])))
             .sum::<f64>()
     };
     strips(x_aft_m, count, |x0, x1| {
@@ -100,11 +88,7 @@ pub fn table_strips(table: &Table, mach: f64, x_aft_m: f64, count: usize) -> Vec
     let machs: Vec<(f64, &str)> = table
         .names()
         .iter()
-        .filter_map(|n| {
-            n.strip_prefix("mach_")
-                .and_then(|m| m.parse().ok())
-                .map(|m| (m, n.as_str()))
-        })
+        .filter_map(|n| n.strip_prefix("mach_").and_then(|m| m.parse().ok()).map(|m| (m, n.as_str())))
         .collect();
     let mut sorted = machs;
     sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -117,11 +101,7 @@ pub fn table_strips(table: &Table, mach: f64, x_aft_m: f64, count: usize) -> Vec
     strips(x_aft_m, count, |x0, x1| {
         let s0 = interp::integral(xs, &cn, x0, x1);
         let s1 = interp::moment_integral(xs, &cn, x0, x1, 1);
-        let centre = if s0.abs() > 0.0 {
-            s1 / s0
-        } else {
-            0.5 * (x0 + x1)
-        };
+        let centre = if s0.abs() > 0.0 { s1 / s0 } else { 0.5 * (x0 + x1) };
         (s0, centre)
     })
 }
@@ -132,12 +112,7 @@ fn strips(x_aft_m: f64, count: usize, f: impl Fn(f64, f64) -> (f64, f64)) -> Vec
         .map(|i| {
             let (x0, x1) = (i as f64 * dx, (i + 1) as f64 * dx);
             let (cn_alpha_dx, x_center_m) = f(x0, x1);
-            Strip {
-                x_fore_m: x0,
-                x_aft_m: x1,
-                x_center_m,
-                cn_alpha_dx,
-            }
+            Strip { x_fore_m: x0, x_aft_m: x1, x_center_m, cn_alpha_dx }
         })
         .collect()
 }
@@ -146,17 +121,8 @@ fn strips(x_aft_m: f64, count: usize, f: impl Fn(f64, f64) -> (f64, f64)) -> Vec
 pub fn coefficients(strips: &[Strip], x_cg_m: f64, d_m: f64) -> Coefficients {
     let cn: f64 = strips.iter().map(|s| s.cn_alpha_dx).sum();
     let first: f64 = strips.iter().map(|s| s.cn_alpha_dx * s.x_center_m).sum();
-    let cm: f64 = strips
-        .iter()
-        .map(|s| s.cn_alpha_dx * (x_cg_m - s.x_center_m))
-        .sum::<f64>()
-        / d_m;
-    let cmq = -2.0
-        * strips
-            .iter()
-            .map(|s| s.cn_alpha_dx * (x_cg_m - s.x_center_m).powi(2))
-            .sum::<f64>()
-        / (d_m * d_m);
+    let cm: f64 = strips.iter().map(|s| s.cn_alpha_dx * (x_cg_m - s.x_center_m)).sum::<f64>() / d_m;
+    let cmq = -2.0 * strips.iter().map(|s| s.cn_alpha_dx * (x_cg_m - s.x_center_m).powi(2)).sum::<f64>() / (d_m * d_m);
     Coefficients {
         cn_alpha_per_rad: cn,
         x_cp_m: if cn != 0.0 { first / cn } else { f64::NAN },
@@ -183,14 +149,8 @@ mod tests {
 
     fn cone_cylinder() -> Body {
         Body::from_sections(&[
-            Section::Cone {
-                length_m: 6.0,
-                diameter_m: 3.0,
-            },
-            Section::Cylinder {
-                length_m: 30.0,
-                diameter_m: 3.0,
-            },
+            Section::Cone { length_m: 6.0, diameter_m: 3.0 },
+            Section::Cylinder { length_m: 30.0, diameter_m: 3.0 },
         ])
     }
 
@@ -201,11 +161,7 @@ mod tests {
         let s_ref = std::f64::consts::PI * 1.5 * 1.5;
         for count in [7, 50, 333] {
             let c = coefficients(&slender_body_strips(&body, 36.0, count, s_ref), 20.0, 3.0);
-            assert!(
-                (c.cn_alpha_per_rad - 2.0).abs() < 1e-12,
-                "{count}: {}",
-                c.cn_alpha_per_rad
-            );
+            assert!((c.cn_alpha_per_rad - 2.0).abs() < 1e-12, "{count}: {}", c.cn_alpha_per_rad);
             assert!((c.x_cp_m - 4.0).abs() < 1e-9, "{count}: {}", c.x_cp_m);
         }
     }
@@ -219,11 +175,7 @@ mod tests {
         for (mach, level) in [(0.0, 0.5), (0.5, 0.5), (1.0, 0.75), (3.0, 1.0)] {
             let c = coefficients(&table_strips(&table, mach, 20.0, 40), 10.0, 2.0);
             let want = level * (4.0 + tail);
-            assert!(
-                (c.cn_alpha_per_rad - want).abs() < 1e-12,
-                "Mach {mach}: {}",
-                c.cn_alpha_per_rad
-            );
+            assert!((c.cn_alpha_per_rad - want).abs() < 1e-12, "Mach {mach}: {}", c.cn_alpha_per_rad);
             // Centre of the rectangle plus the ramp's small triangle at 4.00333 m.
             let x_cp = (level * 4.0 * 2.0 + level * tail * (4.0 + 0.01 / 3.0)) / want;
             assert!((c.x_cp_m - x_cp).abs() < 1e-9, "{} vs {x_cp}", c.x_cp_m);
@@ -238,15 +190,7 @@ mod tests {
         let exact = -2.0 / (d * d) * 4.0 / (lc * lc)
             * (x_cg * x_cg * lc * lc / 2.0 - 2.0 * x_cg * lc.powi(3) / 3.0 + lc.powi(4) / 4.0);
         let s_ref = std::f64::consts::PI * 1.5 * 1.5;
-        let c = coefficients(
-            &slender_body_strips(&cone_cylinder(), 36.0, 3600, s_ref),
-            x_cg,
-            d,
-        );
-        assert!(
-            (c.cmq - exact).abs() < 1e-5 * exact.abs(),
-            "{} vs {exact}",
-            c.cmq
-        );
+        let c = coefficients(&slender_body_strips(&cone_cylinder(), 36.0, 3600, s_ref), x_cg, d);
+        assert!((c.cmq - exact).abs() < 1e-5 * exact.abs(), "{} vs {exact}", c.cmq);
     }
 }

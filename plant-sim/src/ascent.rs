@@ -59,18 +59,8 @@ struct State {
 impl Ascent {
     /// Flies the program from lift-off to `end_s`.
     pub fn fly(v: &Vehicle, burn: &Burn, end_s: f64) -> Self {
-        let r0 = gravity::R_EARTH_M
-            + v.spec
-                .flight_program
-                .as_ref()
-                .map_or(0.0, |p| p.launch_altitude_m);
-        let mut s = State {
-            r: r0,
-            downrange: 0.0,
-            v: 0.0,
-            gamma: std::f64::consts::FRAC_PI_2,
-            on_pad: true,
-        };
+        let r0 = gravity::R_EARTH_M + v.spec.flight_program.as_ref().map_or(0.0, |p| p.launch_altitude_m);
+        let mut s = State { r: r0, downrange: 0.0, v: 0.0, gamma: std::f64::consts::FRAC_PI_2, on_pad: true };
         let steps = (end_s / STEP_S).ceil() as usize;
         let mut samples = Vec::with_capacity(steps + 1);
         for i in 0..=steps {
@@ -80,10 +70,7 @@ impl Ascent {
             if i == steps {
                 break;
             }
-            if s.on_pad
-                && cond.thrust_n
-                    > cond.mass_kg * gravity::acceleration_m_s2(s.r - gravity::R_EARTH_M)
-            {
+            if s.on_pad && cond.thrust_n > cond.mass_kg * gravity::acceleration_m_s2(s.r - gravity::R_EARTH_M) {
                 s.on_pad = false;
             }
             s = rk4(v, burn, t, &s);
@@ -145,34 +132,21 @@ fn derivatives(v: &Vehicle, burn: &Burn, t_s: f64, s: &State) -> ([f64; 4], Flig
         .engines
         .iter()
         .enumerate()
-        .map(|(e, eng)| {
-            engine::thrust_at_pressure_n(
-                burn.thrust_vac_n(v, e, t_s),
-                eng.exit_area_m2,
-                air.pressure_pa,
-            )
-        })
+        .map(|(e, eng)| engine::thrust_at_pressure_n(burn.thrust_vac_n(v, e, t_s), eng.exit_area_m2, air.pressure_pa))
         .sum();
     let m = mass::total_kg(v, burn, t_s);
     let g = gravity::MU_EARTH_M3_S2 / (s.r * s.r);
     let q = 0.5 * air.density_kg_m3 * s.v * s.v;
     let mach = s.v / air.speed_of_sound_m_s;
     let drag = q * v.reference_area_m2() * crate::aero::drag_coefficient(v.cd_table.as_ref(), mach);
-    let alpha = if s.on_pad {
-        0.0
-    } else {
-        pitch_rad(v, t_s, s.gamma) - s.gamma
-    };
+    let alpha = if s.on_pad { 0.0 } else { pitch_rad(v, t_s, s.gamma) - s.gamma };
     let (dr, dv, dgamma, axial) = if s.on_pad {
         (0.0, 0.0, 0.0, g.max(thrust / m))
     } else {
         let dv = (thrust * alpha.cos() - drag) / m - g * s.gamma.sin();
         // Below 1 m/s the flight-path angle is undefined: hold it (vertical rise).
-        let dgamma = if s.v > 1.0 {
-            thrust * alpha.sin() / (m * s.v) - (g / s.v - s.v / s.r) * s.gamma.cos()
-        } else {
-            0.0
-        };
+        let dgamma =
+            if s.v > 1.0 { thrust * alpha.sin() / (m * s.v) - (g / s.v - s.v / s.r) * s.gamma.cos() } else { 0.0 };
         (s.v * s.gamma.sin(), dv, dgamma, (thrust - drag) / m)
     };
     let cond = FlightCondition {

@@ -93,19 +93,10 @@ mod tests {
     fn matches_us76_table_to_a_tenth_of_a_percent() {
         for row in US76_ROWS {
             let air = at_altitude(row[0] * 1000.0);
-            let got = [
-                air.temperature_k,
-                air.pressure_pa,
-                air.density_kg_m3,
-                air.speed_of_sound_m_s,
-            ];
+            let got = [air.temperature_k, air.pressure_pa, air.density_kg_m3, air.speed_of_sound_m_s];
             for (k, (&g, &want)) in got.iter().zip(&row[1..]).enumerate() {
                 let rel = (g - want).abs() / want;
-                assert!(
-                    rel < 1.0e-3,
-                    "z = {} km, column {k}: {g} vs {want} ({rel:.2e})",
-                    row[0]
-                );
+                assert!(rel < 1.0e-3, "z = {} km, column {k}: {g} vs {want} ({rel:.2e})", row[0]);
             }
         }
     }
@@ -113,19 +104,11 @@ mod tests {
     #[test]
     fn layer_base_densities() {
         // Published densities at the layer bases (geopotential km).
-        for (h_km, rho) in [
-            (11.0, 0.36392),
-            (20.0, 0.088_035),
-            (32.0, 0.013_225),
-            (47.0, 0.001_427_5),
-        ] {
+        for (h_km, rho) in [(11.0, 0.36392), (20.0, 0.088_035), (32.0, 0.013_225), (47.0, 0.001_427_5)] {
             let h = h_km * 1000.0;
             let z = 6_356_766.0 * h / (6_356_766.0 - h);
             let got = at_altitude(z).density_kg_m3;
-            assert!(
-                (got - rho).abs() / rho < 2e-4,
-                "H = {h_km} km: {got} vs {rho}"
-            );
+            assert!((got - rho).abs() / rho < 2e-4, "H = {h_km} km: {got} vs {rho}");
         }
     }
 }

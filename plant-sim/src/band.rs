@@ -16,11 +16,7 @@ pub struct SymBand {
 
 impl SymBand {
     pub fn zeros(n: usize, kd: usize) -> Self {
-        Self {
-            n,
-            kd,
-            data: vec![0.0; n * (kd + 1)],
-        }
+        Self { n, kd, data: vec![0.0; n * (kd + 1)] }
     }
 
     fn idx(&self, i: usize, j: usize) -> usize {
@@ -31,11 +27,7 @@ impl SymBand {
 
     /// `A[i][j]` (zero outside the band).
     pub fn get(&self, i: usize, j: usize) -> f64 {
-        if i.abs_diff(j) > self.kd {
-            0.0
-        } else {
-            self.data[self.idx(i, j)]
-        }
+        if i.abs_diff(j) > self.kd { 0.0 } else { self.data[self.idx(i, j)] }
     }
 
     /// Adds `v` to `A[i][j]` (and so to `A[j][i]`); i and j must be inside the band.
@@ -46,17 +38,8 @@ impl SymBand {
 
     /// `self + s * other` for matrices of the same shape.
     pub fn plus_scaled(&self, s: f64, other: &Self) -> Self {
-        let data = self
-            .data
-            .iter()
-            .zip(&other.data)
-            .map(|(a, b)| a + s * b)
-            .collect();
-        Self {
-            n: self.n,
-            kd: self.kd,
-            data,
-        }
+        let data = self.data.iter().zip(&other.data).map(|(a, b)| a + s * b).collect();
+        Self { n: self.n, kd: self.kd, data }
     }
 
     /// `y = A x`.
@@ -161,11 +144,7 @@ mod tests {
         for (p, q) in ax.iter().zip(&b) {
             assert!((p - q).abs() < 1e-12);
         }
-        let dense = a
-            .to_dense()
-            .lu()
-            .solve(&nalgebra::DVector::from_vec(b))
-            .unwrap();
+        let dense = a.to_dense().lu().solve(&nalgebra::DVector::from_vec(b)).unwrap();
         for (p, q) in x.iter().zip(dense.iter()) {
             assert!((p - q).abs() < 1e-12);
         }

@@ -42,10 +42,7 @@ impl LowPass {
         let b0 = w * w / a0;
         Self {
             b: [b0, 2.0 * b0, b0],
-            a: [
-                (2.0 * w * w - 2.0 * k * k) / a0,
-                (k * k - 2.0 * zeta * w * k + w * w) / a0,
-            ],
+            a: [(2.0 * w * w - 2.0 * k * k) / a0, (k * k - 2.0 * zeta * w * k + w * w) / a0],
             ..Self::default()
         }
     }
@@ -76,9 +73,7 @@ impl Baseline {
     pub fn new(model: &Model, coefficients: &Coefficients, period_s: f64) -> Self {
         let v = model.vehicle;
         let end = v.end_time_s().max(1.0);
-        let times_s: Vec<f64> = (0..=end.ceil() as usize)
-            .map(|i| (i as f64).min(end))
-            .collect();
+        let times_s: Vec<f64> = (0..=end.ceil() as usize).map(|i| (i as f64).min(end)).collect();
         let (mut kp, mut kd, mut elevation_rad) = (Vec::new(), Vec::new(), Vec::new());
         let mut sample = Sample::default();
         for &t in &times_s {
@@ -109,34 +104,21 @@ impl Baseline {
             elevation_rad.push(pitch_rad(v, t, gamma) - flight.downrange_angle_rad);
         }
         let filter = LowPass::new(LOWPASS_HZ, ZETA, period_s);
-        Self {
-            times_s,
-            kp,
-            kd,
-            elevation_rad,
-            filters: [filter; 2],
-        }
+        Self { times_s, kp, kd, elevation_rad, filters: [filter; 2] }
     }
 
     /// Attitude reference in the launch frame at t.
     pub fn reference(&self, t_s: f64) -> UnitQuaternion<f64> {
         let elevation = interp::linear(&self.times_s, &self.elevation_rad, t_s);
-        UnitQuaternion::from_scaled_axis(Vector3::new(
-            0.0,
-            elevation - std::f64::consts::FRAC_PI_2,
-            0.0,
-        ))
+        UnitQuaternion::from_scaled_axis(Vector3::new(0.0, elevation - std::f64::consts::FRAC_PI_2, 0.0))
     }
 }
 
 impl Controller for Baseline {
     fn tick(&mut self, frame: &SensorFrame) -> ActuatorCommand {
         let t = frame.time_us as f64 * 1e-6;
-        let mut command = ActuatorCommand {
-            sequence: frame.sequence,
-            time_us: frame.time_us,
-            ..ActuatorCommand::default()
-        };
+        let mut command =
+            ActuatorCommand { sequence: frame.sequence, time_us: frame.time_us, ..ActuatorCommand::default() };
         let has_ins = frame.valid & valid::INS != 0;
         let has_gyro = frame.valid & valid::GYRO0 != 0;
         if !(has_ins && has_gyro) {

@@ -62,49 +62,26 @@ pub struct Beam {
 /// Half-bandwidth of a two-DOF-per-node beam.
 pub const HALF_BANDWIDTH: usize = 3;
 
-const GAUSS_XI: [f64; 4] = [
-    0.069_431_844_202_973_71,
-    0.330_009_478_207_571_9,
-    0.669_990_521_792_428_1,
-    0.930_568_155_797_026_3,
-];
-const GAUSS_W: [f64; 4] = [
-    0.173_927_422_568_726_9,
-    0.326_072_577_431_273_1,
-    0.326_072_577_431_273_1,
-    0.173_927_422_568_726_9,
-];
+const GAUSS_XI: [f64; 4] =
+    [0.069_431_844_202_973_71, 0.330_009_478_207_571_9, 0.669_990_521_792_428_1, 0.930_568_155_797_026_3];
+const GAUSS_W: [f64; 4] =
+    [0.173_927_422_568_726_9, 0.326_072_577_431_273_1, 0.326_072_577_431_273_1, 0.173_927_422_568_726_9];
 
 /// Hermite shape functions at xi in [0, 1] of an element of length h: [N1, N2, N3, N4].
 pub fn shape(xi: f64, h: f64) -> [f64; 4] {
     let (x2, x3) = (xi * xi, xi * xi * xi);
-    [
-        1.0 - 3.0 * x2 + 2.0 * x3,
-        h * (xi - 2.0 * x2 + x3),
-        3.0 * x2 - 2.0 * x3,
-        h * (x3 - x2),
-    ]
+    [1.0 - 3.0 * x2 + 2.0 * x3, h * (xi - 2.0 * x2 + x3), 3.0 * x2 - 2.0 * x3, h * (x3 - x2)]
 }
 
 /// First x-derivatives of the shape functions.
 pub fn shape_dx(xi: f64, h: f64) -> [f64; 4] {
     let x2 = xi * xi;
-    [
-        (6.0 * x2 - 6.0 * xi) / h,
-        1.0 - 4.0 * xi + 3.0 * x2,
-        (6.0 * xi - 6.0 * x2) / h,
-        3.0 * x2 - 2.0 * xi,
-    ]
+    [(6.0 * x2 - 6.0 * xi) / h, 1.0 - 4.0 * xi + 3.0 * x2, (6.0 * xi - 6.0 * x2) / h, 3.0 * x2 - 2.0 * xi]
 }
 
 /// Second x-derivatives of the shape functions.
 fn shape_dxx(xi: f64, h: f64) -> [f64; 4] {
-    [
-        (12.0 * xi - 6.0) / (h * h),
-        (6.0 * xi - 4.0) / h,
-        (6.0 - 12.0 * xi) / (h * h),
-        (6.0 * xi - 2.0) / h,
-    ]
+    [(12.0 * xi - 6.0) / (h * h), (6.0 * xi - 4.0) / h, (6.0 - 12.0 * xi) / (h * h), (6.0 * xi - 2.0) / h]
 }
 
 /// Gauss points (station, weight) over `[x0, x1]`, split at the table stations inside it so
@@ -114,12 +91,7 @@ fn gauss_points(stations_m: &[f64], x0: f64, x1: f64) -> Vec<(f64, f64)> {
     cuts.extend(stations_m.iter().copied().filter(|&x| x > x0 && x < x1));
     cuts.push(x1);
     cuts.windows(2)
-        .flat_map(|c| {
-            GAUSS_XI
-                .iter()
-                .zip(GAUSS_W)
-                .map(move |(g, w)| (c[0] + g * (c[1] - c[0]), w * (c[1] - c[0])))
-        })
+        .flat_map(|c| GAUSS_XI.iter().zip(GAUSS_W).map(move |(g, w)| (c[0] + g * (c[1] - c[0]), w * (c[1] - c[0]))))
         .collect()
 }
 
@@ -172,11 +144,7 @@ impl Beam {
             for l in &spec.line_masses {
                 let (a, b) = (l.x0_m.max(x0), l.x1_m.min(x1));
                 for (g, w) in GAUSS_XI.iter().zip(GAUSS_W).filter(|_| b > a) {
-                    outer_add(
-                        &mut me,
-                        &shape((a + g * (b - a) - x0) / h, h),
-                        w * (b - a) * l.kg_per_m,
-                    );
+                    outer_add(&mut me, &shape((a + g * (b - a) - x0) / h, h), w * (b - a) * l.kg_per_m);
                 }
             }
             let last = e + 1 == ne;
@@ -217,20 +185,13 @@ impl Beam {
         let q = &dofs[2 * e..2 * e + 4];
         let n = shape(xi, h);
         let d = shape_dx(xi, h);
-        (
-            q.iter().zip(n).map(|(a, b)| a * b).sum(),
-            q.iter().zip(d).map(|(a, b)| a * b).sum(),
-        )
+        (q.iter().zip(n).map(|(a, b)| a * b).sum(), q.iter().zip(d).map(|(a, b)| a * b).sum())
     }
 
     /// The two rigid-body motions as DOF vectors: translation and rotation about `x_ref`.
     pub fn rigid_modes(&self, x_ref_m: f64) -> [Vec<f64>; 2] {
         let translation = self.nodes_m.iter().flat_map(|_| [1.0, 0.0]).collect();
-        let rotation = self
-            .nodes_m
-            .iter()
-            .flat_map(|x| [x - x_ref_m, 1.0])
-            .collect();
+        let rotation = self.nodes_m.iter().flat_map(|x| [x - x_ref_m, 1.0]).collect();
         [translation, rotation]
     }
 }
@@ -301,11 +262,7 @@ mod tests {
     fn mass_matrix_reproduces_rigid_mass_and_inertia() {
         // 6 kg rod of length 2 plus a 5 kg point with inertia 0.7 at x = 0.77: mass 11,
         // inertia about x = 0: 6 * 4/3 + 5 * 0.77^2 + 0.7.
-        let p = vec![PointMass {
-            x_m: 0.77,
-            mass_kg: 5.0,
-            inertia_kg_m2: 0.7,
-        }];
+        let p = vec![PointMass { x_m: 0.77, mass_kg: 5.0, inertia_kg_m2: 0.7 }];
         let (m, i) = rigid_mass(&uniform(10, MassMatrix::Consistent, p.clone()));
         assert!((m - 11.0).abs() < 1e-12);
         assert!((i - (8.0 + 5.0 * 0.77 * 0.77 + 0.7)).abs() < 1e-12, "{i}");
@@ -336,11 +293,7 @@ mod tests {
             ei_n_m2: &[1.0, 1.0],
             ga_n: None,
             point_masses: vec![],
-            line_masses: vec![LineMass {
-                x0_m: 0.35,
-                x1_m: 1.1,
-                kg_per_m: 2.0,
-            }],
+            line_masses: vec![LineMass { x0_m: 0.35, x1_m: 1.1, kg_per_m: 2.0 }],
             mass_matrix: MassMatrix::Consistent,
         });
         let [t, r] = beam.rigid_modes(0.0);

@@ -46,18 +46,9 @@ impl Burn {
             .spec
             .tanks
             .iter()
-            .map(|t| {
-                t.engines
-                    .iter()
-                    .filter_map(|n| engines.iter().position(|e| &e.name == n))
-                    .collect()
-            })
+            .map(|t| t.engines.iter().filter_map(|n| engines.iter().position(|e| &e.name == n)).collect())
             .collect();
-        let mut burn = Self {
-            ignition_s,
-            cutoff_s: cutoff_s.clone(),
-            feeds,
-        };
+        let mut burn = Self { ignition_s, cutoff_s: cutoff_s.clone(), feeds };
         for _ in 0..=v.spec.tanks.len() {
             let mut changed = false;
             for (k, tank) in v.spec.tanks.iter().enumerate() {
@@ -83,29 +74,20 @@ impl Burn {
         let fraction = v.spec.tanks[k].flow_fraction;
         self.feeds[k]
             .iter()
-            .map(|&e| {
-                fraction * v.thrust[e].used_kg(t_s.min(self.cutoff_s[e]) - self.ignition_s[e])
-            })
+            .map(|&e| fraction * v.thrust[e].used_kg(t_s.min(self.cutoff_s[e]) - self.ignition_s[e]))
             .sum()
     }
 
     /// First time the tank runs dry under the current cutoffs, if it does.
     fn dry_time_s(&self, v: &Vehicle, k: usize, initial_kg: f64) -> Option<f64> {
-        let end = self.feeds[k]
-            .iter()
-            .map(|&e| self.cutoff_s[e])
-            .fold(0.0, f64::max);
+        let end = self.feeds[k].iter().map(|&e| self.cutoff_s[e]).fold(0.0, f64::max);
         if self.drawn_kg(v, k, end) < initial_kg {
             return None;
         }
         let (mut lo, mut hi) = (0.0, end);
         for _ in 0..100 {
             let mid = 0.5 * (lo + hi);
-            if self.drawn_kg(v, k, mid) < initial_kg {
-                lo = mid
-            } else {
-                hi = mid
-            }
+            if self.drawn_kg(v, k, mid) < initial_kg { lo = mid } else { hi = mid }
         }
         Some(hi)
     }
@@ -130,10 +112,6 @@ impl Burn {
 
     /// Vacuum thrust of engine e at t (0 when not burning).
     pub fn thrust_vac_n(&self, v: &Vehicle, e: usize, t_s: f64) -> f64 {
-        if self.burning(e, t_s) {
-            v.thrust[e].thrust_vac_n(t_s - self.ignition_s[e])
-        } else {
-            0.0
-        }
+        if self.burning(e, t_s) { v.thrust[e].thrust_vac_n(t_s - self.ignition_s[e]) } else { 0.0 }
     }
 }

@@ -68,6 +68,26 @@ pub struct Sample {
     pub aero: Vec<AeroSums>,
 }
 
+impl AeroSums {
+    /// `a + f (b - a)` into `out`, reusing its buffers.
+    pub fn blend_into(a: &Self, b: &Self, f: f64, out: &mut Self) {
+        let mix = |x: f64, y: f64| x + f * (y - x);
+        let mix_vec = |x: &[f64], y: &[f64], o: &mut Vec<f64>| {
+            o.clear();
+            o.extend(x.iter().zip(y).map(|(p, q)| p + f * (q - p)));
+        };
+        out.s0 = mix(a.s0, b.s0);
+        out.s1 = mix(a.s1, b.s1);
+        out.s2 = mix(a.s2, b.s2);
+        mix_vec(&a.p, &b.p, &mut out.p);
+        mix_vec(&a.px, &b.px, &mut out.px);
+        mix_vec(&a.d, &b.d, &mut out.d);
+        mix_vec(&a.dx, &b.dx, &mut out.dx);
+        mix_vec(&a.w, &b.w, &mut out.w);
+        mix_vec(&a.wd, &b.wd, &mut out.wd);
+    }
+}
+
 impl Sample {
     /// `self + f (other - self)`, elementwise (both from the same stage).
     fn blend_into(&self, other: &Self, f: f64, out: &mut Self) {
@@ -87,30 +107,16 @@ impl Sample {
         mix_vec(&self.phi, &other.phi, &mut out.phi);
         mix_vec(&self.slope, &other.slope, &mut out.slope);
         out.pendulums.clear();
-        out.pendulums
-            .extend(
-                self.pendulums
-                    .iter()
-                    .zip(&other.pendulums)
-                    .map(|(a, b)| PendulumData {
-                        mass_kg: mix(a.mass_kg, b.mass_kg),
-                        hinge_station_m: mix(a.hinge_station_m, b.hinge_station_m),
-                        bob_station_m: mix(a.bob_station_m, b.bob_station_m),
-                        omega2_per_g: mix(a.omega2_per_g, b.omega2_per_g),
-                        damping: mix(a.damping, b.damping),
-                    }),
-            );
+        out.pendulums.extend(self.pendulums.iter().zip(&other.pendulums).map(|(a, b)| PendulumData {
+            mass_kg: mix(a.mass_kg, b.mass_kg),
+            hinge_station_m: mix(a.hinge_station_m, b.hinge_station_m),
+            bob_station_m: mix(a.bob_station_m, b.bob_station_m),
+            omega2_per_g: mix(a.omega2_per_g, b.omega2_per_g),
+            damping: mix(a.damping, b.damping),
+        }));
         out.aero.resize(self.aero.len(), AeroSums::default());
         for ((a, b), o) in self.aero.iter().zip(&other.aero).zip(out.aero.iter_mut()) {
-            o.s0 = mix(a.s0, b.s0);
-            o.s1 = mix(a.s1, b.s1);
-            o.s2 = mix(a.s2, b.s2);
-            mix_vec(&a.p, &b.p, &mut o.p);
-            mix_vec(&a.px, &b.px, &mut o.px);
-            mix_vec(&a.d, &b.d, &mut o.d);
-            mix_vec(&a.dx, &b.dx, &mut o.dx);
-            mix_vec(&a.w, &b.w, &mut o.w);
-            mix_vec(&a.wd, &b.wd, &mut o.wd);
+            AeroSums::blend_into(a, b, f, o);
         }
     }
 }
@@ -147,23 +153,14 @@ impl Coefficients {
     pub fn new(model: &Model, modes: usize) -> Result<Self, ModelError> {
         let v = model.vehicle;
         let end = v.end_time_s();
-        let separations: Vec<f64> = v
-            .spec
-            .stages
-            .iter()
-            .filter_map(|s| s.separation_time_s)
-            .filter(|&t| t < end)
-            .collect();
+        let separations: Vec<f64> =
+            v.spec.stages.iter().filter_map(|s| s.separation_time_s).filter(|&t| t < end).collect();
         let mut bounds = vec![0.0];
         bounds.extend(&separations);
         bounds.push(end);
         let machs = match &v.cn_table {
             Some(t) => {
-                let mut m: Vec<f64> = t
-                    .names()
-                    .iter()
-                    .filter_map(|n| n.strip_prefix("mach_")?.parse().ok())
-                    .collect();
+                let mut m: Vec<f64> = t.names().iter().filter_map(|n| n.strip_prefix("mach_")?.parse().ok()).collect();
                 m.sort_by(f64::total_cmp);
                 m
             }
@@ -172,12 +169,7 @@ impl Coefficients {
         let pendulum_labels: Vec<(String, usize)> = model
             .slosh(0.0)
             .iter()
-            .flat_map(|s| {
-                s.pendulums
-                    .iter()
-                    .map(|p| (s.tank.clone(), p.harmonic))
-                    .collect::<Vec<_>>()
-            })
+            .flat_map(|s| s.pendulums.iter().map(|p| (s.tank.clone(), p.harmonic)).collect::<Vec<_>>())
             .collect();
         let mut out = Self {
             modes,
@@ -192,28 +184,14 @@ impl Coefficients {
             // Just before the next separation, still this stage.
             let last = if t1 < end { t1 - 1e-6 } else { t1 };
             let steps = ((last - t0) / GRID_STEP_S).ceil().max(1.0) as usize;
-            let times: Vec<f64> = (0..=steps)
-                .map(|i| {
-                    if i == steps {
-                        last
-                    } else {
-                        t0 + GRID_STEP_S * i as f64
-                    }
-                })
-                .collect();
+            let times: Vec<f64> =
+                (0..=steps).map(|i| if i == steps { last } else { t0 + GRID_STEP_S * i as f64 }).collect();
             let history = model.modes(&times, modes)?;
             let samples = times
                 .iter()
                 .enumerate()
                 .map(|(i, &t)| {
-                    sample(
-                        model,
-                        &out.machs,
-                        t,
-                        &history.sets[i],
-                        &history.damping[i],
-                        &out.pendulum_labels,
-                    )
+                    sample(model, &out.machs, t, &history.sets[i], &history.damping[i], &out.pendulum_labels)
                 })
                 .collect();
             out.stages.push(samples);
@@ -240,10 +218,7 @@ impl Coefficients {
     /// Interpolates the coefficients at t into `out` (reusing its buffers).
     pub fn at(&self, t_s: f64, out: &mut Sample) {
         let samples = &self.stages[self.stage_at(t_s)];
-        let i = samples
-            .partition_point(|s| s.time_s <= t_s)
-            .saturating_sub(1)
-            .min(samples.len().saturating_sub(2));
+        let i = samples.partition_point(|s| s.time_s <= t_s).saturating_sub(1).min(samples.len().saturating_sub(2));
         if samples.len() == 1 {
             samples[0].blend_into(&samples[0], 0.0, out);
             return;
@@ -295,19 +270,12 @@ fn sample(
     let pendulums: Vec<PendulumData> = labels
         .iter()
         .map(|(tank, h)| {
-            let p = tanks
-                .iter()
-                .find(|s| &s.tank == tank)
-                .and_then(|s| s.pendulums.iter().find(|p| p.harmonic == *h));
+            let p = tanks.iter().find(|s| &s.tank == tank).and_then(|s| s.pendulums.iter().find(|p| p.harmonic == *h));
             p.map_or_else(PendulumData::default, |p| PendulumData {
                 mass_kg: p.mass_kg,
                 hinge_station_m: p.hinge_station_m,
                 bob_station_m: p.bob_station_m,
-                omega2_per_g: if g > 0.0 && p.omega_rad_s > 0.0 {
-                    p.omega_rad_s.powi(2) / g
-                } else {
-                    1.0 / p.length_m
-                },
+                omega2_per_g: if g > 0.0 && p.omega_rad_s > 0.0 { p.omega_rad_s.powi(2) / g } else { 1.0 / p.length_m },
                 damping: p.damping,
             })
         })
@@ -322,10 +290,7 @@ fn sample(
             slope.push(s);
         }
     }
-    let aero = machs
-        .iter()
-        .map(|&mach| aero_sums(model, set, t_s, mach))
-        .collect();
+    let aero = machs.iter().map(|&mach| aero_sums(model, set, t_s, mach)).collect();
     Sample {
         time_s: t_s,
         body_mass_kg: mass,
@@ -358,11 +323,7 @@ fn aero_sums(model: &Model, set: &crate::modes::ModeSet, t_s: f64, mach: f64) ->
         s.s0 += c;
         s.s1 += c * x;
         s.s2 += c * x * x;
-        let values: Vec<(f64, f64)> = set
-            .modes
-            .iter()
-            .map(|m| set.beam.interpolate(&m.dofs, x))
-            .collect();
+        let values: Vec<(f64, f64)> = set.modes.iter().map(|m| set.beam.interpolate(&m.dofs, x)).collect();
         for (k, &(pk, dk)) in values.iter().enumerate() {
             s.p[k] += c * pk;
             s.px[k] += c * x * pk;
@@ -397,11 +358,7 @@ fn roll_inertia(model: &Model, t_s: f64) -> f64 {
         .slosh(t_s)
         .iter()
         .filter_map(|s| {
-            v.spec
-                .tanks
-                .iter()
-                .find(|t| t.name == s.tank)
-                .map(|t| 0.5 * s.liquid_mass_kg * t.radius_m * t.radius_m)
+            v.spec.tanks.iter().find(|t| t.name == s.tank).map(|t| 0.5 * s.liquid_mass_kg * t.radius_m * t.radius_m)
         })
         .sum();
     shell + liquids

@@ -34,7 +34,7 @@
 //! moment `I_g delta''` at the gimbal, which opposes the thrust moment above
 //! `omega^2 = T l_g / (m_e l_e l_g + I_g)`.
 
-use crate::coefficients::{Coefficients, Point, Sample};
+use crate::coefficients::{AeroSums, Coefficients, Point, Sample};
 use crate::gravity::{MU_EARTH_M3_S2, R_EARTH_M};
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 
@@ -42,6 +42,11 @@ use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 pub const OMEGA_EARTH_RAD_S: f64 = 7.292_115e-5;
 /// Earth's J2 (WGS-84).
 pub const J2: f64 = 1.082_63e-3;
+
+/// Most bending modes per plane and slosh pendulums the dynamics carries (fixed work arrays,
+/// so a derivative never allocates).
+pub const MAX_MODES: usize = 16;
+pub const MAX_PENDULUMS: usize = 32;
 
 /// Gravity model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -61,11 +66,7 @@ pub struct Environment {
 
 impl Default for Environment {
     fn default() -> Self {
-        Self {
-            gravity: Gravity::InverseSquare,
-            rotating_earth: false,
-            aerodynamics: true,
-        }
+        Self { gravity: Gravity::InverseSquare, rotating_earth: false, aerodynamics: true }
     }
 }
 
@@ -135,8 +136,8 @@ pub struct StepInputs {
     pub wind_m_s: Vector3<f64>,
     pub wind_gradient_per_m: Vector3<f64>,
     pub reference_area_m2: f64,
-    /// Mach number for tabulated c_n (index into `Coefficients::machs`, fraction).
-    pub mach_slot: (usize, f64),
+    /// The aerodynamic strip sums at the current Mach number.
+    pub aero: AeroSums,
     /// Still held on the pad.
     pub on_pad: bool,
 }
@@ -149,10 +150,21 @@ pub struct Outputs {
     pub angular_accel: Vector3<f64>,
     pub dynamic_pressure_pa: f64,
     pub airspeed_m_s: f64,
-    /// Rigid-body angle of attack (pitch plane) and sideslip (yaw plane), rad.
-    pub alpha_rad: f64,
-    pub beta_rad: f64,
+    /// Air-relative velocity of the centre of mass, body axes.
+    pub air_velocity_body: Vector3<f64>,
     pub altitude_m: f64,
+}
+
+impl Outputs {
+    /// Rigid-body angle of attack (pitch plane), rad.
+    pub fn alpha_rad(&self) -> f64 {
+        self.air_velocity_body.z.atan2(self.air_velocity_body.x)
+    }
+
+    /// Rigid-body sideslip (yaw plane), rad.
+    pub fn beta_rad(&self) -> f64 {
+        self.air_velocity_body.y.atan2(self.air_velocity_body.x)
+    }
 }
 
 /// Everything the derivative needs besides the state.
@@ -163,6 +175,7 @@ pub struct Dynamics<'a> {
     pub environment: Environment,
 }
 
+#[inline]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
@@ -187,6 +200,7 @@ pub fn gravity(model: Gravity, r: &Vector3<f64>) -> Vector3<f64> {
 }
 
 /// Actuator response: (delta', delta'') with rate and position limits.
+#[inline]
 fn actuator(e: &EngineData, cmd: f64, delta: f64, rate: f64) -> (f64, f64) {
     let cmd = cmd.clamp(-e.limit_rad, e.limit_rad);
     let wa = e.bandwidth_rad_s;
@@ -198,9 +212,7 @@ fn actuator(e: &EngineData, cmd: f64, delta: f64, rate: f64) -> (f64, f64) {
         d_delta = 0.0;
     }
     // At the rate limit the rate cannot grow; at a stop it cannot be pushed outward.
-    if (rate.abs() >= e.rate_limit_rad_s && accel * rate > 0.0)
-        || (outward(accel) && !outward(-rate))
-    {
+    if (rate.abs() >= e.rate_limit_rad_s && accel * rate > 0.0) || (outward(accel) && !outward(-rate)) {
         accel = 0.0;
     }
     (d_delta, accel)
@@ -218,10 +230,7 @@ impl Dynamics<'_> {
         let w = Vector3::new(x[10], x[11], x[12]);
         let c_bi = q.inverse().to_rotation_matrix().into_inner();
         let eta = [&x[l.eta(0)..l.eta(0) + n], &x[l.eta(1)..l.eta(1) + n]];
-        let eta_dot = [
-            &x[l.eta_dot(0)..l.eta_dot(0) + n],
-            &x[l.eta_dot(1)..l.eta_dot(1) + n],
-        ];
+        let eta_dot = [&x[l.eta_dot(0)..l.eta_dot(0) + n], &x[l.eta_dot(1)..l.eta_dot(1) + n]];
         let phi = |p: Point| &c.phi[co.point(p) * n..co.point(p) * n + n];
         let slope = |p: Point| &c.slope[co.point(p) * n..co.point(p) * n + n];
         let x_cg = c.cg_station_m;
@@ -229,8 +238,8 @@ impl Dynamics<'_> {
         let mut force = Vector3::zeros();
         let mut moment = Vector3::zeros();
         // Generalized forces, pitch plane (z) and yaw plane (y).
-        let mut qz = [0.0; 16];
-        let mut qy = [0.0; 16];
+        let mut qz = [0.0; MAX_MODES];
+        let mut qy = [0.0; MAX_MODES];
         let qz = &mut qz[..n];
         let qy = &mut qy[..n];
 
@@ -248,19 +257,16 @@ impl Dynamics<'_> {
             let (ph, sl) = (phi(g), slope(g));
             let xi = x_cg - eng.gimbal_station_m;
             let thrust = u.thrust_n[e];
-            let (dp, dy) = (x[a] + eng.misalignment_rad, x[a + 2]);
-            let f_t = Vector3::new(
-                thrust * dp.cos() * dy.cos(),
-                -thrust * dy.sin() - thrust * dot(sl, eta[1]),
-                thrust * dp.sin() - thrust * dot(sl, eta[0]),
-            );
+            let f_t = if thrust > 0.0 {
+                let (dp, dy) = (x[a] + eng.misalignment_rad, x[a + 2]);
+                let ((sp, cp), (sy, cy)) = (dp.sin_cos(), dy.sin_cos());
+                Vector3::new(thrust * cp * cy, -thrust * (sy + dot(sl, eta[1])), thrust * (sp - dot(sl, eta[0])))
+            } else {
+                Vector3::zeros()
+            };
             let s_e = eng.mass_kg * eng.cg_aft_of_gimbal_m;
             let f_r = Vector3::new(0.0, -s_e * dd_y, s_e * dd_p);
-            let m_r = Vector3::new(
-                0.0,
-                eng.inertia_about_gimbal_kg_m2 * dd_p,
-                eng.inertia_about_gimbal_kg_m2 * dd_y,
-            );
+            let m_r = Vector3::new(0.0, eng.inertia_about_gimbal_kg_m2 * dd_p, eng.inertia_about_gimbal_kg_m2 * dd_y);
             let f = f_t + f_r;
             let arm = Vector3::new(xi, dot(ph, eta[1]), dot(ph, eta[0]));
             force += f;
@@ -285,59 +291,47 @@ impl Dynamics<'_> {
         let mut out = Outputs {
             dynamic_pressure_pa: qbar,
             airspeed_m_s: airspeed,
+            air_velocity_body: ub,
             altitude_m: r.norm() - R_EARTH_M,
             ..Outputs::default()
         };
         if self.environment.aerodynamics && airspeed > 1.0 && ub.x > 0.0 {
             let qs = qbar * u.reference_area_m2;
-            let (slot, frac) = u.mach_slot;
-            let a0 = &c.aero[slot];
-            let a1 = &c.aero[(slot + 1).min(c.aero.len() - 1)];
-            let mix = |p: f64, q: f64| p + frac * (q - p);
-            let s0 = mix(a0.s0, a1.s0);
-            let s1 = mix(a0.s1, a1.s1);
-            let s2 = mix(a0.s2, a1.s2);
+            let a = &u.aero;
             // Sums over xi = x_cg - x.
-            let c_xi = s0 * x_cg - s1;
-            let c_xi2 = s0 * x_cg * x_cg - 2.0 * x_cg * s1 + s2;
+            let c_xi = a.s0 * x_cg - a.s1;
+            let c_xi2 = a.s0 * x_cg * x_cg - 2.0 * x_cg * a.s1 + a.s2;
             // Wind change along the body: dW/dxi = (dW/dh) (X_b . up).
             let up = r / r.norm();
             let x_b_up = (q * Vector3::x()).dot(&up);
             let grad_b = c_bi * u.wind_gradient_per_m * x_b_up;
             let inv_u = 1.0 / ub.x;
-            out.alpha_rad = ub.z.atan2(ub.x);
-            out.beta_rad = ub.y.atan2(ub.x);
             // Per plane: rigid alpha, rate term per xi, elastic terms.
-            for (plane, (lat, rate_per_xi)) in [
-                (ub.z * inv_u, (-w.y - grad_b.z) * inv_u),
-                (ub.y * inv_u, (w.z - grad_b.y) * inv_u),
-            ]
-            .into_iter()
-            .enumerate()
+            for (plane, (lat, rate_per_xi)) in
+                [(ub.z * inv_u, (-w.y - grad_b.z) * inv_u), (ub.y * inv_u, (w.z - grad_b.y) * inv_u)]
+                    .into_iter()
+                    .enumerate()
             {
-                let mut total = s0 * lat + c_xi * rate_per_xi;
+                let (e, ed) = (eta[plane], eta_dot[plane]);
+                let mut total = a.s0 * lat + c_xi * rate_per_xi;
                 let mut arm = c_xi * lat + c_xi2 * rate_per_xi;
                 for k in 0..n {
-                    let p = mix(a0.p[k], a1.p[k]);
-                    let d = mix(a0.d[k], a1.d[k]);
-                    let pxi = x_cg * p - mix(a0.px[k], a1.px[k]);
-                    let dxi = x_cg * d - mix(a0.dx[k], a1.dx[k]);
-                    total += p * eta_dot[plane][k] * inv_u + d * eta[plane][k];
-                    arm += pxi * eta_dot[plane][k] * inv_u + dxi * eta[plane][k];
+                    let pxi = x_cg * a.p[k] - a.px[k];
+                    let dxi = x_cg * a.d[k] - a.dx[k];
+                    total += a.p[k] * ed[k] * inv_u + a.d[k] * e[k];
+                    arm += pxi * ed[k] * inv_u + dxi * e[k];
                 }
                 // Normal force -qS sum(c alpha) at the strips; moment sum(xi F) with sign per axis.
                 let f_lat = -qs * total;
                 let generalized = if plane == 0 { &mut *qz } else { &mut *qy };
-                for k in 0..n {
-                    let p = mix(a0.p[k], a1.p[k]);
-                    let pxi = x_cg * p - mix(a0.px[k], a1.px[k]);
-                    let mut g = lat * p + rate_per_xi * pxi;
+                for (k, gk) in generalized.iter_mut().enumerate() {
+                    let pxi = x_cg * a.p[k] - a.px[k];
+                    let mut g = lat * a.p[k] + rate_per_xi * pxi;
+                    let (w_row, wd_row) = (&a.w[k * n..k * n + n], &a.wd[k * n..k * n + n]);
                     for m in 0..n {
-                        let wkm = mix(a0.w[k * n + m], a1.w[k * n + m]);
-                        let wdkm = mix(a0.wd[k * n + m], a1.wd[k * n + m]);
-                        g += wkm * eta_dot[plane][m] * inv_u + wdkm * eta[plane][m];
+                        g += w_row[m] * ed[m] * inv_u + wd_row[m] * e[m];
                     }
-                    generalized[k] += -qs * g;
+                    *gk -= qs * g;
                 }
                 if plane == 0 {
                     force.z += f_lat;
@@ -355,7 +349,7 @@ impl Dynamics<'_> {
         let g_star = f_axial.max(0.0);
 
         // Slosh hinge forces.
-        let mut spring = [[0.0; 2]; 32];
+        let mut spring = [[0.0; 2]; MAX_PENDULUMS];
         for (j, p) in c.pendulums.iter().enumerate().take(l.pendulums) {
             if p.mass_kg <= 0.0 {
                 continue;
@@ -381,11 +375,8 @@ impl Dynamics<'_> {
 
         // Rigid body.
         let f_cg = Vector3::new(f_axial, force.y / c.body_mass_kg, force.z / c.body_mass_kg);
-        let inertia = Matrix3::from_diagonal(&Vector3::new(
-            c.roll_inertia_kg_m2,
-            c.pitch_inertia_kg_m2,
-            c.pitch_inertia_kg_m2,
-        ));
+        let inertia =
+            Matrix3::from_diagonal(&Vector3::new(c.roll_inertia_kg_m2, c.pitch_inertia_kg_m2, c.pitch_inertia_kg_m2));
         let w_dot = if u.on_pad {
             Vector3::zeros()
         } else {
@@ -416,12 +407,11 @@ impl Dynamics<'_> {
         out.angular_accel = w_dot;
 
         // Bending.
-        let mut eta_ddot = [[0.0; 16]; 2];
+        let mut eta_ddot = [[0.0; MAX_MODES]; 2];
         for (plane, generalized) in [&*qz, &*qy].into_iter().enumerate() {
             for k in 0..n {
                 let (om, z) = (c.omega_rad_s[k], c.damping[k]);
-                let acc =
-                    generalized[k] - 2.0 * z * om * eta_dot[plane][k] - om * om * eta[plane][k];
+                let acc = generalized[k] - 2.0 * z * om * eta_dot[plane][k] - om * om * eta[plane][k];
                 eta_ddot[plane][k] = acc;
                 dx[l.eta(plane) + k] = eta_dot[plane][k];
                 dx[l.eta_dot(plane) + k] = acc;

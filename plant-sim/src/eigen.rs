@@ -94,9 +94,7 @@ pub fn lowest(
         }
     };
     let shifted = k.plus_scaled(-sigma, m);
-    let chol = shifted
-        .cholesky()
-        .map_err(|(dof, pivot)| EigenFailure::NotPositiveDefinite { dof, pivot })?;
+    let chol = shifted.cholesky().map_err(|(dof, pivot)| EigenFailure::NotPositiveDefinite { dof, pivot })?;
     // The operator (K - sigma M)^-1 M restricted to the complement of the deflated vectors.
     let op = |x: &[f64]| {
         let mut w = m_times(x);
@@ -170,11 +168,7 @@ pub fn lowest(
             vectors.push(x);
         }
         if values.len() == count && worst <= tol {
-            return Ok(EigenPairs {
-                values,
-                vectors,
-                residual: worst,
-            });
+            return Ok(EigenPairs { values, vectors, residual: worst });
         }
         if steps >= room {
             return Err(EigenFailure::NotConverged { residual: worst });
@@ -207,11 +201,7 @@ mod tests {
         let l = m.to_dense().cholesky().unwrap();
         let li = l.l().try_inverse().unwrap();
         let a = &li * k.to_dense() * li.transpose();
-        let mut dense: Vec<f64> = nalgebra::SymmetricEigen::new(a)
-            .eigenvalues
-            .iter()
-            .copied()
-            .collect();
+        let mut dense: Vec<f64> = nalgebra::SymmetricEigen::new(a).eigenvalues.iter().copied().collect();
         dense.sort_by(f64::total_cmp);
         for (g, d) in got.values.iter().zip(&dense) {
             assert!((g - d).abs() < 1e-10 * d.abs(), "{g} vs {d}");

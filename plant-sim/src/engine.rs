@@ -37,40 +37,23 @@ impl ThrustCurve {
 
     /// Vacuum thrust `tau_s` after ignition (0 outside the curve).
     pub fn thrust_vac_n(&self, tau_s: f64) -> f64 {
-        if self.burning(tau_s) {
-            interp::linear(&self.time_s, &self.thrust_vac_n, tau_s)
-        } else {
-            0.0
-        }
+        if self.burning(tau_s) { interp::linear(&self.time_s, &self.thrust_vac_n, tau_s) } else { 0.0 }
     }
 
     /// Mass flow `tau_s` after ignition (0 outside the curve).
     pub fn mass_flow_kg_s(&self, tau_s: f64) -> f64 {
-        if self.burning(tau_s) {
-            interp::linear(&self.time_s, &self.mass_flow_kg_s, tau_s)
-        } else {
-            0.0
-        }
+        if self.burning(tau_s) { interp::linear(&self.time_s, &self.mass_flow_kg_s, tau_s) } else { 0.0 }
     }
 
     /// Propellant used from ignition to `tau_s` after it.
     pub fn used_kg(&self, tau_s: f64) -> f64 {
-        interp::integral(
-            &self.time_s,
-            &self.mass_flow_kg_s,
-            0.0,
-            tau_s.clamp(0.0, self.end_s()),
-        )
+        interp::integral(&self.time_s, &self.mass_flow_kg_s, 0.0, tau_s.clamp(0.0, self.end_s()))
     }
 }
 
 /// Thrust at ambient pressure from the vacuum thrust and the nozzle exit area.
 pub fn thrust_at_pressure_n(thrust_vac_n: f64, exit_area_m2: f64, pressure_pa: f64) -> f64 {
-    if thrust_vac_n <= 0.0 {
-        0.0
-    } else {
-        (thrust_vac_n - pressure_pa * exit_area_m2).max(0.0)
-    }
+    if thrust_vac_n <= 0.0 { 0.0 } else { (thrust_vac_n - pressure_pa * exit_area_m2).max(0.0) }
 }
 
 #[cfg(test)]
@@ -88,10 +71,7 @@ mod tests {
 
     #[test]
     fn pressure_thrust_loss() {
-        assert_eq!(
-            thrust_at_pressure_n(1.0e6, 1.0, 101_325.0),
-            1.0e6 - 101_325.0
-        );
+        assert_eq!(thrust_at_pressure_n(1.0e6, 1.0, 101_325.0), 1.0e6 - 101_325.0);
         assert_eq!(thrust_at_pressure_n(0.0, 1.0, 101_325.0), 0.0);
     }
 }

@@ -17,16 +17,8 @@ pub struct InputError {
 }
 
 impl InputError {
-    pub fn new(
-        file: impl Into<String>,
-        location: impl Into<String>,
-        reason: impl Into<String>,
-    ) -> Self {
-        Self {
-            file: file.into(),
-            location: location.into(),
-            reason: reason.into(),
-        }
+    pub fn new(file: impl Into<String>, location: impl Into<String>, reason: impl Into<String>) -> Self {
+        Self { file: file.into(), location: location.into(), reason: reason.into() }
     }
 }
 
@@ -46,9 +38,7 @@ impl std::error::Error for InputError {}
 /// A model computation that could not produce a trustworthy answer.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ModelError {
-    #[error(
-        "bending eigen-solve did not converge at t = {time_s} s (worst relative residual {residual:.1e})"
-    )]
+    #[error("bending eigen-solve did not converge at t = {time_s} s (worst relative residual {residual:.1e})")]
     EigenNotConverged { time_s: f64, residual: f64 },
     #[error(
         "beam matrix is not positive definite after the shift (pivot {pivot} at DOF {dof}); check EI and mass per length"

@@ -28,26 +28,13 @@ impl Body {
         let mut segments = Vec::with_capacity(sections.len());
         for s in sections {
             let (length_m, d_fore, d_aft) = match *s {
-                Section::Cone {
-                    length_m,
-                    diameter_m,
-                } => (length_m, 0.0, diameter_m),
-                Section::Cylinder {
-                    length_m,
-                    diameter_m,
-                } => (length_m, diameter_m, diameter_m),
-                Section::Frustum {
-                    length_m,
-                    fore_diameter_m,
-                    aft_diameter_m,
-                } => (length_m, fore_diameter_m, aft_diameter_m),
+                Section::Cone { length_m, diameter_m } => (length_m, 0.0, diameter_m),
+                Section::Cylinder { length_m, diameter_m } => (length_m, diameter_m, diameter_m),
+                Section::Frustum { length_m, fore_diameter_m, aft_diameter_m } => {
+                    (length_m, fore_diameter_m, aft_diameter_m)
+                }
             };
-            segments.push(Segment {
-                x_fore_m: x,
-                x_aft_m: x + length_m,
-                r_fore_m: 0.5 * d_fore,
-                r_aft_m: 0.5 * d_aft,
-            });
+            segments.push(Segment { x_fore_m: x, x_aft_m: x + length_m, r_fore_m: 0.5 * d_fore, r_aft_m: 0.5 * d_aft });
             x += length_m;
         }
         Self { segments }
@@ -60,11 +47,7 @@ impl Body {
 
     /// Largest diameter of the body.
     pub fn max_diameter_m(&self) -> f64 {
-        2.0 * self
-            .segments
-            .iter()
-            .map(|s| s.r_fore_m.max(s.r_aft_m))
-            .fold(0.0, f64::max)
+        2.0 * self.segments.iter().map(|s| s.r_fore_m.max(s.r_aft_m)).fold(0.0, f64::max)
     }
 
     /// Local radius at station x (0 outside the body).
@@ -72,10 +55,7 @@ impl Body {
         self.segments
             .iter()
             .find(|s| x_m >= s.x_fore_m && x_m <= s.x_aft_m)
-            .map_or(0.0, |s| {
-                s.r_fore_m
-                    + (s.r_aft_m - s.r_fore_m) * (x_m - s.x_fore_m) / (s.x_aft_m - s.x_fore_m)
-            })
+            .map_or(0.0, |s| s.r_fore_m + (s.r_aft_m - s.r_fore_m) * (x_m - s.x_fore_m) / (s.x_aft_m - s.x_fore_m))
     }
 
     /// Smallest radius over `[x0, x1]` (radius is linear per segment, so ends and joints suffice).
@@ -99,19 +79,9 @@ mod tests {
     #[test]
     fn lays_sections_end_to_end() {
         let body = Body::from_sections(&[
-            Section::Cone {
-                length_m: 2.0,
-                diameter_m: 2.0,
-            },
-            Section::Cylinder {
-                length_m: 10.0,
-                diameter_m: 2.0,
-            },
-            Section::Frustum {
-                length_m: 1.0,
-                fore_diameter_m: 2.0,
-                aft_diameter_m: 3.0,
-            },
+            Section::Cone { length_m: 2.0, diameter_m: 2.0 },
+            Section::Cylinder { length_m: 10.0, diameter_m: 2.0 },
+            Section::Frustum { length_m: 1.0, fore_diameter_m: 2.0, aft_diameter_m: 3.0 },
         ]);
         assert_eq!(body.length_m(), 13.0);
         assert_eq!(body.max_diameter_m(), 3.0);

@@ -13,10 +13,7 @@ pub struct Rk4 {
 
 impl Rk4 {
     pub fn new(len: usize) -> Self {
-        Self {
-            k: std::array::from_fn(|_| vec![0.0; len]),
-            tmp: vec![0.0; len],
-        }
+        Self { k: std::array::from_fn(|_| vec![0.0; len]), tmp: vec![0.0; len] }
     }
 
     /// Advances `x` by `h` with the derivative `f(x, dx)`.

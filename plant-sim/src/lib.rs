@@ -36,6 +36,7 @@ pub mod sim;
 pub mod slosh;
 pub mod table;
 pub mod tank;
+pub mod trajectory;
 pub mod vehicle;
 pub mod wind;
 

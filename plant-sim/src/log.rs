@@ -21,11 +21,7 @@ pub struct LogFile {
 
 impl LogFile {
     pub fn new(names: Vec<String>) -> Self {
-        Self {
-            version: LOG_FORMAT_VERSION,
-            names,
-            rows: Vec::new(),
-        }
+        Self { version: LOG_FORMAT_VERSION, names, rows: Vec::new() }
     }
 
     /// Values of one channel.
@@ -39,13 +35,9 @@ impl LogFile {
     }
 
     pub fn from_bytes(bytes: &[u8]) -> Result<Self, String> {
-        let log: Self =
-            postcard::from_bytes(bytes).map_err(|e| format!("not a plant-sim log: {e}"))?;
+        let log: Self = postcard::from_bytes(bytes).map_err(|e| format!("not a plant-sim log: {e}"))?;
         if log.version != LOG_FORMAT_VERSION {
-            return Err(format!(
-                "log format version {} is not {LOG_FORMAT_VERSION}",
-                log.version
-            ));
+            return Err(format!("log format version {} is not {LOG_FORMAT_VERSION}", log.version));
         }
         Ok(log)
     }

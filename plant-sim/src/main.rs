@@ -12,11 +12,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Debug, Parser)]
-#[command(
-    name = "plant-sim",
-    version,
-    about = "Fly the flexible launch vehicle closed loop"
-)]
+#[command(name = "plant-sim", version, about = "Fly the flexible launch vehicle closed loop")]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -73,15 +69,7 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> Result<String> {
     match cli.command {
-        Command::Run {
-            vehicle,
-            duration,
-            seed,
-            wind,
-            log,
-            no_noise,
-            json,
-        } => {
+        Command::Run { vehicle, duration, seed, wind, log, no_noise, json } => {
             let v = Vehicle::load(&vehicle)?;
             for w in &v.warnings {
                 eprintln!("warning: {w}");
@@ -108,11 +96,7 @@ fn run(cli: Cli) -> Result<String> {
                     .with_context(|| format!("cannot write {}", path.display()))?;
             }
             if !summary.finite {
-                anyhow::bail!(
-                    "{}: the state became non-finite at t = {} s",
-                    vehicle.display(),
-                    summary.duration_s
-                );
+                anyhow::bail!("{}: the state became non-finite at t = {} s", vehicle.display(), summary.duration_s);
             }
             if json {
                 return Ok(serde_json::to_string_pretty(&summary)? + "\n");
@@ -143,19 +127,12 @@ fn run(cli: Cli) -> Result<String> {
             ))
         }
         Command::Csv { log, output } => {
-            let bytes =
-                std::fs::read(&log).with_context(|| format!("cannot read {}", log.display()))?;
-            let file = LogFile::from_bytes(&bytes)
-                .map_err(anyhow::Error::msg)
-                .with_context(|| log.display().to_string())?;
+            let bytes = std::fs::read(&log).with_context(|| format!("cannot read {}", log.display()))?;
+            let file =
+                LogFile::from_bytes(&bytes).map_err(anyhow::Error::msg).with_context(|| log.display().to_string())?;
             write_atomically(&output, file.to_csv().as_bytes())
                 .with_context(|| format!("cannot write {}", output.display()))?;
-            Ok(format!(
-                "{} rows of {} channels written to {}\n",
-                file.rows.len(),
-                file.names.len(),
-                output.display()
-            ))
+            Ok(format!("{} rows of {} channels written to {}\n", file.rows.len(), file.names.len(), output.display()))
         }
     }
 }

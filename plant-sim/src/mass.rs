@@ -64,12 +64,7 @@ pub fn items(v: &Vehicle, burn: &Burn, t_s: f64) -> Vec<MassItem> {
         cg_station_m: cg,
         inertia_kg_m2: s2 - m * cg * cg,
     });
-    for p in v
-        .spec
-        .point_masses
-        .iter()
-        .filter(|p| v.attached(p.station_m, t_s))
-    {
+    for p in v.spec.point_masses.iter().filter(|p| v.attached(p.station_m, t_s)) {
         out.push(MassItem {
             name: p.name.clone(),
             kind: MassKind::PointMass,
@@ -78,29 +73,16 @@ pub fn items(v: &Vehicle, burn: &Burn, t_s: f64) -> Vec<MassItem> {
             inertia_kg_m2: p.inertia_kg_m2,
         });
     }
-    for e in v
-        .spec
-        .engines
-        .iter()
-        .filter(|e| v.attached(e.gimbal_station_m, t_s))
-    {
+    for e in v.spec.engines.iter().filter(|e| v.attached(e.gimbal_station_m, t_s)) {
         out.push(MassItem {
             name: e.name.clone(),
             kind: MassKind::Engine,
             mass_kg: e.mass_kg,
             cg_station_m: e.gimbal_station_m + e.cg_aft_of_gimbal_m,
-            inertia_kg_m2: (e.inertia_about_gimbal_kg_m2
-                - e.mass_kg * e.cg_aft_of_gimbal_m.powi(2))
-            .max(0.0),
+            inertia_kg_m2: (e.inertia_about_gimbal_kg_m2 - e.mass_kg * e.cg_aft_of_gimbal_m.powi(2)).max(0.0),
         });
     }
-    for (k, t) in v
-        .spec
-        .tanks
-        .iter()
-        .enumerate()
-        .filter(|(_, t)| v.attached(t.bottom_station_m, t_s))
-    {
+    for (k, t) in v.spec.tanks.iter().enumerate().filter(|(_, t)| v.attached(t.bottom_station_m, t_s)) {
         let liquid = tank::liquid(t, density_kg_m3(t), burn.remaining_kg(v, k, t_s));
         out.push(MassItem {
             name: t.name.clone(),
@@ -116,15 +98,8 @@ pub fn items(v: &Vehicle, burn: &Burn, t_s: f64) -> Vec<MassItem> {
 /// Sums items into mass, centre and inertia about the centre.
 pub fn combine(items: &[MassItem]) -> (f64, f64, f64) {
     let mass: f64 = items.iter().map(|i| i.mass_kg).sum();
-    let cg = items
-        .iter()
-        .map(|i| i.mass_kg * i.cg_station_m)
-        .sum::<f64>()
-        / mass;
-    let inertia = items
-        .iter()
-        .map(|i| i.inertia_kg_m2 + i.mass_kg * (i.cg_station_m - cg).powi(2))
-        .sum();
+    let cg = items.iter().map(|i| i.mass_kg * i.cg_station_m).sum::<f64>() / mass;
+    let inertia = items.iter().map(|i| i.inertia_kg_m2 + i.mass_kg * (i.cg_station_m - cg).powi(2)).sum();
     (mass, cg, inertia)
 }
 
@@ -132,10 +107,7 @@ pub fn combine(items: &[MassItem]) -> (f64, f64, f64) {
 pub fn at(v: &Vehicle, burn: &Burn, t_s: f64) -> MassProperties {
     let items = items(v, burn, t_s);
     let (mass_kg, cg_station_m, pitch_inertia_kg_m2) = combine(&items);
-    let propellant_kg = items
-        .iter()
-        .filter(|i| i.kind == MassKind::Propellant)
-        .fold(0.0, |s, i| s + i.mass_kg);
+    let propellant_kg = items.iter().filter(|i| i.kind == MassKind::Propellant).fold(0.0, |s, i| s + i.mass_kg);
     MassProperties {
         mass_kg,
         cg_station_m,
@@ -151,20 +123,8 @@ pub fn total_kg(v: &Vehicle, burn: &Burn, t_s: f64) -> f64 {
     let x_aft = v.aft_station_at_m(t_s);
     let xs = v.structure.column("x_m");
     let structure = interp::integral(xs, v.structure.column("mass_per_length_kg_m"), xs[0], x_aft);
-    let points: f64 = v
-        .spec
-        .point_masses
-        .iter()
-        .filter(|p| v.attached(p.station_m, t_s))
-        .map(|p| p.mass_kg)
-        .sum();
-    let engines: f64 = v
-        .spec
-        .engines
-        .iter()
-        .filter(|e| v.attached(e.gimbal_station_m, t_s))
-        .map(|e| e.mass_kg)
-        .sum();
+    let points: f64 = v.spec.point_masses.iter().filter(|p| v.attached(p.station_m, t_s)).map(|p| p.mass_kg).sum();
+    let engines: f64 = v.spec.engines.iter().filter(|e| v.attached(e.gimbal_station_m, t_s)).map(|e| e.mass_kg).sum();
     let propellant: f64 = (0..v.spec.tanks.len())
         .filter(|&k| v.attached(v.spec.tanks[k].bottom_station_m, t_s))
         .map(|k| burn.remaining_kg(v, k, t_s))

@@ -68,11 +68,7 @@ impl<'v> Model<'v> {
     pub fn new(vehicle: &'v Vehicle) -> Self {
         let burn = Burn::new(vehicle);
         let ascent = Ascent::fly(vehicle, &burn, vehicle.end_time_s());
-        Self {
-            vehicle,
-            burn,
-            ascent,
-        }
+        Self { vehicle, burn, ascent }
     }
 
     /// Checks that t lies in the vehicle's life.
@@ -95,10 +91,7 @@ impl<'v> Model<'v> {
 
     /// Slosh analog of every attached tank without slosh frequency corrections.
     fn slosh_uncorrected(&self, t_s: f64) -> Vec<TankSlosh> {
-        self.tank_states(t_s)
-            .into_iter()
-            .map(|(_, _, s)| s)
-            .collect()
+        self.tank_states(t_s).into_iter().map(|(_, _, s)| s).collect()
     }
 
     /// Settled liquid and slosh analog of every attached tank.
@@ -155,10 +148,8 @@ impl<'v> Model<'v> {
                 continue;
             };
             let ratio = f_meas / f_model;
-            if let Some(p) = tanks
-                .iter_mut()
-                .find(|s| s.tank == c.tank)
-                .and_then(|s| s.pendulums.get_mut(c.harmonic - 1))
+            if let Some(p) =
+                tanks.iter_mut().find(|s| s.tank == c.tank).and_then(|s| s.pendulums.get_mut(c.harmonic - 1))
             {
                 p.freq_hz *= ratio;
                 p.omega_rad_s *= ratio;
@@ -177,16 +168,9 @@ impl<'v> Model<'v> {
             .point_masses
             .iter()
             .filter(|p| v.attached(p.station_m, t_s))
-            .map(|p| PointMass {
-                x_m: p.station_m,
-                mass_kg: p.mass_kg,
-                inertia_kg_m2: p.inertia_kg_m2,
-            })
+            .map(|p| PointMass { x_m: p.station_m, mass_kg: p.mass_kg, inertia_kg_m2: p.inertia_kg_m2 })
             .collect();
-        for item in mass::items(v, &self.burn, t_s)
-            .iter()
-            .filter(|i| i.kind == mass::MassKind::Engine)
-        {
+        for item in mass::items(v, &self.burn, t_s).iter().filter(|i| i.kind == mass::MassKind::Engine) {
             point_masses.push(PointMass {
                 x_m: item.cg_station_m,
                 mass_kg: item.mass_kg,
@@ -202,18 +186,10 @@ impl<'v> Model<'v> {
             // A uniform line mass centred on the fixed mass, as long as the liquid column allows:
             // it keeps the fixed mass and its centre exactly.
             let bottom = v.spec.tanks[k].bottom_station_m;
-            let half = (s.fixed_mass_station_m - liquid.surface_station_m)
-                .min(bottom - s.fixed_mass_station_m);
+            let half = (s.fixed_mass_station_m - liquid.surface_station_m).min(bottom - s.fixed_mass_station_m);
             if half > 1e-6 {
-                let (x0, x1) = (
-                    s.fixed_mass_station_m - half,
-                    (s.fixed_mass_station_m + half).min(x_aft),
-                );
-                line_masses.push(LineMass {
-                    x0_m: x0,
-                    x1_m: x1,
-                    kg_per_m: s.fixed_mass_kg / (x1 - x0),
-                });
+                let (x0, x1) = (s.fixed_mass_station_m - half, (s.fixed_mass_station_m + half).min(x_aft));
+                line_masses.push(LineMass { x0_m: x0, x1_m: x1, kg_per_m: s.fixed_mass_kg / (x1 - x0) });
             } else {
                 point_masses.push(PointMass {
                     x_m: s.fixed_mass_station_m,
@@ -238,23 +214,13 @@ impl<'v> Model<'v> {
 
     /// Flight time at which the stage flying at t started (0 or the last separation before t).
     fn stage_start_s(&self, t_s: f64) -> f64 {
-        self.vehicle
-            .spec
-            .stages
-            .iter()
-            .filter_map(|s| s.separation_time_s)
-            .filter(|&ts| ts <= t_s)
-            .fold(0.0, f64::max)
+        self.vehicle.spec.stages.iter().filter_map(|s| s.separation_time_s).filter(|&ts| ts <= t_s).fold(0.0, f64::max)
     }
 
     /// The first `count` flexible modes at each of `times_s` (any order), tracked.
     pub fn modes(&self, times_s: &[f64], count: usize) -> Result<ModeHistory, ModelError> {
         let corrections = &self.vehicle.spec.corrections.bending;
-        let mut wanted: Vec<f64> = times_s
-            .iter()
-            .copied()
-            .chain(corrections.iter().map(|c| c.time_s))
-            .collect();
+        let mut wanted: Vec<f64> = times_s.iter().copied().chain(corrections.iter().map(|c| c.time_s)).collect();
         for &t in &wanted {
             self.check_time(t)?;
         }
@@ -278,27 +244,15 @@ impl<'v> Model<'v> {
             while t_now < t {
                 t_now = (t_now + TRACK_STEP_S).min(t);
                 let (next, macs) = modes::track(&set, self.solve_at(t_now, count)?, count);
-                worst
-                    .iter_mut()
-                    .zip(&macs)
-                    .for_each(|(w, m)| *w = w.min(*m));
+                worst.iter_mut().zip(&macs).for_each(|(w, m)| *w = w.min(*m));
                 set = next;
             }
             solved.push((t, set.clone(), worst));
             walk = Some((t, set));
         }
-        let base_damping = self
-            .vehicle
-            .spec
-            .structure
-            .modal_damping
-            .unwrap_or(DEFAULT_MODAL_DAMPING);
-        let mut out = ModeHistory {
-            times_s: Vec::new(),
-            sets: Vec::new(),
-            damping: Vec::new(),
-            tracking_mac: Vec::new(),
-        };
+        let base_damping = self.vehicle.spec.structure.modal_damping.unwrap_or(DEFAULT_MODAL_DAMPING);
+        let mut out =
+            ModeHistory { times_s: Vec::new(), sets: Vec::new(), damping: Vec::new(), tracking_mac: Vec::new() };
         for &t in times_s {
             let Some((_, set, macs)) = solved.iter().find(|(ts, _, _)| *ts == t) else {
                 continue;
@@ -307,11 +261,8 @@ impl<'v> Model<'v> {
             let stage = self.stage_start_s(t);
             let mut damping = Vec::with_capacity(set.modes.len());
             for (k, mode) in set.modes.iter_mut().enumerate() {
-                let in_stage = || {
-                    corrections
-                        .iter()
-                        .filter(|c| c.mode == k + 1 && self.stage_start_s(c.time_s) == stage)
-                };
+                let in_stage =
+                    || corrections.iter().filter(|c| c.mode == k + 1 && self.stage_start_s(c.time_s) == stage);
                 // A measured frequency becomes a ratio to the model's frequency at that time.
                 let ratios = in_stage().filter_map(|c| {
                     let (_, at, _) = solved.iter().find(|(ts, _, _)| *ts == c.time_s)?;
@@ -360,8 +311,7 @@ impl<'v> Model<'v> {
         let strips = self.strips(t_s, flight.mach);
         let coefficients = aero::coefficients(&strips, mass.cg_station_m, d);
         let arm = mass.cg_station_m - coefficients.x_cp_m;
-        let k = coefficients.cn_alpha_per_rad * flight.dynamic_pressure_pa * s_ref * arm
-            / mass.pitch_inertia_kg_m2;
+        let k = coefficients.cn_alpha_per_rad * flight.dynamic_pressure_pa * s_ref * arm / mass.pitch_inertia_kg_m2;
         Some(Aero {
             reference_area_m2: s_ref,
             reference_diameter_m: d,
@@ -379,31 +329,17 @@ impl<'v> Model<'v> {
     pub fn sources(&self) -> Vec<Source> {
         let v = self.vehicle;
         let s = &v.spec;
-        let mut out = vec![Source::new(
-            "structure (m', EI)",
-            Origin::Data,
-            v.structure.file.clone(),
-        )];
+        let mut out = vec![Source::new("structure (m', EI)", Origin::Data, v.structure.file.clone())];
         match s.structure.elements {
-            Some(n) => out.push(Source::new(
-                "beam mesh",
-                Origin::Data,
-                format!("{n} elements"),
-            )),
-            None => out.push(Source::new(
-                "beam mesh",
-                Origin::Default,
-                format!("{DEFAULT_ELEMENTS} elements"),
-            )),
+            Some(n) => out.push(Source::new("beam mesh", Origin::Data, format!("{n} elements"))),
+            None => out.push(Source::new("beam mesh", Origin::Default, format!("{DEFAULT_ELEMENTS} elements"))),
         }
         match s.structure.modal_damping {
             Some(z) => out.push(Source::new("modal damping", Origin::Data, format!("{z}"))),
             None => out.push(Source::new(
                 "modal damping",
                 Origin::Default,
-                format!(
-                    "{DEFAULT_MODAL_DAMPING} for every mode (typical launch-vehicle structure)"
-                ),
+                format!("{DEFAULT_MODAL_DAMPING} for every mode (typical launch-vehicle structure)"),
             )),
         }
         for c in &s.corrections.bending {
@@ -421,11 +357,7 @@ impl<'v> Model<'v> {
         }
         if v.body.is_some() {
             match &v.cn_table {
-                Some(t) => out.push(Source::new(
-                    "normal-force distribution c_n(x)",
-                    Origin::Data,
-                    t.file.clone(),
-                )),
+                Some(t) => out.push(Source::new("normal-force distribution c_n(x)", Origin::Data, t.file.clone())),
                 None => out.push(Source::new(
                     "normal-force distribution c_n(x)",
                     Origin::Default,
@@ -433,16 +365,10 @@ impl<'v> Model<'v> {
                 )),
             }
             match &v.cd_table {
-                Some(t) => out.push(Source::new(
-                    "drag coefficient",
-                    Origin::Data,
-                    t.file.clone(),
-                )),
-                None => out.push(Source::new(
-                    "drag coefficient",
-                    Origin::Default,
-                    "generic launch-vehicle C_D(Mach) curve",
-                )),
+                Some(t) => out.push(Source::new("drag coefficient", Origin::Data, t.file.clone())),
+                None => {
+                    out.push(Source::new("drag coefficient", Origin::Default, "generic launch-vehicle C_D(Mach) curve"))
+                }
             }
         }
         for t in &s.tanks {
@@ -452,31 +378,20 @@ impl<'v> Model<'v> {
                 origin(t.density_kg_m3.is_some()),
                 format!("{} kg/m^3", density_kg_m3(t)),
             ));
-            let damping = s
-                .corrections
-                .slosh
-                .iter()
-                .find(|c| c.tank == t.name && c.damping.is_some());
+            let damping = s.corrections.slosh.iter().find(|c| c.tank == t.name && c.damping.is_some());
             match (damping, t.slosh_damping) {
                 (Some(c), _) => out.push(Source::new(
                     format!("{} slosh damping", t.name),
                     Origin::Correction,
-                    format!("{} {}", c.damping.unwrap_or_default(), c.note)
-                        .trim()
-                        .to_owned(),
+                    format!("{} {}", c.damping.unwrap_or_default(), c.note).trim().to_owned(),
                 )),
-                (None, Some(z)) => out.push(Source::new(
-                    format!("{} slosh damping", t.name),
-                    Origin::Data,
-                    format!("{z}"),
-                )),
+                (None, Some(z)) => {
+                    out.push(Source::new(format!("{} slosh damping", t.name), Origin::Data, format!("{z}")))
+                }
                 (None, None) => out.push(Source::new(
                     format!("{} slosh damping", t.name),
                     Origin::Default,
-                    format!(
-                        "Mikishev-Dorozhkin correlation, nu = {:e} m^2/s",
-                        kinematic_viscosity_m2_s(t)
-                    ),
+                    format!("Mikishev-Dorozhkin correlation, nu = {:e} m^2/s", kinematic_viscosity_m2_s(t)),
                 )),
             }
             out.push(Source::new(
@@ -484,12 +399,7 @@ impl<'v> Model<'v> {
                 Origin::Default,
                 "pendulum analog of a flat-bottom cylinder (NASA SP-106)",
             ));
-            for c in s
-                .corrections
-                .slosh
-                .iter()
-                .filter(|c| c.tank == t.name && c.measured_freq_hz.is_some())
-            {
+            for c in s.corrections.slosh.iter().filter(|c| c.tank == t.name && c.measured_freq_hz.is_some()) {
                 out.push(Source::new(
                     format!("{} slosh harmonic {} frequency", t.name, c.harmonic),
                     Origin::Correction,

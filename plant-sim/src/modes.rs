@@ -48,24 +48,15 @@ const RESIDUAL_TOL: f64 = 1e-10;
 pub fn solve(beam: Beam, count: usize, time_s: f64) -> Result<ModeSet, ModelError> {
     let n = beam.k.n;
     if count + 2 > n {
-        return Err(ModelError::TooManyModes {
-            requested: count,
-            available: n - 2,
-        });
+        return Err(ModelError::TooManyModes { requested: count, available: n - 2 });
     }
     let x_mid = 0.5 * (beam.nodes_m[0] + beam.nodes_m[beam.nodes_m.len() - 1]);
     let rigid = beam.rigid_modes(x_mid).to_vec();
     let sigma = -0.5 * rayleigh_estimate(&beam, &rigid);
-    let pairs = eigen::lowest(&beam.k, &beam.m, count, rigid, sigma, RESIDUAL_TOL).map_err(
-        |f| match f {
-            eigen::EigenFailure::NotPositiveDefinite { dof, pivot } => {
-                ModelError::NotPositiveDefinite { dof, pivot }
-            }
-            eigen::EigenFailure::NotConverged { residual } => {
-                ModelError::EigenNotConverged { time_s, residual }
-            }
-        },
-    )?;
+    let pairs = eigen::lowest(&beam.k, &beam.m, count, rigid, sigma, RESIDUAL_TOL).map_err(|f| match f {
+        eigen::EigenFailure::NotPositiveDefinite { dof, pivot } => ModelError::NotPositiveDefinite { dof, pivot },
+        eigen::EigenFailure::NotConverged { residual } => ModelError::EigenNotConverged { time_s, residual },
+    })?;
     let modes = pairs
         .values
         .iter()
@@ -74,17 +65,10 @@ pub fn solve(beam: Beam, count: usize, time_s: f64) -> Result<ModeSet, ModelErro
             if convention_sign(&dofs) < 0.0 {
                 dofs.iter_mut().for_each(|v| *v = -*v);
             }
-            Mode {
-                omega_rad_s: lambda.max(0.0).sqrt(),
-                dofs,
-            }
+            Mode { omega_rad_s: lambda.max(0.0).sqrt(), dofs }
         })
         .collect();
-    Ok(ModeSet {
-        beam,
-        modes,
-        residual: pairs.residual,
-    })
+    Ok(ModeSet { beam, modes, residual: pairs.residual })
 }
 
 /// Rayleigh quotient of a parabolic bending shape, an upper bound of the first flexible
@@ -116,29 +100,15 @@ fn rayleigh_estimate(beam: &Beam, rigid: &[Vec<f64>]) -> f64 {
 /// +1 or -1: the sign that makes the mode follow the convention.
 fn convention_sign(dofs: &[f64]) -> f64 {
     let translations = dofs.iter().step_by(2);
-    let peak = translations
-        .clone()
-        .fold(0.0_f64, |a, &b| if b.abs() > a.abs() { b } else { a });
+    let peak = translations.clone().fold(0.0_f64, |a, &b| if b.abs() > a.abs() { b } else { a });
     let aft = dofs[dofs.len() - 2];
-    let reference = if aft.abs() >= 1e-3 * peak.abs() {
-        aft
-    } else {
-        peak
-    };
+    let reference = if aft.abs() >= 1e-3 * peak.abs() { aft } else { peak };
     if reference < 0.0 { -1.0 } else { 1.0 }
 }
 
 /// Translations of every mode of a set at the given stations.
 fn translations(set: &ModeSet, stations: &[f64]) -> Vec<Vec<f64>> {
-    set.modes
-        .iter()
-        .map(|m| {
-            stations
-                .iter()
-                .map(|&x| set.beam.interpolate(&m.dofs, x).0)
-                .collect()
-        })
-        .collect()
+    set.modes.iter().map(|m| stations.iter().map(|&x| set.beam.interpolate(&m.dofs, x).0).collect()).collect()
 }
 
 /// Modal assurance criterion of two vectors.
@@ -152,9 +122,7 @@ pub fn mac(a: &[f64], b: &[f64]) -> f64 {
 fn common_stations(a: &ModeSet, b: &ModeSet) -> Vec<f64> {
     let lo = a.beam.nodes_m[0].max(b.beam.nodes_m[0]);
     let hi = a.beam.nodes_m[a.beam.nodes_m.len() - 1].min(b.beam.nodes_m[b.beam.nodes_m.len() - 1]);
-    (0..=100)
-        .map(|i| lo + (hi - lo) * i as f64 / 100.0)
-        .collect()
+    (0..=100).map(|i| lo + (hi - lo) * i as f64 / 100.0).collect()
 }
 
 /// Reorders and re-signs `next` to follow `prev`: each of the first `keep` modes of `prev`
@@ -204,18 +172,7 @@ pub fn track(prev: &ModeSet, mut next: ModeSet, keep: usize) -> (ModeSet, Vec<f6
 pub fn dense_frequencies(beam: &Beam, count: usize) -> Option<Vec<f64>> {
     let l_inv = beam.m.to_dense().cholesky()?.l().try_inverse()?;
     let a = &l_inv * beam.k.to_dense() * l_inv.transpose();
-    let mut values: Vec<f64> = nalgebra::SymmetricEigen::new(a)
-        .eigenvalues
-        .iter()
-        .copied()
-        .collect();
+    let mut values: Vec<f64> = nalgebra::SymmetricEigen::new(a).eigenvalues.iter().copied().collect();
     values.sort_by(f64::total_cmp);
-    Some(
-        values
-            .iter()
-            .skip(2)
-            .take(count)
-            .map(|v| v.max(0.0).sqrt())
-            .collect(),
-    )
+    Some(values.iter().skip(2).take(count).map(|v| v.max(0.0).sqrt()).collect())
 }

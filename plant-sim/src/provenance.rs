@@ -26,10 +26,6 @@ pub struct Source {
 
 impl Source {
     pub fn new(quantity: impl Into<String>, origin: Origin, detail: impl Into<String>) -> Self {
-        Self {
-            quantity: quantity.into(),
-            origin,
-            detail: detail.into(),
-        }
+        Self { quantity: quantity.into(), origin, detail: detail.into() }
     }
 }

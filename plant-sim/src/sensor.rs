@@ -55,35 +55,21 @@ impl Sensors {
         rng.set_stream(2);
         let channels = specs
             .iter()
-            .map(|_| Channel {
-                filtered: [0.0; 3],
-                started: false,
-                pending: VecDeque::new(),
-                latest: None,
-            })
+            .map(|_| Channel { filtered: [0.0; 3], started: false, pending: VecDeque::new(), latest: None })
             .collect();
-        Self {
-            specs: specs.to_vec(),
-            channels,
-            rng,
-            noise,
-        }
+        Self { specs: specs.to_vec(), channels, rng, noise }
     }
 
     /// Whether any sensor samples at `t_us` (the caller then computes the truth).
     pub fn samples_at(&self, t_us: u64) -> bool {
-        self.specs.iter().any(|s| t_us % period_us(s) == 0)
+        self.specs.iter().any(|s| t_us.is_multiple_of(period_us(s)))
     }
 
     /// Advances every channel over one plant step ending at `t_us` with the true signals.
     pub fn update(&mut self, t_us: u64, dt_s: f64, truth: &[Truth]) {
         for ((spec, ch), tr) in self.specs.iter().zip(self.channels.iter_mut()).zip(truth) {
             if spec.kind != SensorKind::Ins {
-                let a = if ch.started {
-                    1.0 - (-std::f64::consts::TAU * spec.bandwidth_hz * dt_s).exp()
-                } else {
-                    1.0
-                };
+                let a = if ch.started { 1.0 - (-std::f64::consts::TAU * spec.bandwidth_hz * dt_s).exp() } else { 1.0 };
                 for k in 0..3 {
                     ch.filtered[k] += a * (tr.signal[k] - ch.filtered[k]);
                 }
@@ -91,7 +77,7 @@ impl Sensors {
                 ch.filtered = tr.signal;
             }
             ch.started = true;
-            if t_us % period_us(spec) == 0 {
+            if t_us.is_multiple_of(period_us(spec)) {
                 let mut reading = [0.0; 3];
                 let mut noise = [0.0; 3];
                 if self.noise {
@@ -108,8 +94,8 @@ impl Sensors {
                     reading[k] = v;
                 }
                 // INS noise is a small rotation.
-                let attitude = tr.attitude
-                    * UnitQuaternion::from_scaled_axis(Vector3::new(noise[0], noise[1], noise[2]));
+                let attitude =
+                    tr.attitude * UnitQuaternion::from_scaled_axis(Vector3::new(noise[0], noise[1], noise[2]));
                 let due = t_us + (spec.delay_s * 1e6).round() as u64;
                 ch.pending.push_back((due, reading, attitude));
             }

@@ -12,10 +12,8 @@
 
 use crate::aero;
 use crate::atmosphere;
-use crate::coefficients::{Coefficients, Point, Sample};
-use crate::dynamics::{
-    Dynamics, EngineData, Environment, Layout, OMEGA_EARTH_RAD_S, Outputs, StepInputs,
-};
+use crate::coefficients::{AeroSums, Coefficients, Point, Sample};
+use crate::dynamics::{Dynamics, EngineData, Environment, Layout, OMEGA_EARTH_RAD_S, Outputs, StepInputs};
 use crate::engine;
 use crate::gravity::R_EARTH_M;
 use crate::integrate::Rk4;
@@ -25,9 +23,7 @@ use crate::model::Model;
 use crate::sensor::{Sensors, Truth};
 use crate::vehicle::spec::SensorKind;
 use crate::wind::{TurbulenceState, Wind};
-use fc_core::msg::{
-    ActuatorCommand, MAX_ACCELEROMETERS, MAX_ENGINES, MAX_GYROS, SensorFrame, valid,
-};
+use fc_core::msg::{ActuatorCommand, MAX_ACCELEROMETERS, MAX_ENGINES, MAX_GYROS, SensorFrame, valid};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 /// A flight controller as the plant sees it: one frame in, one command out, per tick.
@@ -109,6 +105,10 @@ pub struct Simulation<'a> {
     sequence: u32,
     pub last_outputs: Outputs,
     pub summary: Summary,
+    /// Squared peaks of gimbal angle, gimbal rate, body rate and slosh displacement.
+    peaks2: [f64; 4],
+    /// A derivative buffer for the sensors' accelerations.
+    scratch: Vec<f64>,
 }
 
 /// Inertial position and attitude at lift-off: body X up, Z downrange along the azimuth.
@@ -124,10 +124,7 @@ fn launch_state(model: &Model) -> (Vector3<f64>, UnitQuaternion<f64>) {
     let downrange = north * az.cos() + east * az.sin();
     let y = downrange.cross(&up);
     let rot = nalgebra::Rotation3::from_basis_unchecked(&[up, y, downrange]);
-    (
-        (R_EARTH_M + alt) * up,
-        UnitQuaternion::from_rotation_matrix(&rot),
-    )
+    ((R_EARTH_M + alt) * up, UnitQuaternion::from_rotation_matrix(&rot))
 }
 
 impl<'a> Simulation<'a> {
@@ -178,7 +175,7 @@ impl<'a> Simulation<'a> {
             wind_m_s: Vector3::zeros(),
             wind_gradient_per_m: Vector3::zeros(),
             reference_area_m2: v.reference_area_m2(),
-            mach_slot: (0, 0.0),
+            aero: sample.aero[0].clone(),
             on_pad: true,
         };
         let sensors = Sensors::new(&v.spec.sensors, scenario.seed, scenario.sensor_noise);
@@ -186,12 +183,7 @@ impl<'a> Simulation<'a> {
         let rk = Rk4::new(layout.len());
         Self {
             model,
-            dynamics: Dynamics {
-                coefficients,
-                layout,
-                engines,
-                environment: scenario.environment,
-            },
+            dynamics: Dynamics { coefficients, layout, engines, environment: scenario.environment },
             scenario,
             state,
             t_us: 0,
@@ -205,10 +197,9 @@ impl<'a> Simulation<'a> {
             on_pad: true,
             sequence: 0,
             last_outputs: Outputs::default(),
-            summary: Summary {
-                finite: true,
-                ..Summary::default()
-            },
+            summary: Summary { finite: true, ..Summary::default() },
+            peaks2: [0.0; 4],
+            scratch: vec![0.0; layout.len()],
         }
     }
 
@@ -219,8 +210,7 @@ impl<'a> Simulation<'a> {
     /// Attitude of the body in the launch frame.
     pub fn attitude(&self) -> UnitQuaternion<f64> {
         let s = &self.state;
-        self.q_ir.inverse()
-            * UnitQuaternion::from_quaternion(Quaternion::new(s[6], s[7], s[8], s[9]))
+        self.q_ir.inverse() * UnitQuaternion::from_quaternion(Quaternion::new(s[6], s[7], s[8], s[9]))
     }
 
     /// The coefficients used in the current step.
@@ -229,15 +219,11 @@ impl<'a> Simulation<'a> {
     }
 
     /// Runs to the scenario's end with `controller`, logging every tick into `log` if given.
-    pub fn run(
-        &mut self,
-        controller: &mut dyn Controller,
-        mut log: Option<&mut LogFile>,
-    ) -> Summary {
+    pub fn run(&mut self, controller: &mut dyn Controller, mut log: Option<&mut LogFile>) -> Summary {
         let end_us = (self.scenario.duration_s * 1e6).round() as u64;
         let mut command = ActuatorCommand::default();
         while self.t_us < end_us && self.summary.finite {
-            if self.t_us % self.scenario.controller_period_us == 0 {
+            if self.t_us.is_multiple_of(self.scenario.controller_period_us) {
                 let frame = self.frame();
                 command = controller.tick(&frame);
                 if let Some(log) = log.as_deref_mut() {
@@ -255,10 +241,7 @@ impl<'a> Simulation<'a> {
     pub fn set_command(&mut self, command: &ActuatorCommand) {
         for (e, cmd) in self.inputs.gimbal_cmd_rad.iter_mut().enumerate() {
             *cmd = if e < MAX_ENGINES {
-                [
-                    f64::from(command.gimbal_rad[e][0]),
-                    f64::from(command.gimbal_rad[e][1]),
-                ]
+                [f64::from(command.gimbal_rad[e][0]), f64::from(command.gimbal_rad[e][1])]
             } else {
                 [0.0; 2]
             };
@@ -273,6 +256,11 @@ impl<'a> Simulation<'a> {
         self.summary.final_altitude_m = r.norm() - R_EARTH_M;
         self.summary.final_speed_m_s = v.norm();
         self.summary.final_mass_kg = self.sample.total_mass_kg;
+        let [gimbal, gimbal_rate, rate, slosh] = self.peaks2.map(f64::sqrt);
+        self.summary.max_gimbal_deg = gimbal.to_degrees();
+        self.summary.max_gimbal_rate_deg_s = gimbal_rate.to_degrees();
+        self.summary.max_rate_deg_s = rate.to_degrees();
+        self.summary.max_slosh_m = slosh;
         self.summary.clone()
     }
 
@@ -296,21 +284,15 @@ impl<'a> Simulation<'a> {
         let air = atmosphere::at_altitude(altitude);
         let burn = &self.model.burn;
         for (e, eng) in v.spec.engines.iter().enumerate() {
-            self.inputs.thrust_n[e] = engine::thrust_at_pressure_n(
-                burn.thrust_vac_n(v, e, t_mid),
-                eng.exit_area_m2,
-                air.pressure_pa,
-            );
+            self.inputs.thrust_n[e] =
+                engine::thrust_at_pressure_n(burn.thrust_vac_n(v, e, t_mid), eng.exit_area_m2, air.pressure_pa);
         }
-        self.inputs.density_kg_m3 = if self.scenario.environment.aerodynamics {
-            air.density_kg_m3
-        } else {
-            0.0
-        };
+        self.inputs.density_kg_m3 = if self.scenario.environment.aerodynamics { air.density_kg_m3 } else { 0.0 };
         let mach = self.last_outputs.airspeed_m_s / air.speed_of_sound_m_s;
         self.inputs.drag_coefficient = aero::drag_coefficient(v.cd_table.as_ref(), mach);
         let (slot, frac) = interp::locate(&co.machs, mach);
-        self.inputs.mach_slot = (slot, frac);
+        let aero = &self.sample.aero;
+        AeroSums::blend_into(&aero[slot], &aero[(slot + 1).min(aero.len() - 1)], frac, &mut self.inputs.aero);
         // Wind at the centre of mass and its altitude gradient, in the inertial frame.
         let up = r / r.norm();
         let east = Vector3::new(0.0, 0.0, 1.0).cross(&up).normalize();
@@ -320,14 +302,17 @@ impl<'a> Simulation<'a> {
             let (e, n) = wind.steady_en_m_s(h);
             east * e + north * n
         };
-        self.inputs.wind_m_s =
-            at(altitude) + east * self.turbulence.east_m_s + north * self.turbulence.north_m_s;
-        self.inputs.wind_gradient_per_m = (at(altitude + 5.0) - at(altitude - 5.0)) / 10.0;
+        let turbulence = east * self.turbulence.east_m_s + north * self.turbulence.north_m_s;
+        if wind.is_calm() {
+            self.inputs.wind_m_s = turbulence;
+        } else {
+            self.inputs.wind_m_s = at(altitude) + turbulence;
+            self.inputs.wind_gradient_per_m = (at(altitude + 5.0) - at(altitude - 5.0)) / 10.0;
+        }
         if self.on_pad {
             let weight = self.sample.total_mass_kg * crate::gravity::acceleration_m_s2(altitude);
             let thrust: f64 = self.inputs.thrust_n.iter().sum();
-            if thrust > weight || self.scenario.environment.gravity == crate::dynamics::Gravity::Off
-            {
+            if thrust > weight || self.scenario.environment.gravity == crate::dynamics::Gravity::Off {
                 self.on_pad = false;
                 self.summary.liftoff_s = t;
             }
@@ -353,15 +338,13 @@ impl<'a> Simulation<'a> {
             for axis in [0, 2] {
                 let a = l.actuator(e) + axis;
                 self.state[a] = self.state[a].clamp(-eng.limit_rad, eng.limit_rad);
-                self.state[a + 1] =
-                    self.state[a + 1].clamp(-eng.rate_limit_rad_s, eng.rate_limit_rad_s);
+                self.state[a + 1] = self.state[a + 1].clamp(-eng.rate_limit_rad_s, eng.rate_limit_rad_s);
             }
         }
         let out = first.unwrap_or_default();
         self.last_outputs = out;
         self.t_us += self.scenario.plant_step_us;
-        self.turbulence
-            .step(self.scenario.wind.turbulence.as_ref(), out.airspeed_m_s, h);
+        self.turbulence.step(self.scenario.wind.turbulence.as_ref(), out.airspeed_m_s, h);
         if self.sensors.samples_at(self.t_us) {
             let truth = self.truth();
             self.sensors.update(self.t_us, h, &truth);
@@ -379,33 +362,31 @@ impl<'a> Simulation<'a> {
         if out.dynamic_pressure_pa > s.max_dynamic_pressure_pa {
             s.max_dynamic_pressure_pa = out.dynamic_pressure_pa;
             s.max_q_time_s = t;
-            s.max_q_mach =
-                out.airspeed_m_s / atmosphere::at_altitude(out.altitude_m).speed_of_sound_m_s;
+            s.max_q_mach = out.airspeed_m_s / atmosphere::at_altitude(out.altitude_m).speed_of_sound_m_s;
         }
-        let alpha = out.alpha_rad.hypot(out.beta_rad);
-        if out.dynamic_pressure_pa > 1000.0 {
-            s.max_alpha_deg = s.max_alpha_deg.max(alpha.to_degrees());
+        if out.dynamic_pressure_pa > 1.0 {
+            let alpha = out.alpha_rad().hypot(out.beta_rad());
+            if out.dynamic_pressure_pa > 1000.0 {
+                s.max_alpha_deg = s.max_alpha_deg.max(alpha.to_degrees());
+            }
+            s.max_q_alpha_pa_rad = s.max_q_alpha_pa_rad.max(out.dynamic_pressure_pa * alpha);
         }
-        s.max_q_alpha_pa_rad = s.max_q_alpha_pa_rad.max(out.dynamic_pressure_pa * alpha);
         let l = self.dynamics.layout;
+        let x = &self.state;
+        let norm2 = |a: usize, b: usize| x[a] * x[a] + x[b] * x[b];
+        let peaks = &mut self.peaks2;
         for e in 0..l.engines {
             let a = l.actuator(e);
-            s.max_gimbal_deg = s
-                .max_gimbal_deg
-                .max(self.state[a].hypot(self.state[a + 2]).to_degrees());
-            s.max_gimbal_rate_deg_s = s
-                .max_gimbal_rate_deg_s
-                .max(self.state[a + 1].hypot(self.state[a + 3]).to_degrees());
+            peaks[0] = peaks[0].max(norm2(a, a + 2));
+            peaks[1] = peaks[1].max(norm2(a + 1, a + 3));
         }
-        s.max_rate_deg_s = s
-            .max_rate_deg_s
-            .max(self.state[11].hypot(self.state[12]).to_degrees());
-        for i in l.eta(0)..l.slosh(0) {
-            s.max_bending_eta = s.max_bending_eta.max(self.state[i].abs());
-        }
+        peaks[2] = peaks[2].max(norm2(11, 12));
         for j in 0..l.pendulums {
             let k = l.slosh(j);
-            s.max_slosh_m = s.max_slosh_m.max(self.state[k].hypot(self.state[k + 2]));
+            peaks[3] = peaks[3].max(norm2(k, k + 2));
+        }
+        for v in &x[l.eta(0)..l.slosh(0)] {
+            s.max_bending_eta = s.max_bending_eta.max(v.abs());
         }
     }
 
@@ -420,32 +401,18 @@ impl<'a> Simulation<'a> {
     fn truth(&mut self) -> Vec<Truth> {
         let l = self.dynamics.layout;
         let n = l.modes;
-        let needs_accel = self
-            .sensors
-            .specs
-            .iter()
-            .any(|s| s.kind == SensorKind::Accelerometer);
-        let (outputs, eta_ddot) = if needs_accel {
-            let mut dx = vec![0.0; self.state.len()];
-            let out = self
-                .dynamics
-                .derivative(&self.sample, &self.inputs, &self.state, &mut dx);
-            (
-                out,
-                [
-                    dx[l.eta_dot(0)..l.eta_dot(0) + n].to_vec(),
-                    dx[l.eta_dot(1)..l.eta_dot(1) + n].to_vec(),
-                ],
-            )
+        let needs_accel = self.sensors.specs.iter().any(|s| s.kind == SensorKind::Accelerometer);
+        let outputs = if needs_accel {
+            self.dynamics.derivative(&self.sample, &self.inputs, &self.state, &mut self.scratch)
         } else {
-            (self.last_outputs, [vec![0.0; n], vec![0.0; n]])
+            self.scratch.fill(0.0);
+            self.last_outputs
         };
+        let dx = &self.scratch;
+        let eta_ddot = [&dx[l.eta_dot(0)..l.eta_dot(0) + n], &dx[l.eta_dot(1)..l.eta_dot(1) + n]];
         let s = &self.state;
         let eta = [&s[l.eta(0)..l.eta(0) + n], &s[l.eta(1)..l.eta(1) + n]];
-        let eta_dot = [
-            &s[l.eta_dot(0)..l.eta_dot(0) + n],
-            &s[l.eta_dot(1)..l.eta_dot(1) + n],
-        ];
+        let eta_dot = [&s[l.eta_dot(0)..l.eta_dot(0) + n], &s[l.eta_dot(1)..l.eta_dot(1) + n]];
         let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
         let attitude = self.attitude();
         let w = Vector3::new(s[10], s[11], s[12]);
@@ -456,42 +423,28 @@ impl<'a> Simulation<'a> {
                 let (phi, slope) = self.modal(Point::Sensor(i));
                 let signal = match spec.kind {
                     SensorKind::Ins => [0.0; 3],
-                    SensorKind::RateGyro => [
-                        w.x,
-                        w.y + dot(slope, eta_dot[0]),
-                        w.z - dot(slope, eta_dot[1]),
-                    ],
+                    SensorKind::RateGyro => [w.x, w.y + dot(slope, eta_dot[0]), w.z - dot(slope, eta_dot[1])],
                     SensorKind::Accelerometer => {
                         let xi = x_cg - spec.station_m;
                         let wd = outputs.angular_accel;
                         let f = outputs.specific_force;
                         [
                             0.0,
-                            f.y + wd.z * xi + w.x * w.y * xi + dot(phi, &eta_ddot[1]),
-                            f.z - wd.y * xi + w.x * w.z * xi + dot(phi, &eta_ddot[0]),
+                            f.y + wd.z * xi + w.x * w.y * xi + dot(phi, eta_ddot[1]),
+                            f.z - wd.y * xi + w.x * w.z * xi + dot(phi, eta_ddot[0]),
                         ]
                     }
                 };
-                let local = UnitQuaternion::from_scaled_axis(Vector3::new(
-                    0.0,
-                    dot(slope, eta[0]),
-                    -dot(slope, eta[1]),
-                ));
-                Truth {
-                    attitude: attitude * local,
-                    signal,
-                }
+                let local =
+                    UnitQuaternion::from_scaled_axis(Vector3::new(0.0, dot(slope, eta[0]), -dot(slope, eta[1])));
+                Truth { attitude: attitude * local, signal }
             })
             .collect()
     }
 
     /// The sensor frame for the tick at the current time.
     pub fn frame(&mut self) -> SensorFrame {
-        let mut f = SensorFrame {
-            sequence: self.sequence,
-            time_us: self.t_us,
-            ..SensorFrame::default()
-        };
+        let mut f = SensorFrame { sequence: self.sequence, time_us: self.t_us, ..SensorFrame::default() };
         self.sequence = self.sequence.wrapping_add(1);
         let (mut gyros, mut accels) = (0, 0);
         for (i, spec) in self.sensors.specs.iter().enumerate() {
@@ -597,8 +550,8 @@ impl<'a> Simulation<'a> {
             o.altitude_m,
             o.airspeed_m_s,
             o.dynamic_pressure_pa,
-            o.alpha_rad.to_degrees(),
-            o.beta_rad.to_degrees(),
+            o.alpha_rad().to_degrees(),
+            o.beta_rad().to_degrees(),
             x_b.x.atan2(x_b.z).to_degrees(),
             x_b.y.asin().to_degrees(),
             roll.to_degrees(),
@@ -629,30 +582,14 @@ impl<'a> Simulation<'a> {
         }
         for e in 0..l.engines {
             let a = l.actuator(e);
-            let cmd = if e < MAX_ENGINES {
-                command.gimbal_rad[e]
-            } else {
-                [0.0; 2]
-            };
-            row.extend([
-                s[a],
-                s[a + 2],
-                f64::from(cmd[0]),
-                f64::from(cmd[1]),
-                self.inputs.thrust_n[e],
-            ]);
+            let cmd = if e < MAX_ENGINES { command.gimbal_rad[e] } else { [0.0; 2] };
+            row.extend([s[a], s[a + 2], f64::from(cmd[0]), f64::from(cmd[1]), self.inputs.thrust_n[e]]);
         }
         for g in 0..MAX_GYROS {
-            row.extend([
-                f64::from(frame.gyro_rad_s[g][1]),
-                f64::from(frame.gyro_rad_s[g][2]),
-            ]);
+            row.extend([f64::from(frame.gyro_rad_s[g][1]), f64::from(frame.gyro_rad_s[g][2])]);
         }
         for a in 0..MAX_ACCELEROMETERS {
-            row.extend([
-                f64::from(frame.accel_m_s2[a][0]),
-                f64::from(frame.accel_m_s2[a][1]),
-            ]);
+            row.extend([f64::from(frame.accel_m_s2[a][0]), f64::from(frame.accel_m_s2[a][1])]);
         }
         row.extend(frame.attitude.map(f64::from));
         row

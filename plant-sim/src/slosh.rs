@@ -65,10 +65,7 @@ pub struct SloshInput {
 }
 
 /// Mikishev-Dorozhkin damping ratio.
-#[allow(
-    clippy::approx_constant,
-    reason = "0.318 is the correlation's empirical coefficient, not 1/pi"
-)]
+#[allow(clippy::approx_constant, reason = "0.318 is the correlation's empirical coefficient, not 1/pi")]
 pub fn mikishev_damping(nu_m2_s: f64, g_m_s2: f64, radius_m: f64, depth_m: f64) -> f64 {
     let hr = depth_m / radius_m;
     let bracket = 1.0 + 0.318 / (1.84 * hr).sinh() * (1.0 + (1.0 - hr) / (1.84 * hr).cosh());
@@ -84,8 +81,7 @@ pub fn analog(tank: &str, s: &SloshInput) -> TankSlosh {
             let t = (xi * h / r).tanh();
             let omega2 = s.axial_accel_m_s2.max(0.0) * xi / r * t;
             let length = r / (xi * t);
-            let hinge =
-                h / 2.0 - r / xi * ((xi * h / (2.0 * r)).tanh() - 1.0 / (xi * h / r).sinh());
+            let hinge = h / 2.0 - r / xi * ((xi * h / (2.0 * r)).tanh() - 1.0 / (xi * h / r).sinh());
             let damping = match s.damping {
                 Some(z) => z,
                 None if s.axial_accel_m_s2 > 0.0 => {
@@ -109,11 +105,8 @@ pub fn analog(tank: &str, s: &SloshInput) -> TankSlosh {
     let moving: f64 = pendulums.iter().map(|p| p.mass_kg).sum();
     let fixed_mass_kg = m - moving;
     let moment: f64 = pendulums.iter().map(|p| p.mass_kg * p.bob_station_m).sum();
-    let fixed_mass_station_m = if fixed_mass_kg > 0.0 {
-        (m * s.liquid_cg_station_m - moment) / fixed_mass_kg
-    } else {
-        s.liquid_cg_station_m
-    };
+    let fixed_mass_station_m =
+        if fixed_mass_kg > 0.0 { (m * s.liquid_cg_station_m - moment) / fixed_mass_kg } else { s.liquid_cg_station_m };
     TankSlosh {
         tank: tank.to_owned(),
         liquid_mass_kg: m,
@@ -170,14 +163,9 @@ mod tests {
 
     /// Agreement to the digits the reference states: half a unit in its last decimal.
     fn close(got: f64, want: f64, what: &str) {
-        let decimals = format!("{want}")
-            .split_once('.')
-            .map_or(0, |(_, d)| d.len());
+        let decimals = format!("{want}").split_once('.').map_or(0, |(_, d)| d.len());
         let tol = 0.5 * 10f64.powi(-(decimals as i32));
-        assert!(
-            (got - want).abs() <= tol * (1.0 + 1e-9),
-            "{what}: {got} vs {want} (tolerance {tol:e})"
-        );
+        assert!((got - want).abs() <= tol * (1.0 + 1e-9), "{what}: {got} vs {want} (tolerance {tol:e})");
     }
 
     #[test]
@@ -207,10 +195,7 @@ mod tests {
             // The analog keeps the liquid's mass and centre.
             let total = a.fixed_mass_kg + a.pendulums.iter().map(|p| p.mass_kg).sum::<f64>();
             let moment = a.fixed_mass_kg * a.fixed_mass_station_m
-                + a.pendulums
-                    .iter()
-                    .map(|p| p.mass_kg * p.bob_station_m)
-                    .sum::<f64>();
+                + a.pendulums.iter().map(|p| p.mass_kg * p.bob_station_m).sum::<f64>();
             assert!((total - m).abs() < 1e-9 * m);
             assert!((moment / total - 10.0).abs() < 1e-12);
         }
@@ -236,10 +221,6 @@ mod tests {
             harmonics: 2,
             damping: None,
         };
-        close(
-            analog("t", &input).pendulums[1].omega_rad_s,
-            7.2306,
-            "omega_2",
-        );
+        close(analog("t", &input).pendulums[1].omega_rad_s, 7.2306, "omega_2");
     }
 }

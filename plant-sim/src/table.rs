@@ -23,43 +23,24 @@ pub struct Table {
 impl Table {
     /// Reads `path` (shown as `shown_as` in errors). `required` columns must be present,
     /// `optional` may be; anything else is an error.
-    pub fn read(
-        path: &Path,
-        shown_as: &str,
-        required: &[&str],
-        optional: &[&str],
-    ) -> Result<Self, InputError> {
+    pub fn read(path: &Path, shown_as: &str, required: &[&str], optional: &[&str]) -> Result<Self, InputError> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| InputError::new(shown_as, "", format!("cannot read table: {e}")))?;
         Self::parse(&text, shown_as, required, optional)
     }
 
     /// Parses CSV text; see [`Table::read`].
-    pub fn parse(
-        text: &str,
-        file: &str,
-        required: &[&str],
-        optional: &[&str],
-    ) -> Result<Self, InputError> {
-        let mut reader = csv::ReaderBuilder::new()
-            .trim(csv::Trim::All)
-            .comment(Some(b'#'))
-            .from_reader(text.as_bytes());
+    pub fn parse(text: &str, file: &str, required: &[&str], optional: &[&str]) -> Result<Self, InputError> {
+        let mut reader =
+            csv::ReaderBuilder::new().trim(csv::Trim::All).comment(Some(b'#')).from_reader(text.as_bytes());
         let header_err = |reason: String| InputError::new(file, "line 1 (header)", reason);
-        let names: Vec<String> = reader
-            .headers()
-            .map_err(|e| header_err(e.to_string()))?
-            .iter()
-            .map(str::to_owned)
-            .collect();
+        let names: Vec<String> =
+            reader.headers().map_err(|e| header_err(e.to_string()))?.iter().map(str::to_owned).collect();
         for name in &names {
             if !required.contains(&name.as_str()) && !optional.contains(&name.as_str()) {
                 let mut expected: Vec<&str> = required.to_vec();
                 expected.extend_from_slice(optional);
-                return Err(header_err(format!(
-                    "unknown column `{name}`, expected one of {}",
-                    expected.join(", ")
-                )));
+                return Err(header_err(format!("unknown column `{name}`, expected one of {}", expected.join(", "))));
             }
         }
         for want in required {
@@ -73,9 +54,7 @@ impl Table {
             let record = record.map_err(|e| {
                 let line = e.position().map_or(0, |p| p.line());
                 let reason = match e.kind() {
-                    csv::ErrorKind::UnequalLengths {
-                        expected_len, len, ..
-                    } => {
+                    csv::ErrorKind::UnequalLengths { expected_len, len, .. } => {
                         format!("ragged row: {len} values where the header has {expected_len}")
                     }
                     _ => e.to_string(),
@@ -85,15 +64,10 @@ impl Table {
             let line = record.position().map_or(0, |p| p.line() as usize);
             for (k, field) in record.iter().enumerate() {
                 let at = || format!("line {line}, column `{}`", names[k]);
-                let value: f64 = field.parse().map_err(|_| {
-                    InputError::new(file, at(), format!("`{field}` is not a number"))
-                })?;
+                let value: f64 =
+                    field.parse().map_err(|_| InputError::new(file, at(), format!("`{field}` is not a number")))?;
                 if !value.is_finite() {
-                    return Err(InputError::new(
-                        file,
-                        at(),
-                        format!("value {field} is not finite"),
-                    ));
+                    return Err(InputError::new(file, at(), format!("value {field} is not finite")));
                 }
                 columns[k].push(value);
             }
@@ -102,12 +76,7 @@ impl Table {
         if lines.is_empty() {
             return Err(InputError::new(file, "", "table has no data rows"));
         }
-        Ok(Self {
-            file: file.to_owned(),
-            names,
-            columns,
-            lines,
-        })
+        Ok(Self { file: file.to_owned(), names, columns, lines })
     }
 
     /// Whether the table has this column.
@@ -117,10 +86,7 @@ impl Table {
 
     /// The values of a column; empty when the column is absent (callers ask `has` for optional ones).
     pub fn column(&self, name: &str) -> &[f64] {
-        self.names
-            .iter()
-            .position(|n| n == name)
-            .map_or(&[], |k| self.columns[k].as_slice())
+        self.names.iter().position(|n| n == name).map_or(&[], |k| self.columns[k].as_slice())
     }
 
     /// The column names in file order.
@@ -145,16 +111,9 @@ impl Table {
 
     /// Overrides the value at a CSV line and column (the `[corrections]` layer).
     pub fn set(&mut self, line: usize, column: &str, value: f64) -> Result<(), String> {
-        let k = self
-            .names
-            .iter()
-            .position(|n| n == column)
-            .ok_or_else(|| format!("table has no column `{column}`"))?;
-        let row = self
-            .lines
-            .iter()
-            .position(|&l| l == line)
-            .ok_or_else(|| format!("table has no data on line {line}"))?;
+        let k = self.names.iter().position(|n| n == column).ok_or_else(|| format!("table has no column `{column}`"))?;
+        let row =
+            self.lines.iter().position(|&l| l == line).ok_or_else(|| format!("table has no data on line {line}"))?;
         self.columns[k][row] = value;
         Ok(())
     }
@@ -167,11 +126,7 @@ impl Table {
                 return Err(InputError::new(
                     &self.file,
                     format!("line {}, column `{name}`", self.lines[i]),
-                    format!(
-                        "{} does not increase (previous row has {})",
-                        col[i],
-                        col[i - 1]
-                    ),
+                    format!("{} does not increase (previous row has {})", col[i], col[i - 1]),
                 ));
             }
         }
@@ -182,11 +137,7 @@ impl Table {
     pub fn require_positive(&self, name: &str, allow_zero: bool) -> Result<(), InputError> {
         for (i, &v) in self.column(name).iter().enumerate() {
             if v < 0.0 || (!allow_zero && v == 0.0) {
-                let want = if allow_zero {
-                    "must not be negative"
-                } else {
-                    "must be positive"
-                };
+                let want = if allow_zero { "must not be negative" } else { "must be positive" };
                 return Err(InputError::new(
                     &self.file,
                     format!("line {}, column `{name}`", self.lines[i]),
@@ -213,10 +164,7 @@ mod tests {
     #[test]
     fn ragged_row_names_line() {
         let e = Table::parse("x_m,y\n0,1\n2\n", "t.csv", &["x_m", "y"], &[]).unwrap_err();
-        assert_eq!(
-            e.to_string(),
-            "t.csv: line 3: ragged row: 1 values where the header has 2"
-        );
+        assert_eq!(e.to_string(), "t.csv: line 3: ragged row: 1 values where the header has 2");
     }
 
     #[test]
@@ -230,10 +178,7 @@ mod tests {
     #[test]
     fn non_numbers_and_nan_refused() {
         let e = Table::parse("x_m\nabc\n", "t.csv", &["x_m"], &[]).unwrap_err();
-        assert_eq!(
-            e.to_string(),
-            "t.csv: line 2, column `x_m`: `abc` is not a number"
-        );
+        assert_eq!(e.to_string(), "t.csv: line 2, column `x_m`: `abc` is not a number");
         let e = Table::parse("x_m\nNaN\n", "t.csv", &["x_m"], &[]).unwrap_err();
         assert!(e.to_string().contains("not finite"), "{e}");
     }
@@ -242,9 +187,6 @@ mod tests {
     fn increasing_check_names_line() {
         let t = Table::parse("x_m\n0\n1\n1\n", "t.csv", &["x_m"], &[]).unwrap();
         let e = t.require_increasing("x_m").unwrap_err();
-        assert_eq!(
-            e.to_string(),
-            "t.csv: line 4, column `x_m`: 1 does not increase (previous row has 1)"
-        );
+        assert_eq!(e.to_string(), "t.csv: line 4, column `x_m`: 1 does not increase (previous row has 1)");
     }
 }

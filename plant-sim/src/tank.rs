@@ -32,11 +32,7 @@ pub struct Liquid {
 
 /// Dome height (0 for flat ends).
 fn dome_m(tank: &Tank) -> f64 {
-    if tank.bottom == Bottom::Dome {
-        tank.dome_height_m
-    } else {
-        0.0
-    }
+    if tank.bottom == Bottom::Dome { tank.dome_height_m } else { 0.0 }
 }
 
 /// Total internal volume.
@@ -72,8 +68,7 @@ fn volume_and_moment(tank: &Tank, y_m: f64) -> (f64, f64) {
         let z = (y_m - a - l).clamp(0.0, a);
         let base = a + l;
         v += area * (z - z.powi(3) / (3.0 * a * a));
-        s += area
-            * (base * (z - z.powi(3) / (3.0 * a * a)) + z * z / 2.0 - z.powi(4) / (4.0 * a * a));
+        s += area * (base * (z - z.powi(3) / (3.0 * a * a)) + z * z / 2.0 - z.powi(4) / (4.0 * a * a));
     }
     (v, s)
 }
@@ -84,11 +79,7 @@ pub fn liquid(tank: &Tank, density_kg_m3: f64, mass_kg: f64) -> Liquid {
     let (mut lo, mut hi) = (0.0, length_m(tank));
     for _ in 0..80 {
         let mid = 0.5 * (lo + hi);
-        if volume_and_moment(tank, mid).0 < volume {
-            lo = mid
-        } else {
-            hi = mid
-        }
+        if volume_and_moment(tank, mid).0 < volume { lo = mid } else { hi = mid }
     }
     let depth = 0.5 * (lo + hi);
     let (v, s) = volume_and_moment(tank, depth);

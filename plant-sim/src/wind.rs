@@ -73,22 +73,14 @@ impl Wind {
     /// Reads a wind file; errors name the file, field or CSV line.
     pub fn load(path: &Path) -> Result<Self, InputError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| InputError::new(&file, "", format!("cannot read: {e}")))?;
+        let text =
+            std::fs::read_to_string(path).map_err(|e| InputError::new(&file, "", format!("cannot read: {e}")))?;
         let spec: WindSpec = toml::from_str(&text).map_err(|e: toml::de::Error| {
-            let line = e
-                .span()
-                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
-            InputError::new(
-                &file,
-                line.map_or(String::new(), |l| format!("line {l}")),
-                e.message(),
-            )
+            let line = e.span().map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+            InputError::new(&file, line.map_or(String::new(), |l| format!("line {l}")), e.message())
         })?;
         let at = |path: &str| {
-            line_of(&text, path).map_or(format!("field `{path}`"), |l| {
-                format!("line {l}, field `{path}`")
-            })
+            line_of(&text, path).map_or(format!("field `{path}`"), |l| format!("line {l}, field `{path}`"))
         };
         for (i, g) in spec.gusts.iter().enumerate() {
             for (name, v) in [
@@ -98,11 +90,7 @@ impl Wind {
                 ("direction_deg", g.direction_deg),
             ] {
                 if !v.is_finite() {
-                    return Err(InputError::new(
-                        &file,
-                        at(&format!("gusts[{i}].{name}")),
-                        "value is not finite",
-                    ));
+                    return Err(InputError::new(&file, at(&format!("gusts[{i}].{name}")), "value is not finite"));
                 }
             }
             if g.length_m <= 0.0 {
@@ -129,33 +117,25 @@ impl Wind {
                 ));
             }
         }
-        let mut wind = Self {
-            gusts: spec.gusts,
-            turbulence: spec.turbulence,
-            ..Self::default()
-        };
+        let mut wind = Self { gusts: spec.gusts, turbulence: spec.turbulence, ..Self::default() };
         if let Some(name) = &spec.profile {
             let dir = path.parent().unwrap_or(Path::new("."));
-            let table = Table::read(
-                &dir.join(name),
-                name,
-                &["altitude_m", "speed_m_s", "direction_deg"],
-                &[],
-            )?;
+            let table = Table::read(&dir.join(name), name, &["altitude_m", "speed_m_s", "direction_deg"], &[])?;
             table.require_increasing("altitude_m")?;
             table.require_positive("speed_m_s", true)?;
             wind.altitude_m = table.column("altitude_m").to_vec();
-            for (&s, &d) in table
-                .column("speed_m_s")
-                .iter()
-                .zip(table.column("direction_deg"))
-            {
+            for (&s, &d) in table.column("speed_m_s").iter().zip(table.column("direction_deg")) {
                 let (e, n) = components(s, d);
                 wind.east_m_s.push(e);
                 wind.north_m_s.push(n);
             }
         }
         Ok(wind)
+    }
+
+    /// No steady wind and no gust (turbulence may still be on).
+    pub fn is_calm(&self) -> bool {
+        self.altitude_m.is_empty() && self.gusts.is_empty()
     }
 
     /// Steady wind plus gusts at altitude h: (east, north) in m/s.
@@ -171,8 +151,7 @@ impl Wind {
         for g in &self.gusts {
             let d = altitude_m - g.altitude_m;
             if d.abs() <= 0.5 * g.length_m {
-                let s =
-                    0.5 * g.amplitude_m_s * (1.0 + (std::f64::consts::TAU * d / g.length_m).cos());
+                let s = 0.5 * g.amplitude_m_s * (1.0 + (std::f64::consts::TAU * d / g.length_m).cos());
                 let (ge, gn) = components(s, g.direction_deg);
                 e += ge;
                 n += gn;
@@ -198,11 +177,7 @@ impl TurbulenceState {
         let sigma = turbulence.map_or(0.0, |t| t.sigma_m_s);
         let e: f64 = StandardNormal.sample(&mut rng);
         let n: f64 = StandardNormal.sample(&mut rng);
-        Self {
-            east_m_s: sigma * e,
-            north_m_s: sigma * n,
-            rng,
-        }
+        Self { east_m_s: sigma * e, north_m_s: sigma * n, rng }
     }
 
     /// Advances over one step of `dt_s` at airspeed `speed_m_s`.
@@ -224,12 +199,7 @@ mod tests {
     #[test]
     fn gust_peaks_at_its_centre_and_vanishes_outside() {
         let wind = Wind {
-            gusts: vec![Gust {
-                altitude_m: 1000.0,
-                length_m: 200.0,
-                amplitude_m_s: 10.0,
-                direction_deg: 270.0,
-            }],
+            gusts: vec![Gust { altitude_m: 1000.0, length_m: 200.0, amplitude_m_s: 10.0, direction_deg: 270.0 }],
             ..Wind::default()
         };
         // From the west: blows towards the east.
@@ -241,10 +211,7 @@ mod tests {
 
     #[test]
     fn turbulence_has_the_stated_variance() {
-        let t = Turbulence {
-            sigma_m_s: 2.0,
-            length_m: 500.0,
-        };
+        let t = Turbulence { sigma_m_s: 2.0, length_m: 500.0 };
         let mut s = TurbulenceState::new(7, Some(&t));
         let (mut sum2, count) = (0.0, 200_000);
         for _ in 0..count {

@@ -21,15 +21,8 @@ const M_PER_L: f64 = 150.0;
 
 fn beam(elements: usize, mass_matrix: MassMatrix, tip_mass_kg: f64) -> Beam {
     let xs = [0.0, L];
-    let points = if tip_mass_kg > 0.0 {
-        vec![PointMass {
-            x_m: L,
-            mass_kg: tip_mass_kg,
-            inertia_kg_m2: 0.0,
-        }]
-    } else {
-        vec![]
-    };
+    let points =
+        if tip_mass_kg > 0.0 { vec![PointMass { x_m: L, mass_kg: tip_mass_kg, inertia_kg_m2: 0.0 }] } else { vec![] };
     Beam::assemble(&BeamSpec {
         x_fore_m: 0.0,
         x_aft_m: L,
@@ -101,18 +94,11 @@ fn unit_generalized_mass_end_values_and_slopes() {
         assert!((gm - 1.0).abs() < 1e-10, "generalized mass {gm}");
         // Convention: aft-end translation positive.
         assert!(w1 > 0.0);
-        assert!(
-            (w0.abs() * scale - 2.0).abs() < 2e-3,
-            "mode {k}: |phi(0)| = {}",
-            w0.abs() * scale
-        );
+        assert!((w0.abs() * scale - 2.0).abs() < 2e-3, "mode {k}: |phi(0)| = {}", w0.abs() * scale);
         assert!((w1.abs() * scale - 2.0).abs() < 2e-3);
         // phi_ref(0) = +2, so compare the slope with the sign that makes phi(0) = +2.
         let slope = L * s0 * scale * w0.signum();
-        assert!(
-            (slope - L_SLOPE_AT_X0[k]).abs() < 1e-3 * L_SLOPE_AT_X0[k].abs(),
-            "mode {k}: {slope}"
-        );
+        assert!((slope - L_SLOPE_AT_X0[k]).abs() < 1e-3 * L_SLOPE_AT_X0[k].abs(), "mode {k}: {slope}");
     }
 }
 
@@ -121,13 +107,9 @@ fn tip_mass_tends_to_free_pinned() {
     let beam_mass = M_PER_L * L;
     let mut previous_error = f64::INFINITY;
     for ratio in [1.0, 10.0, 1000.0] {
-        let set =
-            modes::solve(beam(60, MassMatrix::Consistent, ratio * beam_mass), 3, 0.0).unwrap();
+        let set = modes::solve(beam(60, MassMatrix::Consistent, ratio * beam_mass), 3, 0.0).unwrap();
         let err = (set.modes[0].omega_rad_s / analytic_omega(FREE_PINNED_BETA_L[0]) - 1.0).abs();
-        assert!(
-            err < previous_error,
-            "error must fall as the tip mass grows"
-        );
+        assert!(err < previous_error, "error must fall as the tip mass grows");
         previous_error = err;
     }
     // At 1000x the beam mass all three modes are within 0.1 % of free-pinned.
@@ -144,11 +126,7 @@ fn banded_solver_agrees_with_dense_reference() {
     let dense = modes::dense_frequencies(&b, 8).unwrap();
     let set = modes::solve(b, 8, 0.0).unwrap();
     for (m, d) in set.modes.iter().zip(&dense) {
-        assert!(
-            (m.omega_rad_s - d).abs() < 1e-8 * d,
-            "{} vs {d}",
-            m.omega_rad_s
-        );
+        assert!((m.omega_rad_s - d).abs() < 1e-8 * d, "{} vs {d}", m.omega_rad_s);
     }
 }
 
@@ -177,10 +155,5 @@ fn shear_flexibility_lowers_frequencies_and_vanishes_for_stiff_shear() {
     // Shear stiffness comparable to EI/L^2 * 100: mode 4 drops noticeably more than mode 1.
     let soft = with_ga(100.0 * EI / (L * L));
     let drop = |k: usize| 1.0 - soft.modes[k].omega_rad_s / stiff.modes[k].omega_rad_s;
-    assert!(
-        drop(0) > 0.0 && drop(3) > 3.0 * drop(0),
-        "{} {}",
-        drop(0),
-        drop(3)
-    );
+    assert!(drop(0) > 0.0 && drop(3) > 3.0 * drop(0), "{} {}", drop(0), drop(3));
 }

@@ -28,11 +28,7 @@ impl Controller for Recorder {
 
 /// A 40 m cylinder (uniform 500 kg/m, EI 1e10), optional extra TOML; files in `dir`.
 fn cylinder(dir: &Path, extra: &str) -> Vehicle {
-    std::fs::write(
-        dir.join("s.csv"),
-        "x_m,mass_per_length_kg_m,ei_n_m2\n0,500,1e10\n40,500,1e10\n",
-    )
-    .unwrap();
+    std::fs::write(dir.join("s.csv"), "x_m,mass_per_length_kg_m,ei_n_m2\n0,500,1e10\n40,500,1e10\n").unwrap();
     std::fs::write(dir.join("cd0.csv"), "mach,cd\n0,0\n10,0\n").unwrap();
     let text = format!(
         "[[sections]]\nkind = \"cylinder\"\nlength_m = 40.0\ndiameter_m = 3.0\n\n[structure]\ntable = \"s.csv\"\nelements = 40\nmodal_damping = 0.01\n{extra}"
@@ -41,11 +37,7 @@ fn cylinder(dir: &Path, extra: &str) -> Vehicle {
 }
 
 fn vacuum() -> Environment {
-    Environment {
-        gravity: Gravity::Off,
-        rotating_earth: false,
-        aerodynamics: false,
-    }
+    Environment { gravity: Gravity::Off, rotating_earth: false, aerodynamics: false }
 }
 
 fn scenario(model: &Model, duration_s: f64, step_us: u64) -> Scenario {
@@ -61,18 +53,12 @@ fn scenario(model: &Model, duration_s: f64, step_us: u64) -> Scenario {
 fn energy_and_momentum(sim: &Simulation) -> (f64, Vector3<f64>) {
     let c = sim.coefficients();
     let s = &sim.state;
-    let inertia = Matrix3::from_diagonal(&Vector3::new(
-        c.roll_inertia_kg_m2,
-        c.pitch_inertia_kg_m2,
-        c.pitch_inertia_kg_m2,
-    ));
+    let inertia =
+        Matrix3::from_diagonal(&Vector3::new(c.roll_inertia_kg_m2, c.pitch_inertia_kg_m2, c.pitch_inertia_kg_m2));
     let w = Vector3::new(s[10], s[11], s[12]);
     let v = Vector3::new(s[3], s[4], s[5]);
     let q = UnitQuaternion::from_quaternion(Quaternion::new(s[6], s[7], s[8], s[9]));
-    (
-        0.5 * c.body_mass_kg * v.norm_squared() + 0.5 * w.dot(&(inertia * w)),
-        q * (inertia * w),
-    )
+    (0.5 * c.body_mass_kg * v.norm_squared() + 0.5 * w.dot(&(inertia * w)), q * (inertia * w))
 }
 
 fn tumbling(dir: &Path, step_us: u64, duration_s: f64) -> Vec<f64> {
@@ -102,16 +88,8 @@ fn free_flight_conserves_energy_and_angular_momentum() {
         sim.step();
     }
     let (e1, h1) = energy_and_momentum(&sim);
-    assert!(
-        ((e1 - e0) / e0).abs() < 1e-9,
-        "energy drift {:e}",
-        (e1 - e0) / e0
-    );
-    assert!(
-        (h1 - h0).norm() / h0.norm() < 1e-9,
-        "momentum drift {:e}",
-        (h1 - h0).norm() / h0.norm()
-    );
+    assert!(((e1 - e0) / e0).abs() < 1e-9, "energy drift {:e}", (e1 - e0) / e0);
+    assert!((h1 - h0).norm() / h0.norm() < 1e-9, "momentum drift {:e}", (h1 - h0).norm() / h0.norm());
 }
 
 #[test]
@@ -121,18 +99,12 @@ fn rk4_error_falls_sixteen_times_per_halving() {
     let reference = tumbling(dir.path(), 6_250, 20.0);
     let err = |step_us: u64| {
         let s = tumbling(dir.path(), step_us, 20.0);
-        (10..13)
-            .map(|i| (s[i] - reference[i]).powi(2))
-            .sum::<f64>()
-            .sqrt()
+        (10..13).map(|i| (s[i] - reference[i]).powi(2)).sum::<f64>().sqrt()
     };
     let (e1, e2, e3) = (err(100_000), err(50_000), err(25_000));
     for (a, b) in [(e1, e2), (e2, e3)] {
         let ratio = a / b;
-        assert!(
-            (12.0..20.0).contains(&ratio),
-            "ratio {ratio} ({e1:e}, {e2:e}, {e3:e})"
-        );
+        assert!((12.0..20.0).contains(&ratio), "ratio {ratio} ({e1:e}, {e2:e}, {e3:e})");
     }
 }
 
@@ -148,21 +120,11 @@ fn frequency_and_damping(t: &[f64], y: &[f64]) -> (f64, f64) {
     let f = periods / (ups[ups.len() - 1] - ups[0]);
     // Peak amplitudes in the first and last full period.
     let peak = |t0: f64, t1: f64| {
-        t.iter()
-            .zip(y)
-            .filter(|(tt, _)| **tt >= t0 && **tt < t1)
-            .map(|(_, v)| v.abs())
-            .fold(0.0, f64::max)
+        t.iter().zip(y).filter(|(tt, _)| **tt >= t0 && **tt < t1).map(|(_, v)| v.abs()).fold(0.0, f64::max)
     };
-    let (a0, a1) = (
-        peak(ups[0], ups[1]),
-        peak(ups[ups.len() - 2], ups[ups.len() - 1]),
-    );
+    let (a0, a1) = (peak(ups[0], ups[1]), peak(ups[ups.len() - 2], ups[ups.len() - 1]));
     let delta = (a0 / a1).ln() / (periods - 1.0);
-    (
-        f,
-        delta / (4.0 * std::f64::consts::PI * std::f64::consts::PI + delta * delta).sqrt(),
-    )
+    (f, delta / (4.0 * std::f64::consts::PI * std::f64::consts::PI + delta * delta).sqrt())
 }
 
 #[test]
@@ -210,20 +172,12 @@ fn gyro_sees_slope_times_mode_rate_and_nothing_at_zero_slope() {
         let frame = sim.frame();
         let eta_dot = sim.state[l.eta_dot(0)];
         let n = l.modes;
-        let slope_end =
-            sim.coefficients().slope[co.point(plant_sim::coefficients::Point::Sensor(1)) * n];
+        let slope_end = sim.coefficients().slope[co.point(plant_sim::coefficients::Point::Sensor(1)) * n];
         if eta_dot.abs() > 1e-3 {
             let mid = f64::from(frame.gyro_rad_s[0][1]);
             let end = f64::from(frame.gyro_rad_s[1][1]);
-            assert!(
-                mid.abs() < 1e-6 * end.abs().max(1e-9) + 1e-12,
-                "mid-length gyro sees {mid}"
-            );
-            assert!(
-                (end - slope_end * eta_dot).abs() <= 1e-6 * end.abs(),
-                "{end} vs {}",
-                slope_end * eta_dot
-            );
+            assert!(mid.abs() < 1e-6 * end.abs().max(1e-9) + 1e-12, "mid-length gyro sees {mid}");
+            assert!((end - slope_end * eta_dot).abs() <= 1e-6 * end.abs(), "{end} vs {}", slope_end * eta_dot);
             checked += 1;
         }
     }
@@ -257,10 +211,7 @@ fn released_slosh_pendulum_swings_at_its_frequency() {
     let expected = (g_star * p.omega2_per_g).sqrt() / std::f64::consts::TAU;
     let (f, _) = frequency_and_damping(&t, &y);
     // The bob is 1e-4 of the vehicle: the coupled frequency is within 0.1 % of the pendulum's.
-    assert!(
-        (f / expected - 1.0).abs() < 1e-3,
-        "{f} Hz vs {expected} Hz (g* = {g_star})"
-    );
+    assert!((f / expected - 1.0).abs() < 1e-3, "{f} Hz vs {expected} Hz (g* = {g_star})");
 }
 
 #[test]
@@ -268,11 +219,7 @@ fn rigid_pitch_divergence_matches_the_static_stability_derivative() {
     let dir = tempfile::tempdir().unwrap();
     // Cone-cylinder, no engines, no drag: a frozen flight condition at 30 km and 1500 m/s, where
     // pitch damping and path turning shift the root by about 0.5 %.
-    std::fs::write(
-        dir.path().join("s.csv"),
-        "x_m,mass_per_length_kg_m,ei_n_m2\n0,2000,1e11\n46,2000,1e11\n",
-    )
-    .unwrap();
+    std::fs::write(dir.path().join("s.csv"), "x_m,mass_per_length_kg_m,ei_n_m2\n0,2000,1e11\n46,2000,1e11\n").unwrap();
     std::fs::write(dir.path().join("cd0.csv"), "mach,cd\n0,0\n10,0\n").unwrap();
     let text = "[[sections]]\nkind = \"cone\"\nlength_m = 6.0\ndiameter_m = 3.0\n[[sections]]\nkind = \"cylinder\"\nlength_m = 40.0\ndiameter_m = 3.0\n\
                 [structure]\ntable = \"s.csv\"\nelements = 30\n[aero]\ncd_table = \"cd0.csv\"\nstations = 200\n";
@@ -287,24 +234,18 @@ fn rigid_pitch_divergence_matches_the_static_stability_derivative() {
     let r = sim.state[0..3].to_vec();
     let up = Vector3::new(r[0], r[1], r[2]).normalize();
     sim.state[0..3].copy_from_slice((up * (6_378_137.0 + 30_000.0)).as_slice());
-    let vertical = UnitQuaternion::from_quaternion(Quaternion::new(
-        sim.state[6],
-        sim.state[7],
-        sim.state[8],
-        sim.state[9],
-    ));
-    let q = vertical
-        * UnitQuaternion::from_scaled_axis(Vector3::new(0.0, -std::f64::consts::FRAC_PI_2, 0.0));
+    let vertical =
+        UnitQuaternion::from_quaternion(Quaternion::new(sim.state[6], sim.state[7], sim.state[8], sim.state[9]));
+    let q = vertical * UnitQuaternion::from_scaled_axis(Vector3::new(0.0, -std::f64::consts::FRAC_PI_2, 0.0));
     let axis = q * Vector3::x();
     sim.state[3..6].copy_from_slice((axis * 1500.0).as_slice());
-    let tilted =
-        q * UnitQuaternion::from_scaled_axis(Vector3::new(0.0, 1e-4_f64.to_radians() * 100.0, 0.0));
+    let tilted = q * UnitQuaternion::from_scaled_axis(Vector3::new(0.0, 1e-4_f64.to_radians() * 100.0, 0.0));
     let tq = tilted.quaternion();
     sim.state[6..10].copy_from_slice(&[tq.w, tq.i, tq.j, tq.k]);
     let mut alpha = Vec::new();
     while sim.t_us < 8_000_000 {
         sim.step();
-        alpha.push((sim.t_us as f64 * 1e-6, sim.last_outputs.alpha_rad));
+        alpha.push((sim.t_us as f64 * 1e-6, sim.last_outputs.alpha_rad()));
     }
     // Growth rate between 5 s and 8 s, when the divergent root dominates (the decaying root's
     // share has fallen below 1e-3) and alpha is still small (a few degrees).
@@ -317,40 +258,22 @@ fn rigid_pitch_divergence_matches_the_static_stability_derivative() {
     let s = a.reference_area_m2;
     let strips = model.strips(0.0, 0.0);
     let cn: f64 = strips.iter().map(|s| s.cn_alpha_dx).sum();
-    let x_cp = strips
-        .iter()
-        .map(|s| s.cn_alpha_dx * s.x_center_m)
-        .sum::<f64>()
-        / cn;
+    let x_cp = strips.iter().map(|s| s.cn_alpha_dx * s.x_center_m).sum::<f64>() / cn;
     let m_alpha = cn * qbar * s * (c.cg_station_m - x_cp);
     let simple = (m_alpha / c.pitch_inertia_kg_m2).sqrt();
-    assert!(
-        (growth / simple - 1.0).abs() < 0.01,
-        "growth {growth} vs sqrt(M_alpha/I) {simple}"
-    );
+    assert!((growth / simple - 1.0).abs() < 0.01, "growth {growth} vs sqrt(M_alpha/I) {simple}");
     // With pitch damping and path turning: s^2 + (a - Mq/I) s - (M_alpha + a Mq)/I = 0.
-    let m_q = -qbar
-        * s
-        * strips
-            .iter()
-            .map(|st| st.cn_alpha_dx * (c.cg_station_m - st.x_center_m).powi(2))
-            .sum::<f64>()
-        / 1500.0;
+    let m_q =
+        -qbar * s * strips.iter().map(|st| st.cn_alpha_dx * (c.cg_station_m - st.x_center_m).powi(2)).sum::<f64>()
+            / 1500.0;
     let turn = cn * qbar * s / (c.body_mass_kg * 1500.0);
-    let (b, k) = (
-        turn - m_q / c.pitch_inertia_kg_m2,
-        -(m_alpha + turn * m_q) / c.pitch_inertia_kg_m2,
-    );
+    let (b, k) = (turn - m_q / c.pitch_inertia_kg_m2, -(m_alpha + turn * m_q) / c.pitch_inertia_kg_m2);
     let root = (-b + (b * b - 4.0 * k).sqrt()) / 2.0;
-    assert!(
-        (growth / root - 1.0).abs() < 2e-3,
-        "growth {growth} vs root {root}"
-    );
+    assert!((growth / root - 1.0).abs() < 2e-3, "growth {growth} vs root {root}");
 }
 
 fn launcher() -> Vehicle {
-    Vehicle::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher/kestrel2.toml"))
-        .unwrap()
+    Vehicle::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher/kestrel2.toml")).unwrap()
 }
 
 fn fly(
@@ -377,24 +300,15 @@ fn example_launcher_flies_its_first_stage_burn() {
     let v = launcher();
     let model = Model::new(&v);
     let co = Coefficients::new(&model, 4).unwrap();
-    let wind = Wind::load(
-        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/wind/design-wind.toml"),
-    )
-    .unwrap();
+    let wind = Wind::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/wind/design-wind.toml")).unwrap();
     let (summary, log) = fly(&model, &co, 1, true, wind.clone(), v.first_stage_end_s());
     assert!(summary.finite);
     assert!(log.rows.iter().all(|r| r.iter().all(|x| x.is_finite())));
-    assert!(
-        (20e3..50e3).contains(&summary.max_dynamic_pressure_pa),
-        "{}",
-        summary.max_dynamic_pressure_pa
-    );
-    assert!(
-        (0.9..2.0).contains(&summary.max_q_mach),
-        "{}",
-        summary.max_q_mach
-    );
-    assert!(summary.max_gimbal_deg < 6.0);
+    assert!((20e3..50e3).contains(&summary.max_dynamic_pressure_pa), "{}", summary.max_dynamic_pressure_pa);
+    assert!((0.9..2.0).contains(&summary.max_q_mach), "{}", summary.max_q_mach);
+    // The design wind works the gimbal, inside its 6 deg stop.
+    assert!((0.1..6.0).contains(&summary.max_gimbal_deg), "{}", summary.max_gimbal_deg);
+    assert!(summary.max_q_alpha_pa_rad > 1000.0);
     assert!(summary.final_altitude_m > 50e3);
     // Same seed: the same log, bit for bit.
     let (_, again) = fly(&model, &co, 1, true, wind.clone(), v.first_stage_end_s());

@@ -16,16 +16,11 @@ fn launcher_text() -> String {
 fn load_edited(from: &str, to: &str) -> Result<Vehicle, String> {
     let text = launcher_text();
     assert!(text.contains(from), "example no longer has `{from}`");
-    Vehicle::from_text(
-        &text.replacen(from, to, 1),
-        "kestrel2.toml",
-        &launcher_dir(),
-    )
-    .map_err(|e| e.to_string())
+    Vehicle::from_text(&text.replacen(from, to, 1), "kestrel2.toml", &launcher_dir()).map_err(|e| e.to_string())
 }
 
 fn assert_err(result: Result<Vehicle, String>, want: &[&str]) {
-    let err = result.err().expect("the edit must be refused");
+    let err = result.expect_err("the edit must be refused");
     for w in want {
         assert!(err.contains(w), "`{w}` missing in: {err}");
     }
@@ -37,48 +32,27 @@ fn stages_must_separate_in_order() {
         load_edited("separation_station_m = 17.0", "separation_station_m = 70.0"),
         &["stages[0].separation_station_m", "outside the body"],
     );
+    assert_err(load_edited("separation_time_s = 151.0\n", ""), &["stages[0].separation_time_s", "missing"]);
     assert_err(
-        load_edited("separation_time_s = 151.0\n", ""),
-        &["stages[0].separation_time_s", "missing"],
-    );
-    assert_err(
-        load_edited(
-            "name = \"S2\"\n",
-            "name = \"S2\"\nseparation_station_m = 5.0\nseparation_time_s = 300.0\n",
-        ),
+        load_edited("name = \"S2\"\n", "name = \"S2\"\nseparation_station_m = 5.0\nseparation_time_s = 300.0\n"),
         &["stages[1]", "last stage does not separate"],
     );
-    assert_err(
-        load_edited("name = \"S2\"\n", "name = \"S1\"\n"),
-        &["stages[1].name", "used twice"],
-    );
+    assert_err(load_edited("name = \"S2\"\n", "name = \"S1\"\n"), &["stages[1].name", "used twice"]);
 }
 
 #[test]
 fn references_between_parts_resolve() {
     assert_err(
-        load_edited(
-            "engines = [\"S1 engine cluster\"]",
-            "engines = [\"S1 engine\"]",
-        ),
+        load_edited("engines = [\"S1 engine cluster\"]", "engines = [\"S1 engine\"]"),
         &["tanks[2].engines[0]", "no engine named `S1 engine`"],
     );
     assert_err(
-        load_edited(
-            "flow_fraction = 0.2976\nslosh_harmonics = 2",
-            "flow_fraction = 0.4\nslosh_harmonics = 2",
-        ),
+        load_edited("flow_fraction = 0.2976\nslosh_harmonics = 2", "flow_fraction = 0.4\nslosh_harmonics = 2"),
         &["engines[1]", "add to at most 1"],
     );
+    assert_err(load_edited("tank = \"S1 LOX\"", "tank = \"S1 LOXX\""), &["corrections.slosh[0].tank", "no tank named"]);
     assert_err(
-        load_edited("tank = \"S1 LOX\"", "tank = \"S1 LOXX\""),
-        &["corrections.slosh[0].tank", "no tank named"],
-    );
-    assert_err(
-        load_edited(
-            "harmonic = 1\ndamping = 0.01",
-            "harmonic = 3\ndamping = 0.01",
-        ),
+        load_edited("harmonic = 1\ndamping = 0.01", "harmonic = 3\ndamping = 0.01"),
         &["corrections.slosh[0].harmonic", "not modelled"],
     );
 }
@@ -86,29 +60,24 @@ fn references_between_parts_resolve() {
 #[test]
 fn engine_thrust_is_a_table_or_constants() {
     assert_err(
-        load_edited(
-            "thrust_table = \"s1_thrust.csv\"",
-            "thrust_table = \"s1_thrust.csv\"\nburn_time_s = 10.0",
-        ),
+        load_edited("thrust_table = \"s1_thrust.csv\"", "thrust_table = \"s1_thrust.csv\"\nburn_time_s = 10.0"),
         &["engines[1].thrust_table", "not both"],
     );
-    assert_err(
-        load_edited("burn_time_s = 290.0\n", ""),
-        &["engines[0].thrust_table", "missing"],
-    );
+    assert_err(load_edited("burn_time_s = 290.0\n", ""), &["engines[0].thrust_table", "missing"]);
 }
 
 #[test]
 fn tank_must_fit_the_body() {
-    assert_err(
-        load_edited("radius_m = 1.78", "radius_m = 1.9"),
-        &["tanks[0].radius_m", "larger than the body radius"],
-    );
+    assert_err(load_edited("radius_m = 1.78", "radius_m = 1.9"), &["tanks[0].radius_m", "larger than the body radius"]);
 }
 
 #[test]
 fn table_correction_overrides_one_value() {
-    let v = load_edited("[[corrections.bending]]", "[[corrections.table]]\nfile = \"cd.csv\"\nline = 9\ncolumn = \"cd\"\nvalue = 0.7\n\n[[corrections.bending]]").unwrap();
+    let v = load_edited(
+        "[[corrections.bending]]",
+        "[[corrections.table]]\nfile = \"cd.csv\"\nline = 9\ncolumn = \"cd\"\nvalue = 0.7\n\n[[corrections.bending]]",
+    )
+    .unwrap();
     let table = v.cd_table.as_ref().unwrap();
     // CSV line 9 is `1.2,0.60` (three comment/header lines before the data).
     let row = (0..table.len()).find(|&r| table.line(r) == 9).unwrap();

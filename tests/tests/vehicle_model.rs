@@ -18,23 +18,13 @@ fn modes_track_over_the_whole_first_stage_burn() {
     let history = model.modes(&times, 4).unwrap();
     for (t, macs) in history.times_s.iter().zip(&history.tracking_mac) {
         for (k, mac) in macs.iter().enumerate() {
-            assert!(
-                *mac >= 0.9,
-                "mode {} at {t} s: MAC {mac} with the previous second",
-                k + 1
-            );
+            assert!(*mac >= 0.9, "mode {} at {t} s: MAC {mac} with the previous second", k + 1);
         }
     }
     // Sign continuity: the shapes of neighbouring seconds point the same way.
     for w in history.sets.windows(2) {
         for (a, b) in w[0].modes.iter().zip(&w[1].modes) {
-            let dot: f64 = a
-                .dofs
-                .iter()
-                .step_by(2)
-                .zip(b.dofs.iter().step_by(2))
-                .map(|(p, q)| p * q)
-                .sum();
+            let dot: f64 = a.dofs.iter().step_by(2).zip(b.dofs.iter().step_by(2)).map(|(p, q)| p * q).sum();
             assert!(dot > 0.0);
         }
     }
@@ -42,10 +32,7 @@ fn modes_track_over_the_whole_first_stage_burn() {
     let f1: Vec<f64> = history.sets.iter().map(|s| s.modes[0].freq_hz()).collect();
     assert!((1.5..4.0).contains(&f1[0]), "{}", f1[0]);
     assert!(f1[150] > 1.5 * f1[0]);
-    assert!(
-        f1.windows(2).all(|w| w[1] >= w[0] - 1e-9),
-        "f1 rises monotonically"
-    );
+    assert!(f1.windows(2).all(|w| w[1] >= w[0] - 1e-9), "f1 rises monotonically");
 }
 
 #[test]
@@ -63,36 +50,19 @@ fn mass_bookkeeping_is_consistent() {
         }
         let m = model.mass(t);
         // Total = dry + propellant, with propellant never negative.
-        let propellant: Vec<f64> = m
-            .items
-            .iter()
-            .filter(|i| i.kind == MassKind::Propellant)
-            .map(|i| i.mass_kg)
-            .collect();
+        let propellant: Vec<f64> =
+            m.items.iter().filter(|i| i.kind == MassKind::Propellant).map(|i| i.mass_kg).collect();
         assert!(propellant.iter().all(|&p| p >= 0.0));
-        assert!(
-            (m.mass_kg - m.dry_mass_kg - propellant.iter().sum::<f64>()).abs() < 1e-6 * m.mass_kg
-        );
+        assert!((m.mass_kg - m.dry_mass_kg - propellant.iter().sum::<f64>()).abs() < 1e-6 * m.mass_kg);
         // CG and inertia from the same items, recomputed here about the nose.
         let s1: f64 = m.items.iter().map(|i| i.mass_kg * i.cg_station_m).sum();
-        let s2: f64 = m
-            .items
-            .iter()
-            .map(|i| i.inertia_kg_m2 + i.mass_kg * i.cg_station_m * i.cg_station_m)
-            .sum();
+        let s2: f64 = m.items.iter().map(|i| i.inertia_kg_m2 + i.mass_kg * i.cg_station_m * i.cg_station_m).sum();
         assert!((m.cg_station_m - s1 / m.mass_kg).abs() < 1e-9 * m.cg_station_m);
         let about_cg = s2 - m.mass_kg * m.cg_station_m * m.cg_station_m;
         assert!((m.pitch_inertia_kg_m2 - about_cg).abs() < 1e-6 * about_cg);
         // Dry mass changes only at staging.
-        let stage_dry = if t < 151.0 {
-            dry_at(0.0)
-        } else {
-            dry_at(151.0)
-        };
-        assert!(
-            (m.dry_mass_kg - stage_dry).abs() < 1e-6,
-            "dry mass at {t} s"
-        );
+        let stage_dry = if t < 151.0 { dry_at(0.0) } else { dry_at(151.0) };
+        assert!((m.dry_mass_kg - stage_dry).abs() < 1e-6, "dry mass at {t} s");
     }
     // Mass drops by the integrated mass flow: 1344 kg/s at full throttle (0-45 s).
     let used = liftoff.mass_kg - model.mass(40.0).mass_kg;
@@ -117,11 +87,7 @@ fn aerodynamic_integrals_equal_the_distribution_for_any_cg() {
         // Moment = normal force times arm; pitch damping by the parallel-axis rule.
         assert!((c.cm_alpha_per_rad - cn * (x_cg - x_cp) / d).abs() < 1e-9);
         let parallel = at_cp.cmq - 2.0 * cn * (x_cg - x_cp).powi(2) / (d * d);
-        assert!(
-            (c.cmq - parallel).abs() < 1e-9 * parallel.abs().max(1.0),
-            "{} vs {parallel}",
-            c.cmq
-        );
+        assert!((c.cmq - parallel).abs() < 1e-9 * parallel.abs().max(1.0), "{} vs {parallel}", c.cmq);
     }
     // Aerodynamically unstable through max-q.
     for t in [40.0, 55.0, 70.0] {
@@ -138,10 +104,7 @@ fn flight_condition_is_plausible_through_max_q() {
         .map(|t| (t, model.flight(t).dynamic_pressure_pa))
         .fold((0.0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
     let mach = model.flight(t_max).mach;
-    assert!(
-        (20e3..60e3).contains(&q_max),
-        "max q {q_max} Pa at {t_max} s"
-    );
+    assert!((20e3..60e3).contains(&q_max), "max q {q_max} Pa at {t_max} s");
     assert!((0.9..2.0).contains(&mach), "Mach at max q {mach}");
 }
 
@@ -155,17 +118,9 @@ fn beam_mass_is_the_vehicle_mass_less_the_slosh_pendulums() {
         let mut mt = vec![0.0; translation.len()];
         beam.m.mul(&translation, &mut mt);
         let beam_mass: f64 = mt.iter().zip(&translation).map(|(a, b)| a * b).sum();
-        let pendulums: f64 = model
-            .slosh(t)
-            .iter()
-            .flat_map(|s| s.pendulums.iter().map(|p| p.mass_kg))
-            .sum();
+        let pendulums: f64 = model.slosh(t).iter().flat_map(|s| s.pendulums.iter().map(|p| p.mass_kg)).sum();
         let mass = model.mass(t).mass_kg;
-        assert!(
-            (beam_mass - (mass - pendulums)).abs() < 1e-6 * mass,
-            "t = {t}: {beam_mass} vs {}",
-            mass - pendulums
-        );
+        assert!((beam_mass - (mass - pendulums)).abs() < 1e-6 * mass, "t = {t}: {beam_mass} vs {}", mass - pendulums);
     }
 }
 
@@ -180,12 +135,7 @@ fn slosh_frequencies_are_near_one_hertz_in_powered_flight() {
         }
     }
     // In the coast after staging there is no settling acceleration: no pendulum frequency.
-    assert!(
-        model
-            .slosh(152.0)
-            .iter()
-            .all(|s| s.pendulums.iter().all(|p| p.freq_hz == 0.0))
-    );
+    assert!(model.slosh(152.0).iter().all(|s| s.pendulums.iter().all(|p| p.freq_hz == 0.0)));
 }
 
 #[test]
@@ -202,33 +152,14 @@ fn corrections_override_the_model_and_say_so() {
     let raw = plain_model.modes(&[0.0, 60.0], 2).unwrap();
     let ratio = 2.3 / raw.sets[0].modes[0].freq_hz();
     assert!((ratio - 1.0).abs() > 1e-3);
-    assert!(
-        (corrected.sets[1].modes[0].freq_hz() - ratio * raw.sets[1].modes[0].freq_hz()).abs()
-            < 1e-9
-    );
+    assert!((corrected.sets[1].modes[0].freq_hz() - ratio * raw.sets[1].modes[0].freq_hz()).abs() < 1e-9);
     // Mode 2 is untouched.
     assert!((corrected.sets[1].modes[1].freq_hz() - raw.sets[1].modes[1].freq_hz()).abs() < 1e-12);
     let sources = model.sources();
-    assert!(
-        sources
-            .iter()
-            .any(|s| s.origin == Origin::Correction && s.quantity.contains("bending mode 1"))
-    );
-    assert!(
-        sources
-            .iter()
-            .any(|s| s.origin == Origin::Correction && s.quantity == "S1 LOX slosh damping")
-    );
-    assert!(
-        sources
-            .iter()
-            .any(|s| s.origin == Origin::Default && s.quantity.contains("c_n"))
-    );
-    let lox = model
-        .slosh(30.0)
-        .into_iter()
-        .find(|s| s.tank == "S1 LOX")
-        .unwrap();
+    assert!(sources.iter().any(|s| s.origin == Origin::Correction && s.quantity.contains("bending mode 1")));
+    assert!(sources.iter().any(|s| s.origin == Origin::Correction && s.quantity == "S1 LOX slosh damping"));
+    assert!(sources.iter().any(|s| s.origin == Origin::Default && s.quantity.contains("c_n")));
+    let lox = model.slosh(30.0).into_iter().find(|s| s.tank == "S1 LOX").unwrap();
     assert_eq!(lox.pendulums[0].damping, 0.01);
 }
 
@@ -239,11 +170,7 @@ fn bare_structure_is_a_valid_beam() {
     let model = Model::new(&v);
     let set = &model.modes(&[0.0], 4).unwrap().sets[0];
     let exact = |bl: f64| bl * bl * (2.0e7_f64 / (150.0 * 1e4)).sqrt();
-    for (m, bl) in set
-        .modes
-        .iter()
-        .zip([4.730041, 7.853205, 10.995608, 14.137165])
-    {
+    for (m, bl) in set.modes.iter().zip([4.730041, 7.853205, 10.995608, 14.137165]) {
         assert!((m.omega_rad_s / exact(bl) - 1.0).abs() < 1e-3);
     }
     assert!(model.aero(0.0).is_none());

@@ -14,19 +14,12 @@ pub fn line_of(text: &str, path: &str) -> Option<usize> {
     let lines: Vec<&str> = text.lines().collect();
     // Range of lines that belong to the table `head`.
     let (start, end) = match head {
-        None => (
-            0,
-            lines
-                .iter()
-                .position(|l| l.trim_start().starts_with('['))
-                .unwrap_or(lines.len()),
-        ),
+        None => (0, lines.iter().position(|l| l.trim_start().starts_with('[')).unwrap_or(lines.len())),
         Some(h) => table_range(&lines, h)?,
     };
     let key_line = (start..end).find(|&i| {
         let l = lines[i].trim_start();
-        l.strip_prefix(key)
-            .is_some_and(|rest| rest.trim_start().starts_with('='))
+        l.strip_prefix(key).is_some_and(|rest| rest.trim_start().starts_with('='))
     });
     Some(key_line.unwrap_or(start.saturating_sub(1)) + 1)
 }

@@ -44,8 +44,8 @@ impl Vehicle {
     /// Reads and checks a vehicle file and the tables it names (paths relative to the file).
     pub fn load(path: &Path) -> Result<Self, InputError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| InputError::new(&file, "", format!("cannot read: {e}")))?;
+        let text =
+            std::fs::read_to_string(path).map_err(|e| InputError::new(&file, "", format!("cannot read: {e}")))?;
         let dir = path.parent().map_or_else(PathBuf::new, Path::to_path_buf);
         Self::from_text(&text, &file, &dir)
     }
@@ -58,9 +58,7 @@ impl Vehicle {
         let mut thrust_tables = Vec::new();
         for engine in &spec.engines {
             let table = match &engine.thrust_table {
-                Some(name) => {
-                    Some(loader.read(name, &["time_s", "thrust_vac_n", "mass_flow_kg_s"], &[])?)
-                }
+                Some(name) => Some(loader.read(name, &["time_s", "thrust_vac_n", "mass_flow_kg_s"], &[])?),
                 None => None,
             };
             thrust_tables.push(table);
@@ -73,11 +71,7 @@ impl Vehicle {
             Some(name) => Some(loader.read(name, &["mach", "cd"], &[])?),
             None => None,
         };
-        let mut pitch_table = match spec
-            .flight_program
-            .as_ref()
-            .and_then(|p| p.pitch_table.as_ref())
-        {
+        let mut pitch_table = match spec.flight_program.as_ref().and_then(|p| p.pitch_table.as_ref()) {
             Some(name) => Some(loader.read(name, &["time_s", "pitch_deg"], &[])?),
             None => None,
         };
@@ -92,17 +86,13 @@ impl Vehicle {
                 .chain(pitch_table.iter_mut());
             // A file shared by several engines is corrected in every copy.
             for table in tables.filter(|t| t.file == c.file) {
-                table.set(c.line, &c.column, c.value).map_err(|reason| {
-                    InputError::new(file, at(), format!("`{}`: {reason}", c.file))
-                })?;
+                table
+                    .set(c.line, &c.column, c.value)
+                    .map_err(|reason| InputError::new(file, at(), format!("`{}`: {reason}", c.file)))?;
                 matched = true;
             }
             if !matched {
-                return Err(InputError::new(
-                    file,
-                    at(),
-                    format!("`{}` is not a table of this vehicle", c.file),
-                ));
+                return Err(InputError::new(file, at(), format!("`{}` is not a table of this vehicle", c.file)));
             }
         }
         let thrust = spec
@@ -167,34 +157,21 @@ impl Vehicle {
 
     /// Time of the last event of the flight the file describes: the end of the last engine burn.
     pub fn end_time_s(&self) -> f64 {
-        self.spec
-            .engines
-            .iter()
-            .zip(&self.thrust)
-            .map(|(e, c)| e.ignition_time_s + c.end_s())
-            .fold(0.0, f64::max)
+        self.spec.engines.iter().zip(&self.thrust).map(|(e, c)| e.ignition_time_s + c.end_s()).fold(0.0, f64::max)
     }
 
     /// End of the first-stage burn (or of the whole flight for a single stage).
     pub fn first_stage_end_s(&self) -> f64 {
-        self.spec
-            .stages
-            .first()
-            .and_then(|s| s.separation_time_s)
-            .unwrap_or_else(|| self.end_time_s())
+        self.spec.stages.first().and_then(|s| s.separation_time_s).unwrap_or_else(|| self.end_time_s())
     }
 
     /// Flight times of the gain schedule: the file's list, or 31 evenly spaced points over the
     /// first-stage burn.
     pub fn schedule_times_s(&self) -> Vec<f64> {
-        self.spec
-            .design
-            .schedule_times_s
-            .clone()
-            .unwrap_or_else(|| {
-                let end = self.first_stage_end_s();
-                (0..31).map(|i| end * f64::from(i) / 30.0).collect()
-            })
+        self.spec.design.schedule_times_s.clone().unwrap_or_else(|| {
+            let end = self.first_stage_end_s();
+            (0..31).map(|i| end * f64::from(i) / 30.0).collect()
+        })
     }
 
     /// Reference area for aerodynamic coefficients.
@@ -205,10 +182,7 @@ impl Vehicle {
 
     /// Reference length (diameter) for aerodynamic moment coefficients.
     pub fn reference_diameter_m(&self) -> f64 {
-        self.spec
-            .vehicle
-            .reference_diameter_m
-            .unwrap_or_else(|| self.body.as_ref().map_or(1.0, Body::max_diameter_m))
+        self.spec.vehicle.reference_diameter_m.unwrap_or_else(|| self.body.as_ref().map_or(1.0, Body::max_diameter_m))
     }
 }
 
@@ -225,13 +199,12 @@ pub fn density_kg_m3(tank: &Tank) -> f64 {
 /// Kinematic viscosity of a tank's propellant (the field, or the propellant's nominal value at
 /// its storage temperature: LOX 90 K, RP-1 293 K, LH2 20 K, water 293 K).
 pub fn kinematic_viscosity_m2_s(tank: &Tank) -> f64 {
-    tank.kinematic_viscosity_m2_s
-        .unwrap_or(match tank.propellant {
-            Propellant::Lox => 1.66e-7,
-            Propellant::Rp1 => 2.3e-6,
-            Propellant::Lh2 => 1.9e-7,
-            Propellant::Water | Propellant::Custom => 1.0e-6,
-        })
+    tank.kinematic_viscosity_m2_s.unwrap_or(match tank.propellant {
+        Propellant::Lox => 1.66e-7,
+        Propellant::Rp1 => 2.3e-6,
+        Propellant::Lh2 => 1.9e-7,
+        Propellant::Water | Propellant::Custom => 1.0e-6,
+    })
 }
 
 /// Line and field of a path, as used in messages.
@@ -244,20 +217,15 @@ fn field_at(text: &str, path: &str) -> String {
 
 /// Parses the TOML into the spec, with errors that carry the field path and line.
 fn parse_spec(text: &str, file: &str) -> Result<VehicleSpec, InputError> {
-    let to_line = |span: Option<std::ops::Range<usize>>| {
-        span.map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1)
-    };
+    let to_line =
+        |span: Option<std::ops::Range<usize>>| span.map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
     // Non-finite numbers are legal TOML (nan, inf) but never a legal vehicle value.
     let value: toml::Table = toml::from_str(text).map_err(|e: toml::de::Error| {
         let at = to_line(e.span()).map_or(String::new(), |l| format!("line {l}"));
         InputError::new(file, at, e.message())
     })?;
     if let Some(path) = first_non_finite(&toml::Value::Table(value), String::new()) {
-        return Err(InputError::new(
-            file,
-            field_at(text, &path),
-            "value is not finite (nan or inf)",
-        ));
+        return Err(InputError::new(file, field_at(text, &path), "value is not finite (nan or inf)"));
     }
     let de = toml::Deserializer::parse(text).map_err(|e| InputError::new(file, "", e.message()))?;
     serde_path_to_error::deserialize(de).map_err(|e| {
@@ -278,17 +246,10 @@ fn first_non_finite(value: &toml::Value, path: String) -> Option<String> {
     match value {
         toml::Value::Float(f) if !f.is_finite() => Some(path),
         toml::Value::Table(t) => t.iter().find_map(|(k, v)| {
-            let p = if path.is_empty() {
-                k.clone()
-            } else {
-                format!("{path}.{k}")
-            };
+            let p = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
             first_non_finite(v, p)
         }),
-        toml::Value::Array(a) => a
-            .iter()
-            .enumerate()
-            .find_map(|(i, v)| first_non_finite(v, format!("{path}[{i}]"))),
+        toml::Value::Array(a) => a.iter().enumerate().find_map(|(i, v)| first_non_finite(v, format!("{path}[{i}]"))),
         _ => None,
     }
 }
@@ -306,35 +267,17 @@ impl TableLoader<'_> {
     /// The c_n table has `x_m` and any number of `mach_<M>` columns.
     fn read_cn(&self, name: &str) -> Result<Table, InputError> {
         let path = self.dir.join(name);
-        let text = std::fs::read_to_string(&path)
-            .map_err(|e| InputError::new(name, "", format!("cannot read table: {e}")))?;
-        let header = text
-            .lines()
-            .find(|l| !l.trim_start().starts_with('#'))
-            .unwrap_or("");
-        let machs: Vec<&str> = header
-            .split(',')
-            .map(str::trim)
-            .filter(|c| c.starts_with("mach_"))
-            .collect();
+        let text =
+            std::fs::read_to_string(&path).map_err(|e| InputError::new(name, "", format!("cannot read table: {e}")))?;
+        let header = text.lines().find(|l| !l.trim_start().starts_with('#')).unwrap_or("");
+        let machs: Vec<&str> = header.split(',').map(str::trim).filter(|c| c.starts_with("mach_")).collect();
         for m in &machs {
-            if m["mach_".len()..]
-                .parse::<f64>()
-                .map_or(true, |v| !v.is_finite() || v < 0.0)
-            {
-                return Err(InputError::new(
-                    name,
-                    "line 1 (header)",
-                    format!("column `{m}` must be mach_<number>"),
-                ));
+            if m["mach_".len()..].parse::<f64>().map_or(true, |v| !v.is_finite() || v < 0.0) {
+                return Err(InputError::new(name, "line 1 (header)", format!("column `{m}` must be mach_<number>")));
             }
         }
         if machs.is_empty() {
-            return Err(InputError::new(
-                name,
-                "line 1 (header)",
-                "needs at least one `mach_<M>` column",
-            ));
+            return Err(InputError::new(name, "line 1 (header)", "needs at least one `mach_<M>` column"));
         }
         Table::parse(&text, name, &["x_m"], &machs)
     }

@@ -24,52 +24,30 @@ impl Check<'_> {
     }
 
     fn positive(&self, path: &str, v: f64) -> Result<(), InputError> {
-        if v > 0.0 {
-            Ok(())
-        } else {
-            Err(self.err(path, format!("{v} must be positive")))
-        }
+        if v > 0.0 { Ok(()) } else { Err(self.err(path, format!("{v} must be positive"))) }
     }
 
     fn non_negative(&self, path: &str, v: f64) -> Result<(), InputError> {
-        if v >= 0.0 {
-            Ok(())
-        } else {
-            Err(self.err(path, format!("{v} must not be negative")))
-        }
+        if v >= 0.0 { Ok(()) } else { Err(self.err(path, format!("{v} must not be negative"))) }
     }
 
     fn fraction(&self, path: &str, v: f64) -> Result<(), InputError> {
-        if (0.0..1.0).contains(&v) {
-            Ok(())
-        } else {
-            Err(self.err(path, format!("{v} must be in [0, 1)")))
-        }
+        if (0.0..1.0).contains(&v) { Ok(()) } else { Err(self.err(path, format!("{v} must be in [0, 1)"))) }
     }
 
     fn inside(&self, path: &str, x: f64, (fore, aft): (f64, f64)) -> Result<(), InputError> {
         if x >= fore && x <= aft {
             Ok(())
         } else {
-            Err(self.err(
-                path,
-                format!("station {x} m is outside the body ({fore} m to {aft} m)"),
-            ))
+            Err(self.err(path, format!("station {x} m is outside the body ({fore} m to {aft} m)")))
         }
     }
 
-    fn unique<'n>(
-        &self,
-        what: &str,
-        names: impl Iterator<Item = &'n String>,
-    ) -> Result<(), InputError> {
+    fn unique<'n>(&self, what: &str, names: impl Iterator<Item = &'n String>) -> Result<(), InputError> {
         let mut seen: Vec<&String> = Vec::new();
         for (i, n) in names.enumerate() {
             if seen.contains(&n) {
-                return Err(self.err(
-                    &format!("{what}[{i}].name"),
-                    format!("name `{n}` is used twice"),
-                ));
+                return Err(self.err(&format!("{what}[{i}].name"), format!("name `{n}` is used twice")));
             }
             seen.push(n);
         }
@@ -78,37 +56,19 @@ impl Check<'_> {
 }
 
 /// Checks the whole vehicle; returns the warnings.
-pub(super) fn check(
-    v: &Vehicle,
-    thrust_tables: &[Option<Table>],
-    text: &str,
-) -> Result<Vec<String>, InputError> {
-    let c = Check {
-        file: &v.file,
-        text,
-    };
+pub(super) fn check(v: &Vehicle, thrust_tables: &[Option<Table>], text: &str) -> Result<Vec<String>, InputError> {
+    let c = Check { file: &v.file, text };
     let s = &v.spec;
     let mut warnings = Vec::new();
 
     for (i, sec) in s.sections.iter().enumerate() {
         let p = |f: &str| format!("sections[{i}].{f}");
         match *sec {
-            Section::Cone {
-                length_m,
-                diameter_m,
-            }
-            | Section::Cylinder {
-                length_m,
-                diameter_m,
-            } => {
+            Section::Cone { length_m, diameter_m } | Section::Cylinder { length_m, diameter_m } => {
                 c.positive(&p("length_m"), length_m)?;
                 c.positive(&p("diameter_m"), diameter_m)?;
             }
-            Section::Frustum {
-                length_m,
-                fore_diameter_m,
-                aft_diameter_m,
-            } => {
+            Section::Frustum { length_m, fore_diameter_m, aft_diameter_m } => {
                 c.positive(&p("length_m"), length_m)?;
                 c.positive(&p("fore_diameter_m"), fore_diameter_m)?;
                 c.positive(&p("aft_diameter_m"), aft_diameter_m)?;
@@ -120,29 +80,19 @@ pub(super) fn check(
     let st = &v.structure;
     st.require_increasing("x_m")?;
     if st.len() < 2 {
-        return Err(InputError::new(
-            &st.file,
-            "",
-            "the structure needs at least two stations",
-        ));
+        return Err(InputError::new(&st.file, "", "the structure needs at least two stations"));
     }
     st.require_positive("mass_per_length_kg_m", false)?;
     st.require_positive("ei_n_m2", false)?;
     if st.has("ga_n") {
         st.require_positive("ga_n", false)?;
     } else if s.structure.shear {
-        return Err(c.err(
-            "structure.shear",
-            format!("shear flexibility needs a `ga_n` column in {}", st.file),
-        ));
+        return Err(c.err("structure.shear", format!("shear flexibility needs a `ga_n` column in {}", st.file)));
     }
     if let Some(n) = s.structure.elements
         && !(2..=5000).contains(&n)
     {
-        return Err(c.err(
-            "structure.elements",
-            format!("{n} must be between 2 and 5000"),
-        ));
+        return Err(c.err("structure.elements", format!("{n} must be between 2 and 5000")));
     }
     if let Some(z) = s.structure.modal_damping {
         c.fraction("structure.modal_damping", z)?;
@@ -155,9 +105,7 @@ pub(super) fn check(
                 return Err(InputError::new(
                     &st.file,
                     "column `x_m`",
-                    format!(
-                        "structure spans {x0} m to {x1} m but the body sections end at {len} m"
-                    ),
+                    format!("structure spans {x0} m to {x1} m but the body sections end at {len} m"),
                 ));
             }
             // EI plausibility for a monocoque shell of the local radius.
@@ -195,10 +143,7 @@ pub(super) fn check(
         match (stage.separation_station_m, stage.separation_time_s) {
             (Some(x), Some(t)) => {
                 if is_last {
-                    return Err(c.err(
-                        &p("separation_station_m"),
-                        "the last stage does not separate; remove the field",
-                    ));
+                    return Err(c.err(&p("separation_station_m"), "the last stage does not separate; remove the field"));
                 }
                 c.inside(&p("separation_station_m"), x, extent)?;
                 c.non_negative(&p("separation_time_s"), t)?;
@@ -220,16 +165,10 @@ pub(super) fn check(
             }
             (None, None) if is_last => {}
             (None, _) => {
-                return Err(c.err(
-                    &p("separation_station_m"),
-                    "missing: every stage but the last needs it",
-                ));
+                return Err(c.err(&p("separation_station_m"), "missing: every stage but the last needs it"));
             }
             (_, None) => {
-                return Err(c.err(
-                    &p("separation_time_s"),
-                    "missing: every stage but the last needs it",
-                ));
+                return Err(c.err(&p("separation_time_s"), "missing: every stage but the last needs it"));
             }
         }
     }
@@ -249,10 +188,7 @@ pub(super) fn check(
         c.positive(&p("mass_kg"), e.mass_kg)?;
         c.non_negative(&p("exit_area_m2"), e.exit_area_m2)?;
         c.non_negative(&p("ignition_time_s"), e.ignition_time_s)?;
-        c.non_negative(
-            &p("inertia_about_gimbal_kg_m2"),
-            e.inertia_about_gimbal_kg_m2,
-        )?;
+        c.non_negative(&p("inertia_about_gimbal_kg_m2"), e.inertia_about_gimbal_kg_m2)?;
         c.positive(&p("gimbal_limit_deg"), e.gimbal_limit_deg)?;
         c.positive(&p("gimbal_rate_limit_deg_s"), e.gimbal_rate_limit_deg_s)?;
         c.positive(&p("actuator_bandwidth_hz"), e.actuator_bandwidth_hz)?;
@@ -280,8 +216,18 @@ pub(super) fn check(
                 c.positive(&p("mass_flow_kg_s"), e.mass_flow_kg_s.unwrap_or(0.0))?;
                 c.positive(&p("burn_time_s"), e.burn_time_s.unwrap_or(0.0))?;
             }
-            (Some(_), _, true) => return Err(c.err(&p("thrust_table"), "give a thrust table or the constants thrust_vac_n/mass_flow_kg_s/burn_time_s, not both")),
-            (None, _, _) => return Err(c.err(&p("thrust_table"), "missing: give a thrust table or all of thrust_vac_n, mass_flow_kg_s, burn_time_s")),
+            (Some(_), _, true) => {
+                return Err(c.err(
+                    &p("thrust_table"),
+                    "give a thrust table or the constants thrust_vac_n/mass_flow_kg_s/burn_time_s, not both",
+                ));
+            }
+            (None, _, _) => {
+                return Err(c.err(
+                    &p("thrust_table"),
+                    "missing: give a thrust table or all of thrust_vac_n, mass_flow_kg_s, burn_time_s",
+                ));
+            }
         }
     }
     c.unique("engines", s.engines.iter().map(|x| &x.name))?;
@@ -293,13 +239,8 @@ pub(super) fn check(
         c.positive(&p("radius_m"), t.radius_m)?;
         c.positive(&p("cylinder_length_m"), t.cylinder_length_m)?;
         c.non_negative(&p("initial_mass_kg"), t.initial_mass_kg)?;
-        if t.propellant == Propellant::Custom
-            && (t.density_kg_m3.is_none() || t.kinematic_viscosity_m2_s.is_none())
-        {
-            return Err(c.err(
-                &p("propellant"),
-                "a custom propellant needs density_kg_m3 and kinematic_viscosity_m2_s",
-            ));
+        if t.propellant == Propellant::Custom && (t.density_kg_m3.is_none() || t.kinematic_viscosity_m2_s.is_none()) {
+            return Err(c.err(&p("propellant"), "a custom propellant needs density_kg_m3 and kinematic_viscosity_m2_s"));
         }
         if let Some(d) = t.density_kg_m3 {
             c.positive(&p("density_kg_m3"), d)?;
@@ -310,30 +251,23 @@ pub(super) fn check(
         match t.bottom {
             Bottom::Dome => c.positive(&p("dome_height_m"), t.dome_height_m)?,
             Bottom::Flat if t.dome_height_m != 0.0 => {
-                return Err(c.err(
-                    &p("dome_height_m"),
-                    "a flat-bottom tank has no dome; set bottom = \"dome\" or remove it",
-                ));
+                return Err(
+                    c.err(&p("dome_height_m"), "a flat-bottom tank has no dome; set bottom = \"dome\" or remove it")
+                );
             }
             Bottom::Flat => {}
         }
         let top = t.bottom_station_m - tank::length_m(t);
         c.inside(&p("bottom_station_m"), t.bottom_station_m, extent)?;
         if top < extent.0 {
-            return Err(c.err(
-                &p("cylinder_length_m"),
-                format!("the tank's top at {top:.3} m is outside the body"),
-            ));
+            return Err(c.err(&p("cylinder_length_m"), format!("the tank's top at {top:.3} m is outside the body")));
         }
         if let Some(body) = &v.body {
             let r_body = body.min_radius_m(top, t.bottom_station_m);
             if t.radius_m > r_body + 1e-9 {
                 return Err(c.err(
                     &p("radius_m"),
-                    format!(
-                        "{} m is larger than the body radius {r_body:.3} m around the tank",
-                        t.radius_m
-                    ),
+                    format!("{} m is larger than the body radius {r_body:.3} m around the tank", t.radius_m),
                 ));
             }
         }
@@ -341,17 +275,11 @@ pub(super) fn check(
         if t.initial_mass_kg > capacity_kg * (1.0 + 1e-9) {
             return Err(c.err(
                 &p("initial_mass_kg"),
-                format!(
-                    "{} kg overfills the tank (capacity {capacity_kg:.1} kg)",
-                    t.initial_mass_kg
-                ),
+                format!("{} kg overfills the tank (capacity {capacity_kg:.1} kg)", t.initial_mass_kg),
             ));
         }
         if !(t.flow_fraction > 0.0 && t.flow_fraction <= 1.0) {
-            return Err(c.err(
-                &p("flow_fraction"),
-                format!("{} must be in (0, 1]", t.flow_fraction),
-            ));
+            return Err(c.err(&p("flow_fraction"), format!("{} must be in (0, 1]", t.flow_fraction)));
         }
         if let Some(z) = t.slosh_damping {
             c.fraction(&p("slosh_damping"), z)?;
@@ -364,12 +292,7 @@ pub(super) fn check(
                 .engines
                 .iter()
                 .position(|e| &e.name == name)
-                .ok_or_else(|| {
-                    c.err(
-                        &p(&format!("engines[{j}]")),
-                        format!("no engine named `{name}`"),
-                    )
-                })?;
+                .ok_or_else(|| c.err(&p(&format!("engines[{j}]")), format!("no engine named `{name}`")))?;
             fraction_per_engine[k] += t.flow_fraction;
         }
     }
@@ -378,16 +301,12 @@ pub(super) fn check(
         if *f > 1.0 + 1e-9 {
             return Err(c.err(
                 &format!("engines[{k}].name"),
-                format!(
-                    "tanks draw {f:.4} of this engine's flow; the fractions must add to at most 1"
-                ),
+                format!("tanks draw {f:.4} of this engine's flow; the fractions must add to at most 1"),
             ));
         }
         if *f < 1.0 - 1e-9 {
-            warnings.push(format!(
-                "{}: engine `{}`: tanks supply only {f:.4} of its mass flow",
-                v.file, s.engines[k].name
-            ));
+            warnings
+                .push(format!("{}: engine `{}`: tanks supply only {f:.4} of its mass flow", v.file, s.engines[k].name));
         }
     }
 
@@ -405,29 +324,16 @@ pub(super) fn check(
 
     if let Some(fp) = &s.flight_program {
         let kick = [fp.vertical_rise_s, fp.pitch_kick_deg, fp.kick_duration_s];
-        match (
-            &v.pitch_table,
-            kick.iter().all(Option::is_some),
-            kick.iter().any(Option::is_some),
-        ) {
+        match (&v.pitch_table, kick.iter().all(Option::is_some), kick.iter().any(Option::is_some)) {
             (Some(t), _, false) => {
                 t.require_increasing("time_s")?;
             }
             (None, true, _) => {
-                c.non_negative(
-                    "flight_program.vertical_rise_s",
-                    fp.vertical_rise_s.unwrap_or(0.0),
-                )?;
-                c.positive(
-                    "flight_program.kick_duration_s",
-                    fp.kick_duration_s.unwrap_or(0.0),
-                )?;
+                c.non_negative("flight_program.vertical_rise_s", fp.vertical_rise_s.unwrap_or(0.0))?;
+                c.positive("flight_program.kick_duration_s", fp.kick_duration_s.unwrap_or(0.0))?;
             }
             (Some(_), _, true) => {
-                return Err(c.err(
-                    "flight_program.pitch_table",
-                    "give a pitch table or the kick parameters, not both",
-                ));
+                return Err(c.err("flight_program.pitch_table", "give a pitch table or the kick parameters, not both"));
             }
             (None, _, _) => {
                 return Err(c.err(
@@ -440,19 +346,23 @@ pub(super) fn check(
 
     let d = &s.design;
     c.positive("design.controller_rate_hz", d.controller_rate_hz)?;
-    if d.bending_modes == 0 {
+    if !(1..=crate::dynamics::MAX_MODES).contains(&d.bending_modes) {
         return Err(c.err(
             "design.bending_modes",
-            "at least one bending mode is needed",
+            format!("{} must be between 1 and {}", d.bending_modes, crate::dynamics::MAX_MODES),
+        ));
+    }
+    let pendulums: usize = s.tanks.iter().map(|t| t.slosh_harmonics.unwrap_or(1)).sum();
+    if pendulums > crate::dynamics::MAX_PENDULUMS {
+        return Err(c.err(
+            "tanks",
+            format!("{pendulums} slosh pendulums per plane; at most {} are modelled", crate::dynamics::MAX_PENDULUMS),
         ));
     }
     if let Some(times) = &d.schedule_times_s {
         for (i, w) in times.windows(2).enumerate() {
             if w[1] <= w[0] {
-                return Err(c.err(
-                    "design.schedule_times_s",
-                    format!("entry {} ({} s) does not increase", i + 1, w[1]),
-                ));
+                return Err(c.err("design.schedule_times_s", format!("entry {} ({} s) does not increase", i + 1, w[1])));
             }
         }
         if let Some(&t0) = times.first() {
@@ -465,11 +375,7 @@ pub(super) fn check(
         if b.mode == 0 || b.mode > d.bending_modes.max(10) {
             return Err(c.err(
                 &p("mode"),
-                format!(
-                    "mode {} is not a modelled flexible mode (1 to {})",
-                    b.mode,
-                    d.bending_modes.max(10)
-                ),
+                format!("mode {} is not a modelled flexible mode (1 to {})", b.mode, d.bending_modes.max(10)),
             ));
         }
         c.non_negative(&p("time_s"), b.time_s)?;
@@ -489,21 +395,14 @@ pub(super) fn check(
             .ok_or_else(|| c.err(&p("tank"), format!("no tank named `{}`", sc.tank)))?;
         let harmonics = tank.slosh_harmonics.unwrap_or(1);
         if sc.harmonic == 0 || sc.harmonic > harmonics {
-            return Err(c.err(
-                &p("harmonic"),
-                format!(
-                    "harmonic {} is not modelled (tank keeps {harmonics})",
-                    sc.harmonic
-                ),
-            ));
+            return Err(
+                c.err(&p("harmonic"), format!("harmonic {} is not modelled (tank keeps {harmonics})", sc.harmonic))
+            );
         }
         if let Some(f) = sc.measured_freq_hz {
             c.positive(&p("measured_freq_hz"), f)?;
             if sc.time_s.is_none() {
-                return Err(c.err(
-                    &p("time_s"),
-                    "a measured slosh frequency needs the flight time it was measured at",
-                ));
+                return Err(c.err(&p("time_s"), "a measured slosh frequency needs the flight time it was measured at"));
             }
         }
         if let Some(z) = sc.damping {
