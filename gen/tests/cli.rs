@@ -102,3 +102,22 @@ fn every_command_has_help() {
         assert!(String::from_utf8_lossy(&out.stdout).contains("Usage"));
     }
 }
+
+#[test]
+fn trajectory_writes_csv_binary_and_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("ref.csv");
+    let launcher = example("launcher/kestrel2.toml");
+    let v = json(&["trajectory", launcher.to_str().unwrap(), "-o", csv.to_str().unwrap(), "--json"]);
+    let s = &v["summary"];
+    let q = s["max_dynamic_pressure_pa"].as_f64().unwrap();
+    assert!((20e3..50e3).contains(&q), "{q}");
+    assert!((0.9..2.0).contains(&s["max_q_mach"].as_f64().unwrap()));
+    assert_eq!(s["staging_times_s"][0], 151.0);
+    assert_eq!(v["burnouts"].as_array().unwrap().len(), 2);
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(text.starts_with("t_s,altitude_m,"));
+    assert_eq!(text.lines().count() as u64, 1 + v["rows"].as_u64().unwrap());
+    let binary = plant_sim::log::LogFile::from_bytes(&std::fs::read(dir.path().join("ref.bin")).unwrap()).unwrap();
+    assert_eq!(binary.rows.len() as u64, v["rows"].as_u64().unwrap());
+}

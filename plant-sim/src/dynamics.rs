@@ -17,7 +17,7 @@
 //! `dw_z/dx`; w_y(x) rotates it nose-left by `dw_y/dx`.
 //!
 //! Aerodynamics per strip i (seed eqs. 11, 14): local angle of attack
-//! `alpha_i = (u_z - w_y xi_i + sum phi_k eta'_k - dW_z/dxi xi_i) / u_x + sum phi'_k eta_k`,
+//! `alpha_i = (u_z - w_y xi_i + sum phi_k eta'_k - dW_z/dxi xi_i) / |u| + sum phi'_k eta_k`,
 //! with `xi_i = x_cg - x_i` and u the air-relative velocity of the centre of mass; normal force
 //! `-q S (c_n dx)_i alpha_i` along Z (Y for the yaw plane); axial force `-q S C_D`. The strip
 //! sums are precomputed (`coefficients`), so the load costs O(modes^2) per evaluation.
@@ -295,7 +295,7 @@ impl Dynamics<'_> {
             altitude_m: r.norm() - R_EARTH_M,
             ..Outputs::default()
         };
-        if self.environment.aerodynamics && airspeed > 1.0 && ub.x > 0.0 {
+        if self.environment.aerodynamics && airspeed > 1.0 {
             let qs = qbar * u.reference_area_m2;
             let a = &u.aero;
             // Sums over xi = x_cg - x.
@@ -305,7 +305,9 @@ impl Dynamics<'_> {
             let up = r / r.norm();
             let x_b_up = (q * Vector3::x()).dot(&up);
             let grad_b = c_bi * u.wind_gradient_per_m * x_b_up;
-            let inv_u = 1.0 / ub.x;
+            // Angles as velocity ratios to the airspeed (sin alpha): bounded in a crosswind at
+            // lift-off, where the axial airspeed is near zero.
+            let inv_u = 1.0 / airspeed;
             // Per plane: rigid alpha, rate term per xi, elastic terms.
             for (plane, (lat, rate_per_xi)) in
                 [(ub.z * inv_u, (-w.y - grad_b.z) * inv_u), (ub.y * inv_u, (w.z - grad_b.y) * inv_u)]

@@ -39,6 +39,12 @@ enum Command {
         /// Turn sensor noise off.
         #[arg(long)]
         no_noise: bool,
+        /// Gravity with the J2 term instead of inverse-square.
+        #[arg(long)]
+        j2: bool,
+        /// Rotating Earth (the atmosphere turns with it).
+        #[arg(long)]
+        rotating_earth: bool,
         /// Machine-readable summary.
         #[arg(long)]
         json: bool,
@@ -69,7 +75,7 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> Result<String> {
     match cli.command {
-        Command::Run { vehicle, duration, seed, wind, log, no_noise, json } => {
+        Command::Run { vehicle, duration, seed, wind, log, no_noise, j2, rotating_earth, json } => {
             let v = Vehicle::load(&vehicle)?;
             for w in &v.warnings {
                 eprintln!("warning: {w}");
@@ -86,6 +92,10 @@ fn run(cli: Cli) -> Result<String> {
             scenario.seed = seed;
             scenario.wind = wind;
             scenario.sensor_noise = !no_noise;
+            scenario.environment.rotating_earth = rotating_earth;
+            if j2 {
+                scenario.environment.gravity = plant_sim::dynamics::Gravity::J2;
+            }
             let period_s = scenario.controller_period_us as f64 * 1e-6;
             let mut controller = Baseline::new(&model, &coefficients, period_s);
             let mut sim = Simulation::new(&model, &coefficients, scenario);

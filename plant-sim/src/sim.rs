@@ -43,6 +43,8 @@ pub struct Scenario {
     pub sensor_noise: bool,
     pub plant_step_us: u64,
     pub controller_period_us: u64,
+    /// Log every this many microseconds (a multiple of the controller period); 0 logs every tick.
+    pub log_period_us: u64,
 }
 
 impl Scenario {
@@ -57,6 +59,7 @@ impl Scenario {
             sensor_noise: true,
             plant_step_us: 1000,
             controller_period_us: ((1e6 / rate).round() as u64).max(1000),
+            log_period_us: 0,
         }
     }
 }
@@ -226,7 +229,8 @@ impl<'a> Simulation<'a> {
             if self.t_us.is_multiple_of(self.scenario.controller_period_us) {
                 let frame = self.frame();
                 command = controller.tick(&frame);
-                if let Some(log) = log.as_deref_mut() {
+                let log_period = self.scenario.log_period_us.max(self.scenario.controller_period_us);
+                if let Some(log) = log.as_deref_mut().filter(|_| self.t_us.is_multiple_of(log_period)) {
                     let row = self.record(&frame, &command);
                     log.rows.push(row);
                 }

@@ -14,6 +14,9 @@ use crate::model::Model;
 use crate::sim::{Scenario, Simulation, Summary};
 use serde::Serialize;
 
+/// The reference history is kept at 10 Hz: fine enough to linearize about, small enough to read.
+pub const LOG_PERIOD_US: u64 = 100_000;
+
 /// State at the end of a burn.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Burnout {
@@ -38,6 +41,7 @@ pub fn fly(model: &Model, modes: usize) -> Result<Reference, ModelError> {
     let v = model.vehicle;
     let mut scenario = Scenario::nominal(model, v.end_time_s());
     scenario.sensor_noise = false;
+    scenario.log_period_us = LOG_PERIOD_US;
     let mut controller = Baseline::new(model, &coefficients, scenario.controller_period_us as f64 * 1e-6);
     let mut sim = Simulation::new(model, &coefficients, scenario);
     let mut log = LogFile::new(sim.channel_names());

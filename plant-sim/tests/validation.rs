@@ -67,6 +67,19 @@ fn engine_thrust_is_a_table_or_constants() {
 }
 
 #[test]
+fn flight_program_is_a_kick_or_a_table() {
+    assert_err(load_edited("pitch_kick_deg = 2.5\n", ""), &["flight_program", "give vertical_rise_s"]);
+    assert_err(
+        load_edited("kick_duration_s = 8.0\n", "kick_duration_s = 8.0\npitch_table = \"pitch-program.csv\"\n"),
+        &["flight_program.pitch_table", "not both"],
+    );
+    assert_err(
+        load_edited("kick_duration_s = 8.0", "kick_duration_s = 0.0"),
+        &["flight_program.kick_duration_s", "must be positive"],
+    );
+}
+
+#[test]
 fn tank_must_fit_the_body() {
     assert_err(load_edited("radius_m = 1.78", "radius_m = 1.9"), &["tanks[0].radius_m", "larger than the body radius"]);
 }
@@ -97,4 +110,17 @@ fn table_correction_overrides_one_value() {
         ),
         &["no data on line 99"],
     );
+}
+
+#[test]
+fn tabulated_pitch_program_flies() {
+    let v = load_edited(
+        "vertical_rise_s = 8.0\npitch_kick_deg = 2.5\nkick_duration_s = 8.0\n",
+        "pitch_table = \"pitch-program.csv\"\n",
+    )
+    .unwrap();
+    let model = plant_sim::Model::new(&v);
+    // The point-mass ascent follows the table: 70.5 deg of pitch at 60 s, flown near zero alpha.
+    let f = model.flight(60.0);
+    assert!((f.flight_path_deg - 70.5).abs() < 3.0, "{}", f.flight_path_deg);
 }

@@ -1,0 +1,98 @@
+//! The `plant-sim` command line: a run with its summary and log, the CSV converter, and bad
+//! wind files.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn examples() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples")
+}
+
+fn plant_sim(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_plant-sim")).args(args).output().unwrap()
+}
+
+#[test]
+fn run_summary_log_and_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("run.log");
+    let csv = dir.path().join("run.csv");
+    let vehicle = examples().join("launcher/kestrel2.toml");
+    let wind = examples().join("wind/design-wind.toml");
+    let out = plant_sim(&[
+        "run",
+        vehicle.to_str().unwrap(),
+        "--duration",
+        "20",
+        "--seed",
+        "3",
+        "--wind",
+        wind.to_str().unwrap(),
+        "--log",
+        log.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(summary["duration_s"], 20.0);
+    assert_eq!(summary["steps"], 20_000);
+    assert_eq!(summary["finite"], true);
+    let out = plant_sim(&["csv", log.to_str().unwrap(), "-o", csv.to_str().unwrap()]);
+    assert!(out.status.success());
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    for name in ["t_s", "altitude_m", "alpha_deg", "eta_pitch_1", "gyro0_y_rad_s", "ins_q_w"] {
+        assert!(header.contains(&name), "{name}");
+    }
+    // One row per 10 ms controller tick.
+    assert_eq!(text.lines().count(), 1 + 2000);
+}
+
+fn bad_wind(toml: &str, csv: Option<&str>) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("wind.toml"), toml).unwrap();
+    if let Some(c) = csv {
+        std::fs::write(dir.path().join("p.csv"), c).unwrap();
+    }
+    let vehicle = examples().join("launcher/kestrel2.toml");
+    let out = plant_sim(&[
+        "run",
+        vehicle.to_str().unwrap(),
+        "--duration",
+        "1",
+        "--wind",
+        dir.path().join("wind.toml").to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(err.lines().count(), 1, "{err}");
+    err
+}
+
+#[test]
+fn bad_wind_files_get_one_line_errors() {
+    let err = bad_wind("profile = \"p.csv\"\n", Some("altitude_m,speed_m_s\n0,5\n"));
+    assert!(err.contains("p.csv") && err.contains("missing column `direction_deg`"), "{err}");
+    let err = bad_wind("profile = \"p.csv\"\n", Some("altitude_m,speed_m_s,direction_deg\n0,5,270\n0,6,270\n"));
+    assert!(err.contains("p.csv: line 3, column `altitude_m`") && err.contains("does not increase"), "{err}");
+    let err = bad_wind(
+        "[[gusts]]\naltitude_m = 9000.0\nlength_m = -5.0\namplitude_m_s = 10.0\ndirection_deg = 270.0\n",
+        None,
+    );
+    assert!(err.contains("wind.toml: line 3, field `gusts[0].length_m`") && err.contains("must be positive"), "{err}");
+    let err = bad_wind("[turbulence]\nsigmma_m_s = 1.0\n", None);
+    assert!(err.contains("wind.toml") && err.contains("unknown field `sigmma_m_s`"), "{err}");
+    let err = bad_wind("[turbulence]\nsigma_m_s = nan\n", None);
+    assert!(err.contains("turbulence.sigma_m_s"), "{err}");
+}
+
+#[test]
+fn bad_log_file_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("x.log");
+    std::fs::write(&log, b"not a log").unwrap();
+    let out = plant_sim(&["csv", log.to_str().unwrap(), "-o", dir.path().join("x.csv").to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not a plant-sim log"));
+    assert!(!dir.path().join("x.csv").exists());
+}
