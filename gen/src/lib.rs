@@ -9,5 +9,7 @@
 
 pub mod cli;
 pub mod inspect;
+pub mod linalg;
+pub mod lti;
 pub mod plot;
 pub mod times;

@@ -1,0 +1,188 @@
+//! Lyapunov equations `A X + X A^T + Q = 0` (continuous) and `A X A^T - X + Q = 0` (discrete).
+//!
+//! Continuous: Bartels-Stewart (Comm. ACM 15, 1972). With the real Schur form `A = U T U^T`
+//! the equation becomes `T Y + Y T^T = -U^T Q U`; since T is quasi-upper-triangular, the columns
+//! of Y are found from the last one backwards, one n x n solve per 1x1 diagonal block and one
+//! 2n x 2n solve per 2x2 block. Discrete: the Smith doubling iteration `X <- X + A_k X A_k^T`,
+//! `A_k <- A_k^2`, which converges quadratically when every eigenvalue is inside the unit circle.
+//! Both refuse an unstable A and check the residual of what they return.
+
+use nalgebra::DMatrix;
+
+/// Why a Lyapunov solve was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LyapunovError {
+    #[error("A is not stable (eigenvalue {0:.6e} + {1:.6e} i): the Gramian does not exist")]
+    Unstable(f64, f64),
+    #[error("the Lyapunov solve left a relative residual of {0:.1e}")]
+    Residual(f64),
+}
+
+fn check_stable(a: &DMatrix<f64>, discrete: bool) -> Result<(), LyapunovError> {
+    for p in crate::lti::sorted_eigenvalues(a) {
+        let unstable = if discrete { p.norm() >= 1.0 } else { p.re >= 0.0 };
+        if unstable {
+            return Err(LyapunovError::Unstable(p.re, p.im));
+        }
+    }
+    Ok(())
+}
+
+fn norm(m: &DMatrix<f64>) -> f64 {
+    m.norm()
+}
+
+/// Solves `A X + X A^T + Q = 0` for stable A.
+pub fn continuous(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMatrix<f64>, LyapunovError> {
+    check_stable(a, false)?;
+    let n = a.nrows();
+    let (u, t) = nalgebra::linalg::Schur::new(a.clone()).unpack();
+    let c = -(u.transpose() * q * &u);
+    let mut y = DMatrix::<f64>::zeros(n, n);
+    // Columns j from the last: T y_j + sum_k y_k T_jk = c_j, T_jk nonzero for k >= j - 1.
+    let mut j = n;
+    while j > 0 {
+        let two = j >= 2 && t[(j - 1, j - 2)].abs() > 1e-14 * (t[(j - 1, j - 1)].abs() + t[(j - 2, j - 2)].abs());
+        if two {
+            let (p, q1) = (j - 2, j - 1);
+            let mut rhs = DMatrix::zeros(2 * n, 1);
+            for i in 0..n {
+                let mut r0 = c[(i, p)];
+                let mut r1 = c[(i, q1)];
+                for k in j..n {
+                    r0 -= y[(i, k)] * t[(p, k)];
+                    r1 -= y[(i, k)] * t[(q1, k)];
+                }
+                rhs[i] = r0;
+                rhs[n + i] = r1;
+            }
+            let mut m = DMatrix::zeros(2 * n, 2 * n);
+            m.view_mut((0, 0), (n, n)).copy_from(&(&t + DMatrix::identity(n, n) * t[(p, p)]));
+            m.view_mut((0, n), (n, n)).copy_from(&(DMatrix::identity(n, n) * t[(p, q1)]));
+            m.view_mut((n, 0), (n, n)).copy_from(&(DMatrix::identity(n, n) * t[(q1, p)]));
+            m.view_mut((n, n), (n, n)).copy_from(&(&t + DMatrix::identity(n, n) * t[(q1, q1)]));
+            let sol = m.lu().solve(&rhs).ok_or(LyapunovError::Residual(f64::INFINITY))?;
+            for i in 0..n {
+                y[(i, p)] = sol[i];
+                y[(i, q1)] = sol[n + i];
+            }
+            j -= 2;
+        } else {
+            let p = j - 1;
+            let mut rhs = DMatrix::zeros(n, 1);
+            for i in 0..n {
+                let mut r = c[(i, p)];
+                for k in j..n {
+                    r -= y[(i, k)] * t[(p, k)];
+                }
+                rhs[i] = r;
+            }
+            let m = &t + DMatrix::identity(n, n) * t[(p, p)];
+            let sol = m.lu().solve(&rhs).ok_or(LyapunovError::Residual(f64::INFINITY))?;
+            for i in 0..n {
+                y[(i, p)] = sol[i];
+            }
+            j -= 1;
+        }
+    }
+    let x = &u * y * u.transpose();
+    let x = (&x + x.transpose()) * 0.5;
+    let residual = norm(&(a * &x + &x * a.transpose() + q)) / (norm(q) + 2.0 * norm(a) * norm(&x)).max(1e-300);
+    if residual > 1e-10 {
+        return Err(LyapunovError::Residual(residual));
+    }
+    Ok(x)
+}
+
+/// Solves `A X A^T - X + Q = 0` for A with every eigenvalue inside the unit circle.
+pub fn discrete(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMatrix<f64>, LyapunovError> {
+    check_stable(a, true)?;
+    let mut x = q.clone();
+    let mut ak = a.clone();
+    for _ in 0..64 {
+        let next = &x + &ak * &x * ak.transpose();
+        let change = norm(&(&next - &x)) / norm(&next).max(1e-300);
+        x = next;
+        ak = &ak * &ak;
+        if change < 1e-16 {
+            break;
+        }
+    }
+    let x = (&x + x.transpose()) * 0.5;
+    let residual = norm(&(a * &x * a.transpose() - &x + q)) / (norm(q) + norm(&x)).max(1e-300);
+    if residual > 1e-10 {
+        return Err(LyapunovError::Residual(residual));
+    }
+    Ok(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn python_control_gramians() {
+        // python-control test suite: A = [[1, -2], [3, -4]], B = [[5, 6], [7, 8]], C = [[4, 5], [6, 7]]:
+        // Wc = [[18.5, 24.5], [24.5, 32.5]], Wo = [[257.5, -94.5], [-94.5, 56.5]].
+        let a = DMatrix::from_row_slice(2, 2, &[1.0, -2.0, 3.0, -4.0]);
+        let b = DMatrix::from_row_slice(2, 2, &[5.0, 6.0, 7.0, 8.0]);
+        let c = DMatrix::from_row_slice(2, 2, &[4.0, 5.0, 6.0, 7.0]);
+        let wc = continuous(&a, &(&b * b.transpose())).unwrap();
+        let wo = continuous(&a.transpose(), &(c.transpose() * &c)).unwrap();
+        for (g, w) in wc.iter().zip([18.5, 24.5, 24.5, 32.5]) {
+            assert!((g - w).abs() < 1e-10, "{wc}");
+        }
+        for (g, w) in wo.iter().zip([257.5, -94.5, -94.5, 56.5]) {
+            assert!((g - w).abs() < 1e-9, "{wo}");
+        }
+    }
+
+    #[test]
+    fn slicot_sb03od_hammarling_case() {
+        // SLICOT SB03OD example: A^T X + X A = -B^T B with X = [[1,3,2,-1],[3,10,5,-2],[2,5,6,-5],[-1,-2,-5,7]].
+        let a = DMatrix::from_row_slice(
+            4,
+            4,
+            &[-1.0, 37.0, -12.0, -12.0, -1.0, -10.0, 0.0, 4.0, 2.0, -4.0, 7.0, -6.0, 2.0, 2.0, 7.0, -9.0],
+        );
+        let b = DMatrix::from_row_slice(
+            5,
+            4,
+            &[
+                1.0, 2.5, 1.0, 3.5, 0.0, 1.0, 0.0, 1.0, -1.0, -2.5, -1.0, -1.5, 1.0, 2.5, 4.0, -5.5, -1.0, -2.5, -4.0,
+                3.5,
+            ],
+        );
+        let x = continuous(&a.transpose(), &(b.transpose() * &b)).unwrap();
+        let want = [1.0, 3.0, 2.0, -1.0, 3.0, 10.0, 5.0, -2.0, 2.0, 5.0, 6.0, -5.0, -1.0, -2.0, -5.0, 7.0];
+        for (g, w) in x.iter().zip(want) {
+            assert!((g - w).abs() < 1e-9, "{x}");
+        }
+    }
+
+    #[test]
+    fn slicot_sb03md_stein_case() {
+        // SLICOT SB03MD example (discrete): A^T X A - X = C with X = [[2,1,1],[1,3,0],[1,0,4]].
+        // A has eigenvalue 3 (outside the unit circle), so the doubling iteration must refuse it.
+        let a = DMatrix::from_row_slice(3, 3, &[3.0, 1.0, 1.0, 1.0, 3.0, 0.0, 0.0, 0.0, 3.0]);
+        let c = DMatrix::from_row_slice(3, 3, &[25.0, 24.0, 15.0, 24.0, 32.0, 8.0, 15.0, 8.0, 40.0]);
+        assert!(matches!(discrete(&a.transpose(), &(-&c)), Err(LyapunovError::Unstable(..))));
+        // The published X does solve the equation.
+        let x = DMatrix::from_row_slice(3, 3, &[2.0, 1.0, 1.0, 1.0, 3.0, 0.0, 1.0, 0.0, 4.0]);
+        assert!((a.transpose() * &x * &a - &x - c).norm() < 1e-12);
+    }
+
+    #[test]
+    fn discrete_gramian_matches_the_series() {
+        let a = DMatrix::from_row_slice(2, 2, &[0.5, 0.2, -0.1, 0.3]);
+        let q = DMatrix::from_row_slice(2, 2, &[1.0, 0.2, 0.2, 2.0]);
+        let x = discrete(&a, &q).unwrap();
+        let mut series = DMatrix::zeros(2, 2);
+        let mut ak = DMatrix::identity(2, 2);
+        for _ in 0..200 {
+            series += &ak * &q * ak.transpose();
+            ak = &ak * &a;
+        }
+        assert!((x - series).norm() < 1e-12);
+    }
+}
