@@ -171,13 +171,12 @@ pub fn margins(sys: &Lti) -> Result<Margins, LtiError> {
     // Discrete loop: the Nyquist frequency.
     if let Some(dt) = sys.dt {
         let w = std::f64::consts::PI / dt;
-        if let Ok(v) = l(w) {
-            if v.re < 0.0
-                && v.im.abs() <= 1e-9 * v.norm()
-                && !phase_crossings.iter().any(|p| (p.omega_rad_s - w).abs() < 1e-9 * w)
-            {
-                push_phase(w, v, &mut phase_crossings);
-            }
+        if let Ok(v) = l(w)
+            && v.re < 0.0
+            && v.im.abs() <= 1e-9 * v.norm()
+            && !phase_crossings.iter().any(|p| (p.omega_rad_s - w).abs() < 1e-9 * w)
+        {
+            push_phase(w, v, &mut phase_crossings);
         }
     }
     let gm = phase_crossings.iter().copied().min_by(|a, b| a.gain_margin_db.abs().total_cmp(&b.gain_margin_db.abs()));

@@ -102,10 +102,10 @@ fn matrix(
     let err = |reason: String| LtiError::Field { field: field.to_owned(), reason };
     let r = data.len();
     let c = data.first().map_or(0, Vec::len);
-    if let Some(re) = rows_expected {
-        if r != re {
-            return Err(err(format!("has {r} rows, expected {re}")));
-        }
+    if let Some(re) = rows_expected
+        && r != re
+    {
+        return Err(err(format!("has {r} rows, expected {re}")));
     }
     for (i, row) in data.iter().enumerate() {
         if row.len() != c {
@@ -115,10 +115,11 @@ fn matrix(
             return Err(err(format!("entry [{i}][{j}] is not finite")));
         }
     }
-    if let Some(ce) = cols_expected {
-        if c != ce && r > 0 {
-            return Err(err(format!("has {c} columns, expected {ce}")));
-        }
+    if let Some(ce) = cols_expected
+        && c != ce
+        && r > 0
+    {
+        return Err(err(format!("has {c} columns, expected {ce}")));
     }
     Ok(DMatrix::from_fn(r, c, |i, j| data[i][j]))
 }
