@@ -4,7 +4,7 @@
 //! line `error: ...` on stderr and exits 1 (2 for bad arguments, from clap). Vehicle warnings
 //! go to stderr as `warning: ...` lines and never change the exit code.
 
-use crate::{inspect, plot, times};
+use crate::{inspect, lti, plot, times};
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use plant_sim::log::write_atomically;
@@ -71,6 +71,11 @@ pub enum Command {
         #[arg(short, long)]
         output: PathBuf,
     },
+    /// Analysis of any LTI model (state-space JSON or SISO transfer function).
+    Lti {
+        #[command(subcommand)]
+        command: LtiCommand,
+    },
     /// Slosh pendulum analog of every tank at one flight time.
     Slosh {
         #[command(flatten)]
@@ -78,6 +83,70 @@ pub enum Command {
         /// Flight time in seconds.
         #[arg(long, default_value_t = 0.0)]
         time: f64,
+    },
+}
+
+/// An LTI model file and the output format.
+#[derive(Debug, clap::Args)]
+pub struct LtiFile {
+    /// LTI model: {"A","B","C","D","dt",...} or {"num","den","dt"} (see docs/cli.md).
+    pub system: PathBuf,
+    /// Machine-readable JSON on stdout instead of the table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum LtiCommand {
+    /// Eigenvalues of A with frequency and damping.
+    Poles {
+        #[command(flatten)]
+        file: LtiFile,
+    },
+    /// Transmission zeros of a SISO model.
+    Zeros {
+        #[command(flatten)]
+        file: LtiFile,
+    },
+    /// Exact zero-order-hold discretization, optionally with an input delay.
+    C2d {
+        #[command(flatten)]
+        file: LtiFile,
+        /// Sample time, s.
+        #[arg(long)]
+        dt: f64,
+        /// Whole samples of input delay (computational delay).
+        #[arg(long, default_value_t = 0)]
+        delay_samples: usize,
+    },
+    /// Frequency response on a logarithmic grid.
+    Freqresp {
+        #[command(flatten)]
+        file: LtiFile,
+        /// `LO:HI:N`: N angular frequencies from LO to HI rad/s, log spaced.
+        #[arg(long)]
+        omega: String,
+    },
+    /// Per-mode controllability (PBH, modal, Gramian) for the chosen inputs.
+    Ctrb {
+        #[command(flatten)]
+        file: LtiFile,
+        /// Comma-separated input names (default: all).
+        #[arg(long, value_delimiter = ',')]
+        inputs: Vec<String>,
+    },
+    /// Per-mode observability for the chosen outputs.
+    Obsv {
+        #[command(flatten)]
+        file: LtiFile,
+        /// Comma-separated output names (default: all).
+        #[arg(long, value_delimiter = ',')]
+        outputs: Vec<String>,
+    },
+    /// Every gain and phase crossing of a SISO loop (negative feedback) and closed-loop stability.
+    Margins {
+        #[command(flatten)]
+        file: LtiFile,
     },
 }
 
@@ -168,11 +237,137 @@ pub fn run(cli: &Cli) -> Result<String> {
             let report = inspect::TrajectoryReport::new(&vehicle, &reference, output, &binary);
             output_fmt(common.json, &report, inspect::TrajectoryReport::render)
         }
+        Command::Lti { command } => lti_command(command),
         Command::Slosh { common, time } => {
             let vehicle = load(common)?;
             let model = Model::new(&vehicle);
             let report = inspect::slosh_report(&model, *time).with_context(|| common.vehicle.display().to_string())?;
             output_fmt(common.json, &report, inspect::SloshReport::render)
+        }
+    }
+}
+
+fn load_lti(file: &LtiFile) -> Result<lti::Lti> {
+    let text =
+        std::fs::read_to_string(&file.system).with_context(|| format!("cannot read {}", file.system.display()))?;
+    lti::Lti::from_json(&text).with_context(|| file.system.display().to_string())
+}
+
+/// Frequency response JSON.
+#[derive(Debug, Serialize)]
+struct Response {
+    omega_rad_s: Vec<f64>,
+    dt: Option<f64>,
+    response: Vec<Channel>,
+}
+
+#[derive(Debug, Serialize)]
+struct Channel {
+    output: String,
+    input: String,
+    re: Vec<f64>,
+    im: Vec<f64>,
+    magnitude_db: Vec<f64>,
+    phase_deg: Vec<f64>,
+}
+
+/// Parses `LO:HI:N` into N log-spaced frequencies.
+fn omega_grid(text: &str) -> Result<Vec<f64>> {
+    let parts: Vec<&str> = text.split(':').collect();
+    let bad = || anyhow::anyhow!("--omega: `{text}` must be LO:HI:N with 0 < LO < HI and N >= 2");
+    let [lo, hi, n] = parts.as_slice() else { return Err(bad()) };
+    let (lo, hi): (f64, f64) = (lo.parse().map_err(|_| bad())?, hi.parse().map_err(|_| bad())?);
+    let n: usize = n.parse().map_err(|_| bad())?;
+    if !(lo > 0.0 && hi > lo && n >= 2 && hi.is_finite()) {
+        return Err(bad());
+    }
+    Ok((0..n).map(|i| lo * (hi / lo).powf(i as f64 / (n - 1) as f64)).collect())
+}
+
+fn lti_command(command: &LtiCommand) -> Result<String> {
+    use lti::show;
+    match command {
+        LtiCommand::Poles { file } => {
+            let sys = load_lti(file)?;
+            let roots = show::roots(&sys.poles(), sys.dt);
+            output_fmt(file.json, &roots, |r| show::roots_table("poles", r))
+        }
+        LtiCommand::Zeros { file } => {
+            let sys = load_lti(file)?;
+            let z = lti::zeros::zeros(&sys).with_context(|| file.system.display().to_string())?;
+            let roots = show::roots(&z, sys.dt);
+            output_fmt(file.json, &roots, |r| show::roots_table("zeros", r))
+        }
+        LtiCommand::C2d { file, dt, delay_samples } => {
+            let sys = load_lti(file)?;
+            let d = lti::c2d::c2d(&sys, *dt, *delay_samples).with_context(|| file.system.display().to_string())?;
+            Ok(serde_json::to_string_pretty(&d.to_json())? + "\n")
+        }
+        LtiCommand::Freqresp { file, omega } => {
+            let sys = load_lti(file)?;
+            let grid = omega_grid(omega)?;
+            let mut eval = lti::freqresp::Evaluator::new(&sys);
+            // One channel per (output, input) pair, outputs outer, as G's row-major order.
+            let mut response: Vec<Channel> = sys
+                .outputs
+                .iter()
+                .flat_map(|out| {
+                    sys.inputs.iter().map(move |inp| Channel {
+                        output: out.clone(),
+                        input: inp.clone(),
+                        re: vec![],
+                        im: vec![],
+                        magnitude_db: vec![],
+                        phase_deg: vec![],
+                    })
+                })
+                .collect();
+            for &w in &grid {
+                let g = eval.at(eval.point(w)).with_context(|| format!("{} at omega = {w}", file.system.display()))?;
+                let mut k = 0;
+                for i in 0..g.nrows() {
+                    for j in 0..g.ncols() {
+                        let v = g[(i, j)];
+                        let ch = &mut response[k];
+                        ch.re.push(v.re);
+                        ch.im.push(v.im);
+                        ch.magnitude_db.push(20.0 * v.norm().log10());
+                        ch.phase_deg.push(v.arg().to_degrees());
+                        k += 1;
+                    }
+                }
+            }
+            let r = Response { omega_rad_s: grid, dt: sys.dt, response };
+            output_fmt(file.json, &r, |r| {
+                let mut o = String::new();
+                for ch in &r.response {
+                    o.push_str(&format!(
+                        "{} <- {}\n  {:>14} {:>12} {:>12}\n",
+                        ch.output, ch.input, "omega_rad_s", "mag_dB", "phase_deg"
+                    ));
+                    for (k, w) in r.omega_rad_s.iter().enumerate() {
+                        o.push_str(&format!("  {:>14.6} {:>12.4} {:>12.4}\n", w, ch.magnitude_db[k], ch.phase_deg[k]));
+                    }
+                }
+                o
+            })
+        }
+        LtiCommand::Ctrb { file, inputs } => {
+            let sys = load_lti(file)?;
+            let r = lti::ctrb::report(&sys, lti::ctrb::Kind::Controllability, inputs)
+                .with_context(|| file.system.display().to_string())?;
+            output_fmt(file.json, &r, show::ctrb_table)
+        }
+        LtiCommand::Obsv { file, outputs } => {
+            let sys = load_lti(file)?;
+            let r = lti::ctrb::report(&sys, lti::ctrb::Kind::Observability, outputs)
+                .with_context(|| file.system.display().to_string())?;
+            output_fmt(file.json, &r, show::ctrb_table)
+        }
+        LtiCommand::Margins { file } => {
+            let sys = load_lti(file)?;
+            let m = lti::margins::margins(&sys).with_context(|| file.system.display().to_string())?;
+            output_fmt(file.json, &m, show::margins_table)
         }
     }
 }

@@ -10,6 +10,8 @@ pub mod c2d;
 pub mod ctrb;
 pub mod freqresp;
 pub mod margins;
+pub mod show;
+pub mod zeros;
 
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
