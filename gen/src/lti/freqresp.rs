@@ -1,18 +1,101 @@
-//! Frequency response through the Hessenberg form, O(n^2) per frequency.
+//! Frequency response in modal form, O(n) per frequency, or through the Hessenberg form.
 //!
-//! `A = Q H Q^T` with H upper Hessenberg (orthogonal similarity, backward stable), so
-//! `G(s) = (C Q) (s I - H)^-1 (Q^T B) + D`. Each evaluation eliminates the single subdiagonal of
-//! `s I - H` with partial pivoting between neighbouring rows, then back-substitutes: no dense
-//! solve per frequency, and rigid-body (defective) modes need no special case because no
-//! eigenvectors are used. Continuous models are evaluated at `s = j omega`, discrete ones at
+//! Modal form: with the eigendecomposition `A = V diag(lambda) V^-1` (faer),
+//! `G(s) = sum_i (C v_i)(w_i^T B) / (s - lambda_i) + D`, a few complex operations per state and
+//! channel. It is used when the eigenvector matrix is well conditioned (`kappa(V)` below
+//! `MODAL_CONDITION_LIMIT`, so the response keeps about `kappa eps` relative accuracy).
+//! Defective or nearly defective models (rigid-body double integrators, repeated modes) take the
+//! Hessenberg form instead: `A = Q H Q^T` with H upper Hessenberg (orthogonal similarity, backward
+//! stable), `G(s) = (C Q)(s I - H)^-1 (Q^T B) + D`, each evaluation eliminating the single
+//! subdiagonal of `s I - H` with partial pivoting, O(n^2), no eigenvectors. Never a dense solve
+//! per frequency. Continuous models are evaluated at `s = j omega`, discrete ones at
 //! `z = exp(j omega dt)`. A point on a pole is reported, not returned as a huge number.
 
 use super::{Lti, LtiError};
+use faer::linalg::solvers::Solve;
 use nalgebra::{Complex, DMatrix};
+
+/// Largest eigenvector-matrix condition number for which the modal form is used.
+pub const MODAL_CONDITION_LIMIT: f64 = 1e7;
+
+/// The modal form: poles, `C V` and `V^-1 B`.
+#[derive(Debug, Clone)]
+struct Modal {
+    poles: Vec<Complex<f64>>,
+    cv: DMatrix<Complex<f64>>,
+    wb: DMatrix<Complex<f64>>,
+    d: DMatrix<f64>,
+    scale: f64,
+}
+
+impl Modal {
+    /// The modal form if A's eigenvectors are well conditioned.
+    fn new(sys: &Lti) -> Option<Self> {
+        let n = sys.order();
+        if n == 0 {
+            return None;
+        }
+        let a = faer::Mat::<f64>::from_fn(n, n, |i, j| sys.a[(i, j)]);
+        let eig = a.eigen().ok()?;
+        let u = eig.U();
+        let s = eig.S().column_vector();
+        let poles: Vec<Complex<f64>> = (0..n).map(|i| Complex::new(s[i].re, s[i].im)).collect();
+        // V^-1 B by one LU of V; kappa(V) estimated from V^-1 applied to B and two fixed probes
+        // (a nearly defective V has a huge inverse in almost every direction).
+        let lu = u.partial_piv_lu();
+        let m = sys.b.ncols();
+        let probes = 2;
+        let rhs = faer::Mat::<faer::c64>::from_fn(n, m + probes, |i, j| {
+            if j < m {
+                faer::c64::new(sys.b[(i, j)], 0.0)
+            } else {
+                faer::c64::new((((i * 7919 + j * 104_729) % 1000) as f64) / 500.0 - 1.0, 0.0)
+            }
+        });
+        let x = lu.solve(&rhs);
+        let col_norm =
+            |mat: &faer::Mat<faer::c64>, j: usize| (0..n).map(|i| mat[(i, j)].norm_sqr()).sum::<f64>().sqrt();
+        let inv_norm = (0..m + probes)
+            .filter(|&j| col_norm(&rhs, j) > 0.0)
+            .map(|j| col_norm(&x, j) / col_norm(&rhs, j))
+            .fold(0.0, f64::max);
+        let v_norm = u.norm_l2();
+        let kappa = v_norm * inv_norm;
+        if !(kappa.is_finite() && kappa < MODAL_CONDITION_LIMIT) {
+            return None;
+        }
+        let cv = DMatrix::<Complex<f64>>::from_fn(sys.c.nrows(), n, |i, k| {
+            (0..n).map(|j| Complex::new(u[(j, k)].re, u[(j, k)].im) * sys.c[(i, j)]).sum()
+        });
+        let wb = DMatrix::<Complex<f64>>::from_fn(n, m, |k, j| Complex::new(x[(k, j)].re, x[(k, j)].im));
+        let scale = poles.iter().fold(1.0_f64, |m, p| m.max(p.norm()));
+        Some(Self { cv, wb, poles, d: sys.d.clone(), scale })
+    }
+
+    fn at(&self, s: Complex<f64>) -> Result<DMatrix<Complex<f64>>, LtiError> {
+        let (p, m) = (self.cv.nrows(), self.wb.ncols());
+        let mut g = self.d.map(|x| Complex::new(x, 0.0));
+        for (k, &lambda) in self.poles.iter().enumerate() {
+            let gap = s - lambda;
+            if gap.norm() <= 1e-14 * (self.scale + s.norm()) {
+                return Err(LtiError::OnPole(format!("s = {s}")));
+            }
+            let r = gap.inv();
+            for i in 0..p {
+                let ci = self.cv[(i, k)] * r;
+                for j in 0..m {
+                    g[(i, j)] += ci * self.wb[(k, j)];
+                }
+            }
+        }
+        Ok(g)
+    }
+}
 
 /// Evaluates G at many points of one model.
 #[derive(Debug, Clone)]
 pub struct Evaluator {
+    modal: Option<Modal>,
     h: DMatrix<f64>,
     bq: DMatrix<f64>,
     cq: DMatrix<f64>,
@@ -24,7 +107,8 @@ pub struct Evaluator {
 }
 
 impl Evaluator {
-    pub fn new(sys: &Lti) -> Self {
+    /// Always the Hessenberg form.
+    pub fn hessenberg(sys: &Lti) -> Self {
         let n = sys.order();
         let (h, q) = if n > 0 {
             let hess = nalgebra::linalg::Hessenberg::new(sys.a.clone());
@@ -38,6 +122,7 @@ impl Evaluator {
         let scale = h.iter().fold(0.0_f64, |m, v| m.max(v.abs())).max(1.0);
         let m = sys.b.ncols();
         Self {
+            modal: None,
             h,
             bq,
             cq,
@@ -46,6 +131,33 @@ impl Evaluator {
             scale,
             work: vec![Complex::new(0.0, 0.0); n * n],
             rhs: vec![Complex::new(0.0, 0.0); n * m],
+        }
+    }
+
+    /// The modal form when it is well conditioned, else the Hessenberg form.
+    pub fn new(sys: &Lti) -> Self {
+        match Modal::new(sys) {
+            Some(modal) => Self { modal: Some(modal), ..Self::empty(sys) },
+            None => Self::hessenberg(sys),
+        }
+    }
+
+    /// Whether the modal form is in use.
+    pub fn is_modal(&self) -> bool {
+        self.modal.is_some()
+    }
+
+    fn empty(sys: &Lti) -> Self {
+        Self {
+            modal: None,
+            h: DMatrix::zeros(0, 0),
+            bq: DMatrix::zeros(0, sys.b.ncols()),
+            cq: DMatrix::zeros(sys.c.nrows(), 0),
+            d: sys.d.clone(),
+            dt: sys.dt,
+            scale: 1.0,
+            work: Vec::new(),
+            rhs: Vec::new(),
         }
     }
 
@@ -59,6 +171,9 @@ impl Evaluator {
 
     /// G(s) as a p x m complex matrix.
     pub fn at(&mut self, s: Complex<f64>) -> Result<DMatrix<Complex<f64>>, LtiError> {
+        if let Some(modal) = &self.modal {
+            return modal.at(s);
+        }
         let n = self.h.nrows();
         let m = self.bq.ncols();
         let p = self.cq.nrows();
@@ -154,10 +269,12 @@ mod tests {
             &[&[1.0], &[0.0], &[1.0]],
             &[&[1.0, 0.0, -1.0], &[0.0, 0.0, 1.0]],
         );
-        let g = Evaluator::new(&sys).at(Complex::new(0.0, 0.5)).unwrap();
-        let want = [(0.691891891892, 0.345945945946), (-0.8, -0.4)];
-        for (i, (re, im)) in want.iter().enumerate() {
-            assert!((g[(i, 0)].re - re).abs() < 5e-13 && (g[(i, 0)].im - im).abs() < 5e-13, "{}", g[(i, 0)]);
+        for mut e in [Evaluator::new(&sys), Evaluator::hessenberg(&sys)] {
+            let g = e.at(Complex::new(0.0, 0.5)).unwrap();
+            let want = [(0.691891891892, 0.345945945946), (-0.8, -0.4)];
+            for (i, (re, im)) in want.iter().enumerate() {
+                assert!((g[(i, 0)].re - re).abs() < 5e-13 && (g[(i, 0)].im - im).abs() < 5e-13, "{}", g[(i, 0)]);
+            }
         }
     }
 
@@ -178,5 +295,23 @@ mod tests {
     fn a_point_on_a_pole_is_an_error() {
         let sys = ss(&[&[0.0, 1.0], &[0.0, 0.0]], &[&[0.0], &[1.0]], &[&[1.0, 0.0]]);
         assert!(matches!(Evaluator::new(&sys).at(Complex::new(0.0, 0.0)), Err(LtiError::OnPole(_))));
+    }
+
+    #[test]
+    fn defective_rigid_body_takes_the_hessenberg_form() {
+        // Double integrator 1/s^2: a Jordan block, no eigenvector basis.
+        let sys = ss(&[&[0.0, 1.0], &[0.0, 0.0]], &[&[0.0], &[1.0]], &[&[1.0, 0.0]]);
+        let mut e = Evaluator::new(&sys);
+        assert!(!e.is_modal());
+        let g = e.at(Complex::new(0.0, 2.0)).unwrap()[(0, 0)];
+        assert!((g.re + 0.25).abs() < 1e-15 && g.im.abs() < 1e-15);
+        // A lightly damped mode is well conditioned: modal form, same answer as Hessenberg.
+        let sys = ss(&[&[0.0, 1.0], &[-400.0, -0.2]], &[&[0.0], &[1.0]], &[&[1.0, 0.0]]);
+        let (mut m, mut h) = (Evaluator::new(&sys), Evaluator::hessenberg(&sys));
+        assert!(m.is_modal());
+        for w in [1.0, 19.9, 20.0, 20.1, 300.0] {
+            let (a, b) = (m.at(m.point(w)).unwrap()[(0, 0)], h.at(h.point(w)).unwrap()[(0, 0)]);
+            assert!((a - b).norm() < 1e-12 * b.norm(), "{a} vs {b}");
+        }
     }
 }
