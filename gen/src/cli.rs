@@ -71,6 +71,32 @@ pub enum Command {
         #[arg(short, long)]
         output: PathBuf,
     },
+    /// Linear models of the plant about the reference trajectory (frozen time).
+    Linearize {
+        #[command(flatten)]
+        common: Common,
+        /// Flight time, s.
+        #[arg(long, conflicts_with = "times")]
+        time: Option<f64>,
+        /// Flight times `a:b:n`: one model per time, files `<output stem>_t<T>.json`.
+        #[arg(long)]
+        times: Option<String>,
+        /// `pitch`, `yaw` or `both`.
+        #[arg(long, default_value = "pitch")]
+        plane: String,
+        /// Bending modes per plane (default: the vehicle's design.bending_modes).
+        #[arg(long)]
+        modes: Option<usize>,
+        /// Comma-separated input names to keep (default: all).
+        #[arg(long, value_delimiter = ',')]
+        inputs: Vec<String>,
+        /// Comma-separated output names to keep (default: all).
+        #[arg(long, value_delimiter = ',')]
+        outputs: Vec<String>,
+        /// Output LTI JSON file.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
     /// Analysis of any LTI model (state-space JSON or SISO transfer function).
     Lti {
         #[command(subcommand)]
@@ -238,6 +264,43 @@ pub fn run(cli: &Cli) -> Result<String> {
             output_fmt(common.json, &report, inspect::TrajectoryReport::render)
         }
         Command::Lti { command } => lti_command(command),
+        Command::Linearize { common, time, times: range, plane, modes, inputs, outputs, output } => {
+            let vehicle = load(common)?;
+            let model = Model::new(&vehicle);
+            let planes = match plane.as_str() {
+                "pitch" => vec![plant_sim::linearize::Plane::Pitch],
+                "yaw" => vec![plant_sim::linearize::Plane::Yaw],
+                "both" => vec![plant_sim::linearize::Plane::Pitch, plant_sim::linearize::Plane::Yaw],
+                other => anyhow::bail!("--plane: `{other}` is not pitch, yaw or both"),
+            };
+            let list = match range {
+                Some(r) => times::parse(r).map_err(anyhow::Error::msg).context("--times")?,
+                None => vec![time.unwrap_or(0.0)],
+            };
+            let modes = modes.unwrap_or(vehicle.spec.design.bending_modes);
+            let models = crate::linearize::along_reference(&model, &list, &planes, modes)
+                .with_context(|| common.vehicle.display().to_string())?;
+            let mut written = Vec::new();
+            // Build every file first, then write: no partial set on a bad name.
+            let mut files = Vec::new();
+            for lin in &models {
+                let t = &lin.time_s;
+                let sys = crate::linearize::select(&lin.system, inputs, outputs).map_err(anyhow::Error::msg)?;
+                let path = if models.len() == 1 {
+                    output.clone()
+                } else {
+                    let stem = output.file_stem().map_or("model".into(), |s| s.to_string_lossy().into_owned());
+                    output.with_file_name(format!("{stem}_t{t:.1}.json"))
+                };
+                let q = lin.condition.dynamic_pressure_pa;
+                files.push((path, serde_json::to_string_pretty(&sys.to_json())?, sys.order(), *t, q));
+            }
+            for (path, text, order, t, q) in files {
+                write_atomically(&path, text.as_bytes()).with_context(|| format!("cannot write {}", path.display()))?;
+                written.push(format!("t = {t} s (q = {q:.0} Pa): {order} states -> {}", path.display()));
+            }
+            Ok(written.join("\n") + "\n")
+        }
         Command::Slosh { common, time } => {
             let vehicle = load(common)?;
             let model = Model::new(&vehicle);

@@ -10,6 +10,7 @@
 pub mod cli;
 pub mod inspect;
 pub mod linalg;
+pub mod linearize;
 pub mod lti;
 pub mod plot;
 pub mod times;

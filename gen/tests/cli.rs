@@ -121,3 +121,48 @@ fn trajectory_writes_csv_binary_and_summary() {
     let binary = plant_sim::log::LogFile::from_bytes(&std::fs::read(dir.path().join("ref.bin")).unwrap()).unwrap();
     assert_eq!(binary.rows.len() as u64, v["rows"].as_u64().unwrap());
 }
+
+#[test]
+fn linearize_writes_lti_json_that_the_toolbox_reads() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("lin.json");
+    let launcher = example("launcher/kestrel2.toml");
+    let run = gen_cmd(&[
+        "linearize",
+        launcher.to_str().unwrap(),
+        "--times",
+        "20:60:3",
+        "--outputs",
+        "rate_gyro_fwd_pitch_rate_rad_s",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    for t in ["20.0", "40.0", "60.0"] {
+        let text = std::fs::read_to_string(dir.path().join(format!("lin_t{t}.json"))).unwrap();
+        let sys = lvgen::lti::Lti::from_json(&text).unwrap();
+        assert_eq!(sys.outputs, vec!["rate_gyro_fwd_pitch_rate_rad_s".to_string()]);
+        assert!(
+            sys.states.contains(&"theta_pitch_rad".to_string())
+                && sys.inputs.contains(&"wind_alpha_pitch_rad".to_string())
+        );
+    }
+    // The toolbox runs on it.
+    let poles = json(&["lti", "poles", dir.path().join("lin_t60.0.json").to_str().unwrap(), "--json"]);
+    assert!(poles.as_array().unwrap().iter().any(|p| p["re"].as_f64().unwrap() > 0.1), "the rigid divergence");
+    // An unknown output is one line and no file.
+    let bad = dir.path().join("bad.json");
+    let run = gen_cmd(&[
+        "linearize",
+        launcher.to_str().unwrap(),
+        "--time",
+        "10",
+        "--outputs",
+        "nope",
+        "-o",
+        bad.to_str().unwrap(),
+    ]);
+    assert_eq!(run.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&run.stderr).contains("no output named `nope`"));
+    assert!(!bad.exists());
+}

@@ -26,6 +26,7 @@ pub mod geometry;
 pub mod gravity;
 pub mod integrate;
 pub mod interp;
+pub mod linearize;
 pub mod log;
 pub mod mass;
 pub mod model;

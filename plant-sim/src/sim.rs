@@ -91,18 +91,18 @@ pub struct Summary {
 
 /// One run in progress.
 pub struct Simulation<'a> {
-    model: &'a Model<'a>,
-    dynamics: Dynamics<'a>,
+    pub(crate) model: &'a Model<'a>,
+    pub(crate) dynamics: Dynamics<'a>,
     pub scenario: Scenario,
     pub state: Vec<f64>,
     pub t_us: u64,
     rk: Rk4,
-    sample: Sample,
-    inputs: StepInputs,
+    pub(crate) sample: Sample,
+    pub(crate) inputs: StepInputs,
     sensors: Sensors,
     turbulence: TurbulenceState,
     /// Launch frame (body axes at lift-off) to inertial.
-    q_ir: UnitQuaternion<f64>,
+    pub(crate) q_ir: UnitQuaternion<f64>,
     stage: usize,
     on_pad: bool,
     sequence: u32,
@@ -269,7 +269,7 @@ impl<'a> Simulation<'a> {
     }
 
     /// Sets the per-step inputs for the step starting now.
-    fn prepare(&mut self) {
+    pub(crate) fn prepare(&mut self) {
         let v = self.model.vehicle;
         let co = self.dynamics.coefficients;
         let h_us = self.scenario.plant_step_us;

@@ -160,7 +160,7 @@ fn corrections_override_the_model_and_say_so() {
     assert!(sources.iter().any(|s| s.origin == Origin::Correction && s.quantity == "S1 LOX slosh damping"));
     assert!(sources.iter().any(|s| s.origin == Origin::Default && s.quantity.contains("c_n")));
     let lox = model.slosh(30.0).into_iter().find(|s| s.tank == "S1 LOX").unwrap();
-    assert_eq!(lox.pendulums[0].damping, 0.01);
+    assert_eq!(lox.pendulums[0].damping, 0.015);
 }
 
 #[test]

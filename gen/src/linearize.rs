@@ -1,0 +1,94 @@
+//! `gen linearize`: linear models of the plant along the reference trajectory.
+//!
+//! The reference flight (the plant with the baseline loop, calm air, perfect sensors) is flown
+//! once; at each requested time the simulation's own derivative is linearized
+//! (`plant_sim::linearize`), so the models describe exactly what the verification flights fly.
+
+use crate::lti::Lti;
+use plant_sim::baseline::Baseline;
+use plant_sim::coefficients::Coefficients;
+use plant_sim::linearize::Plane;
+use plant_sim::sim::{Controller, Scenario, Simulation};
+use plant_sim::{Model, ModelError};
+
+/// One linear model and the flight condition it was taken at.
+#[derive(Debug, Clone)]
+pub struct Linearization {
+    pub time_s: f64,
+    pub system: Lti,
+    pub condition: plant_sim::dynamics::Outputs,
+}
+
+/// Linear models at each time (ascending), for the given planes and bending modes per plane.
+pub fn along_reference(
+    model: &Model,
+    times_s: &[f64],
+    planes: &[Plane],
+    modes: usize,
+) -> Result<Vec<Linearization>, ModelError> {
+    let mut times = times_s.to_vec();
+    times.sort_by(f64::total_cmp);
+    for &t in &times {
+        model.check_time(t)?;
+    }
+    let coefficients = Coefficients::new(model, modes)?;
+    let mut scenario = Scenario::nominal(model, times.last().copied().unwrap_or(0.0));
+    scenario.sensor_noise = false;
+    let period = scenario.controller_period_us;
+    let mut controller = Baseline::new(model, &coefficients, period as f64 * 1e-6);
+    let mut sim = Simulation::new(model, &coefficients, scenario);
+    let mut out = Vec::with_capacity(times.len());
+    for &t in &times {
+        let target_us = (t * 1e6).round() as u64;
+        while sim.t_us < target_us {
+            if sim.t_us.is_multiple_of(period) {
+                let frame = sim.frame();
+                let command = controller.tick(&frame);
+                sim.set_command(&command);
+            }
+            sim.step();
+        }
+        let lin = sim.linearize(planes);
+        let system = Lti {
+            a: lin.a,
+            b: lin.b,
+            c: lin.c,
+            d: lin.d,
+            dt: None,
+            states: lin.states,
+            inputs: lin.inputs,
+            outputs: lin.outputs,
+        };
+        out.push(Linearization { time_s: t, system, condition: sim.last_outputs });
+    }
+    Ok(out)
+}
+
+/// Keeps only the named inputs and outputs (all when a list is empty); unknown names are errors.
+pub fn select(sys: &Lti, inputs: &[String], outputs: &[String]) -> Result<Lti, String> {
+    let pick = |names: &[String], want: &[String], what: &str| -> Result<Vec<usize>, String> {
+        if want.is_empty() {
+            return Ok((0..names.len()).collect());
+        }
+        want.iter()
+            .map(|w| {
+                names
+                    .iter()
+                    .position(|n| n == w)
+                    .ok_or_else(|| format!("no {what} named `{w}` (have {})", names.join(", ")))
+            })
+            .collect()
+    };
+    let i = pick(&sys.inputs, inputs, "input")?;
+    let o = pick(&sys.outputs, outputs, "output")?;
+    Ok(Lti {
+        a: sys.a.clone(),
+        b: nalgebra::DMatrix::from_fn(sys.order(), i.len(), |r, c| sys.b[(r, i[c])]),
+        c: nalgebra::DMatrix::from_fn(o.len(), sys.order(), |r, c| sys.c[(o[r], c)]),
+        d: nalgebra::DMatrix::from_fn(o.len(), i.len(), |r, c| sys.d[(o[r], i[c])]),
+        dt: sys.dt,
+        states: sys.states.clone(),
+        inputs: i.iter().map(|&k| sys.inputs[k].clone()).collect(),
+        outputs: o.iter().map(|&k| sys.outputs[k].clone()).collect(),
+    })
+}

@@ -1,0 +1,126 @@
+//! The numeric linearization of the plant against an independently written analytic
+//! pitch-plane model with the same coefficients, entry by entry, at several flight times of the
+//! example launcher.
+//!
+//! Analytic model (small perturbations about the operating point, body axes; l_g the gimbal
+//! arm aft of the centre of mass, s_e = m_e l_e, I_g the engine inertia about the gimbal, wa the
+//! actuator bandwidth; sums over the aerodynamic strips about xi = x_cg - x):
+//! - pitch: `I q' = qS sum(c xi) (theta + v/V) - qS sum(c xi^2) q/V + [T l_g - (s_e l_g + I_g) wa^2] delta
+//!   + (s_e l_g + I_g) wa^2 delta_cmd`;
+//! - normal velocity: `m_b v' = -qS sum(c) (theta + v/V) + qS sum(c xi) q/V - m_b (T - D)/m theta
+//!   + (T - s_e wa^2) delta + s_e wa^2 delta_cmd`;
+//! - bending: `eta_k'' = -K_k eta_k - C_k eta_k' + ...` with
+//!   `K_k = omega_k^2 + qS sum(c phi_k phi'_k) + T phi_k(x_g) phi'_k(x_g)` and
+//!   `C_k = 2 zeta_k omega_k + qS sum(c phi_k^2)/V` (aerodynamic stiffness and damping, and the
+//!   thrust following the bent axis at the gimbal).
+//!
+//! The tolerance, 5e-4 relative, covers the operating point's own angle of attack (the analytic
+//! model takes it as zero; the plant's `sin alpha = u_z/|u|` differs by `alpha_0^2`, about 1e-4
+//! late in the burn), the central-difference error and the coefficients being taken at mid-step
+//! (0.5 ms later) in the simulation.
+
+use lvgen::linearize::along_reference;
+use plant_sim::coefficients::{Coefficients, Sample};
+use plant_sim::linearize::Plane;
+use plant_sim::{Model, Vehicle, aero, atmosphere, engine};
+use std::path::Path;
+
+fn entry(sys: &lvgen::lti::Lti, row: &str, col: &str) -> f64 {
+    let r = sys.states.iter().position(|s| s == row).unwrap_or_else(|| panic!("no state {row}"));
+    let c = sys.states.iter().position(|s| s == col).unwrap_or_else(|| panic!("no state {col}"));
+    sys.a[(r, c)]
+}
+
+fn input(sys: &lvgen::lti::Lti, row: &str, col: &str) -> f64 {
+    let r = sys.states.iter().position(|s| s == row).unwrap();
+    let c = sys.inputs.iter().position(|s| s == col).unwrap_or_else(|| panic!("no input {col}"));
+    sys.b[(r, c)]
+}
+
+fn close(got: f64, want: f64, what: &str, t: f64) {
+    let tol = 5e-4 * want.abs().max(1e-9);
+    assert!((got - want).abs() <= tol, "t = {t} s, {what}: numeric {got} vs analytic {want}");
+}
+
+#[test]
+fn numeric_linearization_matches_the_analytic_pitch_plane_model() {
+    let v = Vehicle::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher/kestrel2.toml")).unwrap();
+    let model = Model::new(&v);
+    let times = [30.0, 60.0, 100.0];
+    let lins = along_reference(&model, &times, &[Plane::Pitch], 4).unwrap();
+    let co = Coefficients::new(&model, 4).unwrap();
+    let engine_index = 1; // the first-stage cluster
+    let eng = &v.spec.engines[engine_index];
+    let en = eng.name.replace(' ', "_");
+    for lin in &lins {
+        let t = lin.time_s;
+        let sys = &lin.system;
+        let mut c = Sample::default();
+        co.at(t + 0.0005, &mut c);
+        let cond = lin.condition;
+        let (speed, qbar) = (cond.airspeed_m_s, cond.dynamic_pressure_pa);
+        let qs = qbar * v.reference_area_m2();
+        let strips = model.strips(t, 0.0);
+        let x_cg = c.cg_station_m;
+        let s0: f64 = strips.iter().map(|s| s.cn_alpha_dx).sum();
+        let s1: f64 = strips.iter().map(|s| s.cn_alpha_dx * (x_cg - s.x_center_m)).sum();
+        let s2: f64 = strips.iter().map(|s| s.cn_alpha_dx * (x_cg - s.x_center_m).powi(2)).sum();
+        let air = atmosphere::at_altitude(cond.altitude_m);
+        let thrust = engine::thrust_at_pressure_n(
+            model.burn.thrust_vac_n(&v, engine_index, t + 0.0005),
+            eng.exit_area_m2,
+            air.pressure_pa,
+        );
+        let drag = qs * aero::drag_coefficient(v.cd_table.as_ref(), speed / air.speed_of_sound_m_s);
+        let (i, mb, m) = (c.pitch_inertia_kg_m2, c.body_mass_kg, c.total_mass_kg);
+        let lg = eng.gimbal_station_m - x_cg;
+        let se = eng.mass_kg * eng.cg_aft_of_gimbal_m;
+        let ig = eng.inertia_about_gimbal_kg_m2;
+        let wa = std::f64::consts::TAU * eng.actuator_bandwidth_hz;
+        let (th, q, w) = ("theta_pitch_rad", "rate_pitch_rad_s", "v_pitch_m_s");
+        let (d, cmd) = (format!("gimbal_pitch_rad_{en}"), format!("gimbal_cmd_pitch_rad_{en}"));
+        close(entry(sys, q, th), qs * s1 / i, "q'/theta (M_alpha/I)", t);
+        close(entry(sys, q, w), qs * s1 / (i * speed), "q'/v", t);
+        close(entry(sys, q, q), -qs * s2 / (i * speed), "q'/q (pitch damping)", t);
+        close(
+            entry(sys, q, &d),
+            (thrust * lg - (se * lg + ig) * wa * wa) / i,
+            "q'/delta (thrust and tail-wags-dog)",
+            t,
+        );
+        close(input(sys, q, &cmd), (se * lg + ig) * wa * wa / i, "q'/delta_cmd", t);
+        close(entry(sys, w, th), -qs * s0 / mb - (thrust - drag) / m, "v'/theta", t);
+        close(entry(sys, w, w), -qs * s0 / (mb * speed), "v'/v", t);
+        close(entry(sys, w, q), qs * s1 / (mb * speed), "v'/q", t);
+        close(entry(sys, w, &d), (thrust - se * wa * wa) / mb, "v'/delta", t);
+        close(input(sys, w, &cmd), se * wa * wa / mb, "v'/delta_cmd", t);
+        // Bending: stiffness and damping with the aerodynamic terms, mode by mode.
+        for k in 0..4 {
+            let (om, z) = (c.omega_rad_s[k], c.damping[k]);
+            let a = &c.aero[0];
+            let (eta, eta_dot) = (format!("eta_pitch_{}", k + 1), format!("eta_dot_pitch_{}", k + 1));
+            let g = co.point(plant_sim::coefficients::Point::Gimbal(engine_index)) * 4 + k;
+            let follower = thrust * c.phi[g] * c.slope[g];
+            close(entry(sys, &eta_dot, &eta), -om * om - qs * a.wd[k * 4 + k] - follower, "bending stiffness", t);
+            close(entry(sys, &eta_dot, &eta_dot), -2.0 * z * om - qs * a.w[k * 4 + k] / speed, "bending damping", t);
+            close(entry(sys, &eta, &eta_dot), 1.0, "bending kinematics", t);
+        }
+        // Kinematics rows are exact.
+        assert_eq!(entry(sys, th, q), 1.0);
+        assert_eq!(entry(sys, "drift_pitch_m", w), 1.0);
+    }
+}
+
+#[test]
+fn linearized_rigid_root_is_the_divergence_of_the_model() {
+    // The unstable real pole of the model at max q is near sqrt(M_alpha / I) (gen model's
+    // divergence root), reduced by pitch damping and path turning.
+    let v = Vehicle::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher/kestrel2.toml")).unwrap();
+    let model = Model::new(&v);
+    let lin = &along_reference(&model, &[60.0], &[Plane::Pitch], 4).unwrap()[0];
+    let unstable: Vec<f64> =
+        lin.system.poles().iter().filter(|p| p.re > 0.1 && p.im.abs() < 1e-9).map(|p| p.re).collect();
+    assert_eq!(unstable.len(), 1, "{:?}", lin.system.poles());
+    let divergence = model.aero(60.0).unwrap().divergence_rad_s;
+    assert!((unstable[0] / divergence - 1.0).abs() < 0.1, "{} vs {divergence}", unstable[0]);
+}
