@@ -12,7 +12,10 @@
 //! - bending: `eta_k'' = -K_k eta_k - C_k eta_k' + ...` with
 //!   `K_k = omega_k^2 + qS sum(c phi_k phi'_k) + T phi_k(x_g) phi'_k(x_g)` and
 //!   `C_k = 2 zeta_k omega_k + qS sum(c phi_k^2)/V` (aerodynamic stiffness and damping, and the
-//!   thrust following the bent axis at the gimbal).
+//!   thrust following the bent axis at the gimbal);
+//! - slosh, per pendulum: `y'' = -[omega^2 + k (1/m_b + xi_h xi_b / I + sum phi_k(x_h) phi_k(x_b))] y + ...`
+//!   with `k = m_j omega^2` and `omega^2 = g*/L`: the bob's own stiffness and the body's
+//!   translation, rotation and bending under the hinge force, felt at the bob.
 //!
 //! The tolerance, 5e-4 relative, covers the operating point's own angle of attack (the analytic
 //! model takes it as zero; the plant's `sin alpha = u_z/|u|` differs by `alpha_0^2`, about 1e-4
@@ -104,6 +107,26 @@ fn numeric_linearization_matches_the_analytic_pitch_plane_model() {
             close(entry(sys, &eta_dot, &eta), -om * om - qs * a.wd[k * 4 + k] - follower, "bending stiffness", t);
             close(entry(sys, &eta_dot, &eta_dot), -2.0 * z * om - qs * a.w[k * 4 + k] / speed, "bending damping", t);
             close(entry(sys, &eta, &eta_dot), 1.0, "bending kinematics", t);
+        }
+        // Slosh: each pendulum's stiffness with the body's reaction to its hinge force
+        // (translation, rotation and bending): k/m_j (m_j omega_j^2 per unit mass) plus
+        // k (1/m_b + xi_h xi_b / I + sum phi_k(x_h) phi_k(x_b)).
+        let g_star = (thrust - drag) / m;
+        for (j, (tank, h)) in co.pendulum_labels.iter().enumerate() {
+            let p = c.pendulums[j];
+            if p.mass_kg <= 0.0 {
+                continue;
+            }
+            let omega2 = g_star * p.omega2_per_g;
+            let k_s = p.mass_kg * omega2;
+            let (xi_h, xi_b) = (x_cg - p.hinge_station_m, x_cg - p.bob_station_m);
+            let hinge = co.point(plant_sim::coefficients::Point::Hinge(j)) * 4;
+            let bob = co.point(plant_sim::coefficients::Point::Bob(j)) * 4;
+            let modal: f64 = (0..4).map(|k| c.phi[hinge + k] * c.phi[bob + k]).sum();
+            let label = tank.replace(' ', "_");
+            let (y, y_dot) = (format!("slosh_pitch_m_{label}_{h}"), format!("slosh_dot_pitch_m_s_{label}_{h}"));
+            let want = -omega2 - k_s * (1.0 / mb + xi_h * xi_b / i + modal);
+            close(entry(sys, &y_dot, &y), want, "slosh stiffness with body reaction", t);
         }
         // Kinematics rows are exact.
         assert_eq!(entry(sys, th, q), 1.0);
