@@ -4,9 +4,9 @@
 //! rotated by the local slope (pitch `sum phi'_k eta_z,k`, yaw `-sum phi'_k eta_y,k`), a rate gyro
 //! the body rate plus the slope rate, an accelerometer the lateral specific force of its body
 //! point (rigid, rotational and elastic). The true signal passes a first-order low-pass of the
-//! sensor's bandwidth (INS excepted), is sampled at the sensor's rate, scaled, biased, given white
-//! noise drawn from the run's seeded stream at that step boundary, quantized, and reported
-//! `delay_s` later (sample-and-hold).
+//! sensor's bandwidth (INS excepted), advanced at the sensor's sample rate, is sampled, scaled,
+//! biased, given white noise drawn from the run's seeded stream at that step boundary, quantized,
+//! and reported `delay_s` later (sample-and-hold).
 
 use crate::vehicle::spec::{Sensor, SensorKind};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -65,40 +65,54 @@ impl Sensors {
         self.specs.iter().any(|s| t_us.is_multiple_of(period_us(s)))
     }
 
-    /// Advances every channel over one plant step ending at `t_us` with the true signals.
-    pub fn update(&mut self, t_us: u64, dt_s: f64, truth: &[Truth]) {
+    /// Whether sensor i samples at `t_us`.
+    pub fn sampling(&self, i: usize, t_us: u64) -> bool {
+        t_us.is_multiple_of(period_us(&self.specs[i]))
+    }
+
+    /// Samples every sensor whose instant `t_us` is, from its true signal: the low-pass is
+    /// advanced over one sample period, then scale, bias, noise and quantization are applied and
+    /// the reading is queued for delivery `delay_s` later.
+    pub fn sample(&mut self, t_us: u64, truth: &[Truth]) {
         for ((spec, ch), tr) in self.specs.iter().zip(self.channels.iter_mut()).zip(truth) {
-            if spec.kind != SensorKind::Ins {
-                let a = if ch.started { 1.0 - (-std::f64::consts::TAU * spec.bandwidth_hz * dt_s).exp() } else { 1.0 };
+            let period = period_us(spec);
+            if !t_us.is_multiple_of(period) {
+                continue;
+            }
+            if spec.kind == SensorKind::Ins || !ch.started {
+                ch.filtered = tr.signal;
+            } else {
+                let a = 1.0 - (-std::f64::consts::TAU * spec.bandwidth_hz * period as f64 * 1e-6).exp();
                 for k in 0..3 {
                     ch.filtered[k] += a * (tr.signal[k] - ch.filtered[k]);
                 }
-            } else {
-                ch.filtered = tr.signal;
             }
             ch.started = true;
-            if t_us.is_multiple_of(period_us(spec)) {
-                let mut reading = [0.0; 3];
-                let mut noise = [0.0; 3];
-                if self.noise {
-                    for n in &mut noise {
-                        let z: f64 = StandardNormal.sample(&mut self.rng);
-                        *n = spec.noise_std * z;
-                    }
+            let mut reading = [0.0; 3];
+            let mut noise = [0.0; 3];
+            if self.noise {
+                for n in &mut noise {
+                    let z: f64 = StandardNormal.sample(&mut self.rng);
+                    *n = spec.noise_std * z;
                 }
-                for k in 0..3 {
-                    let mut v = spec.scale_factor * ch.filtered[k] + spec.bias + noise[k];
-                    if spec.quantization > 0.0 {
-                        v = (v / spec.quantization).round() * spec.quantization;
-                    }
-                    reading[k] = v;
-                }
-                // INS noise is a small rotation.
-                let attitude =
-                    tr.attitude * UnitQuaternion::from_scaled_axis(Vector3::new(noise[0], noise[1], noise[2]));
-                let due = t_us + (spec.delay_s * 1e6).round() as u64;
-                ch.pending.push_back((due, reading, attitude));
             }
+            for k in 0..3 {
+                let mut v = spec.scale_factor * ch.filtered[k] + spec.bias + noise[k];
+                if spec.quantization > 0.0 {
+                    v = (v / spec.quantization).round() * spec.quantization;
+                }
+                reading[k] = v;
+            }
+            // INS noise is a small rotation.
+            let attitude = tr.attitude * UnitQuaternion::from_scaled_axis(Vector3::new(noise[0], noise[1], noise[2]));
+            let due = t_us + (spec.delay_s * 1e6).round() as u64;
+            ch.pending.push_back((due, reading, attitude));
+        }
+    }
+
+    /// Delivers every queued reading whose delay has elapsed at `t_us`.
+    pub fn deliver(&mut self, t_us: u64) {
+        for ch in &mut self.channels {
             while ch.pending.front().is_some_and(|p| p.0 <= t_us) {
                 if let Some((_, r, q)) = ch.pending.pop_front() {
                     ch.latest = Some((r, q));

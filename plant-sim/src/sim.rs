@@ -351,7 +351,7 @@ impl<'a> Simulation<'a> {
         self.turbulence.step(self.scenario.wind.turbulence.as_ref(), out.airspeed_m_s, h);
         if self.sensors.samples_at(self.t_us) {
             let truth = self.truth();
-            self.sensors.update(self.t_us, h, &truth);
+            self.sensors.sample(self.t_us, &truth);
         }
         self.track_peaks(&out);
     }
@@ -359,7 +359,8 @@ impl<'a> Simulation<'a> {
     fn track_peaks(&mut self, out: &Outputs) {
         let s = &mut self.summary;
         s.steps += 1;
-        if !self.state.iter().all(|v| v.is_finite()) {
+        // A non-finite state never recovers: checking at each controller tick is enough.
+        if self.t_us.is_multiple_of(self.scenario.controller_period_us) && !self.state.iter().all(|v| v.is_finite()) {
             s.finite = false;
         }
         let t = self.t_us as f64 * 1e-6;
@@ -405,7 +406,9 @@ impl<'a> Simulation<'a> {
     fn truth(&mut self) -> Vec<Truth> {
         let l = self.dynamics.layout;
         let n = l.modes;
-        let needs_accel = self.sensors.specs.iter().any(|s| s.kind == SensorKind::Accelerometer);
+        let t_us = self.t_us;
+        let needs_accel = (0..self.sensors.specs.len())
+            .any(|i| self.sensors.specs[i].kind == SensorKind::Accelerometer && self.sensors.sampling(i, t_us));
         let outputs = if needs_accel {
             self.dynamics.derivative(&self.sample, &self.inputs, &self.state, &mut self.scratch)
         } else {
@@ -448,6 +451,7 @@ impl<'a> Simulation<'a> {
 
     /// The sensor frame for the tick at the current time.
     pub fn frame(&mut self) -> SensorFrame {
+        self.sensors.deliver(self.t_us);
         let mut f = SensorFrame { sequence: self.sequence, time_us: self.t_us, ..SensorFrame::default() };
         self.sequence = self.sequence.wrapping_add(1);
         let (mut gyros, mut accels) = (0, 0);
