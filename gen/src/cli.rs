@@ -4,7 +4,7 @@
 //! line `error: ...` on stderr and exits 1 (2 for bad arguments, from clap). Vehicle warnings
 //! go to stderr as `warning: ...` lines and never change the exit code.
 
-use crate::{inspect, lti, plot, times};
+use crate::{inspect, lti, plot, synth, times};
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use plant_sim::log::write_atomically;
@@ -174,6 +174,26 @@ pub enum LtiCommand {
         #[command(flatten)]
         file: LtiFile,
     },
+    /// Continuous LQR: PROBLEM.json with A, B, Q, R and optional N.
+    Lqr {
+        /// Problem file.
+        problem: PathBuf,
+    },
+    /// Discrete LQR: PROBLEM.json with A, B, Q, R and optional N.
+    Dlqr {
+        /// Problem file.
+        problem: PathBuf,
+    },
+    /// Continuous steady-state Kalman filter: PROBLEM.json with A, C, G, Qn, Rn.
+    Kalman {
+        /// Problem file.
+        problem: PathBuf,
+    },
+    /// Discrete steady-state Kalman filter (python-control dlqe convention).
+    Dkalman {
+        /// Problem file.
+        problem: PathBuf,
+    },
 }
 
 /// Entry point of the binary.
@@ -310,6 +330,16 @@ pub fn run(cli: &Cli) -> Result<String> {
     }
 }
 
+/// Reads a problem file, solves it and prints the JSON result.
+fn solve_json<T: Serialize>(
+    path: &std::path::Path,
+    solve: fn(&str) -> Result<T, synth::lqr::SynthError>,
+) -> Result<String> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let result = solve(&text).with_context(|| path.display().to_string())?;
+    Ok(serde_json::to_string_pretty(&result)? + "\n")
+}
+
 fn load_lti(file: &LtiFile) -> Result<lti::Lti> {
     let text =
         std::fs::read_to_string(&file.system).with_context(|| format!("cannot read {}", file.system.display()))?;
@@ -427,6 +457,10 @@ fn lti_command(command: &LtiCommand) -> Result<String> {
                 .with_context(|| file.system.display().to_string())?;
             output_fmt(file.json, &r, show::ctrb_table)
         }
+        LtiCommand::Lqr { problem } => solve_json(problem, synth::lqr::lqr),
+        LtiCommand::Dlqr { problem } => solve_json(problem, synth::lqr::dlqr),
+        LtiCommand::Kalman { problem } => solve_json(problem, synth::lqr::kalman),
+        LtiCommand::Dkalman { problem } => solve_json(problem, synth::lqr::dkalman),
         LtiCommand::Margins { file } => {
             let sys = load_lti(file)?;
             let m = lti::margins::margins(&sys).with_context(|| file.system.display().to_string())?;

@@ -13,4 +13,5 @@ pub mod linalg;
 pub mod linearize;
 pub mod lti;
 pub mod plot;
+pub mod synth;
 pub mod times;

@@ -166,3 +166,31 @@ fn linearize_writes_lti_json_that_the_toolbox_reads() {
     assert!(String::from_utf8_lossy(&run.stderr).contains("no output named `nope`"));
     assert!(!bad.exists());
 }
+
+#[test]
+fn lqr_and_kalman_commands_and_their_refusals() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, text: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    let ok = write("di.json", r#"{"A":[[0,1],[0,0]],"B":[[0],[1]],"Q":[[1,0],[0,1]],"R":[[1]]}"#);
+    let v = json(&["lti", "lqr", ok.to_str().unwrap()]);
+    assert!((v["K"][0][1].as_f64().unwrap() - 3f64.sqrt()).abs() < 1e-11);
+    assert!(v["residual"].as_f64().unwrap() < 1e-12);
+    let kf = write("kf.json", r#"{"A":[[0,1],[0,0]],"C":[[1,0]],"G":[[0],[1]],"Qn":[[1]],"Rn":[[1]]}"#);
+    let v = json(&["lti", "kalman", kf.to_str().unwrap()]);
+    assert!((v["L"][0][0].as_f64().unwrap() - 2f64.sqrt()).abs() < 1e-11);
+    let bad = write("ns.json", r#"{"A":[[1,0],[0,-1]],"B":[[0],[1]],"Q":[[1,0],[0,1]],"R":[[1]]}"#);
+    let out = gen_cmd(&["lti", "dlqr", bad.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.lines().count(), 1);
+    assert!(err.contains("ns.json") && err.contains("not stabilizable"), "{err}");
+    // MIMO margins and a NaN-free but malformed model are one-line errors too.
+    let mimo = write("mimo.json", r#"{"A":[[-1]],"B":[[1,1]],"C":[[1]]}"#);
+    let out = gen_cmd(&["lti", "margins", mimo.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("SISO"));
+}

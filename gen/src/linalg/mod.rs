@@ -2,3 +2,4 @@
 //! synthesis issue, Riccati equations and ordered Schur forms).
 
 pub mod lyapunov;
+pub mod riccati;

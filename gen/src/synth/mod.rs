@@ -1,0 +1,4 @@
+//! Controller synthesis: LQR state feedback and steady-state Kalman filters (and, with the
+//! synthesis issue, notch filters, the classical baseline, schedules and their verification).
+
+pub mod lqr;
