@@ -174,6 +174,26 @@ pub enum LtiCommand {
         #[command(flatten)]
         file: LtiFile,
     },
+    /// Hankel singular values of the stable part, and the number of unstable states.
+    Hsv {
+        #[command(flatten)]
+        file: LtiFile,
+    },
+    /// Reduce a model (balanced truncation or singular perturbation); prints the reduced model
+    /// JSON, with the error bound and the in-band and out-of-band errors on stderr.
+    Reduce {
+        #[command(flatten)]
+        file: LtiFile,
+        /// `balanced` (truncation) or `spa` (singular perturbation, DC gain kept).
+        #[arg(long, default_value = "balanced")]
+        method: String,
+        /// States of the reduced model (unstable states included, kept exactly).
+        #[arg(long)]
+        order: usize,
+        /// Band of interest `LO:HI` in rad/s for the error report.
+        #[arg(long)]
+        band: Option<String>,
+    },
     /// Continuous LQR: PROBLEM.json with A, B, Q, R and optional N.
     Lqr {
         /// Problem file.
@@ -330,6 +350,27 @@ pub fn run(cli: &Cli) -> Result<String> {
     }
 }
 
+/// Largest entry of |G - Gr| inside the band and outside it (on a wide logarithmic grid).
+fn band_errors(full: &lti::Lti, reduced: &lti::Lti, band: Option<&str>) -> Result<(f64, f64)> {
+    let grid = lti::margins::grid(full);
+    let (lo, hi) = match band {
+        Some(b) => {
+            let (l, h) = b.split_once(':').ok_or_else(|| anyhow::anyhow!("--band: `{b}` must be LO:HI"))?;
+            let (l, h): (f64, f64) = (l.parse().context("--band")?, h.parse().context("--band")?);
+            (l, h)
+        }
+        None => (0.0, f64::INFINITY),
+    };
+    let (mut ef, mut er) = (lti::freqresp::Evaluator::new(full), lti::freqresp::Evaluator::new(reduced));
+    let (mut inside, mut outside) = (0.0_f64, 0.0_f64);
+    for w in grid.iter().step_by(10) {
+        let (Ok(g), Ok(gr)) = (ef.at(ef.point(*w)), er.at(er.point(*w))) else { continue };
+        let e = (g - gr).iter().map(|v| v.norm()).fold(0.0, f64::max);
+        if (lo..=hi).contains(w) { inside = inside.max(e) } else { outside = outside.max(e) }
+    }
+    Ok((inside, outside))
+}
+
 /// Reads a problem file, solves it and prints the JSON result.
 fn solve_json<T: Serialize>(
     path: &std::path::Path,
@@ -456,6 +497,39 @@ fn lti_command(command: &LtiCommand) -> Result<String> {
             let r = lti::ctrb::report(&sys, lti::ctrb::Kind::Observability, outputs)
                 .with_context(|| file.system.display().to_string())?;
             output_fmt(file.json, &r, show::ctrb_table)
+        }
+        LtiCommand::Hsv { file } => {
+            let sys = load_lti(file)?;
+            let h = lti::reduce::hsv(&sys).with_context(|| file.system.display().to_string())?;
+            output_fmt(file.json, &h, |h| {
+                let list: Vec<String> = h.hsv.iter().map(|v| format!("{v:.6e}")).collect();
+                format!(
+                    "Hankel singular values ({} stable states): {}\nunstable states kept apart: {}\n",
+                    h.hsv.len(),
+                    list.join(", "),
+                    h.unstable_states
+                )
+            })
+        }
+        LtiCommand::Reduce { file, method, order, band } => {
+            let sys = load_lti(file)?;
+            let m = match method.as_str() {
+                "balanced" => lti::reduce::Method::Balanced,
+                "spa" => lti::reduce::Method::SingularPerturbation,
+                other => anyhow::bail!("--method: `{other}` is not balanced or spa"),
+            };
+            let r = lti::reduce::reduce(&sys, m, *order).with_context(|| file.system.display().to_string())?;
+            let (inside, outside) = band_errors(&sys, &r.system, band.as_deref())?;
+            eprintln!(
+                "reduced {} -> {} states ({} unstable kept); error bound 2 sum(dropped HSV) = {:.3e}; max |G - Gr| in band {:.3e}, outside {:.3e}",
+                sys.order(),
+                r.system.order(),
+                r.unstable_states,
+                r.error_bound,
+                inside,
+                outside
+            );
+            Ok(serde_json::to_string_pretty(&r.system.to_json())? + "\n")
         }
         LtiCommand::Lqr { problem } => solve_json(problem, synth::lqr::lqr),
         LtiCommand::Dlqr { problem } => solve_json(problem, synth::lqr::dlqr),

@@ -194,3 +194,29 @@ fn lqr_and_kalman_commands_and_their_refusals() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("SISO"));
 }
+
+#[test]
+fn hsv_and_reduce_on_the_flexible_loop() {
+    let lp = example("lti/flexible-loop.json");
+    let h = json(&["lti", "hsv", lp.to_str().unwrap(), "--json"]);
+    assert_eq!(h["unstable_states"], 1);
+    let hsv: Vec<f64> = h["hsv"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    assert_eq!(hsv.len(), 31);
+    assert!(hsv.windows(2).all(|w| w[0] >= w[1]));
+    let out = gen_cmd(&["lti", "reduce", lp.to_str().unwrap(), "--order", "12", "--band", "0.1:30"]);
+    assert!(out.status.success());
+    let report = String::from_utf8_lossy(&out.stderr);
+    assert!(report.contains("reduced 32 -> 12 states (1 unstable kept)"), "{report}");
+    let reduced = lvgen::lti::Lti::from_json(&String::from_utf8_lossy(&out.stdout)).unwrap();
+    assert_eq!(reduced.order(), 12);
+    // The reduced loop keeps the low-frequency margin of the unstable vehicle to 0.01 dB.
+    let full =
+        lvgen::lti::margins::margins(&lvgen::lti::Lti::from_json(&std::fs::read_to_string(&lp).unwrap()).unwrap())
+            .unwrap();
+    let red = lvgen::lti::margins::margins(&reduced).unwrap();
+    let low = |m: &lvgen::lti::margins::Margins| {
+        m.phase_crossings.iter().find(|p| p.omega_rad_s == 0.0).unwrap().gain_margin_db
+    };
+    assert!((low(&full) - low(&red)).abs() < 0.01);
+    assert!(red.closed_loop_stable);
+}

@@ -10,6 +10,7 @@ pub mod c2d;
 pub mod ctrb;
 pub mod freqresp;
 pub mod margins;
+pub mod reduce;
 pub mod show;
 pub mod zeros;
 
