@@ -1,13 +1,12 @@
 //! Lyapunov equations `A X + X A^T + Q = 0` (continuous) and `A X A^T - X + Q = 0` (discrete).
 //!
-//! Continuous: Bartels-Stewart (Comm. ACM 15, 1972). With the real Schur form `A = U T U^T`
-//! the equation becomes `T Y + Y T^T = -U^T Q U`; since T is quasi-upper-triangular, the columns
-//! of Y are found from the last one backwards, one n x n solve per 1x1 diagonal block and one
-//! 2n x 2n solve per 2x2 block. Discrete: the Smith doubling iteration `X <- X + A_k X A_k^T`,
+//! Continuous: Bartels-Stewart (Comm. ACM 15, 1972) on the complex Schur form `A = U T U^H`:
+//! the equation becomes `T Y + Y T^H = -U^H Q U` with T upper triangular, so the columns of Y
+//! come from the last one backwards, each by one triangular back substitution: O(n^3) in all. Discrete: the Smith doubling iteration `X <- X + A_k X A_k^T`,
 //! `A_k <- A_k^2`, which converges quadratically when every eigenvalue is inside the unit circle.
 //! Both refuse an unstable A and check the residual of what they return.
 
-use nalgebra::DMatrix;
+use nalgebra::{Complex, DMatrix};
 
 /// Why a Lyapunov solve was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -36,56 +35,36 @@ fn norm(m: &DMatrix<f64>) -> f64 {
 pub fn continuous(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMatrix<f64>, LyapunovError> {
     check_stable(a, false)?;
     let n = a.nrows();
-    let (u, t) = nalgebra::linalg::Schur::new(a.clone()).unpack();
-    let c = -(u.transpose() * q * &u);
-    let mut y = DMatrix::<f64>::zeros(n, n);
-    // Columns j from the last: T y_j + sum_k y_k T_jk = c_j, T_jk nonzero for k >= j - 1.
-    let mut j = n;
-    while j > 0 {
-        let two = j >= 2 && t[(j - 1, j - 2)].abs() > 1e-14 * (t[(j - 1, j - 1)].abs() + t[(j - 2, j - 2)].abs());
-        if two {
-            let (p, q1) = (j - 2, j - 1);
-            let mut rhs = DMatrix::zeros(2 * n, 1);
-            for i in 0..n {
-                let mut r0 = c[(i, p)];
-                let mut r1 = c[(i, q1)];
-                for k in j..n {
-                    r0 -= y[(i, k)] * t[(p, k)];
-                    r1 -= y[(i, k)] * t[(q1, k)];
-                }
-                rhs[i] = r0;
-                rhs[n + i] = r1;
+    let ac = a.map(|v| Complex::new(v, 0.0));
+    let (u, t) = nalgebra::linalg::Schur::new(ac).unpack();
+    let c = -(u.adjoint() * q.map(|v| Complex::new(v, 0.0)) * &u);
+    // T Y + Y T^H = C with T upper triangular: column j from the last,
+    // (T + conj(T_jj) I) y_j = c_j - sum_{k>j} conj(T_jk) y_k, by back substitution.
+    let mut y = DMatrix::<Complex<f64>>::zeros(n, n);
+    let mut rhs = vec![Complex::new(0.0, 0.0); n];
+    for j in (0..n).rev() {
+        for i in 0..n {
+            let mut r = c[(i, j)];
+            for k in j + 1..n {
+                r -= y[(i, k)] * t[(j, k)].conj();
             }
-            let mut m = DMatrix::zeros(2 * n, 2 * n);
-            m.view_mut((0, 0), (n, n)).copy_from(&(&t + DMatrix::identity(n, n) * t[(p, p)]));
-            m.view_mut((0, n), (n, n)).copy_from(&(DMatrix::identity(n, n) * t[(p, q1)]));
-            m.view_mut((n, 0), (n, n)).copy_from(&(DMatrix::identity(n, n) * t[(q1, p)]));
-            m.view_mut((n, n), (n, n)).copy_from(&(&t + DMatrix::identity(n, n) * t[(q1, q1)]));
-            let sol = m.lu().solve(&rhs).ok_or(LyapunovError::Residual(f64::INFINITY))?;
-            for i in 0..n {
-                y[(i, p)] = sol[i];
-                y[(i, q1)] = sol[n + i];
+            rhs[i] = r;
+        }
+        let shift = t[(j, j)].conj();
+        for i in (0..n).rev() {
+            let mut r = rhs[i];
+            for k in i + 1..n {
+                r -= t[(i, k)] * y[(k, j)];
             }
-            j -= 2;
-        } else {
-            let p = j - 1;
-            let mut rhs = DMatrix::zeros(n, 1);
-            for i in 0..n {
-                let mut r = c[(i, p)];
-                for k in j..n {
-                    r -= y[(i, k)] * t[(p, k)];
-                }
-                rhs[i] = r;
+            let d = t[(i, i)] + shift;
+            if d.norm() == 0.0 {
+                return Err(LyapunovError::Residual(f64::INFINITY));
             }
-            let m = &t + DMatrix::identity(n, n) * t[(p, p)];
-            let sol = m.lu().solve(&rhs).ok_or(LyapunovError::Residual(f64::INFINITY))?;
-            for i in 0..n {
-                y[(i, p)] = sol[i];
-            }
-            j -= 1;
+            y[(i, j)] = r / d;
         }
     }
-    let x = &u * y * u.transpose();
+    let xc = &u * y * u.adjoint();
+    let x = xc.map(|v| v.re);
     let x = (&x + x.transpose()) * 0.5;
     let residual = norm(&(a * &x + &x * a.transpose() + q)) / (norm(q) + 2.0 * norm(a) * norm(&x)).max(1e-300);
     if residual > 1e-10 {

@@ -3,3 +3,4 @@
 
 pub mod lyapunov;
 pub mod riccati;
+pub mod sign;

@@ -134,25 +134,7 @@ pub fn care(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<Solu
     z.view_mut((0, n), (n, n)).copy_from(&(-g));
     z.view_mut((n, 0), (n, n)).copy_from(&(-q));
     z.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
-    let mut converged = false;
-    for _ in 0..100 {
-        let lu = z.clone().lu();
-        let log_det: f64 = (0..2 * n).map(|i| lu.u()[(i, i)].abs().ln()).sum();
-        let inv = lu.try_inverse().ok_or_else(|| {
-            RiccatiError::NotConverged("the Hamiltonian has an eigenvalue on the imaginary axis".into())
-        })?;
-        let c = (log_det / (2 * n) as f64).exp();
-        let next = (&z / c + &inv * c) * 0.5;
-        let change = (&next - &z).norm() / next.norm();
-        z = next;
-        if change < 1e-13 {
-            converged = true;
-            break;
-        }
-    }
-    if !converged {
-        return Err(RiccatiError::NotConverged("sign function".into()));
-    }
+    let z = crate::linalg::sign::sign(&z).map_err(|e| RiccatiError::NotConverged(e.to_string()))?;
     let w11 = z.view((0, 0), (n, n)).into_owned();
     let w12 = z.view((0, n), (n, n)).into_owned();
     let w21 = z.view((n, 0), (n, n)).into_owned();

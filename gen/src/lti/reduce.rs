@@ -77,20 +77,7 @@ fn split(sys: &Lti) -> Result<(Lti, Lti), LtiError> {
             "A has an eigenvalue on the imaginary axis: shift or remove it before reducing".into(),
         ));
     }
-    // Sign function of A (Newton with determinant scaling).
-    let mut z = sys.a.clone();
-    for _ in 0..100 {
-        let lu = z.clone().lu();
-        let log_det: f64 = (0..n).map(|i| lu.u()[(i, i)].abs().ln()).sum();
-        let inv = lu.try_inverse().ok_or_else(|| LtiError::Unsupported("sign function: singular iterate".into()))?;
-        let c = (log_det / n as f64).exp();
-        let next = (&z / c + inv * c) * 0.5;
-        let change = (&next - &z).norm() / next.norm();
-        z = next;
-        if change < 1e-13 {
-            break;
-        }
-    }
+    let z = crate::linalg::sign::sign(&sys.a).map_err(|e| LtiError::Unsupported(e.to_string()))?;
     let id = DMatrix::identity(n, n);
     let vs = range(&((&id - &z) * 0.5));
     let vu = range(&((&id + &z) * 0.5));
