@@ -2,3 +2,4 @@
 //! synthesis issue, notch filters, the classical baseline, schedules and their verification).
 
 pub mod lqr;
+pub mod notch;
