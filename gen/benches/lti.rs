@@ -9,7 +9,6 @@
 
 use lvgen::lti::{Lti, freqresp::Evaluator, margins::margins};
 use nalgebra::{Complex, DMatrix};
-use std::time::Instant;
 
 /// A flexible model: rigid pair plus lightly damped modes in 2x2 blocks, mixed by a fixed
 /// orthogonal-ish similarity so that A is dense like a linearized plant.
@@ -44,15 +43,9 @@ fn flexible_model(n: usize, inputs: usize, outputs: usize) -> Lti {
     }
 }
 
-fn best(runs: usize, mut f: impl FnMut()) -> f64 {
-    (0..runs)
-        .map(|_| {
-            let t = Instant::now();
-            f();
-            t.elapsed().as_secs_f64()
-        })
-        .fold(f64::INFINITY, f64::min)
-}
+#[path = "common.rs"]
+mod common;
+use common::best;
 
 fn main() {
     let sys = flexible_model(400, 2, 3);

@@ -218,18 +218,7 @@ pub enum LtiCommand {
 
 /// Entry point of the binary.
 pub fn main() -> ExitCode {
-    let cli = Cli::parse();
-    match run(&cli) {
-        Ok(text) => {
-            print!("{text}");
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            let chain: Vec<String> = e.chain().map(ToString::to_string).collect();
-            eprintln!("error: {}", chain.join(": ").replace('\n', " "));
-            ExitCode::FAILURE
-        }
-    }
+    plant_sim::exit::finish(run(&Cli::parse()))
 }
 
 fn load(common: &Common) -> Result<Vehicle> {

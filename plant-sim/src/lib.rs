@@ -22,6 +22,7 @@ pub mod dynamics;
 pub mod eigen;
 pub mod engine;
 pub mod error;
+pub mod exit;
 pub mod geometry;
 pub mod gravity;
 pub mod integrate;

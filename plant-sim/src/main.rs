@@ -60,17 +60,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    match run(Cli::parse()) {
-        Ok(text) => {
-            print!("{text}");
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            let chain: Vec<String> = e.chain().map(ToString::to_string).collect();
-            eprintln!("error: {}", chain.join(": ").replace('\n', " "));
-            ExitCode::FAILURE
-        }
-    }
+    plant_sim::exit::finish(run(Cli::parse()))
 }
 
 fn run(cli: Cli) -> Result<String> {

@@ -8,6 +8,7 @@
 
 pub mod c2d;
 pub mod ctrb;
+pub mod fixtures;
 pub mod freqresp;
 pub mod margins;
 pub mod reduce;
