@@ -1,6 +1,7 @@
 //! Lyapunov equations `A X + X A^T + Q = 0` (continuous) and `A X A^T - X + Q = 0` (discrete).
 //!
-//! Continuous: Bartels-Stewart (Comm. ACM 15, 1972) on the complex Schur form `A = U T U^H`:
+//! Continuous: in modal form when A's eigenvectors are well conditioned (checked by the
+//! residual), otherwise Bartels-Stewart (Comm. ACM 15, 1972) on the complex Schur form `A = U T U^H`:
 //! the equation becomes `T Y + Y T^H = -U^H Q U` with T upper triangular, so the columns of Y
 //! come from the last one backwards, each by one triangular back substitution: O(n^3) in all. Discrete: the Smith doubling iteration `X <- X + A_k X A_k^T`,
 //! `A_k <- A_k^2`, which converges quadratically when every eigenvalue is inside the unit circle.
@@ -34,6 +35,41 @@ fn norm(m: &DMatrix<f64>) -> f64 {
 /// Solves `A X + X A^T + Q = 0` for stable A.
 pub fn continuous(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMatrix<f64>, LyapunovError> {
     check_stable(a, false)?;
+    if let Some(x) = continuous_modal(a, q) {
+        return Ok(x);
+    }
+    continuous_schur(a, q)
+}
+
+/// The modal solution `X = V Y V^H`, `Y_ij = -(W Q W^H)_ij / (lambda_i + conj(lambda_j))` with
+/// `A = V diag(lambda) W`, `W = V^-1` (faer's eigendecomposition and products): O(n^3) with
+/// blocked kernels. Accepted only when its residual passes; a defective or badly conditioned
+/// eigenvector basis falls through to the Schur method.
+fn continuous_modal(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    use faer::linalg::solvers::DenseSolveCore;
+    let n = a.nrows();
+    if n == 0 {
+        return None;
+    }
+    let fa = faer::Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)]);
+    let eig = fa.eigen().ok()?;
+    let v = eig.U().to_owned();
+    let lambda = eig.S().column_vector().to_owned();
+    let w = v.partial_piv_lu().inverse();
+    let fq = faer::Mat::<faer::c64>::from_fn(n, n, |i, j| faer::c64::new(q[(i, j)], 0.0));
+    let ct = &w * &fq * w.adjoint();
+    let y = faer::Mat::<faer::c64>::from_fn(n, n, |i, j| -ct[(i, j)] / (lambda[i] + lambda[j].conj()));
+    let x = &v * &y * v.adjoint();
+    let x = DMatrix::from_fn(n, n, |i, j| 0.5 * (x[(i, j)].re + x[(j, i)].re));
+    if !x.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let residual = norm(&(a * &x + &x * a.transpose() + q)) / (norm(q) + 2.0 * norm(a) * norm(&x)).max(1e-300);
+    (residual <= 1e-12).then_some(x)
+}
+
+/// Bartels-Stewart on the complex Schur form (see the module doc).
+fn continuous_schur(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMatrix<f64>, LyapunovError> {
     let n = a.nrows();
     let ac = a.map(|v| Complex::new(v, 0.0));
     let (u, t) = nalgebra::linalg::Schur::new(ac).unpack();
@@ -149,6 +185,23 @@ mod tests {
         // The published X does solve the equation.
         let x = DMatrix::from_row_slice(3, 3, &[2.0, 1.0, 1.0, 1.0, 3.0, 0.0, 1.0, 0.0, 4.0]);
         assert!((a.transpose() * &x * &a - &x - c).norm() < 1e-12);
+    }
+
+    #[test]
+    fn defective_a_takes_the_schur_path_and_matches_kronecker() {
+        // A Jordan block: no eigenvector basis, so the modal path must refuse it.
+        let a = DMatrix::from_row_slice(3, 3, &[-1.0, 1.0, 0.0, 0.0, -1.0, 1.0, 0.0, 0.0, -1.0]);
+        let q = DMatrix::from_row_slice(3, 3, &[2.0, 0.5, 0.0, 0.5, 1.0, 0.3, 0.0, 0.3, 4.0]);
+        assert!(continuous_modal(&a, &q).is_none());
+        let x = continuous(&a, &q).unwrap();
+        // (I kron A + A kron I) vec(X) = -vec(Q).
+        let n = 3;
+        let id = DMatrix::<f64>::identity(n, n);
+        let k = id.kronecker(&a) + a.kronecker(&id);
+        let vq = DMatrix::from_column_slice(n * n, 1, q.as_slice());
+        let vx = k.lu().solve(&(-vq)).unwrap();
+        let want = DMatrix::from_column_slice(n, n, vx.as_slice());
+        assert!((x - want).norm() < 1e-12);
     }
 
     #[test]

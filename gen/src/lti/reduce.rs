@@ -41,8 +41,12 @@ pub struct Reduced {
     pub unstable_states: usize,
 }
 
-/// Square-root factor of a symmetric positive semidefinite matrix.
+/// Square-root factor of a symmetric positive semidefinite matrix: Cholesky when it is
+/// definite, otherwise the eigendecomposition with the negative round-off clipped.
 fn sqrt_factor(x: &DMatrix<f64>) -> DMatrix<f64> {
+    if let Some(c) = x.clone().cholesky() {
+        return c.l();
+    }
     let e = x.clone().symmetric_eigen();
     let d = DMatrix::from_diagonal(&e.eigenvalues.map(|v| v.max(0.0).sqrt()));
     &e.eigenvectors * d
@@ -100,6 +104,20 @@ fn split(sys: &Lti) -> Result<(Lti, Lti), LtiError> {
     Ok((part(0, k, sys.d.clone()), part(k, n - k, DMatrix::zeros(sys.d.nrows(), sys.d.ncols()))))
 }
 
+/// `M = U diag(s) V^T` by faer's SVD (blocked; several times nalgebra's at a few hundred states).
+fn svd(m: &DMatrix<f64>) -> Result<(DMatrix<f64>, Vec<f64>, DMatrix<f64>), LtiError> {
+    let (r, c) = m.shape();
+    let f = faer::Mat::<f64>::from_fn(r, c, |i, j| m[(i, j)]);
+    let d = f.thin_svd().map_err(|e| LtiError::Unsupported(format!("SVD failed: {e:?}")))?;
+    let (fu, fs, fv) = (d.U(), d.S().column_vector(), d.V());
+    let k = fs.nrows();
+    Ok((
+        DMatrix::from_fn(r, k, |i, j| fu[(i, j)]),
+        (0..k).map(|i| fs[i]).collect(),
+        DMatrix::from_fn(k, c, |i, j| fv[(j, i)]),
+    ))
+}
+
 fn gramian_factors(sys: &Lti) -> Result<(DMatrix<f64>, DMatrix<f64>), LtiError> {
     let err = |e: lyapunov::LyapunovError| LtiError::Unsupported(e.to_string());
     let (wc, wo) = match sys.dt {
@@ -122,7 +140,7 @@ pub fn hsv(sys: &Lti) -> Result<Hsv, LtiError> {
     }
     let (stable, unstable) = split(sys)?;
     let (lc, lo) = gramian_factors(&stable)?;
-    let mut s: Vec<f64> = (lo.transpose() * lc).singular_values().iter().copied().collect();
+    let (_, mut s, _) = svd(&(lo.transpose() * lc))?;
     s.sort_by(|a, b| b.total_cmp(a));
     Ok(Hsv { hsv: s, unstable_states: unstable.order() })
 }
@@ -142,22 +160,22 @@ pub fn reduce(sys: &Lti, method: Method, order: usize) -> Result<Reduced, LtiErr
     }
     let r = order - nu;
     let (lc, lo) = gramian_factors(&stable)?;
-    let svd = (lo.transpose() * &lc).svd(true, true);
-    let (u, vt) = (
-        svd.u.ok_or_else(|| LtiError::Unsupported("SVD failed".into()))?,
-        svd.v_t.ok_or_else(|| LtiError::Unsupported("SVD failed".into()))?,
-    );
-    let mut idx: Vec<usize> = (0..svd.singular_values.len()).collect();
-    idx.sort_by(|&a, &b| svd.singular_values[b].total_cmp(&svd.singular_values[a]));
-    let s: Vec<f64> = idx.iter().map(|&i| svd.singular_values[i]).collect();
+    let (u, sv, vt) = svd(&(lo.transpose() * &lc))?;
+    let mut idx: Vec<usize> = (0..sv.len()).collect();
+    idx.sort_by(|&a, &b| sv[b].total_cmp(&sv[a]));
+    let s: Vec<f64> = idx.iter().map(|&i| sv[i]).collect();
     let ns = stable.order();
     // Full balancing for SPA, truncated for balanced truncation.
     let keep = match method {
         Method::Balanced => r,
         Method::SingularPerturbation => s.iter().take_while(|v| **v > 1e-14 * s[0].max(1e-300)).count().max(r),
     };
-    let tr = DMatrix::from_fn(ns, keep, |i, j| (&lc * vt.row(idx[j]).transpose())[i] / s[j].sqrt());
-    let tl = DMatrix::from_fn(ns, keep, |i, j| (&lo * u.column(idx[j]))[i] / s[j].sqrt());
+    // T_r = L_c V_r S_r^-1/2, T_l = L_o U_r S_r^-1/2, with the singular vectors in descending order.
+    let scale = DMatrix::from_fn(keep, keep, |i, j| if i == j { 1.0 / s[i].sqrt() } else { 0.0 });
+    let v_r = DMatrix::from_fn(ns, keep, |i, j| vt[(idx[j], i)]);
+    let u_r = DMatrix::from_fn(ns, keep, |i, j| u[(i, idx[j])]);
+    let tr = &lc * v_r * &scale;
+    let tl = &lo * u_r * &scale;
     let (ab, bb, cb) = (tl.transpose() * &stable.a * &tr, tl.transpose() * &stable.b, &stable.c * &tr);
     let (a, b, c, d) = match method {
         Method::Balanced => (ab, bb, cb, stable.d.clone()),
