@@ -145,7 +145,12 @@ pub fn care(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<Solu
     let mut rhs = DMatrix::zeros(2 * n, n);
     rhs.view_mut((0, 0), (n, n)).copy_from(&(-(w11 + DMatrix::identity(n, n))));
     rhs.view_mut((n, 0), (n, n)).copy_from(&(-w21));
-    let mut x = m.clone().svd(true, true).solve(&rhs, 1e-14).map_err(|e| RiccatiError::NotConverged(e.to_string()))?;
+    // Least squares by the normal equations: the Newton steps below restore full accuracy.
+    let mtm = m.transpose() * &m;
+    let mut x = match mtm.clone().cholesky() {
+        Some(c) => c.solve(&(m.transpose() * &rhs)),
+        None => m.clone().svd(true, true).solve(&rhs, 1e-14).map_err(|e| RiccatiError::NotConverged(e.to_string()))?,
+    };
     x = (&x + x.transpose()) * 0.5;
     // Newton-Kleinman refinement.
     let mut res = relative(&care_residual(a, g, q, &x), a, g, q, &x);

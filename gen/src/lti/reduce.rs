@@ -104,18 +104,25 @@ fn split(sys: &Lti) -> Result<(Lti, Lti), LtiError> {
     Ok((part(0, k, sys.d.clone()), part(k, n - k, DMatrix::zeros(sys.d.nrows(), sys.d.ncols()))))
 }
 
+/// A singular value decomposition `U diag(s) V^T`.
+struct Svd {
+    u: DMatrix<f64>,
+    s: Vec<f64>,
+    vt: DMatrix<f64>,
+}
+
 /// `M = U diag(s) V^T` by faer's SVD (blocked; several times nalgebra's at a few hundred states).
-fn svd(m: &DMatrix<f64>) -> Result<(DMatrix<f64>, Vec<f64>, DMatrix<f64>), LtiError> {
+fn svd(m: &DMatrix<f64>) -> Result<Svd, LtiError> {
     let (r, c) = m.shape();
     let f = faer::Mat::<f64>::from_fn(r, c, |i, j| m[(i, j)]);
     let d = f.thin_svd().map_err(|e| LtiError::Unsupported(format!("SVD failed: {e:?}")))?;
     let (fu, fs, fv) = (d.U(), d.S().column_vector(), d.V());
     let k = fs.nrows();
-    Ok((
-        DMatrix::from_fn(r, k, |i, j| fu[(i, j)]),
-        (0..k).map(|i| fs[i]).collect(),
-        DMatrix::from_fn(k, c, |i, j| fv[(j, i)]),
-    ))
+    Ok(Svd {
+        u: DMatrix::from_fn(r, k, |i, j| fu[(i, j)]),
+        s: (0..k).map(|i| fs[i]).collect(),
+        vt: DMatrix::from_fn(k, c, |i, j| fv[(j, i)]),
+    })
 }
 
 fn gramian_factors(sys: &Lti) -> Result<(DMatrix<f64>, DMatrix<f64>), LtiError> {
@@ -140,7 +147,7 @@ pub fn hsv(sys: &Lti) -> Result<Hsv, LtiError> {
     }
     let (stable, unstable) = split(sys)?;
     let (lc, lo) = gramian_factors(&stable)?;
-    let (_, mut s, _) = svd(&(lo.transpose() * lc))?;
+    let mut s = svd(&(lo.transpose() * lc))?.s;
     s.sort_by(|a, b| b.total_cmp(a));
     Ok(Hsv { hsv: s, unstable_states: unstable.order() })
 }
@@ -160,7 +167,7 @@ pub fn reduce(sys: &Lti, method: Method, order: usize) -> Result<Reduced, LtiErr
     }
     let r = order - nu;
     let (lc, lo) = gramian_factors(&stable)?;
-    let (u, sv, vt) = svd(&(lo.transpose() * &lc))?;
+    let Svd { u, s: sv, vt } = svd(&(lo.transpose() * &lc))?;
     let mut idx: Vec<usize> = (0..sv.len()).collect();
     idx.sort_by(|&a, &b| sv[b].total_cmp(&sv[a]));
     let s: Vec<f64> = idx.iter().map(|&i| sv[i]).collect();
