@@ -287,7 +287,7 @@ pub fn run(cli: &Cli) -> Result<String> {
             let binary = output.with_extension("bin");
             write_atomically(output, reference.log.to_csv().as_bytes())
                 .with_context(|| format!("cannot write {}", output.display()))?;
-            write_atomically(&binary, &reference.log.to_bytes())
+            write_atomically(&binary, &reference.log.to_bytes().map_err(anyhow::Error::msg)?)
                 .with_context(|| format!("cannot write {}", binary.display()))?;
             let report = inspect::TrajectoryReport::new(&vehicle, &reference, output, &binary);
             output_fmt(common.json, &report, inspect::TrajectoryReport::render)

@@ -100,11 +100,9 @@ impl Layout {
     pub fn actuator(&self, e: usize) -> usize {
         Self::RIGID + 4 * self.modes + 4 * self.pendulums + 4 * e
     }
-    pub fn len(&self) -> usize {
+    /// Length of the state vector.
+    pub fn size(&self) -> usize {
         self.actuator(self.engines)
-    }
-    pub fn is_empty(&self) -> bool {
-        false
     }
 }
 

@@ -30,8 +30,9 @@ impl LogFile {
         Some(self.rows.iter().map(|r| r[k]).collect())
     }
 
-    pub fn to_bytes(&self) -> Vec<u8> {
-        postcard::to_allocvec(self).unwrap_or_default()
+    /// The postcard bytes of the log.
+    pub fn to_bytes(&self) -> Result<Vec<u8>, String> {
+        postcard::to_allocvec(self).map_err(|e| format!("cannot encode the log: {e}"))
     }
 
     pub fn from_bytes(bytes: &[u8]) -> Result<Self, String> {
@@ -72,7 +73,7 @@ mod tests {
         let mut log = LogFile::new(vec!["t_s".into(), "x".into()]);
         log.rows.push(vec![0.0, 1.5]);
         log.rows.push(vec![0.01, -2.25]);
-        let back = LogFile::from_bytes(&log.to_bytes()).unwrap();
+        let back = LogFile::from_bytes(&log.to_bytes().unwrap()).unwrap();
         assert_eq!(back, log);
         assert_eq!(log.to_csv(), "t_s,x\n0,1.5\n0.01,-2.25\n");
         assert_eq!(log.channel("x").unwrap(), vec![1.5, -2.25]);

@@ -92,7 +92,7 @@ fn run(cli: Cli) -> Result<String> {
             let mut log_file = LogFile::new(sim.channel_names());
             let summary = sim.run(&mut controller, log.as_ref().map(|_| &mut log_file));
             if let Some(path) = &log {
-                write_atomically(path, &log_file.to_bytes())
+                write_atomically(path, &log_file.to_bytes().map_err(anyhow::Error::msg)?)
                     .with_context(|| format!("cannot write {}", path.display()))?;
             }
             if !summary.finite {

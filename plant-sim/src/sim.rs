@@ -155,7 +155,7 @@ impl<'a> Simulation<'a> {
             })
             .collect();
         let (r0, q_ir) = launch_state(model);
-        let mut state = vec![0.0; layout.len()];
+        let mut state = vec![0.0; layout.size()];
         state[0..3].copy_from_slice(r0.as_slice());
         let earth = Vector3::new(0.0, 0.0, OMEGA_EARTH_RAD_S);
         if scenario.environment.rotating_earth {
@@ -183,7 +183,7 @@ impl<'a> Simulation<'a> {
         };
         let sensors = Sensors::new(&v.spec.sensors, scenario.seed, scenario.sensor_noise);
         let turbulence = TurbulenceState::new(scenario.seed, scenario.wind.turbulence.as_ref());
-        let rk = Rk4::new(layout.len());
+        let rk = Rk4::new(layout.size());
         Self {
             model,
             dynamics: Dynamics { coefficients, layout, engines, environment: scenario.environment },
@@ -202,7 +202,7 @@ impl<'a> Simulation<'a> {
             last_outputs: Outputs::default(),
             summary: Summary { finite: true, ..Summary::default() },
             peaks2: [0.0; 4],
-            scratch: vec![0.0; layout.len()],
+            scratch: vec![0.0; layout.size()],
         }
     }
 

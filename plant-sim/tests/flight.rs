@@ -312,10 +312,10 @@ fn example_launcher_flies_its_first_stage_burn() {
     assert!(summary.final_altitude_m > 50e3);
     // Same seed: the same log, bit for bit.
     let (_, again) = fly(&model, &co, 1, true, wind.clone(), v.first_stage_end_s());
-    assert_eq!(log.to_bytes(), again.to_bytes());
+    assert_eq!(log.to_bytes().unwrap(), again.to_bytes().unwrap());
     // Another seed changes the random streams (turbulence, noise) and so the flight.
     let (_, other) = fly(&model, &co, 2, true, wind, v.first_stage_end_s());
-    assert_ne!(log.to_bytes(), other.to_bytes());
+    assert_ne!(log.to_bytes().unwrap(), other.to_bytes().unwrap());
 }
 
 #[test]
@@ -326,7 +326,7 @@ fn seed_touches_only_the_random_streams() {
     // Without turbulence and noise the seed has nothing to act on.
     let (_, a) = fly(&model, &co, 1, false, Wind::default(), 20.0);
     let (_, b) = fly(&model, &co, 99, false, Wind::default(), 20.0);
-    assert_eq!(a.to_bytes(), b.to_bytes());
+    assert_eq!(a.to_bytes().unwrap(), b.to_bytes().unwrap());
     // With noise the sensor channels differ from the first readings on (t = 0.01 s), while the
     // plant's state there is still the same: the loop has not yet acted on a noisy reading.
     let (_, c) = fly(&model, &co, 1, true, Wind::default(), 0.05);

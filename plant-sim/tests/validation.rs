@@ -80,6 +80,15 @@ fn flight_program_is_a_kick_or_a_table() {
 }
 
 #[test]
+fn controller_rate_divides_the_plant_step() {
+    assert_err(
+        load_edited("controller_rate_hz = 100.0", "controller_rate_hz = 300.0"),
+        &["design.controller_rate_hz", "300 Hz is not"],
+    );
+    assert!(load_edited("controller_rate_hz = 100.0", "controller_rate_hz = 250.0").is_ok());
+}
+
+#[test]
 fn tank_must_fit_the_body() {
     assert_err(load_edited("radius_m = 1.78", "radius_m = 1.9"), &["tanks[0].radius_m", "larger than the body radius"]);
 }

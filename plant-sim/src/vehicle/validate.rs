@@ -346,6 +346,17 @@ pub(super) fn check(v: &Vehicle, thrust_tables: &[Option<Table>], text: &str) ->
 
     let d = &s.design;
     c.positive("design.controller_rate_hz", d.controller_rate_hz)?;
+    // The controller runs every whole number of 1 ms plant steps.
+    let steps = 1000.0 / d.controller_rate_hz;
+    if (steps - steps.round()).abs() > 1e-9 || steps.round() < 1.0 {
+        return Err(c.err(
+            "design.controller_rate_hz",
+            format!(
+                "{} Hz is not 1000 Hz divided by a whole number of 1 ms plant steps (100, 125, 200, 250, 500 ...)",
+                d.controller_rate_hz
+            ),
+        ));
+    }
     if !(1..=crate::dynamics::MAX_MODES).contains(&d.bending_modes) {
         return Err(c.err(
             "design.bending_modes",
