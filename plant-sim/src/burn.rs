@@ -102,14 +102,6 @@ impl Burn {
         t_s >= self.ignition_s[e] && t_s < self.cutoff_s[e]
     }
 
-    /// Total mass flow of all burning engines at t.
-    pub fn mass_flow_kg_s(&self, v: &Vehicle, t_s: f64) -> f64 {
-        (0..v.spec.engines.len())
-            .filter(|&e| self.burning(e, t_s))
-            .map(|e| v.thrust[e].mass_flow_kg_s(t_s - self.ignition_s[e]))
-            .sum()
-    }
-
     /// Vacuum thrust of engine e at t (0 when not burning).
     pub fn thrust_vac_n(&self, v: &Vehicle, e: usize, t_s: f64) -> f64 {
         if self.burning(e, t_s) { v.thrust[e].thrust_vac_n(t_s - self.ignition_s[e]) } else { 0.0 }

@@ -40,11 +40,6 @@ impl ThrustCurve {
         if self.burning(tau_s) { interp::linear(&self.time_s, &self.thrust_vac_n, tau_s) } else { 0.0 }
     }
 
-    /// Mass flow `tau_s` after ignition (0 outside the curve).
-    pub fn mass_flow_kg_s(&self, tau_s: f64) -> f64 {
-        if self.burning(tau_s) { interp::linear(&self.time_s, &self.mass_flow_kg_s, tau_s) } else { 0.0 }
-    }
-
     /// Propellant used from ignition to `tau_s` after it.
     pub fn used_kg(&self, tau_s: f64) -> f64 {
         interp::integral(&self.time_s, &self.mass_flow_kg_s, 0.0, tau_s.clamp(0.0, self.end_s()))
@@ -63,8 +58,8 @@ mod tests {
     #[test]
     fn constant_curve_uses_flow_times_time() {
         let c = ThrustCurve::constant(1.0e6, 300.0, 100.0);
-        assert_eq!(c.mass_flow_kg_s(50.0), 300.0);
-        assert_eq!(c.mass_flow_kg_s(100.5), 0.0);
+        assert_eq!(c.thrust_vac_n(50.0), 1.0e6);
+        assert_eq!(c.thrust_vac_n(100.5), 0.0);
         assert!((c.used_kg(40.0) - 12_000.0).abs() < 1e-9);
         assert!((c.used_kg(500.0) - 30_000.0).abs() < 1e-9);
     }
