@@ -7,11 +7,12 @@
 //! limits). The same code builds for the host and for Cortex-M targets.
 //!
 //! This crate is the foundation layer of the workspace: it depends on nothing that needs `std`.
-//! `msg` defines the frames every transport carries; the tables and the tick arrive with the
-//! fc-core issue.
+//! `msg` defines the messages every transport carries and `frame` how they travel on a byte
+//! stream (COBS, CRC-32, sequence numbers); the tables and the tick arrive with the fc-core issue.
 #![no_std]
 #![forbid(unsafe_code)]
 
+pub mod frame;
 pub mod msg;
 
 /// Version of the controller table format this build reads; `gen` writes the same number.

@@ -1,0 +1,318 @@
+//! Framing of messages on a byte stream (UART, pipe): sequence number, postcard payload, CRC,
+//! COBS, zero delimiter.
+//!
+//! A frame is `COBS(seq_le32 || payload || crc32_le(seq || payload)) || 0x00`. COBS (Cheshire &
+//! Baker, IEEE/ACM Trans. Networking 7, 1999) removes every zero byte from the body, so the zero
+//! delimiter marks frame ends unambiguously and a receiver that starts mid-stream, or after
+//! garbage, resynchronises at the next zero. The CRC is CRC-32/ISO-HDLC (the IEEE 802.3
+//! polynomial 0x04C11DB7, reflected, check value 0xCBF43926 for "123456789"). Nothing here
+//! allocates or panics: buffers are caller-provided or fixed arrays, every index is checked.
+
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+
+/// Why a frame could not be produced or accepted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FrameError {
+    /// The output buffer is too small for the encoded frame.
+    BufferTooSmall,
+    /// The frame exceeded the decoder's capacity before its delimiter.
+    Overflow,
+    /// The COBS code bytes are inconsistent.
+    BadCobs,
+    /// Too short to hold a sequence number and a CRC.
+    TooShort,
+    /// The CRC does not match.
+    BadCrc,
+    /// The payload does not decode as the expected message.
+    BadPayload,
+}
+
+/// CRC-32/ISO-HDLC table, built at compile time.
+const CRC_TABLE: [u32; 256] = {
+    let mut table = [0u32; 256];
+    let mut i = 0;
+    while i < 256 {
+        let mut c = i as u32;
+        let mut k = 0;
+        while k < 8 {
+            c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
+            k += 1;
+        }
+        table[i] = c;
+        i += 1;
+    }
+    table
+};
+
+/// CRC-32/ISO-HDLC of `data`.
+pub fn crc32(data: &[u8]) -> u32 {
+    let mut c = 0xFFFF_FFFFu32;
+    for &b in data {
+        c = CRC_TABLE[((c ^ u32::from(b)) & 0xFF) as usize] ^ (c >> 8);
+    }
+    !c
+}
+
+/// Largest message payload a frame carries.
+pub const MAX_PAYLOAD: usize = 192;
+/// Largest body before COBS: sequence, payload, CRC.
+const MAX_BODY: usize = 4 + MAX_PAYLOAD + 4;
+/// Largest encoded frame: COBS adds one byte per 254, plus the first code and the delimiter.
+pub const MAX_FRAME: usize = MAX_BODY + MAX_BODY / 254 + 2;
+
+/// COBS-encodes `input` into `out`; returns the encoded length (no delimiter).
+fn cobs_encode(input: &[u8], out: &mut [u8]) -> Result<usize, FrameError> {
+    let mut code_at = 0;
+    let mut write = 1;
+    let mut code: u8 = 1;
+    for &b in input {
+        if b == 0 {
+            *out.get_mut(code_at).ok_or(FrameError::BufferTooSmall)? = code;
+            code_at = write;
+            write += 1;
+            code = 1;
+        } else {
+            *out.get_mut(write).ok_or(FrameError::BufferTooSmall)? = b;
+            write += 1;
+            code += 1;
+            if code == 0xFF {
+                *out.get_mut(code_at).ok_or(FrameError::BufferTooSmall)? = code;
+                code_at = write;
+                write += 1;
+                code = 1;
+            }
+        }
+    }
+    *out.get_mut(code_at).ok_or(FrameError::BufferTooSmall)? = code;
+    Ok(write)
+}
+
+/// COBS-decodes `buf[..len]` in place; returns the decoded length.
+fn cobs_decode_in_place(buf: &mut [u8], len: usize) -> Result<usize, FrameError> {
+    let (mut read, mut write) = (0, 0);
+    while read < len {
+        let code = *buf.get(read).ok_or(FrameError::BadCobs)?;
+        if code == 0 {
+            return Err(FrameError::BadCobs);
+        }
+        read += 1;
+        for _ in 1..code {
+            let b = *buf.get(read).ok_or(FrameError::BadCobs)?;
+            if read >= len || b == 0 {
+                return Err(FrameError::BadCobs);
+            }
+            *buf.get_mut(write).ok_or(FrameError::BadCobs)? = b;
+            read += 1;
+            write += 1;
+        }
+        if code != 0xFF && read < len {
+            *buf.get_mut(write).ok_or(FrameError::BadCobs)? = 0;
+            write += 1;
+        }
+    }
+    Ok(write)
+}
+
+/// Encodes message `msg` with sequence number `seq` into `out`, delimiter included; returns the
+/// number of bytes to send.
+pub fn encode<T: Serialize>(seq: u32, msg: &T, out: &mut [u8]) -> Result<usize, FrameError> {
+    let mut body = [0u8; MAX_BODY];
+    body[..4].copy_from_slice(&seq.to_le_bytes());
+    let payload_len =
+        postcard::to_slice(msg, &mut body[4..4 + MAX_PAYLOAD]).map_err(|_| FrameError::BufferTooSmall)?.len();
+    let end = 4 + payload_len;
+    let crc = crc32(&body[..end]);
+    body[end..end + 4].copy_from_slice(&crc.to_le_bytes());
+    let n = cobs_encode(&body[..end + 4], out)?;
+    *out.get_mut(n).ok_or(FrameError::BufferTooSmall)? = 0;
+    Ok(n + 1)
+}
+
+/// A stream decoder: feed bytes, get frames. Bytes after an error are discarded up to the next
+/// delimiter, which is where the stream resynchronises.
+#[derive(Debug, Clone)]
+pub struct Decoder {
+    buf: [u8; MAX_FRAME],
+    len: usize,
+    overflowed: bool,
+}
+
+impl Default for Decoder {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// A decoded frame: sequence number and payload bytes.
+#[derive(Debug, PartialEq, Eq)]
+pub struct Frame<'a> {
+    pub seq: u32,
+    pub payload: &'a [u8],
+}
+
+impl Frame<'_> {
+    /// The payload as message `T`.
+    pub fn message<T: DeserializeOwned>(&self) -> Result<T, FrameError> {
+        postcard::from_bytes(self.payload).map_err(|_| FrameError::BadPayload)
+    }
+}
+
+impl Decoder {
+    pub const fn new() -> Self {
+        Self { buf: [0; MAX_FRAME], len: 0, overflowed: false }
+    }
+
+    /// Takes one byte; at a delimiter returns the frame that ended (or why it was rejected).
+    pub fn push(&mut self, byte: u8) -> Option<Result<Frame<'_>, FrameError>> {
+        if byte != 0 {
+            if self.len < self.buf.len() {
+                self.buf[self.len] = byte;
+                self.len += 1;
+            } else {
+                self.overflowed = true;
+            }
+            return None;
+        }
+        let (len, overflowed) = (self.len, self.overflowed);
+        self.len = 0;
+        self.overflowed = false;
+        if len == 0 {
+            // Back-to-back delimiters: an empty gap, not a frame.
+            return None;
+        }
+        if overflowed {
+            return Some(Err(FrameError::Overflow));
+        }
+        Some(self.finish(len))
+    }
+
+    fn finish(&mut self, len: usize) -> Result<Frame<'_>, FrameError> {
+        let n = cobs_decode_in_place(&mut self.buf, len)?;
+        if n < 8 {
+            return Err(FrameError::TooShort);
+        }
+        let body = &self.buf[..n];
+        let (data, crc_bytes) = body.split_at(n - 4);
+        let crc = u32::from_le_bytes([crc_bytes[0], crc_bytes[1], crc_bytes[2], crc_bytes[3]]);
+        if crc32(data) != crc {
+            return Err(FrameError::BadCrc);
+        }
+        let seq = u32::from_le_bytes([data[0], data[1], data[2], data[3]]);
+        Ok(Frame { seq, payload: &data[4..] })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use crate::msg::{ActuatorCommand, SensorFrame};
+    use std::vec::Vec;
+
+    #[test]
+    fn crc_check_value() {
+        assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
+    }
+
+    #[test]
+    fn cobs_round_trips_zeros_and_long_runs() {
+        let mut input = [0u8; 600];
+        for (i, b) in input.iter_mut().enumerate() {
+            *b = if i % 7 == 0 { 0 } else { (i % 251) as u8 };
+        }
+        // A long run without zeros crosses the 254-byte block limit.
+        for b in input[100..400].iter_mut() {
+            *b = 9;
+        }
+        let mut enc = [0u8; 700];
+        let n = cobs_encode(&input, &mut enc).unwrap();
+        assert!(!enc[..n].contains(&0));
+        let m = cobs_decode_in_place(&mut enc, n).unwrap();
+        assert_eq!(&enc[..m], &input[..]);
+    }
+
+    fn frame_bytes(seq: u32, msg: &SensorFrame) -> ([u8; MAX_FRAME], usize) {
+        let mut out = [0u8; MAX_FRAME];
+        let n = encode(seq, msg, &mut out).unwrap();
+        (out, n)
+    }
+
+    fn sample() -> SensorFrame {
+        SensorFrame {
+            sequence: 7,
+            time_us: 123_456,
+            attitude: [1.0, 0.0, 0.01, -0.02],
+            gyro_rad_s: [[0.1, -0.2, 0.3]; 4],
+            accel_m_s2: [[0.5, -1.5]; 2],
+            valid: 0b111,
+        }
+    }
+
+    #[test]
+    fn messages_survive_the_stream() {
+        let (bytes, n) = frame_bytes(42, &sample());
+        let mut d = Decoder::new();
+        let mut got = None;
+        for &b in &bytes[..n] {
+            if let Some(r) = d.push(b) {
+                let f = r.unwrap();
+                got = Some((f.seq, f.message::<SensorFrame>().unwrap()));
+            }
+        }
+        assert_eq!(got, Some((42, sample())));
+        // A command too.
+        let cmd = ActuatorCommand {
+            sequence: 9,
+            time_us: 10_000,
+            gimbal_rad: [[0.01, -0.02], [0.0, 0.0]],
+            ..ActuatorCommand::default()
+        };
+        let mut out = [0u8; MAX_FRAME];
+        let n = encode(3, &cmd, &mut out).unwrap();
+        let mut d = Decoder::new();
+        let decoded = out[..n].iter().find_map(|&b| d.push(b).map(|r| r.map(|f| f.message::<ActuatorCommand>())));
+        assert_eq!(decoded, Some(Ok(Ok(cmd))));
+    }
+
+    #[test]
+    fn corruption_is_caught_and_the_stream_resynchronises() {
+        let (bytes, n) = frame_bytes(5, &sample());
+        let mut d = Decoder::new();
+        // Garbage without a delimiter, then a corrupted frame, then a good one.
+        let mut results: Vec<Result<u32, FrameError>> = Vec::new();
+        for b in [0x13u8, 0x55, 0xFF, 0x01] {
+            assert!(d.push(b).is_none());
+        }
+        let mut corrupted = bytes;
+        corrupted[10] ^= 0x40;
+        for &b in corrupted[..n].iter().chain(&bytes[..n]) {
+            if let Some(r) = d.push(b) {
+                results.push(r.map(|f| f.seq));
+            }
+        }
+        // The garbage merged with the corrupted frame (no delimiter between): one rejection,
+        // then the good frame.
+        assert_eq!(results.len(), 2);
+        assert!(results[0].is_err());
+        assert_eq!(results[1], Ok(5));
+    }
+
+    #[test]
+    fn overlong_and_short_frames_are_rejected() {
+        let mut d = Decoder::new();
+        for _ in 0..MAX_FRAME + 10 {
+            assert!(d.push(0x11).is_none());
+        }
+        assert_eq!(d.push(0).map(|r| r.map(|f| f.seq)), Some(Err(FrameError::Overflow)));
+        // Recovered: a tiny frame is too short, an empty gap is nothing.
+        for b in [0x03u8, 0x01, 0x02] {
+            assert!(d.push(b).is_none());
+        }
+        assert_eq!(d.push(0).map(|r| r.map(|f| f.seq)), Some(Err(FrameError::TooShort)));
+        assert!(d.push(0).is_none());
+        let (bytes, n) = frame_bytes(77, &sample());
+        let seq = bytes[..n].iter().find_map(|&b| d.push(b).map(|r| r.map(|f| f.seq)));
+        assert_eq!(seq, Some(Ok(77)));
+    }
+}
