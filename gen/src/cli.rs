@@ -50,12 +50,9 @@ pub enum Command {
     Modes {
         #[command(flatten)]
         common: Common,
-        /// Flight time in seconds.
-        #[arg(long, conflicts_with = "times")]
-        time: Option<f64>,
-        /// Flight times `a:b:n` (n evenly spaced, ends included) for a frequency table.
-        #[arg(long)]
-        times: Option<String>,
+        /// One time for the shapes, or `--times` for the frequency table.
+        #[command(flatten)]
+        when: TimeSelection,
         /// Flexible modes per plane (default: the vehicle's design.bending_modes).
         #[arg(long)]
         count: Option<usize>,
@@ -75,12 +72,9 @@ pub enum Command {
     Linearize {
         #[command(flatten)]
         common: Common,
-        /// Flight time, s.
-        #[arg(long, conflicts_with = "times")]
-        time: Option<f64>,
-        /// Flight times `a:b:n`: one model per time, files `<output stem>_t<T>.json`.
-        #[arg(long)]
-        times: Option<String>,
+        /// One time, or `--times`: one model per time, files `<output stem>_t<T>.json`.
+        #[command(flatten)]
+        when: TimeSelection,
         /// `pitch`, `yaw` or `both`.
         #[arg(long, default_value = "pitch")]
         plane: String,
@@ -110,6 +104,27 @@ pub enum Command {
         #[arg(long, default_value_t = 0.0)]
         time: f64,
     },
+}
+
+/// One flight time or a range of them.
+#[derive(Debug, clap::Args)]
+pub struct TimeSelection {
+    /// Flight time in seconds (default 0).
+    #[arg(long, conflicts_with = "times")]
+    pub time: Option<f64>,
+    /// Flight times `a:b:n` (n evenly spaced, ends included).
+    #[arg(long)]
+    pub times: Option<String>,
+}
+
+impl TimeSelection {
+    /// The times asked for.
+    fn list(&self) -> Result<Vec<f64>> {
+        match &self.times {
+            Some(range) => times::parse(range).map_err(anyhow::Error::msg).context("--times"),
+            None => Ok(vec![self.time.unwrap_or(0.0)]),
+        }
+    }
 }
 
 /// An LTI model file and the output format.
@@ -249,14 +264,14 @@ pub fn run(cli: &Cli) -> Result<String> {
                 inspect::model_report(&model, *time, count).with_context(|| common.vehicle.display().to_string())?;
             output_fmt(common.json, &report, inspect::ModelReport::render)
         }
-        Command::Modes { common, time, times: range, count, plot: figure } => {
+        Command::Modes { common, when, count, plot: figure } => {
             let vehicle = load(common)?;
             let model = Model::new(&vehicle);
             let count = count.unwrap_or(vehicle.spec.design.bending_modes);
             let context = || common.vehicle.display().to_string();
-            match range {
-                Some(range) => {
-                    let list = times::parse(range).map_err(anyhow::Error::msg).context("--times")?;
+            let list = when.list()?;
+            match when.times {
+                Some(_) => {
                     let table = inspect::modes_table(&model, &list, count).with_context(context)?;
                     if let Some(path) = figure {
                         plot::frequencies(&table, &title(&vehicle), path)?;
@@ -264,7 +279,7 @@ pub fn run(cli: &Cli) -> Result<String> {
                     output_fmt(common.json, &table, inspect::ModesTable::render)
                 }
                 None => {
-                    let report = inspect::modes_report(&model, time.unwrap_or(0.0), count).with_context(context)?;
+                    let report = inspect::modes_report(&model, list[0], count).with_context(context)?;
                     if let Some(path) = figure {
                         plot::mode_shapes(&report, &title(&vehicle), path)?;
                     }
@@ -293,7 +308,7 @@ pub fn run(cli: &Cli) -> Result<String> {
             output_fmt(common.json, &report, inspect::TrajectoryReport::render)
         }
         Command::Lti { command } => lti_command(command),
-        Command::Linearize { common, time, times: range, plane, modes, inputs, outputs, output } => {
+        Command::Linearize { common, when, plane, modes, inputs, outputs, output } => {
             let vehicle = load(common)?;
             let model = Model::new(&vehicle);
             let planes = match plane.as_str() {
@@ -302,10 +317,7 @@ pub fn run(cli: &Cli) -> Result<String> {
                 "both" => vec![plant_sim::linearize::Plane::Pitch, plant_sim::linearize::Plane::Yaw],
                 other => anyhow::bail!("--plane: `{other}` is not pitch, yaw or both"),
             };
-            let list = match range {
-                Some(r) => times::parse(r).map_err(anyhow::Error::msg).context("--times")?,
-                None => vec![time.unwrap_or(0.0)],
-            };
+            let list = when.list()?;
             let modes = modes.unwrap_or(vehicle.spec.design.bending_modes);
             let models = crate::linearize::along_reference(&model, &list, &planes, modes)
                 .with_context(|| common.vehicle.display().to_string())?;

@@ -92,12 +92,13 @@ pub struct LtiJson<'a> {
     pub outputs: &'a [String],
 }
 
-fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
+/// The rows of a matrix, for JSON.
+pub(crate) fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
     (0..m.nrows()).map(|i| m.row(i).iter().copied().collect()).collect()
 }
 
-/// Builds a matrix from rows, checking shape and values.
-fn matrix(
+/// Builds a matrix from JSON rows, checking shape and values; errors name the field.
+pub(crate) fn matrix(
     field: &str,
     data: &[Vec<f64>],
     rows_expected: Option<usize>,

@@ -13,7 +13,7 @@
 //! checked for shape and finiteness, and every Riccati solve for the conditions in `riccati`.
 
 use crate::linalg::riccati::{self, RiccatiError};
-use crate::lti::sorted_eigenvalues;
+use crate::lti::{LtiError, rows, sorted_eigenvalues};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
@@ -77,28 +77,11 @@ pub struct Estimator {
     pub residual: f64,
 }
 
-fn matrix(field: &str, rows: &[Vec<f64>], shape: (Option<usize>, Option<usize>)) -> Result<DMatrix<f64>, SynthError> {
-    let r = rows.len();
-    let c = rows.first().map_or(0, Vec::len);
-    let bad = |why: String| SynthError::Field(field.into(), why);
-    if rows.iter().any(|row| row.len() != c) {
-        return Err(bad("rows of different lengths".into()));
-    }
-    if rows.iter().flatten().any(|v| !v.is_finite()) {
-        return Err(bad("an entry is not finite".into()));
-    }
-    if shape.0.is_some_and(|e| e != r) || shape.1.is_some_and(|e| e != c) {
-        return Err(bad(format!(
-            "is {r}x{c}, expected {}x{}",
-            shape.0.map_or("?".into(), |v| v.to_string()),
-            shape.1.map_or("?".into(), |v| v.to_string())
-        )));
-    }
-    Ok(DMatrix::from_fn(r, c, |i, j| rows[i][j]))
-}
-
-fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
-    (0..m.nrows()).map(|i| m.row(i).iter().copied().collect()).collect()
+fn matrix(field: &str, data: &[Vec<f64>], shape: (Option<usize>, Option<usize>)) -> Result<DMatrix<f64>, SynthError> {
+    crate::lti::matrix(field, data, shape.0, shape.1).map_err(|e| match e {
+        LtiError::Field { field, reason } => SynthError::Field(field, reason),
+        other => SynthError::Field(field.into(), other.to_string()),
+    })
 }
 
 fn poles(m: &DMatrix<f64>) -> Vec<[f64; 2]> {
@@ -249,6 +232,6 @@ mod tests {
         let e = lqr(r#"{"A":[[0,1],[0,0]],"B":[[0],[1]],"Q":[[1,0],[0,1]],"R":[[0]]}"#).unwrap_err();
         assert!(e.to_string().contains("`R`: is singular"), "{e}");
         let e = lqr(r#"{"A":[[0,1],[0,0]],"B":[[0],[1]],"Q":[[1]],"R":[[1]]}"#).unwrap_err();
-        assert!(e.to_string().contains("`Q`: is 1x1, expected 2x2"), "{e}");
+        assert!(e.to_string().contains("`Q`: has 1 rows, expected 2"), "{e}");
     }
 }
