@@ -52,8 +52,7 @@ mod tests {
 
     /// The reference notch (w0 = 2 pi 8, zz = 0.02, zp = 0.5) by prewarped Tustin at 100 Hz:
     /// gain 0.04 at 8 Hz.
-    const NOTCH: Coefficients =
-        Coefficients { b: [0.813_646_5, -1.412_399, 0.798_117], a: [-1.412_399, 0.611_763_5] };
+    const NOTCH: Coefficients = Coefficients { b: [0.813_646_5, -1.412_399, 0.798_117], a: [-1.412_399, 0.611_763_5] };
 
     /// Steady-state amplitude of a sine through the cascade.
     fn gain(c: &[Coefficients], f_hz: f32) -> f32 {

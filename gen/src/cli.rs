@@ -289,6 +289,7 @@ pub fn run(cli: &Cli) -> Result<String> {
         }
         Command::Trajectory { common, output } => {
             let vehicle = load(common)?;
+            vehicle.require_engines()?;
             let model = Model::new(&vehicle);
             let reference = plant_sim::trajectory::fly(&model, vehicle.spec.design.bending_modes)
                 .with_context(|| common.vehicle.display().to_string())?;
@@ -310,6 +311,7 @@ pub fn run(cli: &Cli) -> Result<String> {
         Command::Lti { command } => lti_command(command),
         Command::Linearize { common, when, plane, modes, inputs, outputs, output } => {
             let vehicle = load(common)?;
+            vehicle.require_engines()?;
             let model = Model::new(&vehicle);
             let planes = match plane.as_str() {
                 "pitch" => vec![plant_sim::linearize::Plane::Pitch],

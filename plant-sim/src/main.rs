@@ -67,6 +67,7 @@ fn run(cli: Cli) -> Result<String> {
     match cli.command {
         Command::Run { vehicle, duration, seed, wind, log, no_noise, j2, rotating_earth, json } => {
             let v = Vehicle::load(&vehicle)?;
+            v.require_engines()?;
             for w in &v.warnings {
                 eprintln!("warning: {w}");
             }

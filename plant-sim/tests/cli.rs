@@ -96,3 +96,12 @@ fn bad_log_file_is_refused() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("not a plant-sim log"));
     assert!(!dir.path().join("x.csv").exists());
 }
+
+#[test]
+fn a_vehicle_without_engines_has_nothing_to_fly() {
+    let beam = examples().join("beam/uniform-beam.toml");
+    let out = plant_sim(&["run", beam.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("uniform-beam.toml") && err.contains("no engines"), "{err}");
+}

@@ -128,6 +128,18 @@ impl Vehicle {
         Ok(vehicle)
     }
 
+    /// Refuses a vehicle without engines for the commands that fly it.
+    pub fn require_engines(&self) -> Result<(), InputError> {
+        if self.spec.engines.is_empty() {
+            return Err(InputError::new(
+                &self.file,
+                "field `engines`",
+                "the vehicle has no engines: there is no flight to simulate",
+            ));
+        }
+        Ok(())
+    }
+
     /// Station of the nose end of the structure.
     pub fn fore_station_m(&self) -> f64 {
         self.structure.column("x_m")[0]
