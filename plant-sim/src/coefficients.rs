@@ -68,14 +68,22 @@ pub struct Sample {
     pub aero: Vec<AeroSums>,
 }
 
+/// `x + f (y - x)`.
+fn mix(x: f64, y: f64, f: f64) -> f64 {
+    x + f * (y - x)
+}
+
+/// `x + f (y - x)` elementwise into `out`, reusing its buffer.
+fn mix_vec(x: &[f64], y: &[f64], f: f64, out: &mut Vec<f64>) {
+    out.clear();
+    out.extend(x.iter().zip(y).map(|(p, q)| p + f * (q - p)));
+}
+
 impl AeroSums {
     /// `a + f (b - a)` into `out`, reusing its buffers.
     pub fn blend_into(a: &Self, b: &Self, f: f64, out: &mut Self) {
-        let mix = |x: f64, y: f64| x + f * (y - x);
-        let mix_vec = |x: &[f64], y: &[f64], o: &mut Vec<f64>| {
-            o.clear();
-            o.extend(x.iter().zip(y).map(|(p, q)| p + f * (q - p)));
-        };
+        let mix = |x: f64, y: f64| mix(x, y, f);
+        let mix_vec = |x: &[f64], y: &[f64], o: &mut Vec<f64>| mix_vec(x, y, f, o);
         out.s0 = mix(a.s0, b.s0);
         out.s1 = mix(a.s1, b.s1);
         out.s2 = mix(a.s2, b.s2);
@@ -91,11 +99,8 @@ impl AeroSums {
 impl Sample {
     /// `self + f (other - self)`, elementwise (both from the same stage).
     fn blend_into(&self, other: &Self, f: f64, out: &mut Self) {
-        let mix = |a: f64, b: f64| a + f * (b - a);
-        let mix_vec = |a: &[f64], b: &[f64], o: &mut Vec<f64>| {
-            o.clear();
-            o.extend(a.iter().zip(b).map(|(x, y)| x + f * (y - x)));
-        };
+        let mix = |a: f64, b: f64| mix(a, b, f);
+        let mix_vec = |a: &[f64], b: &[f64], o: &mut Vec<f64>| mix_vec(a, b, f, o);
         out.time_s = mix(self.time_s, other.time_s);
         out.body_mass_kg = mix(self.body_mass_kg, other.body_mass_kg);
         out.total_mass_kg = mix(self.total_mass_kg, other.total_mass_kg);
