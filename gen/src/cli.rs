@@ -194,17 +194,21 @@ pub enum LtiCommand {
         #[command(flatten)]
         file: LtiFile,
     },
-    /// Reduce a model (balanced truncation or singular perturbation); prints the reduced model
-    /// JSON, with the error bound and the in-band and out-of-band errors on stderr.
+    /// Reduce a model: balanced truncation, singular perturbation, or truncation/residualization
+    /// of named states; prints the reduced model JSON, with the error report on stderr.
     Reduce {
         #[command(flatten)]
         file: LtiFile,
-        /// `balanced` (truncation) or `spa` (singular perturbation, DC gain kept).
+        /// `balanced`, `spa` (singular perturbation of the balanced form, DC gain kept),
+        /// `truncate` or `residualize` (the `--keep` states, in the model's own coordinates).
         #[arg(long, default_value = "balanced")]
         method: String,
-        /// States of the reduced model (unstable states included, kept exactly).
+        /// States of the reduced model for `balanced` and `spa` (unstable states included).
         #[arg(long)]
-        order: usize,
+        order: Option<usize>,
+        /// Comma-separated states to keep for `truncate` and `residualize`.
+        #[arg(long, value_delimiter = ',')]
+        keep: Vec<String>,
         /// Band of interest `LO:HI` in rad/s for the error report.
         #[arg(long)]
         band: Option<String>,
@@ -514,25 +518,52 @@ fn lti_command(command: &LtiCommand) -> Result<String> {
                 )
             })
         }
-        LtiCommand::Reduce { file, method, order, band } => {
+        LtiCommand::Reduce { file, method, order, keep, band } => {
             let sys = load_lti(file)?;
-            let m = match method.as_str() {
-                "balanced" => lti::reduce::Method::Balanced,
-                "spa" => lti::reduce::Method::SingularPerturbation,
-                other => anyhow::bail!("--method: `{other}` is not balanced or spa"),
+            let context = || file.system.display().to_string();
+            let balanced = |m| -> Result<lti::reduce::Reduced> {
+                let order = order.ok_or_else(|| anyhow::anyhow!("--order is needed for --method {method}"))?;
+                lti::reduce::reduce(&sys, m, order).with_context(context)
             };
-            let r = lti::reduce::reduce(&sys, m, *order).with_context(|| file.system.display().to_string())?;
-            let (inside, outside) = band_errors(&sys, &r.system, band.as_deref())?;
+            let (reduced, bound) = match method.as_str() {
+                "balanced" | "spa" => {
+                    let m = if method == "spa" {
+                        lti::reduce::Method::SingularPerturbation
+                    } else {
+                        lti::reduce::Method::Balanced
+                    };
+                    let r = balanced(m)?;
+                    (
+                        r.system,
+                        format!(
+                            "{} unstable kept exactly; error bound 2 sum(dropped HSV) = {:.3e}",
+                            r.unstable_states, r.error_bound
+                        ),
+                    )
+                }
+                "truncate" | "residualize" => {
+                    if keep.is_empty() {
+                        anyhow::bail!("--keep is needed for --method {method}");
+                    }
+                    let how = if method == "truncate" {
+                        lti::partition::Drop::Truncate
+                    } else {
+                        lti::partition::Drop::Residualize
+                    };
+                    (
+                        lti::partition::keep_states(&sys, keep, how).with_context(context)?,
+                        "no a-priori bound".to_string(),
+                    )
+                }
+                other => anyhow::bail!("--method: `{other}` is not balanced, spa, truncate or residualize"),
+            };
+            let (inside, outside) = band_errors(&sys, &reduced, band.as_deref())?;
             eprintln!(
-                "reduced {} -> {} states ({} unstable kept); error bound 2 sum(dropped HSV) = {:.3e}; max |G - Gr| in band {:.3e}, outside {:.3e}",
+                "reduced {} -> {} states; {bound}; max |G - Gr| in band {inside:.3e}, outside {outside:.3e}",
                 sys.order(),
-                r.system.order(),
-                r.unstable_states,
-                r.error_bound,
-                inside,
-                outside
+                reduced.order()
             );
-            Ok(serde_json::to_string_pretty(&r.system.to_json())? + "\n")
+            Ok(serde_json::to_string_pretty(&reduced.to_json())? + "\n")
         }
         LtiCommand::Lqr { problem } => solve_json(problem, synth::lqr::lqr),
         LtiCommand::Dlqr { problem } => solve_json(problem, synth::lqr::dlqr),

@@ -206,7 +206,7 @@ fn hsv_and_reduce_on_the_flexible_loop() {
     let out = gen_cmd(&["lti", "reduce", lp.to_str().unwrap(), "--order", "12", "--band", "0.1:30"]);
     assert!(out.status.success());
     let report = String::from_utf8_lossy(&out.stderr);
-    assert!(report.contains("reduced 32 -> 12 states (1 unstable kept)"), "{report}");
+    assert!(report.contains("reduced 32 -> 12 states; 1 unstable kept exactly"), "{report}");
     let reduced = lvgen::lti::Lti::from_json(&String::from_utf8_lossy(&out.stdout)).unwrap();
     assert_eq!(reduced.order(), 12);
     // The reduced loop keeps the low-frequency margin of the unstable vehicle to 0.01 dB.
@@ -219,4 +219,48 @@ fn hsv_and_reduce_on_the_flexible_loop() {
     };
     assert!((low(&full) - low(&red)).abs() < 0.01);
     assert!(red.closed_loop_stable);
+}
+
+#[test]
+fn residualize_named_states_of_a_linearized_model() {
+    let dir = tempfile::tempdir().unwrap();
+    let lin = dir.path().join("lin.json");
+    let launcher = example("launcher/kestrel2.toml");
+    assert!(
+        gen_cmd(&["linearize", launcher.to_str().unwrap(), "--time", "60", "-o", lin.to_str().unwrap()])
+            .status
+            .success()
+    );
+    let keep = "theta_pitch_rad,rate_pitch_rad_s,v_pitch_m_s,drift_pitch_m,eta_pitch_1,eta_dot_pitch_1,gimbal_pitch_rad_S1_engine_cluster,gimbal_rate_pitch_rad_s_S1_engine_cluster";
+    let out = gen_cmd(&[
+        "lti",
+        "reduce",
+        lin.to_str().unwrap(),
+        "--method",
+        "residualize",
+        "--keep",
+        keep,
+        "--band",
+        "0.1:20",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let reduced = lvgen::lti::Lti::from_json(&String::from_utf8_lossy(&out.stdout)).unwrap();
+    assert_eq!(reduced.order(), 8);
+    assert_eq!(reduced.states[0], "theta_pitch_rad");
+    // Residualizing the drift (an integrator) is refused by name.
+    let out = gen_cmd(&[
+        "lti",
+        "reduce",
+        lin.to_str().unwrap(),
+        "--method",
+        "residualize",
+        "--keep",
+        "theta_pitch_rad,rate_pitch_rad_s",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("cannot residualize"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }

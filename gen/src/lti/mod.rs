@@ -11,6 +11,7 @@ pub mod ctrb;
 pub mod fixtures;
 pub mod freqresp;
 pub mod margins;
+pub mod partition;
 pub mod reduce;
 pub mod show;
 pub mod zeros;
