@@ -200,7 +200,8 @@ pub enum LtiCommand {
         #[command(flatten)]
         file: LtiFile,
         /// `balanced`, `spa` (singular perturbation of the balanced form, DC gain kept),
-        /// `truncate` or `residualize` (the `--keep` states, in the model's own coordinates).
+        /// `truncate` or `residualize` (the `--keep` states, in the model's own coordinates),
+        /// `modal` or `modal-residualize` (the modes inside `--band` and every unstable one).
         #[arg(long, default_value = "balanced")]
         method: String,
         /// States of the reduced model for `balanced` and `spa` (unstable states included).
@@ -357,15 +358,22 @@ pub fn run(cli: &Cli) -> Result<String> {
     }
 }
 
+/// `LO:HI` in rad/s.
+fn parse_band(b: &str) -> Result<(f64, f64)> {
+    let bad = || anyhow::anyhow!("--band: `{b}` must be LO:HI with 0 <= LO < HI");
+    let (l, h) = b.split_once(':').ok_or_else(bad)?;
+    let (l, h): (f64, f64) = (l.parse().map_err(|_| bad())?, h.parse().map_err(|_| bad())?);
+    if !(l >= 0.0 && h > l) {
+        return Err(bad());
+    }
+    Ok((l, h))
+}
+
 /// Largest entry of |G - Gr| inside the band and outside it (on a wide logarithmic grid).
 fn band_errors(full: &lti::Lti, reduced: &lti::Lti, band: Option<&str>) -> Result<(f64, f64)> {
     let grid = lti::margins::grid(full);
     let (lo, hi) = match band {
-        Some(b) => {
-            let (l, h) = b.split_once(':').ok_or_else(|| anyhow::anyhow!("--band: `{b}` must be LO:HI"))?;
-            let (l, h): (f64, f64) = (l.parse().context("--band")?, h.parse().context("--band")?);
-            (l, h)
-        }
+        Some(b) => parse_band(b)?,
         None => (0.0, f64::INFINITY),
     };
     let (mut ef, mut er) = (lti::freqresp::Evaluator::new(full), lti::freqresp::Evaluator::new(reduced));
@@ -555,7 +563,23 @@ fn lti_command(command: &LtiCommand) -> Result<String> {
                         "no a-priori bound".to_string(),
                     )
                 }
-                other => anyhow::bail!("--method: `{other}` is not balanced, spa, truncate or residualize"),
+                "modal" | "modal-residualize" => {
+                    let (lo, hi) = parse_band(
+                        band.as_deref().ok_or_else(|| anyhow::anyhow!("--band is needed for --method {method}"))?,
+                    )?;
+                    let how = if method == "modal" {
+                        lti::partition::Drop::Truncate
+                    } else {
+                        lti::partition::Drop::Residualize
+                    };
+                    (
+                        lti::partition::keep_band(&sys, lo, hi, how).with_context(context)?,
+                        "modal coordinates, no a-priori bound".to_string(),
+                    )
+                }
+                other => anyhow::bail!(
+                    "--method: `{other}` is not balanced, spa, truncate, residualize, modal or modal-residualize"
+                ),
             };
             let (inside, outside) = band_errors(&sys, &reduced, band.as_deref())?;
             eprintln!(

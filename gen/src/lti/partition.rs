@@ -64,6 +64,105 @@ pub fn keep_states(sys: &Lti, keep: &[String], how: Drop) -> Result<Lti, LtiErro
     Ok(Lti { a, b, c, d, dt: sys.dt, states, inputs: sys.inputs.clone(), outputs: sys.outputs.clone() })
 }
 
+/// One block of the real modal form: its natural frequency and its states.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModeBlock {
+    pub omega_rad_s: f64,
+    pub states: Vec<String>,
+}
+
+/// The real modal form: A block diagonal with a 1x1 block per real eigenvalue and a
+/// `[[sigma, omega], [-omega, sigma]]` block per complex pair, from faer's eigenvectors (the real
+/// and imaginary parts of each pair's vector span its block). States are named `mode<k>` (real)
+/// or `mode<k>_re`, `mode<k>_im`, and the frequency of each block is returned with its states.
+/// Refused when the eigenvectors are (nearly) dependent: a defective model has no modal form.
+pub fn modal_form(sys: &Lti) -> Result<(Lti, Vec<ModeBlock>), LtiError> {
+    let n = sys.order();
+    let fa = faer::Mat::<f64>::from_fn(n, n, |i, j| sys.a[(i, j)]);
+    let eig = fa.eigen().map_err(|e| LtiError::Unsupported(format!("eigendecomposition failed: {e:?}")))?;
+    let (u, s) = (eig.U(), eig.S().column_vector());
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| s[a].norm().total_cmp(&s[b].norm()).then(s[a].im.total_cmp(&s[b].im)));
+    let mut t = DMatrix::zeros(n, n);
+    let mut col = 0;
+    let mut blocks = Vec::new();
+    let mut used = vec![false; n];
+    for &k in &order {
+        if used[k] {
+            continue;
+        }
+        used[k] = true;
+        let lam = s[k];
+        let scale = lam.norm().max(1.0);
+        if lam.im.abs() <= 1e-12 * scale {
+            for r in 0..n {
+                t[(r, col)] = u[(r, k)].re;
+            }
+            blocks.push(ModeBlock { omega_rad_s: lam.norm(), states: vec![format!("mode{}", blocks.len() + 1)] });
+            col += 1;
+        } else {
+            // Its conjugate partner is consumed with it.
+            if let Some(&p) = order.iter().find(|&&p| {
+                !used[p] && (s[p].re - lam.re).abs() <= 1e-9 * scale && (s[p].im + lam.im).abs() <= 1e-9 * scale
+            }) {
+                used[p] = true;
+            }
+            for r in 0..n {
+                t[(r, col)] = u[(r, k)].re;
+                t[(r, col + 1)] = u[(r, k)].im;
+            }
+            let id = blocks.len() + 1;
+            blocks.push(ModeBlock {
+                omega_rad_s: lam.norm(),
+                states: vec![format!("mode{id}_re"), format!("mode{id}_im")],
+            });
+            col += 2;
+        }
+    }
+    if col != n {
+        return Err(LtiError::Unsupported("eigenvalues could not be paired into a real modal form".into()));
+    }
+    let t_inv = t.clone().try_inverse().ok_or_else(|| {
+        LtiError::Unsupported("the model is defective: no modal form (keep states by name instead)".into())
+    })?;
+    let kappa = t.norm() * t_inv.norm();
+    if !(kappa.is_finite() && kappa < 1e10) {
+        return Err(LtiError::Unsupported(format!(
+            "the eigenvectors are nearly dependent (condition {kappa:.1e}): no reliable modal form"
+        )));
+    }
+    let states = blocks.iter().flat_map(|b| b.states.clone()).collect();
+    let modal = Lti {
+        a: &t_inv * &sys.a * &t,
+        b: &t_inv * &sys.b,
+        c: &sys.c * &t,
+        d: sys.d.clone(),
+        dt: sys.dt,
+        states,
+        inputs: sys.inputs.clone(),
+        outputs: sys.outputs.clone(),
+    };
+    Ok((modal, blocks))
+}
+
+/// Keeps the modes whose natural frequency (rad/s) lies in `[lo, hi]`, and every unstable or
+/// marginal mode, in the real modal form; the rest leave by `how`.
+pub fn keep_band(sys: &Lti, lo: f64, hi: f64, how: Drop) -> Result<Lti, LtiError> {
+    let (modal, blocks) = modal_form(sys)?;
+    let mut keep = Vec::new();
+    let mut start = 0;
+    for ModeBlock { omega_rad_s: w, states: names } in &blocks {
+        let k = names.len();
+        let block = modal.a.view((start, start), (k, k));
+        let unstable = block.trace() / k as f64 >= 0.0;
+        if unstable || (*w >= lo && *w <= hi) {
+            keep.extend(names.iter().cloned());
+        }
+        start += k;
+    }
+    keep_states(&modal, &keep, how)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -96,6 +195,23 @@ mod tests {
         assert!((r.d[(0, 0)] - 1.0).abs() < 1e-12, "{}", r.d);
         let t = keep_states(&model(), &keep, Drop::Truncate).unwrap();
         assert_eq!(t.d[(0, 0)], 0.0);
+    }
+
+    #[test]
+    fn modes_in_a_band_keep_their_poles_exactly() {
+        // Unstable rigid pitch plus 10 modes from 2 to 150 Hz; keep everything up to 20 Hz.
+        let sys = crate::lti::fixtures::flexible_pitch(10);
+        let hi = std::f64::consts::TAU * 20.0;
+        let r = keep_band(&sys, 0.0, hi, Drop::Truncate).unwrap();
+        let full = crate::lti::sorted_eigenvalues(&sys.a);
+        let kept: Vec<_> = full.iter().filter(|p| p.norm() <= hi || p.re >= 0.0).collect();
+        let got = crate::lti::sorted_eigenvalues(&r.a);
+        assert_eq!(got.len(), kept.len());
+        for (g, w) in got.iter().zip(&kept) {
+            assert!((g - *w).norm() < 1e-8 * w.norm().max(1.0), "{g} vs {w}");
+        }
+        // The model has 2 rigid poles and modes at 2 Hz and about 5.6 Hz and 12 Hz below 20 Hz.
+        assert!(r.order() >= 6 && r.order() < sys.order());
     }
 
     #[test]
