@@ -201,7 +201,8 @@ pub enum LtiCommand {
         file: LtiFile,
         /// `balanced`, `spa` (singular perturbation of the balanced form, DC gain kept),
         /// `truncate` or `residualize` (the `--keep` states, in the model's own coordinates),
-        /// `modal` or `modal-residualize` (the modes inside `--band` and every unstable one).
+        /// `modal` or `modal-residualize` (the modes inside `--band` and every unstable one),
+        /// `influence` (drop the terms without influence inside `--band`, see `--tolerance`).
         #[arg(long, default_value = "balanced")]
         method: String,
         /// States of the reduced model for `balanced` and `spa` (unstable states included).
@@ -213,6 +214,9 @@ pub enum LtiCommand {
         /// Band of interest `LO:HI` in rad/s for the error report.
         #[arg(long)]
         band: Option<String>,
+        /// Relative influence below which `influence` drops a term.
+        #[arg(long, default_value_t = 1e-4)]
+        tolerance: f64,
     },
     /// Continuous LQR: PROBLEM.json with A, B, Q, R and optional N.
     Lqr {
@@ -526,7 +530,7 @@ fn lti_command(command: &LtiCommand) -> Result<String> {
                 )
             })
         }
-        LtiCommand::Reduce { file, method, order, keep, band } => {
+        LtiCommand::Reduce { file, method, order, keep, band, tolerance } => {
             let sys = load_lti(file)?;
             let context = || file.system.display().to_string();
             let balanced = |m| -> Result<lti::reduce::Reduced> {
@@ -577,8 +581,24 @@ fn lti_command(command: &LtiCommand) -> Result<String> {
                         "modal coordinates, no a-priori bound".to_string(),
                     )
                 }
+                "influence" => {
+                    let (lo, hi) = parse_band(
+                        band.as_deref().ok_or_else(|| anyhow::anyhow!("--band is needed for --method influence"))?,
+                    )?;
+                    let s = lti::influence::simplify(&sys, lo, hi, *tolerance).with_context(context)?;
+                    for d in &s.dropped {
+                        eprintln!("dropped {} = {:.3e} (influence {:.2e})", d.term, d.value, d.influence);
+                    }
+                    let note = format!(
+                        "{} terms dropped below {:.1e}, relative error in band {:.2e}",
+                        s.dropped.len(),
+                        tolerance,
+                        s.relative_error
+                    );
+                    (s.system, note)
+                }
                 other => anyhow::bail!(
-                    "--method: `{other}` is not balanced, spa, truncate, residualize, modal or modal-residualize"
+                    "--method: `{other}` is not balanced, spa, truncate, residualize, modal, modal-residualize or influence"
                 ),
             };
             let (inside, outside) = band_errors(&sys, &reduced, band.as_deref())?;
