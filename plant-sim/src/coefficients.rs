@@ -229,7 +229,8 @@ impl Coefficients {
             return;
         }
         let (a, b) = (&samples[i], &samples[i + 1]);
-        let f = ((t_s - a.time_s) / (b.time_s - a.time_s)).clamp(0.0, 1.0);
+        let span = b.time_s - a.time_s;
+        let f = if span > 0.0 { ((t_s - a.time_s) / span).clamp(0.0, 1.0) } else { 0.0 };
         a.blend_into(b, f, out);
     }
 }

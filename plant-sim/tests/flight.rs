@@ -336,3 +336,17 @@ fn seed_touches_only_the_random_streams() {
     assert_ne!(c.rows[1][gyro], d.rows[1][gyro]);
     assert_eq!(c.rows[1][altitude], d.rows[1][altitude]);
 }
+
+#[test]
+fn a_static_vehicle_has_finite_coefficients_at_every_time() {
+    // No engines: a single grid time; interpolation must not divide by a zero span.
+    let dir = tempfile::tempdir().unwrap();
+    let v = cylinder(dir.path(), "");
+    let model = Model::new(&v);
+    let co = Coefficients::new(&model, 2).unwrap();
+    let mut c = plant_sim::coefficients::Sample::default();
+    for t in [0.0, 0.5, 10.0] {
+        co.at(t, &mut c);
+        assert!(c.body_mass_kg.is_finite() && c.phi.iter().all(|v| v.is_finite()), "t = {t}");
+    }
+}
