@@ -218,6 +218,24 @@ pub enum LtiCommand {
         #[arg(long, default_value_t = 1e-4)]
         tolerance: f64,
     },
+    /// A bending-mode notch as a discrete biquad (Tustin, prewarped at the notch).
+    Notch {
+        /// Notch frequency, Hz.
+        #[arg(long)]
+        freq_hz: f64,
+        /// Numerator damping (depth: the gain at the notch is zeta_zero / zeta_pole).
+        #[arg(long, default_value_t = 0.02)]
+        zeta_zero: f64,
+        /// Denominator damping (width).
+        #[arg(long, default_value_t = 0.5)]
+        zeta_pole: f64,
+        /// Sample time, s.
+        #[arg(long)]
+        dt: f64,
+        /// Machine-readable JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// Continuous LQR: PROBLEM.json with A, B, Q, R and optional N.
     Lqr {
         /// Problem file.
@@ -360,6 +378,17 @@ pub fn run(cli: &Cli) -> Result<String> {
             output_fmt(common.json, &report, inspect::SloshReport::render)
         }
     }
+}
+
+/// `gen lti notch` output.
+#[derive(Debug, Serialize)]
+struct NotchReport {
+    biquad: synth::notch::Biquad,
+    gain_at_notch: f64,
+    gain_at_0_9: f64,
+    phase_at_0_9_deg: f64,
+    gain_at_1_1: f64,
+    phase_at_1_1_deg: f64,
 }
 
 /// `LO:HI` in rad/s.
@@ -608,6 +637,41 @@ fn lti_command(command: &LtiCommand) -> Result<String> {
                 reduced.order()
             );
             Ok(serde_json::to_string_pretty(&reduced.to_json())? + "\n")
+        }
+        LtiCommand::Notch { freq_hz, zeta_zero, zeta_pole, dt, json } => {
+            let ok = |v: f64| v.is_finite() && v > 0.0;
+            if !(ok(*freq_hz) && ok(*zeta_zero) && ok(*zeta_pole) && ok(*dt)) {
+                anyhow::bail!("--freq-hz, --zeta-zero, --zeta-pole and --dt must be positive numbers");
+            }
+            let w0 = std::f64::consts::TAU * freq_hz;
+            if w0 * dt >= std::f64::consts::PI {
+                anyhow::bail!("--freq-hz {freq_hz} is at or above the Nyquist frequency {} Hz", 0.5 / dt);
+            }
+            let section = synth::notch::Section::notch(w0, *zeta_zero, *zeta_pole);
+            let biquad = section.tustin(*dt, Some(w0));
+            let report = NotchReport {
+                biquad,
+                gain_at_notch: biquad.at(w0, *dt).norm(),
+                gain_at_0_9: biquad.at(0.9 * w0, *dt).norm(),
+                phase_at_0_9_deg: biquad.at(0.9 * w0, *dt).arg().to_degrees(),
+                gain_at_1_1: biquad.at(1.1 * w0, *dt).norm(),
+                phase_at_1_1_deg: biquad.at(1.1 * w0, *dt).arg().to_degrees(),
+            };
+            output_fmt(*json, &report, |r| {
+                format!(
+                    "b = [{:.12}, {:.12}, {:.12}], a = [1, {:.12}, {:.12}]\ngain at the notch {:.5}; at 0.9 f0 {:.5} ({:.2} deg); at 1.1 f0 {:.5} ({:.2} deg)\n",
+                    r.biquad.b[0],
+                    r.biquad.b[1],
+                    r.biquad.b[2],
+                    r.biquad.a[0],
+                    r.biquad.a[1],
+                    r.gain_at_notch,
+                    r.gain_at_0_9,
+                    r.phase_at_0_9_deg,
+                    r.gain_at_1_1,
+                    r.phase_at_1_1_deg
+                )
+            })
         }
         LtiCommand::Lqr { problem } => solve_json(problem, synth::lqr::lqr),
         LtiCommand::Dlqr { problem } => solve_json(problem, synth::lqr::dlqr),

@@ -264,3 +264,17 @@ fn residualize_named_states_of_a_linearized_model() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+#[test]
+fn notch_command_gives_the_reference_biquad() {
+    // The reference notch at 8 Hz, zz 0.02, zp 0.5, Tustin prewarped at 100 Hz.
+    let v = json(&["lti", "notch", "--freq-hz", "8", "--dt", "0.01", "--json"]);
+    let b: Vec<f64> = v["biquad"]["b"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    for (g, w) in b.iter().zip([0.813646482339, -1.412399125971, 0.798117022534]) {
+        assert!((g - w).abs() < 1e-11);
+    }
+    assert!((v["gain_at_notch"].as_f64().unwrap() - 0.04).abs() < 1e-12);
+    let out = gen_cmd(&["lti", "notch", "--freq-hz", "60", "--dt", "0.01"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("Nyquist"));
+}
