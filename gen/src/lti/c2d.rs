@@ -2,7 +2,8 @@
 //!
 //! `[Ad Bd; 0 I] = exp([A B; 0 0] dt)` (Van Loan 1978), C and D unchanged. A delay of K samples
 //! on every input appends K states per input (a shift register between the held input and the
-//! plant), which is how the computational delay of a controller enters the loop it closes.
+//! plant, whose feedthrough D then reads the oldest slot), which is how the computational delay of
+//! a controller enters the loop it closes.
 
 use super::{Lti, LtiError};
 use nalgebra::DMatrix;
@@ -14,9 +15,6 @@ pub fn c2d(sys: &Lti, dt: f64, delay_samples: usize) -> Result<Lti, LtiError> {
     }
     if !(dt.is_finite() && dt > 0.0) {
         return Err(LtiError::Field { field: "--dt".into(), reason: format!("{dt} must be a positive sample time") });
-    }
-    if delay_samples > 0 && sys.d.iter().any(|v| *v != 0.0) {
-        return Err(LtiError::Unsupported("an input delay with a non-zero D is not supported".into()));
     }
     let (n, m) = (sys.order(), sys.b.ncols());
     let mut big = DMatrix::zeros(n + m, n + m);
@@ -48,15 +46,18 @@ pub fn c2d(sys: &Lti, dt: f64, delay_samples: usize) -> Result<Lti, LtiError> {
         for s in 1..delay_samples {
             a.view_mut((n + s * m, n + (s - 1) * m), (m, m)).copy_from(&DMatrix::identity(m, m));
         }
+        // The feedthrough sees the delayed input too: it reads the oldest register slot.
         let mut c = DMatrix::zeros(out.c.nrows(), total);
         c.view_mut((0, 0), (out.c.nrows(), n)).copy_from(&out.c);
+        c.view_mut((0, n + k - m), (out.c.nrows(), m)).copy_from(&out.d);
         let mut states = out.states.clone();
         for s in 1..=delay_samples {
             for u in &sys.inputs {
                 states.push(format!("{u}_delay{s}"));
             }
         }
-        out = Lti { a, b, c, states, ..out };
+        let d = DMatrix::zeros(out.d.nrows(), out.d.ncols());
+        out = Lti { a, b, c, d, states, ..out };
     }
     Ok(out)
 }
@@ -75,6 +76,21 @@ mod tests {
             assert!((g - w).abs() < 1e-14);
         }
         assert!((d.b[(0, 0)] - 0.005).abs() < 1e-15 && (d.b[(1, 0)] - 0.1).abs() < 1e-15);
+    }
+
+    #[test]
+    fn delayed_feedthrough_arrives_with_the_delay() {
+        // y = u (pure feedthrough) delayed by 2 samples: y_k = u_{k-2}.
+        let sys = Lti::from_json(r#"{"A":[[-1]],"B":[[0]],"C":[[0]],"D":[[1]]}"#).unwrap();
+        let d = c2d(&sys, 0.1, 2).unwrap();
+        let mut x = nalgebra::DVector::zeros(3);
+        let mut y = Vec::new();
+        for k in 0..4 {
+            let u = if k == 0 { 1.0 } else { 0.0 };
+            y.push((&d.c * &x)[0] + d.d[(0, 0)] * u);
+            x = &d.a * &x + &d.b * u;
+        }
+        assert_eq!(y, vec![0.0, 0.0, 1.0, 0.0]);
     }
 
     #[test]
