@@ -147,3 +147,50 @@ fn linearized_rigid_root_is_the_divergence_of_the_model() {
     let divergence = model.aero(60.0).unwrap().divergence_rad_s;
     assert!((unstable[0] / divergence - 1.0).abs() < 0.1, "{} vs {divergence}", unstable[0]);
 }
+
+#[test]
+fn estimator_for_the_sampled_design_model_is_accepted() {
+    // The design model at max q (drift truncated, flexible states residualized) sampled at
+    // 100 Hz with one sample of delay has a slow mode at z = 1.00044. Its detectability from
+    // the attitude and rate sensors is ordinary in continuous terms; the Riccati check must
+    // measure it against A - I (what a fast-sampled model's dynamics are), not against A, or it
+    // refuses a sound problem as "barely detectable" (it once did, with a measure of 4e-10).
+    use lvgen::lti::c2d::c2d;
+    use lvgen::lti::partition::{Drop, keep_states};
+    let v = Vehicle::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher/kestrel2.toml")).unwrap();
+    let model = Model::new(&v);
+    let lin = along_reference(&model, &[60.0], &[Plane::Pitch], 4).unwrap().remove(0).system;
+    let sensors = lvgen::linearize::select(
+        &lin,
+        &["gimbal_cmd_pitch_rad_S1_engine_cluster".to_string()],
+        &["INS_pitch_rad".to_string(), "rate_gyro_fwd_pitch_rate_rad_s".to_string()],
+    )
+    .unwrap();
+    let no_drift: Vec<String> = sensors.states.iter().filter(|s| !s.starts_with("drift_")).cloned().collect();
+    let truncated = keep_states(&sensors, &no_drift, Drop::Truncate).unwrap();
+    let keep: Vec<String> = [
+        "theta_pitch_rad",
+        "rate_pitch_rad_s",
+        "v_pitch_m_s",
+        "gimbal_pitch_rad_S1_engine_cluster",
+        "gimbal_rate_pitch_rad_s_S1_engine_cluster",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let design = c2d(&keep_states(&truncated, &keep, Drop::Residualize).unwrap(), 0.01, 1).unwrap();
+    let n = design.order();
+    let rows = |m: &nalgebra::DMatrix<f64>| {
+        (0..m.nrows()).map(|i| m.row(i).iter().copied().collect::<Vec<f64>>()).collect::<Vec<_>>()
+    };
+    let problem = serde_json::json!({
+        "A": rows(&design.a),
+        "C": rows(&design.c),
+        "G": rows(&nalgebra::DMatrix::identity(n, n)),
+        "Qn": rows(&(nalgebra::DMatrix::identity(n, n) * 1e-6)),
+        "Rn": [[1e-6, 0.0], [0.0, 1e-6]],
+    });
+    let e = lvgen::synth::lqr::dkalman(&problem.to_string()).unwrap();
+    assert!(e.residual < 1e-12, "{}", e.residual);
+    assert!(e.estimator_poles.iter().all(|p| p[0].hypot(p[1]) < 1.0));
+}
