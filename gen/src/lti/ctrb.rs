@@ -3,7 +3,8 @@
 //! The rank of the Kalman matrix `[B AB ... A^{n-1} B]` says almost nothing about a lightly
 //! damped flexible vehicle: it is full for a mode the actuator barely reaches. Per eigenvalue
 //! lambda of A this reports instead the Popov-Belevitch-Hautus measure
-//! `sigma_min([lambda I - A, B]) / sigma_max([A, B])` (zero exactly when the mode is
+//! `sigma_min([lambda I - A, B]) / sigma_max([A, B])` (`[A - I, B]` for a discrete model; zero
+//! exactly when the mode is
 //! uncontrollable; Paige 1981 shows it is the distance to uncontrollability at lambda), the modal
 //! measure `|w^H B| / |B|` with w the unit left eigenvector (the share of the input that reaches
 //! the mode), and, for a stable A, the Gramian along that direction `w^H W_c w` (the steady
@@ -88,7 +89,9 @@ pub fn report(sys: &Lti, kind: Kind, channels: &[String]) -> Result<Report, LtiE
     let b = DMatrix::from_fn(full.nrows(), picked.len(), |i, j| full[(i, picked[j])]);
     let n = a.nrows();
     let mut ab = DMatrix::zeros(n, n + b.ncols());
-    ab.view_mut((0, 0), (n, n)).copy_from(&a);
+    // A sampled model's dynamics are its distance from I (see `linalg::riccati`).
+    let dynamics = if sys.dt.is_some() { &a - DMatrix::identity(n, n) } else { a.clone() };
+    ab.view_mut((0, 0), (n, n)).copy_from(&dynamics);
     ab.view_mut((0, n), (n, b.ncols())).copy_from(&b);
     let scale = ab.clone().singular_values().max().max(1e-300);
     let b_norm = b.norm().max(1e-300);
