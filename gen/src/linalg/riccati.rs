@@ -19,6 +19,8 @@
 //! After: X symmetric, relative residual below `RESIDUAL_TOL`, closed loop stable. Any failed check
 //! is an error naming the problem, never a silent matrix.
 
+use crate::linalg::symmetric_sqrt;
+use crate::lti::ctrb::Pbh;
 use crate::lti::sorted_eigenvalues;
 use nalgebra::{Complex, DMatrix};
 
@@ -73,51 +75,23 @@ fn check_weight(which: &'static str, m: &DMatrix<f64>, definite: bool) -> Result
 }
 
 /// `sigma_min([lambda I - A, B]) / sigma_max([A, B])`.
-/// `sigma_min([lambda I - A, B]) / sigma_max([A - I, B])` for a discrete model (the distance
-/// from I is what a sampled model's dynamics are: at a fast rate A is close to I and its slow modes
-/// would otherwise look unreachable), `sigma_max([A, B])` for a continuous one.
-fn pbh(a: &DMatrix<f64>, b: &DMatrix<f64>, lambda: Complex<f64>, discrete: bool) -> f64 {
-    let n = a.nrows();
-    let mut m = DMatrix::<Complex<f64>>::zeros(n, n + b.ncols());
-    for i in 0..n {
-        for j in 0..n {
-            m[(i, j)] = Complex::new(-a[(i, j)], 0.0);
-        }
-        m[(i, i)] += lambda;
-        for j in 0..b.ncols() {
-            m[(i, n + j)] = Complex::new(b[(i, j)], 0.0);
-        }
-    }
-    let mut ab = DMatrix::zeros(n, n + b.ncols());
-    let dynamics = if discrete { a - DMatrix::identity(n, n) } else { a.clone() };
-    ab.view_mut((0, 0), (n, n)).copy_from(&dynamics);
-    ab.view_mut((0, n), (n, b.ncols())).copy_from(b);
-    m.singular_values().min() / ab.singular_values().max().max(1e-300)
-}
-
-/// The symmetric square root of a positive semidefinite matrix.
-fn symmetric_sqrt(m: &DMatrix<f64>) -> DMatrix<f64> {
-    let e = m.clone().symmetric_eigen();
-    let d = DMatrix::from_diagonal(&e.eigenvalues.map(|v| v.max(0.0).sqrt()));
-    &e.eigenvectors * d * e.eigenvectors.transpose()
-}
-
 /// Stabilizability of (A, G) and detectability of (A, Q) on the boundary.
 fn check_structure(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>, discrete: bool) -> Result<(), RiccatiError> {
     let scale = a.norm().max(1.0);
     // Square roots, so that the measures scale like B and C rather than like B B^T and C^T C.
-    let (g_half, q_half) = (symmetric_sqrt(g), symmetric_sqrt(q));
+    let reach = Pbh::new(a, &symmetric_sqrt(g), discrete);
+    let sense = Pbh::new(&a.transpose(), &symmetric_sqrt(q), discrete);
     for lambda in sorted_eigenvalues(a) {
         let unstable = if discrete { lambda.norm() >= 1.0 - 1e-12 } else { lambda.re >= -1e-12 * scale };
         let boundary = if discrete { (lambda.norm() - 1.0).abs() < 1e-9 } else { lambda.re.abs() < 1e-9 * scale };
         if unstable {
-            let measure = pbh(a, &g_half, lambda, discrete);
+            let measure = reach.measure(lambda);
             if measure < STABILIZABLE_TOL {
                 return Err(RiccatiError::NotStabilizable { re: lambda.re, im: lambda.im, measure });
             }
         }
         if boundary {
-            let measure = pbh(&a.transpose(), &q_half, lambda, discrete);
+            let measure = sense.measure(lambda);
             if measure < STABILIZABLE_TOL {
                 return Err(RiccatiError::NotDetectable { re: lambda.re, im: lambda.im, measure });
             }

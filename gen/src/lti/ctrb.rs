@@ -55,6 +55,36 @@ pub struct Report {
     pub verdict: &'static str,
 }
 
+/// The Popov-Belevitch-Hautus measure of one pair (A, B):
+/// `sigma_min([lambda I - A, B]) / sigma_max([A, B])`, with `A - I` in the normalization for a
+/// discrete model (a fast-sampled A is close to I, and against A itself its slow modes would look
+/// unreachable). Shared by this report and the Riccati checks.
+pub struct Pbh {
+    a: DMatrix<Complex<f64>>,
+    b: DMatrix<Complex<f64>>,
+    scale: f64,
+}
+
+impl Pbh {
+    pub fn new(a: &DMatrix<f64>, b: &DMatrix<f64>, discrete: bool) -> Self {
+        let n = a.nrows();
+        let mut ab = DMatrix::zeros(n, n + b.ncols());
+        let dynamics = if discrete { a - DMatrix::identity(n, n) } else { a.clone() };
+        ab.view_mut((0, 0), (n, n)).copy_from(&dynamics);
+        ab.view_mut((0, n), (n, b.ncols())).copy_from(b);
+        Self { a: to_complex(a), b: to_complex(b), scale: ab.singular_values().max().max(1e-300) }
+    }
+
+    /// The measure at eigenvalue lambda (0 exactly when the mode is unreachable).
+    pub fn measure(&self, lambda: Complex<f64>) -> f64 {
+        let n = self.a.nrows();
+        let mut m = DMatrix::zeros(n, n + self.b.ncols());
+        m.view_mut((0, 0), (n, n)).copy_from(&(DMatrix::<Complex<f64>>::identity(n, n) * lambda - &self.a));
+        m.view_mut((0, n), (n, self.b.ncols())).copy_from(&self.b);
+        m.singular_values().min() / self.scale
+    }
+}
+
 fn to_complex(m: &DMatrix<f64>) -> DMatrix<Complex<f64>> {
     m.map(|v| Complex::new(v, 0.0))
 }
@@ -88,12 +118,7 @@ pub fn report(sys: &Lti, kind: Kind, channels: &[String]) -> Result<Report, LtiE
     };
     let b = DMatrix::from_fn(full.nrows(), picked.len(), |i, j| full[(i, picked[j])]);
     let n = a.nrows();
-    let mut ab = DMatrix::zeros(n, n + b.ncols());
-    // A sampled model's dynamics are its distance from I (see `linalg::riccati`).
-    let dynamics = if sys.dt.is_some() { &a - DMatrix::identity(n, n) } else { a.clone() };
-    ab.view_mut((0, 0), (n, n)).copy_from(&dynamics);
-    ab.view_mut((0, n), (n, b.ncols())).copy_from(&b);
-    let scale = ab.clone().singular_values().max().max(1e-300);
+    let measure = Pbh::new(&a, &b, sys.dt.is_some());
     let b_norm = b.norm().max(1e-300);
     let gram = match sys.dt {
         None => lyapunov::continuous(&a, &(&b * b.transpose())).ok(),
@@ -104,10 +129,7 @@ pub fn report(sys: &Lti, kind: Kind, channels: &[String]) -> Result<Report, LtiE
     let mut modes = Vec::new();
     for lambda in sys.poles() {
         let shifted = DMatrix::<Complex<f64>>::identity(n, n) * lambda - &ac;
-        let mut m = DMatrix::zeros(n, n + b.ncols());
-        m.view_mut((0, 0), (n, n)).copy_from(&shifted);
-        m.view_mut((0, n), (n, b.ncols())).copy_from(&bc);
-        let pbh = m.singular_values().min() / scale;
+        let pbh = measure.measure(lambda);
         // Left eigenvector: the right singular vector of (lambda I - A)^H for its smallest value.
         let svd = shifted.adjoint().svd(false, true);
         let k = svd.singular_values.imin();

@@ -44,12 +44,10 @@ pub struct Reduced {
 /// Square-root factor of a symmetric positive semidefinite matrix: Cholesky when it is
 /// definite, otherwise the eigendecomposition with the negative round-off clipped.
 fn sqrt_factor(x: &DMatrix<f64>) -> DMatrix<f64> {
-    if let Some(c) = x.clone().cholesky() {
-        return c.l();
+    match x.clone().cholesky() {
+        Some(c) => c.l(),
+        None => crate::linalg::symmetric_sqrt(x),
     }
-    let e = x.clone().symmetric_eigen();
-    let d = DMatrix::from_diagonal(&e.eigenvalues.map(|v| v.max(0.0).sqrt()));
-    &e.eigenvectors * d
 }
 
 /// Basis of the range of a projector (columns with singular value above 1/2).

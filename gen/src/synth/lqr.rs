@@ -117,24 +117,41 @@ fn parse_regulator(text: &str) -> Result<Regulation, SynthError> {
     Ok(Regulation { a, b, q, r, n })
 }
 
+/// The regulator problem with its cross term N removed, in the form both Riccati equations take.
+struct Decoupled {
+    /// `A - B R^-1 N^T`.
+    a: DMatrix<f64>,
+    /// `B R^-1 B^T`.
+    g: DMatrix<f64>,
+    /// `Q - N R^-1 N^T`.
+    q: DMatrix<f64>,
+    r_inv: DMatrix<f64>,
+}
+
+impl Regulation {
+    fn without_cross_term(&self) -> Result<Decoupled, SynthError> {
+        let r_inv = inverse("R", &self.r)?;
+        let a = &self.a - &self.b * &r_inv * self.n.transpose();
+        let g = &self.b * &r_inv * self.b.transpose();
+        let q = &self.q - &self.n * &r_inv * self.n.transpose();
+        Ok(Decoupled { a, g, q, r_inv })
+    }
+}
+
 /// Continuous LQR from a JSON problem.
 pub fn lqr(text: &str) -> Result<Regulator, SynthError> {
     let p = parse_regulator(text)?;
-    let r_inv = inverse("R", &p.r)?;
-    let a_t = &p.a - &p.b * &r_inv * p.n.transpose();
-    let q_t = &p.q - &p.n * &r_inv * p.n.transpose();
-    let s = riccati::care(&a_t, &(&p.b * &r_inv * p.b.transpose()), &q_t)?;
-    let k = &r_inv * (p.b.transpose() * &s.x + p.n.transpose());
+    let d = p.without_cross_term()?;
+    let s = riccati::care(&d.a, &d.g, &d.q)?;
+    let k = &d.r_inv * (p.b.transpose() * &s.x + p.n.transpose());
     Ok(Regulator { closed_loop_poles: poles(&(&p.a - &p.b * &k)), k: rows(&k), x: rows(&s.x), residual: s.residual })
 }
 
 /// Discrete LQR from a JSON problem.
 pub fn dlqr(text: &str) -> Result<Regulator, SynthError> {
     let p = parse_regulator(text)?;
-    let r_inv = inverse("R", &p.r)?;
-    let a_t = &p.a - &p.b * &r_inv * p.n.transpose();
-    let q_t = &p.q - &p.n * &r_inv * p.n.transpose();
-    let s = riccati::dare(&a_t, &(&p.b * &r_inv * p.b.transpose()), &q_t)?;
+    let d = p.without_cross_term()?;
+    let s = riccati::dare(&d.a, &d.g, &d.q)?;
     let k = inverse("R + B^T X B", &(&p.r + p.b.transpose() * &s.x * &p.b))?
         * (p.b.transpose() * &s.x * &p.a + p.n.transpose());
     Ok(Regulator { closed_loop_poles: poles(&(&p.a - &p.b * &k)), k: rows(&k), x: rows(&s.x), residual: s.residual })
