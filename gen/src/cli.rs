@@ -60,6 +60,19 @@ pub enum Command {
         #[arg(long)]
         plot: Option<PathBuf>,
     },
+    /// The main job: design the gain-scheduled LQG controller with its filters, verify it on the
+    /// full-order model at every schedule point and midpoint, and write `tables.bin` (what
+    /// fc-core runs), its mirror `tables.json` and `margins.json` into the output directory.
+    Design {
+        #[command(flatten)]
+        common: Common,
+        /// Output directory (created if missing).
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Exit 0 even when a target is missed (the report lists every miss either way).
+        #[arg(long)]
+        allow_violations: bool,
+    },
     /// Fly the reference trajectory (baseline attitude loop, calm air) and save its history.
     Trajectory {
         #[command(flatten)]
@@ -314,6 +327,44 @@ pub fn run(cli: &Cli) -> Result<String> {
                 }
             }
         }
+        Command::Design { common, output, allow_violations } => {
+            let vehicle = load(common)?;
+            let model = Model::new(&vehicle);
+            let bar = indicatif::ProgressBar::new(3);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template("{msg:>10} [{bar:30}] {pos}/{len} {elapsed}")
+                    .map_err(|e| anyhow::anyhow!("{e}"))?,
+            );
+            let progress = |what: &str, _done: u64, _of: u64| {
+                bar.set_message(what.to_string());
+                bar.inc(1);
+            };
+            let outcome = crate::design::run(&model, &progress)
+                .map_err(anyhow::Error::msg)
+                .with_context(|| common.vehicle.display().to_string())?;
+            bar.finish_and_clear();
+            std::fs::create_dir_all(output).with_context(|| format!("cannot create {}", output.display()))?;
+            let margins = serde_json::to_string_pretty(&outcome.report)? + "\n";
+            for (name, bytes) in [
+                ("tables.bin", outcome.tables_bin.as_slice()),
+                ("tables.json", outcome.tables_json.as_bytes()),
+                ("margins.json", margins.as_bytes()),
+            ] {
+                let path = output.join(name);
+                write_atomically(&path, bytes).with_context(|| format!("cannot write {}", path.display()))?;
+            }
+            let text = output_fmt(common.json, &outcome.report, crate::design::MarginsReport::render)?;
+            if !outcome.report.meets_targets && !allow_violations {
+                print!("{text}");
+                anyhow::bail!(
+                    "{}: {} targets missed (listed above and in {}); --allow-violations accepts the design",
+                    common.vehicle.display(),
+                    outcome.report.violations.len(),
+                    output.join("margins.json").display()
+                );
+            }
+            Ok(text + &format!("wrote {} (tables.bin, tables.json, margins.json)\n", output.display()))
+        }
         Command::Trajectory { common, output } => {
             let vehicle = load(common)?;
             vehicle.require_engines()?;
@@ -349,7 +400,8 @@ pub fn run(cli: &Cli) -> Result<String> {
             let list = when.list()?;
             let modes = modes.unwrap_or(vehicle.spec.design.bending_modes);
             let models = crate::linearize::along_reference(&model, &list, &planes, modes)
-                .with_context(|| common.vehicle.display().to_string())?;
+                .with_context(|| common.vehicle.display().to_string())?
+                .models;
             let mut written = Vec::new();
             // Build every file first, then write: no partial set on a bad name.
             let mut files = Vec::new();

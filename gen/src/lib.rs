@@ -8,6 +8,7 @@
 //! own module so that tests and other tools can call it without a process.
 
 pub mod cli;
+pub mod design;
 pub mod inspect;
 pub mod linalg;
 pub mod linearize;

@@ -5,6 +5,8 @@
 //! (`plant_sim::linearize`), so the models describe exactly what the verification flights fly.
 
 use crate::lti::Lti;
+use fc_core::msg::{ActuatorCommand, SensorFrame};
+use nalgebra::{Quaternion, UnitQuaternion};
 use plant_sim::baseline::Baseline;
 use plant_sim::coefficients::Coefficients;
 use plant_sim::linearize::Plane;
@@ -17,6 +19,20 @@ pub struct Linearization {
     pub time_s: f64,
     pub system: Lti,
     pub condition: plant_sim::dynamics::Outputs,
+    /// The reference flight's sensor frame and command at that time (the operating point), and
+    /// the attitude error of that frame against the program (rotation vector, body axes).
+    pub frame: SensorFrame,
+    pub command: ActuatorCommand,
+    pub attitude_error_rad: [f64; 3],
+}
+
+/// The linear models along the reference flight and the attitude program it flew.
+#[derive(Debug, Clone)]
+pub struct Reference {
+    pub models: Vec<Linearization>,
+    /// Program times and the body axis's elevation above the launch horizontal.
+    pub program_times_s: Vec<f64>,
+    pub program_elevation_rad: Vec<f64>,
 }
 
 /// Linear models at each time (ascending), for the given planes and bending modes per plane.
@@ -25,7 +41,7 @@ pub fn along_reference(
     times_s: &[f64],
     planes: &[Plane],
     modes: usize,
-) -> Result<Vec<Linearization>, ModelError> {
+) -> Result<Reference, ModelError> {
     let mut times = times_s.to_vec();
     times.sort_by(f64::total_cmp);
     for &t in &times {
@@ -38,12 +54,13 @@ pub fn along_reference(
     let mut controller = Baseline::new(model, &coefficients, period as f64 * 1e-6);
     let mut sim = Simulation::new(model, &coefficients, scenario);
     let mut out = Vec::with_capacity(times.len());
+    let (mut frame, mut command) = (SensorFrame::default(), ActuatorCommand::default());
     for &t in &times {
         let target_us = (t * 1e6).round() as u64;
         while sim.t_us < target_us {
             if sim.t_us.is_multiple_of(period) {
-                let frame = sim.frame();
-                let command = controller.tick(&frame);
+                frame = sim.frame();
+                command = controller.tick(&frame);
                 sim.set_command(&command);
             }
             sim.step();
@@ -59,9 +76,18 @@ pub fn along_reference(
             inputs: lin.inputs,
             outputs: lin.outputs,
         };
-        out.push(Linearization { time_s: t, system, condition: sim.last_outputs });
+        let [w, x, y, z] = frame.attitude.map(f64::from);
+        let measured = UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z));
+        let e = (controller.reference(frame.time_us as f64 * 1e-6).inverse() * measured).scaled_axis();
+        let attitude_error_rad = [e.x, e.y, e.z];
+        out.push(Linearization { time_s: t, system, condition: sim.last_outputs, frame, command, attitude_error_rad });
     }
-    Ok(out)
+    let (program_times_s, program_elevation_rad) = controller.program();
+    Ok(Reference {
+        models: out,
+        program_times_s: program_times_s.to_vec(),
+        program_elevation_rad: program_elevation_rad.to_vec(),
+    })
 }
 
 /// Keeps only the named inputs and outputs (all when a list is empty); unknown names are errors.

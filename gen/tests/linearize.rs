@@ -50,7 +50,7 @@ fn numeric_linearization_matches_the_analytic_pitch_plane_model() {
     let v = Vehicle::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher/kestrel2.toml")).unwrap();
     let model = Model::new(&v);
     let times = [30.0, 60.0, 100.0];
-    let lins = along_reference(&model, &times, &[Plane::Pitch], 4).unwrap();
+    let lins = along_reference(&model, &times, &[Plane::Pitch], 4).unwrap().models;
     let co = Coefficients::new(&model, 4).unwrap();
     let engine_index = 1; // the first-stage cluster
     let eng = &v.spec.engines[engine_index];
@@ -140,7 +140,7 @@ fn linearized_rigid_root_is_the_divergence_of_the_model() {
     // divergence root), reduced by pitch damping and path turning.
     let v = Vehicle::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher/kestrel2.toml")).unwrap();
     let model = Model::new(&v);
-    let lin = &along_reference(&model, &[60.0], &[Plane::Pitch], 4).unwrap()[0];
+    let lin = &along_reference(&model, &[60.0], &[Plane::Pitch], 4).unwrap().models[0];
     let unstable: Vec<f64> =
         lin.system.poles().iter().filter(|p| p.re > 0.1 && p.im.abs() < 1e-9).map(|p| p.re).collect();
     assert_eq!(unstable.len(), 1, "{:?}", lin.system.poles());
@@ -159,7 +159,7 @@ fn estimator_for_the_sampled_design_model_is_accepted() {
     use lvgen::lti::partition::{Drop, keep_states};
     let v = Vehicle::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher/kestrel2.toml")).unwrap();
     let model = Model::new(&v);
-    let lin = along_reference(&model, &[60.0], &[Plane::Pitch], 4).unwrap().remove(0).system;
+    let lin = along_reference(&model, &[60.0], &[Plane::Pitch], 4).unwrap().models.remove(0).system;
     let sensors = lvgen::linearize::select(
         &lin,
         &["gimbal_cmd_pitch_rad_S1_engine_cluster".to_string()],

@@ -107,6 +107,12 @@ impl Baseline {
         Self { times_s, kp, kd, elevation_rad, filters: [filter; 2] }
     }
 
+    /// The attitude program: flight times and the body axis's elevation above the launch
+    /// horizontal (the reference the gain-scheduled controller flies too).
+    pub fn program(&self) -> (&[f64], &[f64]) {
+        (&self.times_s, &self.elevation_rad)
+    }
+
     /// Attitude reference in the launch frame at t.
     pub fn reference(&self, t_s: f64) -> UnitQuaternion<f64> {
         let elevation = interp::linear(&self.times_s, &self.elevation_rad, t_s);

@@ -182,6 +182,6 @@ fn default_schedule_spans_the_first_stage_burn() {
     let v = launcher();
     let times = v.schedule_times_s();
     assert_eq!(times.len(), 31);
-    assert_eq!(times[0], 0.0);
-    assert_eq!(times[30], 151.0);
+    assert_eq!(times[0], 1.0);
+    assert_eq!(times[30], 150.0);
 }

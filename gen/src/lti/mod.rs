@@ -7,6 +7,7 @@
 //! field that is wrong; names default to `x1`, `u1`, `y1`.
 
 pub mod c2d;
+pub mod connect;
 pub mod ctrb;
 pub mod fixtures;
 pub mod freqresp;

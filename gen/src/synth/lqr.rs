@@ -129,6 +129,15 @@ struct Decoupled {
 }
 
 impl Regulation {
+    /// The discrete gain and the DARE solution.
+    fn discrete(&self) -> Result<(DMatrix<f64>, riccati::Solution), SynthError> {
+        let d = self.without_cross_term()?;
+        let s = riccati::dare(&d.a, &d.g, &d.q)?;
+        let k = inverse("R + B^T X B", &(&self.r + self.b.transpose() * &s.x * &self.b))?
+            * (self.b.transpose() * &s.x * &self.a + self.n.transpose());
+        Ok((k, s))
+    }
+
     fn without_cross_term(&self) -> Result<Decoupled, SynthError> {
         let r_inv = inverse("R", &self.r)?;
         let a = &self.a - &self.b * &r_inv * self.n.transpose();
@@ -150,11 +159,20 @@ pub fn lqr(text: &str) -> Result<Regulator, SynthError> {
 /// Discrete LQR from a JSON problem.
 pub fn dlqr(text: &str) -> Result<Regulator, SynthError> {
     let p = parse_regulator(text)?;
-    let d = p.without_cross_term()?;
-    let s = riccati::dare(&d.a, &d.g, &d.q)?;
-    let k = inverse("R + B^T X B", &(&p.r + p.b.transpose() * &s.x * &p.b))?
-        * (p.b.transpose() * &s.x * &p.a + p.n.transpose());
+    let (k, s) = p.discrete()?;
     Ok(Regulator { closed_loop_poles: poles(&(&p.a - &p.b * &k)), k: rows(&k), x: rows(&s.x), residual: s.residual })
+}
+
+/// Discrete LQR gain K (`u = -K x`) of `(A, B)` with weights Q, R (no cross term).
+pub fn dlqr_gain(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> Result<DMatrix<f64>, SynthError> {
+    let n = DMatrix::zeros(b.nrows(), b.ncols());
+    let p = Regulation { a: a.clone(), b: b.clone(), q: q.clone(), r: r.clone(), n };
+    Ok(p.discrete()?.0)
 }
 
 /// The estimator problem: A, C, the process noise `G Qn G^T` and the measurement noise Rn.
@@ -188,12 +206,31 @@ pub fn kalman(text: &str) -> Result<Estimator, SynthError> {
 
 /// Discrete steady-state Kalman filter (python-control `dlqe`) from a JSON problem.
 pub fn dkalman(text: &str) -> Result<Estimator, SynthError> {
-    let Estimation { a, c, w, rn } = parse_estimator(text)?;
-    let rn_inv = inverse("Rn", &rn)?;
-    let s = riccati::dare(&a.transpose(), &(c.transpose() * &rn_inv * &c), &w)?;
-    let innovation = inverse("C P C^T + Rn", &(&c * &s.x * c.transpose() + &rn))?;
-    let l = &a * &s.x * c.transpose() * innovation;
-    Ok(Estimator { estimator_poles: poles(&(&a - &l * &c)), l: rows(&l), p: rows(&s.x), residual: s.residual })
+    let e = parse_estimator(text)?;
+    let (l, s) = e.discrete()?;
+    Ok(Estimator { estimator_poles: poles(&(&e.a - &l * &e.c)), l: rows(&l), p: rows(&s.x), residual: s.residual })
+}
+
+/// Discrete steady-state Kalman gain of the predictor `x' = A x + B u + L (y - C x)`, for process
+/// noise covariance W (on the states) and measurement noise covariance Rn.
+pub fn dkalman_gain(
+    a: &DMatrix<f64>,
+    c: &DMatrix<f64>,
+    w: &DMatrix<f64>,
+    rn: &DMatrix<f64>,
+) -> Result<DMatrix<f64>, SynthError> {
+    let e = Estimation { a: a.clone(), c: c.clone(), w: w.clone(), rn: rn.clone() };
+    Ok(e.discrete()?.0)
+}
+
+impl Estimation {
+    /// The predictor gain and the DARE solution (the predicted covariance).
+    fn discrete(&self) -> Result<(DMatrix<f64>, riccati::Solution), SynthError> {
+        let rn_inv = inverse("Rn", &self.rn)?;
+        let s = riccati::dare(&self.a.transpose(), &(self.c.transpose() * &rn_inv * &self.c), &self.w)?;
+        let innovation = inverse("C P C^T + Rn", &(&self.c * &s.x * self.c.transpose() + &self.rn))?;
+        Ok((&self.a * &s.x * self.c.transpose() * innovation, s))
+    }
 }
 
 #[cfg(test)]

@@ -178,11 +178,15 @@ impl Vehicle {
     }
 
     /// Flight times of the gain schedule: the file's list, or 31 evenly spaced points over the
-    /// first-stage burn.
+    /// first-stage burn from one second after lift-off to one second before its end. At lift-off
+    /// the vehicle has no velocity and its attitude and lateral velocity are a bare chain of
+    /// integrators that the design's controllability check rates as barely stabilizable; the
+    /// last second is burnout and staging, when the thrust that steers is gone. The controller
+    /// holds the first and the last point's gains outside the schedule.
     pub fn schedule_times_s(&self) -> Vec<f64> {
         self.spec.design.schedule_times_s.clone().unwrap_or_else(|| {
-            let end = self.first_stage_end_s();
-            (0..31).map(|i| end * f64::from(i) / 30.0).collect()
+            let (start, end) = (1.0, (self.first_stage_end_s() - 1.0).max(2.0));
+            (0..31).map(|i| start + (end - start) * f64::from(i) / 30.0).collect()
         })
     }
 

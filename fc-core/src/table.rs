@@ -1,0 +1,473 @@
+//! The controller tables: the gain schedule `gen design` writes and the tick runs, and their
+//! loader.
+//!
+//! A table file is `[header length: u16 LE][header][payload]`, both parts postcard. The header
+//! carries the magic, the format version, a hash of the schema below, the vehicle name, the
+//! dimensions and the payload's length and CRC-32. The payload holds, in order, the limits, the
+//! attitude program and the schedule points. The loader checks everything before anything is
+//! used: magic, version, schema hash, dimensions against this build's capacities, length, CRC,
+//! then decodes every record once and checks that every number is finite and the times increase.
+//! It keeps only the header, the limits and the byte offset of each record; points are decoded
+//! on demand from the bytes (which stay in flash on the target), so no table-sized structure is
+//! ever built in RAM.
+
+use crate::filter::Coefficients;
+use crate::frame::crc32;
+use serde::{Deserialize, Serialize};
+
+/// The first four bytes of the header.
+pub const MAGIC: [u8; 4] = *b"LVCT";
+/// Largest design model (states per plane).
+pub const MAX_STATES: usize = 16;
+/// Measurements per plane: attitude and rate.
+pub const MEASUREMENTS: usize = 2;
+/// Lateral planes: pitch and yaw.
+pub const PLANES: usize = 2;
+/// Largest biquad cascade per channel.
+pub const MAX_SECTIONS: usize = 4;
+/// Largest number of schedule points.
+pub const MAX_POINTS: usize = 64;
+/// Largest number of attitude program entries.
+pub const MAX_PROGRAM: usize = 600;
+/// Longest vehicle name.
+pub const MAX_NAME: usize = 32;
+
+/// The layout every field of this module follows; its hash is in the header, so that a table
+/// written for another layout is refused even when its version number was not bumped.
+pub const SCHEMA: &str = "header{magic[4],version:u16,schema_hash:u32,vehicle:str32,points:u16,states:u8,\
+sections:u8,program:u16,rate_hz:f32,payload_len:u32,payload_crc:u32};limits{gimbal_rad:f32,gimbal_rate_rad_s:f32};\
+program[]{time_s:f32,elevation_rad:f32};point[]{time_s:f32,plane[2]{a[n*n],b[n],c[2n],d[2],k[n],l[2n],\
+filters[2][]{b[3],a[2]},y_ref[2],u_ref}}";
+
+/// FNV-1a, 32 bit.
+const fn fnv1a(s: &str) -> u32 {
+    let bytes = s.as_bytes();
+    let mut h: u32 = 0x811c_9dc5;
+    let mut i = 0;
+    while i < bytes.len() {
+        h ^= bytes[i] as u32;
+        h = h.wrapping_mul(0x0100_0193);
+        i += 1;
+    }
+    h
+}
+
+/// Hash of `SCHEMA`.
+pub const SCHEMA_HASH: u32 = fnv1a(SCHEMA);
+
+/// Why a table is refused; `code()` is the number the firmware reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TableError {
+    /// Shorter than its header or its declared payload.
+    Truncated,
+    BadMagic,
+    /// Written for another format version.
+    BadVersion,
+    /// Written for another layout.
+    BadSchema,
+    /// A dimension exceeds this build's capacity, or is zero.
+    OverCapacity,
+    BadCrc,
+    /// The bytes do not decode as the schema says.
+    Malformed,
+    /// A gain, coefficient or time is NaN or infinite.
+    NotFinite,
+    /// Schedule or program times do not increase.
+    NotIncreasing,
+    /// The output buffer is too small (writing).
+    BufferTooSmall,
+}
+
+impl TableError {
+    pub const fn code(self) -> u8 {
+        match self {
+            Self::Truncated => 1,
+            Self::BadMagic => 2,
+            Self::BadVersion => 3,
+            Self::BadSchema => 4,
+            Self::OverCapacity => 5,
+            Self::BadCrc => 6,
+            Self::Malformed => 7,
+            Self::NotFinite => 8,
+            Self::NotIncreasing => 9,
+            Self::BufferTooSmall => 10,
+        }
+    }
+}
+
+/// The header.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Header {
+    pub magic: [u8; 4],
+    pub version: u16,
+    pub schema_hash: u32,
+    pub vehicle: heapless::String<MAX_NAME>,
+    pub points: u16,
+    /// Design-model states per plane.
+    pub states: u8,
+    /// Biquads per channel.
+    pub sections: u8,
+    pub program: u16,
+    pub rate_hz: f32,
+    pub payload_len: u32,
+    pub payload_crc: u32,
+}
+
+/// Actuator limits, the same for every engine commanded.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Limits {
+    pub gimbal_rad: f32,
+    pub gimbal_rate_rad_s: f32,
+}
+
+/// One entry of the attitude program: the body axis's elevation above the launch horizontal.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ProgramPoint {
+    pub time_s: f32,
+    pub elevation_rad: f32,
+}
+
+/// One plane's controller at one point (row-major matrices of the actual dimension n).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct PlaneGains {
+    /// Discrete design model, n x n.
+    pub a: heapless::Vec<f32, { MAX_STATES * MAX_STATES }>,
+    /// n x 1.
+    pub b: heapless::Vec<f32, MAX_STATES>,
+    /// 2 x n.
+    pub c: heapless::Vec<f32, { MEASUREMENTS * MAX_STATES }>,
+    /// 2 x 1.
+    pub d: [f32; MEASUREMENTS],
+    /// LQR gain, 1 x n.
+    pub k: heapless::Vec<f32, MAX_STATES>,
+    /// Kalman predictor gain, n x 2.
+    pub l: heapless::Vec<f32, { MEASUREMENTS * MAX_STATES }>,
+    /// Biquads of the attitude and the rate channel.
+    pub filters: [heapless::Vec<Coefficients, MAX_SECTIONS>; MEASUREMENTS],
+    /// Measurements (attitude error, rate) and command on the reference flight.
+    pub y_ref: [f32; MEASUREMENTS],
+    pub u_ref: f32,
+}
+
+/// One schedule point: both planes.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Point {
+    pub time_s: f32,
+    pub planes: [PlaneGains; PLANES],
+}
+
+impl PlaneGains {
+    /// Whether the dimensions agree with n states and s sections, and every number is finite.
+    fn check(&self, n: usize, s: usize) -> Result<(), TableError> {
+        let shapes = [
+            (self.a.len(), n * n),
+            (self.b.len(), n),
+            (self.c.len(), MEASUREMENTS * n),
+            (self.k.len(), n),
+            (self.l.len(), MEASUREMENTS * n),
+            (self.filters[0].len(), s),
+            (self.filters[1].len(), s),
+        ];
+        if shapes.iter().any(|(got, want)| got != want) {
+            return Err(TableError::Malformed);
+        }
+        let sections = self.filters.iter().flatten().flat_map(|q| q.b.iter().chain(&q.a));
+        let all = self.a.iter().chain(&self.b).chain(&self.c).chain(&self.d).chain(&self.k).chain(&self.l);
+        let mut values = all.chain(sections).chain(&self.y_ref).chain(core::iter::once(&self.u_ref));
+        if values.all(|v| v.is_finite()) { Ok(()) } else { Err(TableError::NotFinite) }
+    }
+}
+
+/// A loaded, fully validated table over its bytes.
+#[derive(Debug, Clone)]
+pub struct Table<'a> {
+    pub header: Header,
+    pub limits: Limits,
+    payload: &'a [u8],
+    program_at: heapless::Vec<u32, MAX_PROGRAM>,
+    point_at: heapless::Vec<u32, MAX_POINTS>,
+}
+
+/// Decodes one record at `offset`; returns it and the next offset.
+fn take<'de, T: Deserialize<'de>>(payload: &'de [u8], offset: usize) -> Result<(T, usize), TableError> {
+    let bytes = payload.get(offset..).ok_or(TableError::Truncated)?;
+    let (value, rest) = postcard::take_from_bytes::<T>(bytes).map_err(|_| TableError::Malformed)?;
+    Ok((value, payload.len() - rest.len()))
+}
+
+fn offset(o: usize) -> Result<u32, TableError> {
+    u32::try_from(o).map_err(|_| TableError::OverCapacity)
+}
+
+impl<'a> Table<'a> {
+    /// Validates `bytes` completely; a table that fails any check is not returned.
+    pub fn load(bytes: &'a [u8]) -> Result<Self, TableError> {
+        let len_bytes = bytes.get(..2).ok_or(TableError::Truncated)?;
+        let header_len = usize::from(u16::from_le_bytes([len_bytes[0], len_bytes[1]]));
+        let header_bytes = bytes.get(2..2 + header_len).ok_or(TableError::Truncated)?;
+        let header: Header = postcard::from_bytes(header_bytes).map_err(|_| TableError::Malformed)?;
+        if header.magic != MAGIC {
+            return Err(TableError::BadMagic);
+        }
+        if header.version != crate::TABLE_FORMAT_VERSION {
+            return Err(TableError::BadVersion);
+        }
+        if header.schema_hash != SCHEMA_HASH {
+            return Err(TableError::BadSchema);
+        }
+        let (n, s, p, m) = (
+            usize::from(header.states),
+            usize::from(header.sections),
+            usize::from(header.points),
+            usize::from(header.program),
+        );
+        if n == 0 || n > MAX_STATES || s > MAX_SECTIONS || p == 0 || p > MAX_POINTS || m == 0 || m > MAX_PROGRAM {
+            return Err(TableError::OverCapacity);
+        }
+        if !(header.rate_hz.is_finite() && header.rate_hz > 0.0) {
+            return Err(TableError::NotFinite);
+        }
+        let payload_len = usize::try_from(header.payload_len).map_err(|_| TableError::OverCapacity)?;
+        let payload = bytes.get(2 + header_len..2 + header_len + payload_len).ok_or(TableError::Truncated)?;
+        if crc32(payload) != header.payload_crc {
+            return Err(TableError::BadCrc);
+        }
+        let (limits, mut at): (Limits, usize) = take(payload, 0)?;
+        if !(limits.gimbal_rad.is_finite() && limits.gimbal_rate_rad_s.is_finite()) {
+            return Err(TableError::NotFinite);
+        }
+        let mut table =
+            Self { header, limits, payload, program_at: heapless::Vec::new(), point_at: heapless::Vec::new() };
+        let mut last = f32::NEG_INFINITY;
+        for _ in 0..m {
+            table.program_at.push(offset(at)?).map_err(|_| TableError::OverCapacity)?;
+            let (q, next): (ProgramPoint, usize) = take(payload, at)?;
+            if !(q.time_s.is_finite() && q.elevation_rad.is_finite()) {
+                return Err(TableError::NotFinite);
+            }
+            if q.time_s <= last {
+                return Err(TableError::NotIncreasing);
+            }
+            last = q.time_s;
+            at = next;
+        }
+        last = f32::NEG_INFINITY;
+        for _ in 0..p {
+            table.point_at.push(offset(at)?).map_err(|_| TableError::OverCapacity)?;
+            let (point, next): (Point, usize) = take(payload, at)?;
+            if !point.time_s.is_finite() {
+                return Err(TableError::NotFinite);
+            }
+            if point.time_s <= last {
+                return Err(TableError::NotIncreasing);
+            }
+            last = point.time_s;
+            for g in &point.planes {
+                g.check(n, s)?;
+            }
+            at = next;
+        }
+        if at != payload.len() {
+            return Err(TableError::Malformed);
+        }
+        Ok(table)
+    }
+
+    /// Schedule point i (decoded from the validated bytes).
+    pub fn point(&self, i: usize) -> Result<Point, TableError> {
+        let at = *self.point_at.get(i).ok_or(TableError::OverCapacity)? as usize;
+        take(self.payload, at).map(|(p, _)| p)
+    }
+
+    /// Attitude program entry i.
+    pub fn program(&self, i: usize) -> Result<ProgramPoint, TableError> {
+        let at = *self.program_at.get(i).ok_or(TableError::OverCapacity)? as usize;
+        take(self.payload, at).map(|(p, _)| p)
+    }
+
+    pub fn points(&self) -> usize {
+        self.point_at.len()
+    }
+
+    pub fn program_len(&self) -> usize {
+        self.program_at.len()
+    }
+}
+
+/// Writes a table into `out`; returns its length. The header's dimensions, lengths and CRC are
+/// filled in here from the records.
+pub fn write(
+    vehicle: &str,
+    rate_hz: f32,
+    limits: &Limits,
+    program: &[ProgramPoint],
+    points: &[Point],
+    out: &mut [u8],
+) -> Result<usize, TableError> {
+    let first = points.first().ok_or(TableError::OverCapacity)?;
+    let mut name = heapless::String::new();
+    for ch in vehicle.chars() {
+        if name.push(ch).is_err() {
+            break;
+        }
+    }
+    let mut header = Header {
+        magic: MAGIC,
+        version: crate::TABLE_FORMAT_VERSION,
+        schema_hash: SCHEMA_HASH,
+        vehicle: name,
+        points: u16::try_from(points.len()).map_err(|_| TableError::OverCapacity)?,
+        states: u8::try_from(first.planes[0].b.len()).map_err(|_| TableError::OverCapacity)?,
+        sections: u8::try_from(first.planes[0].filters[0].len()).map_err(|_| TableError::OverCapacity)?,
+        program: u16::try_from(program.len()).map_err(|_| TableError::OverCapacity)?,
+        rate_hz,
+        payload_len: 0,
+        payload_crc: 0,
+    };
+    // The payload goes after the largest possible header, then moves up behind the real one.
+    const HEADER_ROOM: usize = 96;
+    let body = out.get_mut(HEADER_ROOM..).ok_or(TableError::BufferTooSmall)?;
+    let mut len = postcard::to_slice(limits, body).map_err(|_| TableError::BufferTooSmall)?.len();
+    for q in program {
+        let rest = body.get_mut(len..).ok_or(TableError::BufferTooSmall)?;
+        len += postcard::to_slice(q, rest).map_err(|_| TableError::BufferTooSmall)?.len();
+    }
+    for p in points {
+        let rest = body.get_mut(len..).ok_or(TableError::BufferTooSmall)?;
+        len += postcard::to_slice(p, rest).map_err(|_| TableError::BufferTooSmall)?.len();
+    }
+    header.payload_len = offset(len)?;
+    header.payload_crc = crc32(body.get(..len).ok_or(TableError::BufferTooSmall)?);
+    let mut head = [0u8; HEADER_ROOM];
+    let header_len = postcard::to_slice(&header, &mut head).map_err(|_| TableError::BufferTooSmall)?.len();
+    out.copy_within(HEADER_ROOM..HEADER_ROOM + len, 2 + header_len);
+    let prefix = u16::try_from(header_len).map_err(|_| TableError::OverCapacity)?.to_le_bytes();
+    out.get_mut(..2).ok_or(TableError::BufferTooSmall)?.copy_from_slice(&prefix);
+    out.get_mut(2..2 + header_len).ok_or(TableError::BufferTooSmall)?.copy_from_slice(&head[..header_len]);
+    Ok(2 + header_len + len)
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use std::vec;
+    use std::vec::Vec;
+
+    fn fill<const N: usize>(len: usize, seed: f32, k: f32) -> heapless::Vec<f32, N> {
+        (0..len).map(|i| seed + k * i as f32).collect()
+    }
+
+    fn gains(n: usize, seed: f32) -> PlaneGains {
+        PlaneGains {
+            a: fill(n * n, seed, 0.01),
+            b: fill(n, seed, 0.02),
+            c: fill(2 * n, seed, 0.03),
+            d: [0.0, 1e-5],
+            k: fill(n, seed, -0.5),
+            l: fill(2 * n, seed, 0.04),
+            filters: [
+                vec![Coefficients::IDENTITY].into_iter().collect(),
+                vec![Coefficients::IDENTITY].into_iter().collect(),
+            ],
+            y_ref: [0.001, -0.002],
+            u_ref: 0.003,
+        }
+    }
+
+    /// A valid table of `points` points with n = 3 states.
+    fn sample(points: usize) -> Vec<u8> {
+        let pts: Vec<Point> = (0..points)
+            .map(|i| Point { time_s: i as f32 * 5.0, planes: [gains(3, i as f32), gains(3, -(i as f32))] })
+            .collect();
+        let program =
+            [ProgramPoint { time_s: 0.0, elevation_rad: 1.57 }, ProgramPoint { time_s: 1.0, elevation_rad: 1.5 }];
+        let limits = Limits { gimbal_rad: 0.1, gimbal_rate_rad_s: 0.3 };
+        let mut out = vec![0u8; 16 * 1024];
+        let n = write("test vehicle", 100.0, &limits, &program, &pts, &mut out).unwrap();
+        out.truncate(n);
+        out
+    }
+
+    #[test]
+    fn round_trip() {
+        let bytes = sample(4);
+        let t = Table::load(&bytes).unwrap();
+        assert_eq!(t.header.vehicle.as_str(), "test vehicle");
+        assert_eq!((t.points(), t.program_len(), t.header.states, t.header.sections), (4, 2, 3, 1));
+        let p = t.point(2).unwrap();
+        assert_eq!(p.time_s, 10.0);
+        assert_eq!(p.planes[0], gains(3, 2.0));
+        assert_eq!(p.planes[1], gains(3, -2.0));
+        assert_eq!(t.program(1).unwrap().elevation_rad, 1.5);
+        assert_eq!(t.limits.gimbal_rate_rad_s, 0.3);
+        assert!(t.point(4).is_err());
+    }
+
+    /// Rewrites the header through `edit` (CRC kept), payload unchanged.
+    fn with_header(bytes: &[u8], edit: impl Fn(&mut Header)) -> Vec<u8> {
+        let hl = usize::from(u16::from_le_bytes([bytes[0], bytes[1]]));
+        let mut h: Header = postcard::from_bytes(&bytes[2..2 + hl]).unwrap();
+        edit(&mut h);
+        let head = postcard::to_allocvec(&h).unwrap();
+        let mut out = (head.len() as u16).to_le_bytes().to_vec();
+        out.extend_from_slice(&head);
+        out.extend_from_slice(&bytes[2 + hl..]);
+        out
+    }
+
+    #[test]
+    fn every_defect_has_its_own_error() {
+        let good = sample(3);
+        assert_eq!(Table::load(&good[..good.len() - 1]).unwrap_err(), TableError::Truncated);
+        assert_eq!(Table::load(&good[..1]).unwrap_err(), TableError::Truncated);
+        let mut flipped = good.clone();
+        let last = flipped.len() - 3;
+        flipped[last] ^= 0x40;
+        assert_eq!(Table::load(&flipped).unwrap_err(), TableError::BadCrc);
+        assert_eq!(Table::load(&with_header(&good, |h| h.magic = *b"XXXX")).unwrap_err(), TableError::BadMagic);
+        assert_eq!(Table::load(&with_header(&good, |h| h.version += 1)).unwrap_err(), TableError::BadVersion);
+        assert_eq!(Table::load(&with_header(&good, |h| h.schema_hash ^= 1)).unwrap_err(), TableError::BadSchema);
+        assert_eq!(
+            Table::load(&with_header(&good, |h| h.states = MAX_STATES as u8 + 1)).unwrap_err(),
+            TableError::OverCapacity
+        );
+        assert_eq!(Table::load(&with_header(&good, |h| h.states = 2)).unwrap_err(), TableError::Malformed);
+        // A NaN gain, with a CRC that matches it: refused by the value check, not the CRC.
+        let pts: Vec<Point> = (0..2)
+            .map(|i| {
+                let mut g = gains(3, 1.0);
+                if i == 1 {
+                    g.k[1] = f32::NAN;
+                }
+                Point { time_s: i as f32, planes: [g.clone(), g] }
+            })
+            .collect();
+        let program = [ProgramPoint { time_s: 0.0, elevation_rad: 1.0 }];
+        let limits = Limits { gimbal_rad: 0.1, gimbal_rate_rad_s: 0.3 };
+        let mut out = vec![0u8; 8192];
+        let n = write("v", 100.0, &limits, &program, &pts, &mut out).unwrap();
+        assert_eq!(Table::load(&out[..n]).unwrap_err(), TableError::NotFinite);
+        let same_time = [0, 1].map(|_| Point { time_s: 0.0, planes: [gains(3, 0.0), gains(3, 0.0)] });
+        let n = write("v", 100.0, &limits, &program, &same_time, &mut out).unwrap();
+        assert_eq!(Table::load(&out[..n]).unwrap_err(), TableError::NotIncreasing);
+        let codes: Vec<u8> = [
+            TableError::Truncated,
+            TableError::BadMagic,
+            TableError::BadVersion,
+            TableError::BadSchema,
+            TableError::OverCapacity,
+            TableError::BadCrc,
+            TableError::Malformed,
+            TableError::NotFinite,
+            TableError::NotIncreasing,
+            TableError::BufferTooSmall,
+        ]
+        .iter()
+        .map(|e| e.code())
+        .collect();
+        let mut unique = codes.clone();
+        unique.dedup();
+        assert_eq!(unique.len(), codes.len());
+    }
+}

@@ -1,0 +1,283 @@
+//! `gen design`: the main job, from the vehicle to verified controller tables.
+//!
+//! Reference flight and linearization at every schedule point and midpoint (both planes), the
+//! plane loops and design models, LQG synthesis with filters tuned per point on the full-order
+//! loop, verification at the points and at the midpoints with the interpolated controller, and
+//! the tables fc-core runs. Everything is computed before anything is written; the files are then
+//! written atomically, so a failed run leaves no partial set.
+
+use crate::linearize::{Linearization, Reference, along_reference};
+use crate::synth::lqg::{Noise, PlaneController, Tuning};
+use crate::synth::plane::{PlaneLoop, plane_name, sensor_labels};
+use crate::synth::schedule::{self, PlaneSchedule};
+use crate::synth::verify::{LoopMargins, Targets};
+use fc_core::filter::Coefficients;
+use fc_core::table::{self, Limits, PlaneGains, Point, ProgramPoint};
+use plant_sim::Model;
+use plant_sim::linearize::Plane;
+use serde::Serialize;
+
+/// One plane at one time in `margins.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct PlaneEntry {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tuning: Option<Tuning>,
+    pub margins: LoopMargins,
+}
+
+/// One time (point or midpoint) in `margins.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct TimeEntry {
+    pub time_s: f64,
+    /// `point` (designed there) or `midpoint` (interpolated controller).
+    pub kind: &'static str,
+    pub pitch: PlaneEntry,
+    pub yaw: PlaneEntry,
+}
+
+/// `margins.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct MarginsReport {
+    pub vehicle: String,
+    pub controller_rate_hz: f64,
+    pub targets: Targets,
+    pub times: Vec<TimeEntry>,
+    /// `t = .. s (point|midpoint), plane: what` for every missed target.
+    pub violations: Vec<String>,
+    pub meets_targets: bool,
+}
+
+/// Everything `gen design` writes.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    pub report: MarginsReport,
+    pub tables_bin: Vec<u8>,
+    pub tables_json: String,
+}
+
+/// Stages of the run, for a progress display: (what, done, of).
+pub type Progress<'a> = &'a (dyn Fn(&str, u64, u64) + Sync);
+
+/// The controller's sensor noise from the vehicle's first INS and rate gyro.
+fn noise(model: &Model) -> Noise {
+    use plant_sim::vehicle::spec::SensorKind;
+    let s = &model.vehicle.spec.sensors;
+    let of = |kind| s.iter().find(|x| x.kind == kind).map_or(1e-4, |x| x.noise_std);
+    Noise { attitude_rad: of(SensorKind::Ins), rate_rad_s: of(SensorKind::RateGyro) }
+}
+
+/// Measurements and command of one plane on the reference flight: the operating point.
+fn operating_point(lin: &Linearization, plane: Plane, burning: &[bool]) -> ([f64; 2], f64) {
+    let axis = if plane == Plane::Pitch { 1 } else { 2 };
+    let rate = f64::from(lin.frame.gyro_rad_s[0][axis]);
+    let engine = burning.iter().position(|b| *b).unwrap_or(0).min(fc_core::msg::MAX_ENGINES - 1);
+    let u = f64::from(lin.command.gimbal_rad[engine][axis - 1]);
+    ([lin.attitude_error_rad[axis], rate], u)
+}
+
+/// Runs the whole design.
+pub fn run(model: &Model, progress: Progress) -> Result<Outcome, String> {
+    let v = model.vehicle;
+    v.require_engines().map_err(|e| e.to_string())?;
+    sensor_labels(v)?;
+    let d = &v.spec.design;
+    let dt = 1.0 / d.controller_rate_hz;
+    let targets = Targets::from(d);
+    let times = v.schedule_times_s();
+    if times.len() < 2 {
+        return Err(format!("{}: design.schedule_times_s needs at least two points", v.file));
+    }
+    let mids: Vec<f64> = times.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
+    let mut all_times: Vec<f64> = times.iter().chain(&mids).copied().collect();
+    all_times.sort_by(f64::total_cmp);
+    progress("linearize", 0, 1);
+    let Reference { models, program_times_s, program_elevation_rad } =
+        along_reference(model, &all_times, &[Plane::Pitch, Plane::Yaw], d.bending_modes).map_err(|e| e.to_string())?;
+    progress("linearize", 1, 1);
+    let at = |t: f64| models.iter().find(|m| m.time_s == t).ok_or_else(|| format!("no linear model at {t} s"));
+    let burning = |t: f64| -> Vec<bool> { (0..v.spec.engines.len()).map(|e| model.burn.burning(e, t)).collect() };
+    let mut schedules = Vec::new();
+    for (k, plane) in [Plane::Pitch, Plane::Yaw].into_iter().enumerate() {
+        let loops_at = |ts: &[f64]| -> Result<Vec<PlaneLoop>, String> {
+            ts.iter().map(|&t| PlaneLoop::new(v, &at(t)?.system, plane, &burning(t), t)).collect()
+        };
+        let references: Vec<([f64; 2], f64)> =
+            times.iter().map(|&t| Ok(operating_point(at(t)?, plane, &burning(t)))).collect::<Result<_, String>>()?;
+        let schedule =
+            schedule::design(&loops_at(&times)?, &loops_at(&mids)?, &times, &references, dt, noise(model), &targets)
+                .map_err(|e| format!("{}, {} plane: {e}", v.file, plane_name(plane)))?;
+        progress("design", k as u64 + 1, 2);
+        schedules.push(schedule);
+    }
+    let report = margins_report(model, &targets, &schedules);
+    let (tables_bin, tables_json) = tables(model, &schedules, &program_times_s, &program_elevation_rad)?;
+    Ok(Outcome { report, tables_bin, tables_json })
+}
+
+fn margins_report(model: &Model, targets: &Targets, s: &[PlaneSchedule]) -> MarginsReport {
+    let v = model.vehicle;
+    let mut times = Vec::new();
+    for (i, p) in s[0].points.iter().enumerate() {
+        let entry =
+            |k: usize| PlaneEntry { tuning: Some(s[k].points[i].tuning), margins: s[k].points[i].margins.clone() };
+        times.push(TimeEntry { time_s: p.time_s, kind: "point", pitch: entry(0), yaw: entry(1) });
+        if let Some(m) = s[0].midpoints.get(i) {
+            let entry = |k: usize| PlaneEntry { tuning: None, margins: s[k].midpoints[i].margins.clone() };
+            times.push(TimeEntry { time_s: m.time_s, kind: "midpoint", pitch: entry(0), yaw: entry(1) });
+        }
+    }
+    let mut violations = Vec::new();
+    for t in &times {
+        for (name, e) in [("pitch", &t.pitch), ("yaw", &t.yaw)] {
+            for what in &e.margins.violations {
+                violations.push(format!("t = {} s ({}), {name}: {what}", t.time_s, t.kind));
+            }
+        }
+    }
+    MarginsReport {
+        vehicle: v.spec.vehicle.name.clone(),
+        controller_rate_hz: v.spec.design.controller_rate_hz,
+        targets: *targets,
+        meets_targets: violations.is_empty(),
+        times,
+        violations,
+    }
+}
+
+/// A plane's controller in the table's f32 layout.
+fn gains(c: &PlaneController) -> Result<PlaneGains, String> {
+    fn vec<const N: usize>(m: &nalgebra::DMatrix<f64>) -> Result<heapless::Vec<f32, N>, String> {
+        // Row-major.
+        let mut out = heapless::Vec::new();
+        for i in 0..m.nrows() {
+            for j in 0..m.ncols() {
+                out.push(m[(i, j)] as f32)
+                    .map_err(|_| format!("a {}x{} matrix exceeds the table's capacity", m.nrows(), m.ncols()))?;
+            }
+        }
+        Ok(out)
+    }
+    let filters = |k: usize| -> Result<heapless::Vec<Coefficients, { table::MAX_SECTIONS }>, String> {
+        c.filters[k]
+            .iter()
+            .map(|q| Coefficients { b: q.b.map(|x| x as f32), a: q.a.map(|x| x as f32) })
+            .try_fold(heapless::Vec::new(), |mut v, q| {
+                v.push(q).map(|_| v).map_err(|_| "too many filter sections".to_string())
+            })
+    };
+    Ok(PlaneGains {
+        a: vec(&c.a)?,
+        b: vec(&c.b)?,
+        c: vec(&c.c)?,
+        d: [c.d[(0, 0)] as f32, c.d[(1, 0)] as f32],
+        k: vec(&c.k)?,
+        l: vec(&c.l)?,
+        filters: [filters(0)?, filters(1)?],
+        y_ref: c.y_ref.map(|x| x as f32),
+        u_ref: c.u_ref as f32,
+    })
+}
+
+/// The mirror `tables.json`: the binary decoded back through fc-core's loader.
+#[derive(Debug, Serialize)]
+struct TablesMirror<'a> {
+    header: &'a table::Header,
+    limits: &'a Limits,
+    states: &'a [String],
+    program: Vec<ProgramPoint>,
+    points: Vec<Point>,
+}
+
+fn tables(
+    model: &Model,
+    s: &[PlaneSchedule],
+    program_times_s: &[f64],
+    program_elevation_rad: &[f64],
+) -> Result<(Vec<u8>, String), String> {
+    let v = model.vehicle;
+    let points: Vec<Point> = (0..s[0].points.len())
+        .map(|i| {
+            Ok(Point {
+                time_s: s[0].points[i].time_s as f32,
+                planes: [gains(&s[0].points[i].controller)?, gains(&s[1].points[i].controller)?],
+            })
+        })
+        .collect::<Result<_, String>>()?;
+    let program: Vec<ProgramPoint> = program_times_s
+        .iter()
+        .zip(program_elevation_rad)
+        .map(|(&t, &e)| ProgramPoint { time_s: t as f32, elevation_rad: e as f32 })
+        .collect();
+    let first = s[0].points[0].time_s;
+    let burning: Vec<_> = v.spec.engines.iter().enumerate().filter(|(e, _)| model.burn.burning(*e, first)).collect();
+    let limits = Limits {
+        gimbal_rad: burning.iter().map(|(_, e)| e.gimbal_limit_deg).fold(f64::INFINITY, f64::min).to_radians() as f32,
+        gimbal_rate_rad_s: burning
+            .iter()
+            .map(|(_, e)| e.gimbal_rate_limit_deg_s)
+            .fold(f64::INFINITY, f64::min)
+            .to_radians() as f32,
+    };
+    let name = if v.spec.vehicle.name.is_empty() { v.file.as_str() } else { v.spec.vehicle.name.as_str() };
+    let mut buf = vec![0u8; 4096 + points.len() * 8192 + program.len() * 16];
+    let n = table::write(name, v.spec.design.controller_rate_hz as f32, &limits, &program, &points, &mut buf)
+        .map_err(|e| format!("cannot write the tables: {e:?}"))?;
+    buf.truncate(n);
+    let t = table::Table::load(&buf).map_err(|e| format!("the tables just written do not load back: {e:?}"))?;
+    let mirror = TablesMirror {
+        header: &t.header,
+        limits: &t.limits,
+        states: &s[0].points[0].controller.states,
+        program: (0..t.program_len()).map(|i| t.program(i)).collect::<Result<_, _>>().map_err(|e| format!("{e:?}"))?,
+        points: (0..t.points()).map(|i| t.point(i)).collect::<Result<_, _>>().map_err(|e| format!("{e:?}"))?,
+    };
+    let json = serde_json::to_string_pretty(&mirror).map_err(|e| e.to_string())? + "\n";
+    Ok((buf, json))
+}
+
+impl MarginsReport {
+    /// The closing summary: per time, the worse of the two planes.
+    pub fn render(&self) -> String {
+        let mut s = format!(
+            "{:>8} {:>9} {:>10} {:>9} {:>26} {:>7}\n",
+            "t_s", "kind", "rigid_GM", "PM_deg", "worst flex margin", "stable"
+        );
+        for t in &self.times {
+            let (p, y) = (&t.pitch.margins, &t.yaw.margins);
+            let gm = [p.rigid_gain_margin_db, y.rigid_gain_margin_db]
+                .into_iter()
+                .flatten()
+                .map(f64::abs)
+                .fold(f64::INFINITY, f64::min);
+            let pm = [p.rigid_phase_margin_deg, y.rigid_phase_margin_deg]
+                .into_iter()
+                .flatten()
+                .fold(f64::INFINITY, f64::min);
+            let flex =
+                [p.worst_mode(), y.worst_mode()].into_iter().flatten().min_by(|a, b| a.slack.total_cmp(&b.slack));
+            let flex = flex.map_or("-".to_string(), |m| {
+                let unit = if m.stabilization == crate::synth::verify::Stabilization::Gain { "dB" } else { "deg" };
+                format!("{} {:.1} {unit}", m.mode, m.margin)
+            });
+            let fmt = |x: f64, unit: &str| if x.is_finite() { format!("{x:.1} {unit}") } else { "-".into() };
+            s += &format!(
+                "{:>8.2} {:>9} {:>10} {:>9} {:>26} {:>7}\n",
+                t.time_s,
+                t.kind,
+                fmt(gm, "dB"),
+                fmt(pm, ""),
+                flex,
+                if p.closed_loop_stable && y.closed_loop_stable { "yes" } else { "NO" }
+            );
+        }
+        if self.violations.is_empty() {
+            s += &format!("every point and midpoint meets its targets ({} times, both planes)\n", self.times.len());
+        } else {
+            s += &format!("{} targets missed:\n", self.violations.len());
+            for v in &self.violations {
+                s += &format!("  {v}\n");
+            }
+        }
+        s
+    }
+}

@@ -1,0 +1,176 @@
+//! The LQG controller of one plane at one schedule point: discrete LQR state feedback and a
+//! steady-state Kalman predictor on the design model, behind the sensor-channel filters.
+//!
+//! The design model is discretized by ZOH at the controller period. With `x` the design states
+//! (deviations from the reference flight), the controller fc-core runs is, per tick k:
+//!
+//! ```text
+//! y_f = F(y - y_ref)                       notch / low-pass biquads per channel
+//! u   = u_ref - K x^                       LQR on the predicted state
+//! x^ <- A x^ + B du + L (y_f - C x^ - D du)     Kalman predictor, du = u - u_ref applied
+//! ```
+//!
+//! The command uses only the prediction made at the previous tick, so it is ready the moment the
+//! frame arrives (a computation time up to one period costs no phase), and the estimator is fed
+//! the command actually applied after limiting, which is its anti-windup.
+//!
+//! Weights: LQR on attitude and rate, `Q = diag(1/theta_s^2, 1/rate_s^2)` on those states, and a
+//! control weight `R = rho / delta_s^2`, with `rho` the one tuning knob (`gen design` scans it per
+//! point for the best margins). Kalman: process noise through the wind input (a wind angle of
+//! attack of `WIND_ALPHA_RAD` per sample) and through the command input (`COMMAND_NOISE_RAD`,
+//! which keeps the loop at the plant input close to the LQR's, loop transfer recovery in the
+//! Doyle-Stein sense), measurement noise the sensors' own `noise_std`.
+
+use super::lqr::{SynthError, dkalman_gain, dlqr_gain};
+use super::notch::Biquad;
+use super::plane::PlaneLoop;
+use crate::lti::c2d::c2d;
+use crate::lti::connect::{cascade, diag, series};
+use crate::lti::{Lti, LtiError};
+use nalgebra::DMatrix;
+
+/// Attitude error that weighs as much as `DELTA_SCALE_RAD` of gimbal.
+pub const THETA_SCALE_RAD: f64 = 0.017_453_292_519_943_295;
+/// Rate error with the same weight.
+pub const RATE_SCALE_RAD_S: f64 = 0.034_906_585_039_886_59;
+/// Lateral velocity scale.
+pub const VELOCITY_SCALE_M_S: f64 = 10.0;
+/// Gimbal angle scale of the control weight.
+pub const DELTA_SCALE_RAD: f64 = 0.017_453_292_519_943_295;
+/// Standard deviation of the wind angle of attack per sample, for the Kalman filter.
+pub const WIND_ALPHA_RAD: f64 = 0.02;
+/// Standard deviation of the fictitious command noise per sample (loop transfer recovery).
+pub const COMMAND_NOISE_RAD: f64 = 0.01;
+
+/// One plane's controller at one schedule point: what the tables carry, in f64.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlaneController {
+    /// Discrete design model (n states, one command, two measurements).
+    pub a: DMatrix<f64>,
+    pub b: DMatrix<f64>,
+    pub c: DMatrix<f64>,
+    /// Feedthrough of the command to the measurements (the residualized bending), 2 x 1.
+    pub d: DMatrix<f64>,
+    /// LQR gain, 1 x n.
+    pub k: DMatrix<f64>,
+    /// Kalman predictor gain, n x 2.
+    pub l: DMatrix<f64>,
+    /// Biquads of the attitude and the rate channel.
+    pub filters: [Vec<Biquad>; 2],
+    /// Measurements and command on the reference flight.
+    pub y_ref: [f64; 2],
+    pub u_ref: f64,
+    pub states: Vec<String>,
+}
+
+/// Sensor noise of the two channels (standard deviations).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Noise {
+    pub attitude_rad: f64,
+    pub rate_rad_s: f64,
+}
+
+/// The design knobs: the control weight and the factor on the measurement noise (a larger one
+/// makes a slower estimator, whose loop rolls off earlier above the crossover).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Tuning {
+    pub rho: f64,
+    pub measurement_scale: f64,
+    pub velocity_weight: f64,
+}
+
+/// Designs the LQG of a plane.
+pub fn design(
+    plane: &PlaneLoop,
+    dt: f64,
+    tuning: Tuning,
+    noise: Noise,
+    filters: [Vec<Biquad>; 2],
+) -> Result<PlaneController, SynthError> {
+    let field = |e: LtiError| SynthError::Field("design model".into(), e.to_string());
+    let d = c2d(&plane.design, dt, 0).map_err(field)?;
+    let n = d.order();
+    let bu = d.b.columns(0, 1).into_owned();
+    let bw = d.b.columns(1, 1).into_owned();
+    let mut q = DMatrix::zeros(n, n);
+    for (i, s) in d.states.iter().enumerate() {
+        if s.starts_with("theta_") {
+            q[(i, i)] = THETA_SCALE_RAD.powi(-2);
+        } else if s.starts_with("rate_") {
+            q[(i, i)] = RATE_SCALE_RAD_S.powi(-2);
+        } else if s.starts_with("v_") {
+            q[(i, i)] = tuning.velocity_weight * VELOCITY_SCALE_M_S.powi(-2);
+        }
+    }
+    let r = DMatrix::from_element(1, 1, tuning.rho / (DELTA_SCALE_RAD * DELTA_SCALE_RAD));
+    let k = dlqr_gain(&d.a, &bu, &q, &r).map_err(|e| SynthError::Field("LQR".into(), e.to_string()))?;
+    let w = &bw * bw.transpose() * WIND_ALPHA_RAD.powi(2) + &bu * bu.transpose() * COMMAND_NOISE_RAD.powi(2);
+    let s2 = tuning.measurement_scale.powi(2);
+    let rn = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![
+        noise.attitude_rad.max(1e-6).powi(2) * s2,
+        noise.rate_rad_s.max(1e-6).powi(2) * s2,
+    ]));
+    let c = d.c.clone();
+    let l = dkalman_gain(&d.a, &c, &w, &rn).map_err(|e| SynthError::Field("Kalman filter".into(), e.to_string()))?;
+    Ok(PlaneController {
+        a: d.a,
+        b: bu,
+        c,
+        d: d.d.columns(0, 1).into_owned(),
+        k,
+        l,
+        filters,
+        y_ref: [0.0; 2],
+        u_ref: 0.0,
+        states: d.states,
+    })
+}
+
+impl PlaneController {
+    /// The controller as a discrete model from the two measurements to the command (deviations):
+    /// filters, then the predictor; no direct feedthrough.
+    pub fn lti(&self, dt: f64) -> Result<Lti, LtiError> {
+        let filters = diag(&[cascade(&self.filters[0], dt, "attitude"), cascade(&self.filters[1], dt, "rate")]);
+        let estimator = Lti {
+            a: &self.a - &self.b * &self.k - &self.l * (&self.c - &self.d * &self.k),
+            b: self.l.clone(),
+            c: -&self.k,
+            d: DMatrix::zeros(1, 2),
+            dt: Some(dt),
+            states: self.states.iter().map(|s| format!("{s}_estimate")).collect(),
+            inputs: vec!["attitude".into(), "rate".into()],
+            outputs: vec!["command".into()],
+        };
+        series(&filters, &estimator)
+    }
+
+    /// Elementwise interpolation toward `other`: `(1 - f) self + f other`, the controller fc-core
+    /// runs between two schedule points.
+    pub fn lerp(&self, other: &Self, f: f64) -> Self {
+        let mix = |a: &DMatrix<f64>, b: &DMatrix<f64>| a * (1.0 - f) + b * f;
+        let mix_filters = |a: &[Biquad], b: &[Biquad]| -> Vec<Biquad> {
+            a.iter()
+                .zip(b)
+                .map(|(p, q)| Biquad {
+                    b: [0, 1, 2].map(|i| p.b[i] * (1.0 - f) + q.b[i] * f),
+                    a: [0, 1].map(|i| p.a[i] * (1.0 - f) + q.a[i] * f),
+                })
+                .collect()
+        };
+        Self {
+            a: mix(&self.a, &other.a),
+            b: mix(&self.b, &other.b),
+            c: mix(&self.c, &other.c),
+            d: mix(&self.d, &other.d),
+            k: mix(&self.k, &other.k),
+            l: mix(&self.l, &other.l),
+            filters: [
+                mix_filters(&self.filters[0], &other.filters[0]),
+                mix_filters(&self.filters[1], &other.filters[1]),
+            ],
+            y_ref: [0, 1].map(|i| self.y_ref[i] * (1.0 - f) + other.y_ref[i] * f),
+            u_ref: self.u_ref * (1.0 - f) + other.u_ref * f,
+            states: self.states.clone(),
+        }
+    }
+}

@@ -1,0 +1,164 @@
+//! One lateral plane at one flight time, as the controller sees it: the full-order loop plant,
+//! the design model, and the plant's lightly damped modes by name.
+//!
+//! The loop input is one gimbal command per plane, sent to every engine that burns at that time
+//! (idle engines get no command); the measurements are the vehicle's first attitude sensor (INS)
+//! and first rate gyro. The design model keeps, in the linearization's own physical coordinates,
+//! the rigid attitude, rate and lateral velocity, the first slosh harmonic of every tank and the
+//! actuators of the burning engines. The lateral drift (which does not feed back) and the higher
+//! slosh harmonics are truncated; the bending modes are residualized: their dynamics are the
+//! filters' business, but their static deflection under the aerodynamic and thrust loads changes
+//! the rigid response at low frequency (the design model's D carries what the sensors see of it).
+//! Because the coordinates are physical, design models at neighbouring schedule points share
+//! their states and the gains interpolate meaningfully.
+
+use crate::lti::Lti;
+use crate::lti::partition::{Drop, keep_states};
+use nalgebra::DMatrix;
+use plant_sim::linearize::Plane;
+use plant_sim::vehicle::Vehicle;
+use plant_sim::vehicle::spec::SensorKind;
+
+/// Name of a plane in the linearization's names.
+pub fn plane_name(plane: Plane) -> &'static str {
+    match plane {
+        Plane::Pitch => "pitch",
+        Plane::Yaw => "yaw",
+    }
+}
+
+/// A lightly damped mode of the loop plant.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlantMode {
+    /// `bending 1`, `slosh S1_LOX 1`.
+    pub name: String,
+    pub omega_rad_s: f64,
+    pub zeta: f64,
+    pub kind: ModeKind,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ModeKind {
+    Bending,
+    Slosh,
+}
+
+/// The plane's loop at one flight time.
+#[derive(Debug, Clone)]
+pub struct PlaneLoop {
+    pub plane: Plane,
+    /// Full order but for the lateral drift (a guidance quantity: the attitude loop does not
+    /// stabilize it, and it feeds back into the other states by about 1e-6 per metre), continuous:
+    /// every state of the plane; inputs the plane's gimbal command and
+    /// the wind angle of attack; outputs the attitude and the rate measurement.
+    pub plant: Lti,
+    /// The design model (continuous), same inputs and outputs.
+    pub design: Lti,
+    pub modes: Vec<PlantMode>,
+}
+
+/// Labels of the controller's sensors: the first INS and the first rate gyro.
+pub fn sensor_labels(v: &Vehicle) -> Result<(String, String), String> {
+    let find = |kind: SensorKind, what: &str| {
+        v.spec
+            .sensors
+            .iter()
+            .find(|s| s.kind == kind)
+            .map(|s| s.name.replace(' ', "_"))
+            .ok_or_else(|| format!("{}: the controller needs an {what} in [[sensors]]", v.file))
+    };
+    Ok((find(SensorKind::Ins, "attitude sensor (kind = \"ins\")")?, find(SensorKind::RateGyro, "rate gyro")?))
+}
+
+impl PlaneLoop {
+    /// Extracts the plane's loop from a linearization (of one or both planes) at flight time t.
+    pub fn new(v: &Vehicle, sys: &Lti, plane: Plane, burning: &[bool], t_s: f64) -> Result<Self, String> {
+        let p = plane_name(plane);
+        let engines: Vec<String> = v.spec.engines.iter().map(|e| e.name.replace(' ', "_")).collect();
+        let active: Vec<&String> = engines.iter().zip(burning).filter(|(_, b)| **b).map(|(n, _)| n).collect();
+        if active.is_empty() {
+            return Err(format!("{}: no engine burns at t = {t_s} s: nothing to steer with", v.file));
+        }
+        let (ins, gyro) = sensor_labels(v)?;
+        let index = |names: &[String], want: &str| {
+            names.iter().position(|n| n == want).ok_or_else(|| format!("linear model has no `{want}`"))
+        };
+        let tag = format!("_{p}_");
+        let rows: Vec<usize> = (0..sys.order()).filter(|&i| sys.states[i].contains(&tag)).collect();
+        let cols: Vec<usize> =
+            active.iter().map(|e| index(&sys.inputs, &format!("gimbal_cmd_{p}_rad_{e}"))).collect::<Result<_, _>>()?;
+        let outs =
+            [index(&sys.outputs, &format!("{ins}_{p}_rad"))?, index(&sys.outputs, &format!("{gyro}_{p}_rate_rad_s"))?];
+        let wind = index(&sys.inputs, &format!("wind_alpha_{p}_rad"))?;
+        // Column 0: the command to every burning engine; column 1: the wind.
+        let input = |m: &DMatrix<f64>, r: usize, k: usize| {
+            if k == 0 { cols.iter().map(|&c| m[(r, c)]).sum::<f64>() } else { m[(r, wind)] }
+        };
+        let plant = Lti {
+            a: DMatrix::from_fn(rows.len(), rows.len(), |i, j| sys.a[(rows[i], rows[j])]),
+            b: DMatrix::from_fn(rows.len(), 2, |i, k| input(&sys.b, rows[i], k)),
+            c: DMatrix::from_fn(2, rows.len(), |i, j| sys.c[(outs[i], rows[j])]),
+            d: DMatrix::from_fn(2, 2, |i, k| input(&sys.d, outs[i], k)),
+            dt: None,
+            states: rows.iter().map(|&i| sys.states[i].clone()).collect(),
+            inputs: vec![format!("gimbal_cmd_{p}_rad"), format!("wind_alpha_{p}_rad")],
+            outputs: outs.iter().map(|&i| sys.outputs[i].clone()).collect(),
+        };
+        let named = |keep: &dyn Fn(&str) -> bool| plant.states.iter().filter(|s| keep(s)).cloned().collect::<Vec<_>>();
+        let controlled = |s: &str| {
+            s.starts_with("theta_")
+                || s.starts_with("rate_")
+                || s.starts_with("v_")
+                || (s.starts_with("slosh") && s.ends_with("_1"))
+                || active.iter().any(|e| s.starts_with("gimbal") && s.ends_with(e.as_str()))
+        };
+        let err = |e: crate::lti::LtiError| format!("t = {t_s} s, {p}: design model: {e}");
+        let without_drift =
+            keep_states(&plant, &named(&|s| controlled(s) || s.starts_with("eta_")), Drop::Truncate).map_err(err)?;
+        let design = keep_states(&without_drift, &named(&controlled), Drop::Residualize).map_err(err)?;
+        let modes = plant_modes(&without_drift);
+        let plant = without_drift;
+        Ok(Self { plane, plant, design, modes })
+    }
+}
+
+/// The lightly damped modes: each oscillator of the model (a bending or slosh coordinate and its
+/// rate) gives its uncoupled frequency, and the coupled eigenvalue nearest to it carries its name.
+fn plant_modes(plant: &Lti) -> Vec<PlantMode> {
+    let poles: Vec<_> = plant.poles().into_iter().filter(|p| p.im > 0.0).collect();
+    let mut taken = vec![false; poles.len()];
+    let mut modes = Vec::new();
+    for (i, s) in plant.states.iter().enumerate() {
+        let (kind, name) = if let Some(k) = s.strip_prefix("eta_").and_then(|r| r.rsplit('_').next()) {
+            if s.starts_with("eta_dot") {
+                continue;
+            }
+            (ModeKind::Bending, format!("bending {k}"))
+        } else if let Some(rest) = s.strip_prefix("slosh_").filter(|_| !s.starts_with("slosh_dot")) {
+            // slosh_<plane>_m_<tank>_<harmonic>
+            let label = rest.split_once("_m_").map_or(rest, |(_, l)| l);
+            let (tank, h) = label.rsplit_once('_').unwrap_or((label, "1"));
+            (ModeKind::Slosh, format!("slosh {tank} {h}"))
+        } else {
+            continue;
+        };
+        let Some(rate) = plant.states.get(i + 1) else { continue };
+        if !rate.contains("dot") {
+            continue;
+        }
+        let stiffness = -plant.a[(i + 1, i)];
+        if stiffness <= 0.0 {
+            continue;
+        }
+        let w_unc = stiffness.sqrt();
+        let best = (0..poles.len())
+            .filter(|&k| !taken[k])
+            .min_by(|&a, &b| (poles[a].norm() - w_unc).abs().total_cmp(&(poles[b].norm() - w_unc).abs()));
+        if let Some(k) = best {
+            taken[k] = true;
+            let wn = poles[k].norm();
+            modes.push(PlantMode { name, omega_rad_s: wn, zeta: -poles[k].re / wn, kind });
+        }
+    }
+    modes
+}

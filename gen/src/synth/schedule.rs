@@ -1,0 +1,211 @@
+//! The gain schedule of one plane: a controller per schedule point, tuned on the full-order loop,
+//! then checked at every midpoint with the interpolated controller fc-core will run there.
+//!
+//! Per point, LQG designs over a grid of tunings (`RHO_GRID` x `MEASUREMENT_SCALES`) are each
+//! verified on the full plant. The tuning path along the schedule is then chosen by dynamic
+//! programming: among the designs that meet every target, the path with the least change of
+//! tuning (in decades) from point to point, so that neighbouring controllers are alike and their
+//! interpolation is sound; a point with no design that meets its targets takes its best (largest
+//! worst slack) and is reported. Each midpoint's plant is linearized at the midpoint time and
+//! verified with the elementwise interpolation of its two neighbours.
+
+use super::lqg::{self, Noise, PlaneController, Tuning};
+use super::notch::{Biquad, Section};
+use super::plane::{ModeKind, PlaneLoop};
+use super::verify::{LoopMargins, Targets, verify};
+use rayon::prelude::*;
+
+/// Control weights scanned per point.
+pub const RHO_GRID: [f64; 8] = [0.316_227_766, 1.0, 3.162_277_66, 10.0, 31.622_776_6, 100.0, 316.227_766, 1000.0];
+/// Factors on the sensors' noise for the Kalman filter, scanned per point.
+pub const MEASUREMENT_SCALES: [f64; 2] = [10.0, 30.0];
+/// Weight of the lateral velocity in the LQR (relative, see `lqg`).
+pub const VELOCITY_WEIGHT: f64 = 10.0;
+/// Depth (numerator damping) of the first-bending notch.
+pub const NOTCH_ZETA_ZERO: f64 = 0.05;
+/// Width (denominator damping) of the notch for a mode that does not move; a mode that moves
+/// across the interval widens it by the relative spread.
+pub const NOTCH_ZETA_POLE: f64 = 0.5;
+/// Corner of the second-order low-pass on both channels, relative to the first bending mode.
+pub const LOW_PASS_RATIO: f64 = 1.5;
+pub const LOW_PASS_ZETA: f64 = 0.7;
+
+/// One designed point.
+#[derive(Debug, Clone)]
+pub struct PointDesign {
+    pub time_s: f64,
+    pub tuning: Tuning,
+    pub controller: PlaneController,
+    pub margins: LoopMargins,
+}
+
+/// The verification at a midpoint.
+#[derive(Debug, Clone)]
+pub struct Midpoint {
+    pub time_s: f64,
+    pub margins: LoopMargins,
+}
+
+/// The schedule of one plane.
+#[derive(Debug, Clone)]
+pub struct PlaneSchedule {
+    pub points: Vec<PointDesign>,
+    pub midpoints: Vec<Midpoint>,
+}
+
+/// The filters of a point: a notch on the first bending mode over its frequency range across the
+/// neighbouring interval, and a low-pass above it, the same on both channels.
+pub fn filters(bending_rad_s: &[f64], dt: f64) -> [Vec<Biquad>; 2] {
+    let lo = bending_rad_s.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = bending_rad_s.iter().copied().fold(0.0, f64::max);
+    let w0 = (lo * hi).sqrt();
+    let zp = NOTCH_ZETA_POLE + (hi / lo - 1.0);
+    let lp = (LOW_PASS_RATIO * hi).min(0.8 * std::f64::consts::PI / dt);
+    let notch = Section::notch(w0, NOTCH_ZETA_ZERO, zp).tustin(dt, Some(w0));
+    let low = Section::low_pass(lp, LOW_PASS_ZETA).tustin(dt, Some(lp));
+    [vec![notch, low], vec![notch, low]]
+}
+
+fn first_bending(plane: &PlaneLoop) -> Result<f64, String> {
+    plane
+        .modes
+        .iter()
+        .find(|m| m.kind == ModeKind::Bending)
+        .map(|m| m.omega_rad_s)
+        .ok_or_else(|| "the design needs at least one bending mode in the model (design.bending_modes)".into())
+}
+
+/// Every candidate design at one point, verified.
+/// Every candidate design at one point, verified; or, when none can be made, the first reason.
+fn candidates(
+    plane: &PlaneLoop,
+    filters: &[Vec<Biquad>; 2],
+    dt: f64,
+    noise: Noise,
+    targets: &Targets,
+) -> Result<Vec<Candidate>, String> {
+    let mut out = Vec::new();
+    let mut first_error = None;
+    for &measurement_scale in &MEASUREMENT_SCALES {
+        for &rho in &RHO_GRID {
+            let tuning = Tuning { rho, measurement_scale, velocity_weight: VELOCITY_WEIGHT };
+            let made =
+                lqg::design(plane, dt, tuning, noise, filters.clone()).map_err(|e| e.to_string()).and_then(|c| {
+                    let m = verify(plane, &c, dt, targets).map_err(|e| e.to_string())?;
+                    Ok((tuning, c, m))
+                });
+            match made {
+                Ok(c) => out.push(c),
+                Err(e) => {
+                    first_error.get_or_insert(format!("rho {rho}, measurement scale {measurement_scale}: {e}"));
+                }
+            }
+        }
+    }
+    if out.is_empty() { Err(first_error.unwrap_or_default()) } else { Ok(out) }
+}
+
+/// A tuning, its controller and the controller's verification.
+type Candidate = (Tuning, PlaneController, LoopMargins);
+
+/// Distance between two tunings in decades.
+fn distance(a: &Tuning, b: &Tuning) -> f64 {
+    (a.rho / b.rho).log10().abs() + (a.measurement_scale / b.measurement_scale).log10().abs()
+}
+
+/// Designs one plane's schedule. `loops` are at the schedule times, `mid_loops` at the midpoints;
+/// `references` gives each point's measurements and command on the reference flight.
+pub fn design(
+    loops: &[PlaneLoop],
+    mid_loops: &[PlaneLoop],
+    times_s: &[f64],
+    references: &[([f64; 2], f64)],
+    dt: f64,
+    noise: Noise,
+    targets: &Targets,
+) -> Result<PlaneSchedule, String> {
+    let bending: Vec<f64> = loops.iter().map(first_bending).collect::<Result<_, _>>()?;
+    let n = loops.len();
+    let all: Vec<Vec<Candidate>> = (0..n)
+        .into_par_iter()
+        .map(|i| {
+            let span = &bending[i.saturating_sub(1)..(i + 2).min(n)];
+            candidates(&loops[i], &filters(span, dt), dt, noise, targets)
+                .map_err(|e| format!("t = {} s: no tuning gives a design ({e})", times_s[i]))
+        })
+        .collect::<Result<_, _>>()?;
+    let path = choose(&all, targets);
+    let points: Vec<PointDesign> = path
+        .iter()
+        .enumerate()
+        .map(|(i, &k)| {
+            let (tuning, controller, margins) = all[i][k].clone();
+            let controller = PlaneController { y_ref: references[i].0, u_ref: references[i].1, ..controller };
+            PointDesign { time_s: times_s[i], tuning, controller, margins }
+        })
+        .collect();
+    for w in points.windows(2) {
+        if w[0].controller.states != w[1].controller.states {
+            return Err(format!(
+                "t = {} s to {} s: the design model's states change (an engine starts or stops): the schedule cannot interpolate across it",
+                w[0].time_s, w[1].time_s
+            ));
+        }
+    }
+    let midpoints = mid_loops
+        .par_iter()
+        .enumerate()
+        .map(|(i, plane)| {
+            let c = points[i].controller.lerp(&points[i + 1].controller, 0.5);
+            let margins = verify(plane, &c, dt, targets).map_err(|e| e.to_string())?;
+            Ok(Midpoint { time_s: 0.5 * (times_s[i] + times_s[i + 1]), margins })
+        })
+        .collect::<Result<Vec<_>, String>>()?;
+    Ok(PlaneSchedule { points, midpoints })
+}
+
+/// The candidate index per point: least total tuning change among the designs that meet their
+/// targets (Viterbi), the best slack where none does.
+fn choose(all: &[Vec<Candidate>], targets: &Targets) -> Vec<usize> {
+    let allowed: Vec<Vec<usize>> = all
+        .iter()
+        .map(|c| {
+            let meets: Vec<usize> = (0..c.len()).filter(|&k| c[k].2.violations.is_empty()).collect();
+            if meets.is_empty() {
+                let best = (0..c.len())
+                    .max_by(|&a, &b| c[a].2.worst_slack(targets).total_cmp(&c[b].2.worst_slack(targets)))
+                    .unwrap_or(0);
+                vec![best]
+            } else {
+                meets
+            }
+        })
+        .collect();
+    // cost[i][j]: least path cost ending in allowed[i][j]; the tie-break prefers larger slack.
+    let slack = |i: usize, k: usize| all[i][k].2.worst_slack(targets).min(1.0);
+    let mut cost: Vec<Vec<f64>> = vec![allowed[0].iter().map(|&k| -1e-3 * slack(0, k)).collect()];
+    let mut back: Vec<Vec<usize>> = vec![vec![0; allowed[0].len()]];
+    for i in 1..all.len() {
+        let (mut ci, mut bi) = (Vec::new(), Vec::new());
+        for &k in &allowed[i] {
+            let (j, c) = allowed[i - 1]
+                .iter()
+                .enumerate()
+                .map(|(j, &p)| (j, cost[i - 1][j] + distance(&all[i - 1][p].0, &all[i][k].0)))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .unwrap_or((0, 0.0));
+            ci.push(c - 1e-3 * slack(i, k));
+            bi.push(j);
+        }
+        cost.push(ci);
+        back.push(bi);
+    }
+    let last = cost.len() - 1;
+    let mut j = (0..cost[last].len()).min_by(|&a, &b| cost[last][a].total_cmp(&cost[last][b])).unwrap_or(0);
+    let mut path = vec![0; all.len()];
+    for i in (0..all.len()).rev() {
+        path[i] = allowed[i][j];
+        j = back[i][j];
+    }
+    path
+}

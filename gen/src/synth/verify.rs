@@ -1,0 +1,229 @@
+//! Verification of one plane's controller on the full-order plant, the loop broken at the gimbal
+//! command: closed-loop stability, every crossing, and the margins sorted into the rigid loop and
+//! each lightly damped mode, against the vehicle's targets.
+//!
+//! The loop is analysed as implemented: the full plant (all bending and slosh modes, actuators)
+//! discretized by ZOH at the controller period, in series with the discrete controller (filters
+//! and predictor, see `lqg`), `L = -K(z) P(z)` for negative feedback. A crossing belongs to a mode
+//! when it lies within `MODE_WINDOW` (relative, or 4 damping ratios when wider) of the mode's
+//! frequency, else to the rigid loop. A mode whose peak `|L|` stays below 0 dB is gain-stabilized
+//! (its margin is the attenuation of that peak); one whose peak rises above is phase-stabilized
+//! (its margin is the smallest phase margin of its gain crossings). A phase margin here is the
+//! distance `|180 deg + arg L|` of a crossing from the critical point, whichever way round: with
+//! several crossings and an unstable plant the sign alone says nothing; closed-loop stability is
+//! decided by the eigenvalues.
+
+use super::lqg::PlaneController;
+use super::plane::{PlaneLoop, PlantMode};
+use crate::lti::c2d::c2d;
+use crate::lti::connect::series;
+use crate::lti::freqresp::Evaluator;
+use crate::lti::margins::{self, Margins};
+use crate::lti::{Lti, LtiError};
+use plant_sim::vehicle::spec::Design;
+use serde::Serialize;
+
+/// Relative half-width of the frequency window that attributes a crossing to a mode.
+pub const MODE_WINDOW: f64 = 0.1;
+
+/// The margin targets (from the vehicle's `[design]`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Targets {
+    pub rigid_gain_margin_db: f64,
+    pub rigid_phase_margin_deg: f64,
+    pub flex_attenuation_db: f64,
+    pub flex_phase_margin_deg: f64,
+}
+
+impl From<&Design> for Targets {
+    fn from(d: &Design) -> Self {
+        Self {
+            rigid_gain_margin_db: d.rigid_gain_margin_db,
+            rigid_phase_margin_deg: d.rigid_phase_margin_deg,
+            flex_attenuation_db: d.flex_attenuation_db,
+            flex_phase_margin_deg: d.flex_phase_margin_deg,
+        }
+    }
+}
+
+/// How a mode is stabilized.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Stabilization {
+    Gain,
+    Phase,
+}
+
+/// One mode's margin.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ModeMargin {
+    pub mode: String,
+    pub omega_rad_s: f64,
+    pub zeta: f64,
+    pub peak_gain_db: f64,
+    pub stabilization: Stabilization,
+    /// Attenuation in dB (gain-stabilized) or phase margin in degrees (phase-stabilized).
+    pub margin: f64,
+    /// Margin minus its target (negative: violated).
+    pub slack: f64,
+}
+
+/// The verification of one loop.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LoopMargins {
+    pub closed_loop_stable: bool,
+    /// Smallest |gain margin| of the rigid loop's phase crossings (dB), with its frequency.
+    pub rigid_gain_margin_db: Option<f64>,
+    pub rigid_gain_margin_rad_s: Option<f64>,
+    /// Smallest phase margin of the rigid loop's gain crossings.
+    pub rigid_phase_margin_deg: Option<f64>,
+    pub rigid_crossover_rad_s: Option<f64>,
+    pub modes: Vec<ModeMargin>,
+    /// Every crossing of the loop.
+    pub crossings: Margins,
+    /// What misses a target, one line each (empty: all met).
+    pub violations: Vec<String>,
+}
+
+impl LoopMargins {
+    /// The smallest slack over every target, normalized by the target (negative: violated).
+    pub fn worst_slack(&self, t: &Targets) -> f64 {
+        if !self.closed_loop_stable {
+            return -10.0;
+        }
+        let gm = self.rigid_gain_margin_db.map_or(1.0, |g| g.abs() / t.rigid_gain_margin_db - 1.0);
+        let pm = self.rigid_phase_margin_deg.map_or(1.0, |p| p / t.rigid_phase_margin_deg - 1.0);
+        let modes = self.modes.iter().map(|m| {
+            m.slack
+                / match m.stabilization {
+                    Stabilization::Gain => t.flex_attenuation_db,
+                    Stabilization::Phase => t.flex_phase_margin_deg,
+                }
+        });
+        modes.fold(gm.min(pm), f64::min)
+    }
+
+    /// The worst mode margin, if any mode.
+    pub fn worst_mode(&self) -> Option<&ModeMargin> {
+        self.modes.iter().min_by(|a, b| a.slack.total_cmp(&b.slack))
+    }
+}
+
+/// The discrete loop `-K(z) P(z)` at the controller period, broken at the gimbal command.
+pub fn open_loop(plane: &PlaneLoop, controller: &PlaneController, dt: f64) -> Result<Lti, LtiError> {
+    let mut plant = c2d(&plane.plant, dt, 0)?;
+    plant.b = plant.b.columns(0, 1).into_owned();
+    plant.d = plant.d.columns(0, 1).into_owned();
+    plant.inputs.truncate(1);
+    let mut l = series(&plant, &controller.lti(dt)?)?;
+    l.c = -l.c;
+    l.d = -l.d;
+    Ok(l)
+}
+
+/// Verifies a controller on the plane's full-order loop.
+pub fn verify(
+    plane: &PlaneLoop,
+    controller: &PlaneController,
+    dt: f64,
+    targets: &Targets,
+) -> Result<LoopMargins, LtiError> {
+    let l = open_loop(plane, controller, dt)?;
+    let m = margins::margins(&l)?;
+    let owner = |w: f64| -> Option<usize> {
+        plane
+            .modes
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| (w / p.omega_rad_s).ln().abs() < MODE_WINDOW.max(4.0 * p.zeta))
+            .min_by(|a, b| (w / a.1.omega_rad_s).ln().abs().total_cmp(&(w / b.1.omega_rad_s).ln().abs()))
+            .map(|(k, _)| k)
+    };
+    let rigid_gm = m
+        .phase_crossings
+        .iter()
+        .filter(|c| owner(c.omega_rad_s).is_none())
+        .min_by(|a, b| a.gain_margin_db.abs().total_cmp(&b.gain_margin_db.abs()));
+    let rigid_pm = m
+        .gain_crossings
+        .iter()
+        .filter(|c| owner(c.omega_rad_s).is_none())
+        .min_by(|a, b| a.phase_margin_deg.abs().total_cmp(&b.phase_margin_deg.abs()));
+    let mut eval = Evaluator::new(&l);
+    let mut modes = Vec::new();
+    for (k, mode) in plane.modes.iter().enumerate() {
+        let peak = peak_gain(&mut eval, mode, dt);
+        let own_pm = m
+            .gain_crossings
+            .iter()
+            .filter(|c| owner(c.omega_rad_s) == Some(k))
+            .map(|c| c.phase_margin_deg.abs())
+            .fold(f64::INFINITY, f64::min);
+        let (stabilization, margin, slack) = if peak < 1.0 || !own_pm.is_finite() {
+            let att = -20.0 * peak.log10();
+            (Stabilization::Gain, att, att - targets.flex_attenuation_db)
+        } else {
+            (Stabilization::Phase, own_pm, own_pm - targets.flex_phase_margin_deg)
+        };
+        modes.push(ModeMargin {
+            mode: mode.name.clone(),
+            omega_rad_s: mode.omega_rad_s,
+            zeta: mode.zeta,
+            peak_gain_db: 20.0 * peak.log10(),
+            stabilization,
+            margin,
+            slack,
+        });
+    }
+    let mut violations = Vec::new();
+    if !m.closed_loop_stable {
+        violations.push("closed loop unstable".to_string());
+    }
+    if let Some(g) = rigid_gm.filter(|g| g.gain_margin_db.abs() < targets.rigid_gain_margin_db) {
+        violations.push(format!(
+            "rigid gain margin {:.2} dB at {:.3} rad/s (target {} dB)",
+            g.gain_margin_db, g.omega_rad_s, targets.rigid_gain_margin_db
+        ));
+    }
+    if let Some(p) = rigid_pm.filter(|p| p.phase_margin_deg.abs() < targets.rigid_phase_margin_deg) {
+        violations.push(format!(
+            "rigid phase margin {:.1} deg at {:.3} rad/s (target {} deg)",
+            p.phase_margin_deg, p.omega_rad_s, targets.rigid_phase_margin_deg
+        ));
+    }
+    for md in modes.iter().filter(|md| md.slack < 0.0) {
+        violations.push(match md.stabilization {
+            Stabilization::Gain => format!(
+                "{} at {:.2} rad/s: attenuated {:.1} dB (target {} dB)",
+                md.mode, md.omega_rad_s, md.margin, targets.flex_attenuation_db
+            ),
+            Stabilization::Phase => format!(
+                "{} at {:.2} rad/s: phase-stabilized with {:.1} deg (target {} deg)",
+                md.mode, md.omega_rad_s, md.margin, targets.flex_phase_margin_deg
+            ),
+        });
+    }
+    Ok(LoopMargins {
+        closed_loop_stable: m.closed_loop_stable,
+        rigid_gain_margin_db: rigid_gm.map(|g| g.gain_margin_db),
+        rigid_gain_margin_rad_s: rigid_gm.map(|g| g.omega_rad_s),
+        rigid_phase_margin_deg: rigid_pm.map(|p| p.phase_margin_deg.abs()),
+        rigid_crossover_rad_s: rigid_pm.map(|p| p.omega_rad_s),
+        modes,
+        crossings: m,
+        violations,
+    })
+}
+
+/// Largest |L| across a mode's resonance: samples over twice its half-power band,
+/// `omega_d (1 + k zeta / 4)` for |k| <= 8, so that a neighbouring mode's peak is not taken.
+fn peak_gain(eval: &mut Evaluator, mode: &PlantMode, dt: f64) -> f64 {
+    let nyquist = std::f64::consts::PI / dt;
+    let wd = mode.omega_rad_s * (1.0 - mode.zeta * mode.zeta).max(0.0).sqrt();
+    let z = mode.zeta.max(1e-4);
+    (-8..=8)
+        .map(|k| wd * (1.0 + f64::from(k) * 0.25 * z))
+        .filter(|&w| w > 0.0 && w < nyquist)
+        .filter_map(|w| eval.at(eval.point(w)).ok().map(|v| v[(0, 0)].norm()))
+        .fold(0.0, f64::max)
+}
