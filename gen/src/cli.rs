@@ -330,15 +330,13 @@ pub fn run(cli: &Cli) -> Result<String> {
         Command::Design { common, output, allow_violations } => {
             let vehicle = load(common)?;
             let model = Model::new(&vehicle);
-            let bar = indicatif::ProgressBar::new(3);
+            let bar = indicatif::ProgressBar::new_spinner();
             bar.set_style(
-                indicatif::ProgressStyle::with_template("{msg:>10} [{bar:30}] {pos}/{len} {elapsed}")
+                indicatif::ProgressStyle::with_template("{spinner} {elapsed} {msg}")
                     .map_err(|e| anyhow::anyhow!("{e}"))?,
             );
-            let progress = |what: &str, _done: u64, _of: u64| {
-                bar.set_message(what.to_string());
-                bar.inc(1);
-            };
+            bar.enable_steady_tick(std::time::Duration::from_millis(200));
+            let progress = |what: &str| bar.set_message(what.to_string());
             let outcome = crate::design::run(&model, &progress)
                 .map_err(anyhow::Error::msg)
                 .with_context(|| common.vehicle.display().to_string())?;

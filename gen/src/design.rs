@@ -7,6 +7,7 @@
 //! written atomically, so a failed run leaves no partial set.
 
 use crate::linearize::{Linearization, Reference, along_reference};
+use crate::synth::classical::Pd;
 use crate::synth::lqg::{Noise, PlaneController, Tuning};
 use crate::synth::plane::{PlaneLoop, plane_name, sensor_labels};
 use crate::synth::schedule::{self, PlaneSchedule};
@@ -22,6 +23,16 @@ use serde::Serialize;
 pub struct PlaneEntry {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tuning: Option<Tuning>,
+    pub margins: LoopMargins,
+    /// The classical PD baseline at the schedule points (with the same filters).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub baseline: Option<Baseline>,
+}
+
+/// The classical baseline at one point.
+#[derive(Debug, Clone, Serialize)]
+pub struct Baseline {
+    pub gains: Pd,
     pub margins: LoopMargins,
 }
 
@@ -55,8 +66,8 @@ pub struct Outcome {
     pub tables_json: String,
 }
 
-/// Stages of the run, for a progress display: (what, done, of).
-pub type Progress<'a> = &'a (dyn Fn(&str, u64, u64) + Sync);
+/// Reports the stage the run is in, for a progress display.
+pub type Progress<'a> = &'a (dyn Fn(&str) + Sync);
 
 /// The controller's sensor noise from the vehicle's first INS and rate gyro.
 fn noise(model: &Model) -> Noise {
@@ -90,23 +101,22 @@ pub fn run(model: &Model, progress: Progress) -> Result<Outcome, String> {
     let mids: Vec<f64> = times.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
     let mut all_times: Vec<f64> = times.iter().chain(&mids).copied().collect();
     all_times.sort_by(f64::total_cmp);
-    progress("linearize", 0, 1);
+    progress("linearizing along the reference flight");
     let Reference { models, program_times_s, program_elevation_rad } =
         along_reference(model, &all_times, &[Plane::Pitch, Plane::Yaw], d.bending_modes).map_err(|e| e.to_string())?;
-    progress("linearize", 1, 1);
     let at = |t: f64| models.iter().find(|m| m.time_s == t).ok_or_else(|| format!("no linear model at {t} s"));
     let burning = |t: f64| -> Vec<bool> { (0..v.spec.engines.len()).map(|e| model.burn.burning(e, t)).collect() };
     let mut schedules = Vec::new();
-    for (k, plane) in [Plane::Pitch, Plane::Yaw].into_iter().enumerate() {
+    for plane in [Plane::Pitch, Plane::Yaw] {
         let loops_at = |ts: &[f64]| -> Result<Vec<PlaneLoop>, String> {
             ts.iter().map(|&t| PlaneLoop::new(v, &at(t)?.system, plane, &burning(t), t)).collect()
         };
         let references: Vec<([f64; 2], f64)> =
             times.iter().map(|&t| Ok(operating_point(at(t)?, plane, &burning(t)))).collect::<Result<_, String>>()?;
+        progress(&format!("designing and verifying {} points, {} plane", times.len(), plane_name(plane)));
         let schedule =
             schedule::design(&loops_at(&times)?, &loops_at(&mids)?, &times, &references, dt, noise(model), &targets)
                 .map_err(|e| format!("{}, {} plane: {e}", v.file, plane_name(plane)))?;
-        progress("design", k as u64 + 1, 2);
         schedules.push(schedule);
     }
     let report = margins_report(model, &targets, &schedules);
@@ -118,11 +128,18 @@ fn margins_report(model: &Model, targets: &Targets, s: &[PlaneSchedule]) -> Marg
     let v = model.vehicle;
     let mut times = Vec::new();
     for (i, p) in s[0].points.iter().enumerate() {
-        let entry =
-            |k: usize| PlaneEntry { tuning: Some(s[k].points[i].tuning), margins: s[k].points[i].margins.clone() };
+        let entry = |k: usize| {
+            let p = &s[k].points[i];
+            PlaneEntry {
+                tuning: Some(p.tuning),
+                margins: p.margins.clone(),
+                baseline: Some(Baseline { gains: p.baseline.0.clone(), margins: p.baseline.1.clone() }),
+            }
+        };
         times.push(TimeEntry { time_s: p.time_s, kind: "point", pitch: entry(0), yaw: entry(1) });
         if let Some(m) = s[0].midpoints.get(i) {
-            let entry = |k: usize| PlaneEntry { tuning: None, margins: s[k].midpoints[i].margins.clone() };
+            let entry =
+                |k: usize| PlaneEntry { tuning: None, margins: s[k].midpoints[i].margins.clone(), baseline: None };
             times.push(TimeEntry { time_s: m.time_s, kind: "midpoint", pitch: entry(0), yaw: entry(1) });
         }
     }
@@ -239,8 +256,8 @@ impl MarginsReport {
     /// The closing summary: per time, the worse of the two planes.
     pub fn render(&self) -> String {
         let mut s = format!(
-            "{:>8} {:>9} {:>10} {:>9} {:>26} {:>7}\n",
-            "t_s", "kind", "rigid_GM", "PM_deg", "worst flex margin", "stable"
+            "{:>8} {:>9} {:>10} {:>9} {:>26} {:>7} {:>9}\n",
+            "t_s", "kind", "rigid_GM", "PM_deg", "worst flex margin", "stable", "PD_meets"
         );
         for t in &self.times {
             let (p, y) = (&t.pitch.margins, &t.yaw.margins);
@@ -260,14 +277,20 @@ impl MarginsReport {
                 format!("{} {:.1} {unit}", m.mode, m.margin)
             });
             let fmt = |x: f64, unit: &str| if x.is_finite() { format!("{x:.1} {unit}") } else { "-".into() };
+            let pd = match (&t.pitch.baseline, &t.yaw.baseline) {
+                (Some(a), Some(b)) if a.margins.violations.is_empty() && b.margins.violations.is_empty() => "yes",
+                (Some(_), Some(_)) => "no",
+                _ => "",
+            };
             s += &format!(
-                "{:>8.2} {:>9} {:>10} {:>9} {:>26} {:>7}\n",
+                "{:>8.2} {:>9} {:>10} {:>9} {:>26} {:>7} {:>9}\n",
                 t.time_s,
                 t.kind,
                 fmt(gm, "dB"),
                 fmt(pm, ""),
                 flex,
-                if p.closed_loop_stable && y.closed_loop_stable { "yes" } else { "NO" }
+                if p.closed_loop_stable && y.closed_loop_stable { "yes" } else { "NO" },
+                pd
             );
         }
         if self.violations.is_empty() {

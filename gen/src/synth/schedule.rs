@@ -7,8 +7,10 @@
 //! tuning (in decades) from point to point, so that neighbouring controllers are alike and their
 //! interpolation is sound; a point with no design that meets its targets takes its best (largest
 //! worst slack) and is reported. Each midpoint's plant is linearized at the midpoint time and
-//! verified with the elementwise interpolation of its two neighbours.
+//! verified with the elementwise interpolation of its two neighbours. Each point also gets the
+//! classical PD baseline with the same filters (`classical`), verified the same way.
 
+use super::classical::{self, Pd};
 use super::lqg::{self, Noise, PlaneController, Tuning};
 use super::notch::{Biquad, Section};
 use super::plane::{ModeKind, PlaneLoop};
@@ -37,6 +39,8 @@ pub struct PointDesign {
     pub tuning: Tuning,
     pub controller: PlaneController,
     pub margins: LoopMargins,
+    /// The classical PD baseline with the same filters, for comparison.
+    pub baseline: (Pd, LoopMargins),
 }
 
 /// The verification at a midpoint.
@@ -91,7 +95,7 @@ fn candidates(
             let tuning = Tuning { rho, measurement_scale, velocity_weight: VELOCITY_WEIGHT };
             let made =
                 lqg::design(plane, dt, tuning, noise, filters.clone()).map_err(|e| e.to_string()).and_then(|c| {
-                    let m = verify(plane, &c, dt, targets).map_err(|e| e.to_string())?;
+                    let m = c.lti(dt).and_then(|k| verify(plane, &k, dt, targets)).map_err(|e| e.to_string())?;
                     Ok((tuning, c, m))
                 });
             match made {
@@ -136,14 +140,16 @@ pub fn design(
         .collect::<Result<_, _>>()?;
     let path = choose(&all, targets);
     let points: Vec<PointDesign> = path
-        .iter()
+        .par_iter()
         .enumerate()
         .map(|(i, &k)| {
             let (tuning, controller, margins) = all[i][k].clone();
             let controller = PlaneController { y_ref: references[i].0, u_ref: references[i].1, ..controller };
-            PointDesign { time_s: times_s[i], tuning, controller, margins }
+            let baseline = classical::tune(&loops[i], &controller.filters, dt, targets)
+                .map_err(|e| format!("t = {} s: classical baseline: {e}", times_s[i]))?;
+            Ok(PointDesign { time_s: times_s[i], tuning, controller, margins, baseline })
         })
-        .collect();
+        .collect::<Result<_, String>>()?;
     for w in points.windows(2) {
         if w[0].controller.states != w[1].controller.states {
             return Err(format!(
@@ -157,44 +163,36 @@ pub fn design(
         .enumerate()
         .map(|(i, plane)| {
             let c = points[i].controller.lerp(&points[i + 1].controller, 0.5);
-            let margins = verify(plane, &c, dt, targets).map_err(|e| e.to_string())?;
+            let margins = c.lti(dt).and_then(|k| verify(plane, &k, dt, targets)).map_err(|e| e.to_string())?;
             Ok(Midpoint { time_s: 0.5 * (times_s[i] + times_s[i + 1]), margins })
         })
         .collect::<Result<Vec<_>, String>>()?;
     Ok(PlaneSchedule { points, midpoints })
 }
 
-/// The candidate index per point: least total tuning change among the designs that meet their
-/// targets (Viterbi), the best slack where none does.
+/// Cost of a design that misses a target, per unit of (normalized) shortfall, against one decade
+/// of tuning change between neighbours.
+pub const VIOLATION_COST: f64 = 20.0;
+
+/// The candidate index per point (Viterbi): each design costs `VIOLATION_COST` times its
+/// shortfall below the targets (nothing when it meets them, less a small reward for slack), each
+/// step the change of tuning in decades; the path of least total cost keeps neighbouring
+/// controllers alike, which is what makes their interpolation sound.
 fn choose(all: &[Vec<Candidate>], targets: &Targets) -> Vec<usize> {
-    let allowed: Vec<Vec<usize>> = all
-        .iter()
-        .map(|c| {
-            let meets: Vec<usize> = (0..c.len()).filter(|&k| c[k].2.violations.is_empty()).collect();
-            if meets.is_empty() {
-                let best = (0..c.len())
-                    .max_by(|&a, &b| c[a].2.worst_slack(targets).total_cmp(&c[b].2.worst_slack(targets)))
-                    .unwrap_or(0);
-                vec![best]
-            } else {
-                meets
-            }
-        })
-        .collect();
-    // cost[i][j]: least path cost ending in allowed[i][j]; the tie-break prefers larger slack.
-    let slack = |i: usize, k: usize| all[i][k].2.worst_slack(targets).min(1.0);
-    let mut cost: Vec<Vec<f64>> = vec![allowed[0].iter().map(|&k| -1e-3 * slack(0, k)).collect()];
-    let mut back: Vec<Vec<usize>> = vec![vec![0; allowed[0].len()]];
+    let node = |i: usize, k: usize| {
+        let s = all[i][k].2.worst_slack(targets);
+        if all[i][k].2.violations.is_empty() { -1e-3 * s.min(1.0) } else { VIOLATION_COST * (1.0 - s.min(0.0)) }
+    };
+    let mut cost: Vec<Vec<f64>> = vec![(0..all[0].len()).map(|k| node(0, k)).collect()];
+    let mut back: Vec<Vec<usize>> = vec![vec![0; all[0].len()]];
     for i in 1..all.len() {
         let (mut ci, mut bi) = (Vec::new(), Vec::new());
-        for &k in &allowed[i] {
-            let (j, c) = allowed[i - 1]
-                .iter()
-                .enumerate()
-                .map(|(j, &p)| (j, cost[i - 1][j] + distance(&all[i - 1][p].0, &all[i][k].0)))
+        for k in 0..all[i].len() {
+            let (j, c) = (0..all[i - 1].len())
+                .map(|j| (j, cost[i - 1][j] + distance(&all[i - 1][j].0, &all[i][k].0)))
                 .min_by(|a, b| a.1.total_cmp(&b.1))
                 .unwrap_or((0, 0.0));
-            ci.push(c - 1e-3 * slack(i, k));
+            ci.push(c + node(i, k));
             bi.push(j);
         }
         cost.push(ci);
@@ -204,7 +202,7 @@ fn choose(all: &[Vec<Candidate>], targets: &Targets) -> Vec<usize> {
     let mut j = (0..cost[last].len()).min_by(|&a, &b| cost[last][a].total_cmp(&cost[last][b])).unwrap_or(0);
     let mut path = vec![0; all.len()];
     for i in (0..all.len()).rev() {
-        path[i] = allowed[i][j];
+        path[i] = j;
         j = back[i][j];
     }
     path

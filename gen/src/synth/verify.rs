@@ -13,7 +13,6 @@
 //! several crossings and an unstable plant the sign alone says nothing; closed-loop stability is
 //! decided by the eigenvalues.
 
-use super::lqg::PlaneController;
 use super::plane::{PlaneLoop, PlantMode};
 use crate::lti::c2d::c2d;
 use crate::lti::connect::series;
@@ -109,25 +108,21 @@ impl LoopMargins {
     }
 }
 
-/// The discrete loop `-K(z) P(z)` at the controller period, broken at the gimbal command.
-pub fn open_loop(plane: &PlaneLoop, controller: &PlaneController, dt: f64) -> Result<Lti, LtiError> {
+/// The discrete loop `-K(z) P(z)` at the controller period, broken at the gimbal command;
+/// `controller` maps the two measurements to the command (deviations), sampled at dt.
+pub fn open_loop(plane: &PlaneLoop, controller: &Lti, dt: f64) -> Result<Lti, LtiError> {
     let mut plant = c2d(&plane.plant, dt, 0)?;
     plant.b = plant.b.columns(0, 1).into_owned();
     plant.d = plant.d.columns(0, 1).into_owned();
     plant.inputs.truncate(1);
-    let mut l = series(&plant, &controller.lti(dt)?)?;
+    let mut l = series(&plant, controller)?;
     l.c = -l.c;
     l.d = -l.d;
     Ok(l)
 }
 
 /// Verifies a controller on the plane's full-order loop.
-pub fn verify(
-    plane: &PlaneLoop,
-    controller: &PlaneController,
-    dt: f64,
-    targets: &Targets,
-) -> Result<LoopMargins, LtiError> {
+pub fn verify(plane: &PlaneLoop, controller: &Lti, dt: f64, targets: &Targets) -> Result<LoopMargins, LtiError> {
     let l = open_loop(plane, controller, dt)?;
     let m = margins::margins(&l)?;
     let owner = |w: f64| -> Option<usize> {
