@@ -11,11 +11,13 @@ use crate::synth::classical::Pd;
 use crate::synth::lqg::{Noise, PlaneController, Tuning};
 use crate::synth::plane::{PlaneLoop, plane_name, sensor_labels};
 use crate::synth::schedule::{self, PlaneSchedule};
+use crate::synth::sensitivity::{self, Sensitivity};
 use crate::synth::verify::{LoopMargins, Targets};
 use fc_core::filter::Coefficients;
 use fc_core::table::{self, Limits, PlaneGains, Point, ProgramPoint};
 use plant_sim::Model;
 use plant_sim::linearize::Plane;
+use rayon::prelude::*;
 use serde::Serialize;
 
 /// One plane at one time in `margins.json`.
@@ -56,6 +58,8 @@ pub struct MarginsReport {
     /// `t = .. s (point|midpoint), plane: what` for every missed target.
     pub violations: Vec<String>,
     pub meets_targets: bool,
+    /// One-at-a-time parameter changes at every point and plane, worst first.
+    pub sensitivity: Vec<Sensitivity>,
 }
 
 /// Everything `gen design` writes.
@@ -65,6 +69,9 @@ pub struct Outcome {
     pub tables_bin: Vec<u8>,
     pub tables_json: String,
 }
+
+/// Rows of the sensitivity ranking in the closing summary (margins.json has all).
+pub const SENSITIVITY_SHOWN: usize = 10;
 
 /// Reports the stage the run is in, for a progress display.
 pub type Progress<'a> = &'a (dyn Fn(&str) + Sync);
@@ -107,6 +114,7 @@ pub fn run(model: &Model, progress: Progress) -> Result<Outcome, String> {
     let at = |t: f64| models.iter().find(|m| m.time_s == t).ok_or_else(|| format!("no linear model at {t} s"));
     let burning = |t: f64| -> Vec<bool> { (0..v.spec.engines.len()).map(|e| model.burn.burning(e, t)).collect() };
     let mut schedules = Vec::new();
+    let mut sensitivities = Vec::new();
     for plane in [Plane::Pitch, Plane::Yaw] {
         let loops_at = |ts: &[f64]| -> Result<Vec<PlaneLoop>, String> {
             ts.iter().map(|&t| PlaneLoop::new(v, &at(t)?.system, plane, &burning(t), t)).collect()
@@ -114,17 +122,32 @@ pub fn run(model: &Model, progress: Progress) -> Result<Outcome, String> {
         let references: Vec<([f64; 2], f64)> =
             times.iter().map(|&t| Ok(operating_point(at(t)?, plane, &burning(t)))).collect::<Result<_, String>>()?;
         progress(&format!("designing and verifying {} points, {} plane", times.len(), plane_name(plane)));
-        let schedule =
-            schedule::design(&loops_at(&times)?, &loops_at(&mids)?, &times, &references, dt, noise(model), &targets)
-                .map_err(|e| format!("{}, {} plane: {e}", v.file, plane_name(plane)))?;
+        let loops = loops_at(&times)?;
+        let schedule = schedule::design(&loops, &loops_at(&mids)?, &times, &references, dt, noise(model), &targets)
+            .map_err(|e| format!("{}, {} plane: {e}", v.file, plane_name(plane)))?;
+        progress(&format!("parameter sensitivity, {} plane", plane_name(plane)));
+        let cases: Vec<Vec<Sensitivity>> = schedule
+            .points
+            .par_iter()
+            .zip(&loops)
+            .map(|(p, l)| sensitivity::at_point(l, &p.controller, dt, &targets, p.time_s, plane_name(plane)))
+            .collect::<Result<_, _>>()
+            .map_err(|e| format!("{}, {} plane: sensitivity: {e}", v.file, plane_name(plane)))?;
+        sensitivities.extend(cases.into_iter().flatten());
         schedules.push(schedule);
     }
-    let report = margins_report(model, &targets, &schedules);
+    sensitivities.sort_by(|a, b| a.worst_slack.total_cmp(&b.worst_slack));
+    let report = margins_report(model, &targets, &schedules, sensitivities);
     let (tables_bin, tables_json) = tables(model, &schedules, &program_times_s, &program_elevation_rad)?;
     Ok(Outcome { report, tables_bin, tables_json })
 }
 
-fn margins_report(model: &Model, targets: &Targets, s: &[PlaneSchedule]) -> MarginsReport {
+fn margins_report(
+    model: &Model,
+    targets: &Targets,
+    s: &[PlaneSchedule],
+    sensitivity: Vec<Sensitivity>,
+) -> MarginsReport {
     let v = model.vehicle;
     let mut times = Vec::new();
     for (i, p) in s[0].points.iter().enumerate() {
@@ -158,6 +181,7 @@ fn margins_report(model: &Model, targets: &Targets, s: &[PlaneSchedule]) -> Marg
         meets_targets: violations.is_empty(),
         times,
         violations,
+        sensitivity,
     }
 }
 
@@ -291,6 +315,13 @@ impl MarginsReport {
                 flex,
                 if p.closed_loop_stable && y.closed_loop_stable { "yes" } else { "NO" },
                 pd
+            );
+        }
+        s += "worst cases under one-at-a-time parameter changes (nominal controller):\n";
+        for c in self.sensitivity.iter().take(SENSITIVITY_SHOWN) {
+            s += &format!(
+                "  t = {:>6.2} s {:>5}  {:?} x{:<5} slack {:>6.2}  {}\n",
+                c.time_s, c.plane, c.parameter, c.factor, c.worst_slack, c.worst
             );
         }
         if self.violations.is_empty() {

@@ -7,4 +7,5 @@ pub mod lqr;
 pub mod notch;
 pub mod plane;
 pub mod schedule;
+pub mod sensitivity;
 pub mod verify;

@@ -120,6 +120,11 @@ impl PlaneLoop {
         let plant = without_drift;
         Ok(Self { plane, plant, design, modes })
     }
+
+    /// The same loop with another full-order plant (same states), its modes found again.
+    pub fn with_plant(&self, plant: Lti) -> Self {
+        Self { plane: self.plane, modes: plant_modes(&plant), plant, design: self.design.clone() }
+    }
 }
 
 /// The lightly damped modes: each oscillator of the model (a bending or slosh coordinate and its

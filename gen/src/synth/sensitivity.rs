@@ -1,0 +1,152 @@
+//! Sensitivity of the verified margins to one-at-a-time parameter errors, and the ranking of the
+//! worst cases.
+//!
+//! Each case changes the full-order plant of a schedule point in its named, physical coordinates
+//! and verifies the point's controller (unchanged: the flight software does not know the error)
+//! on it. The changes act on the linear model's terms:
+//!
+//! - bending frequency x f: each bending coordinate's stiffness term `A[eta_dot, eta]` x f^2;
+//! - modal damping x f: each bending coordinate's damping term `A[eta_dot, eta_dot]` x f;
+//! - slosh frequency x f: each pendulum's stiffness term `A[slosh_dot, slosh]` x f^2;
+//! - actuator bandwidth x f: the actuator's `-wn^2` and `-2 zeta wn` terms and its command input
+//!   x f^2 / x f, and the engine's inertia reaction to the command (the direct command term of
+//!   every other state, proportional to wn^2) x f^2;
+//! - thrust x f: the gimbal's force terms (each state's gimbal-angle coefficient less the inertia
+//!   reaction, which does not depend on thrust) x f.
+//!
+//! Aerodynamic changes (normal-force slope, centre of pressure) spread over many terms of the
+//! linear model and need the plant re-linearized with the changed coefficients; they are not in
+//! this list yet.
+
+use super::lqg::PlaneController;
+use super::plane::PlaneLoop;
+use super::verify::{Targets, verify};
+use crate::lti::{Lti, LtiError};
+use serde::Serialize;
+
+/// A one-at-a-time parameter change.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Parameter {
+    BendingFrequency,
+    ModalDamping,
+    SloshFrequency,
+    ActuatorBandwidth,
+    Thrust,
+}
+
+/// The cases: (parameter, factor).
+pub const CASES: [(Parameter, f64); 8] = [
+    (Parameter::BendingFrequency, 1.2),
+    (Parameter::BendingFrequency, 0.8),
+    (Parameter::ModalDamping, 0.5),
+    (Parameter::SloshFrequency, 1.1),
+    (Parameter::SloshFrequency, 0.9),
+    (Parameter::ActuatorBandwidth, 0.7),
+    (Parameter::Thrust, 1.05),
+    (Parameter::Thrust, 0.95),
+];
+
+/// The plant with one parameter changed by `factor`.
+pub fn perturb(plant: &Lti, parameter: Parameter, factor: f64) -> Lti {
+    let mut p = plant.clone();
+    let n = p.order();
+    // Oscillator pairs (coordinate, its rate) of a kind.
+    let pairs = |prefix: &str, rate: &str| -> Vec<usize> {
+        (0..n.saturating_sub(1))
+            .filter(|&i| {
+                plant.states[i].starts_with(prefix)
+                    && !plant.states[i].starts_with(rate)
+                    && plant.states[i + 1].starts_with(rate)
+            })
+            .collect()
+    };
+    match parameter {
+        Parameter::BendingFrequency => {
+            for i in pairs("eta_", "eta_dot") {
+                p.a[(i + 1, i)] *= factor * factor;
+            }
+        }
+        Parameter::ModalDamping => {
+            for i in pairs("eta_", "eta_dot") {
+                p.a[(i + 1, i + 1)] *= factor;
+            }
+        }
+        Parameter::SloshFrequency => {
+            for i in pairs("slosh_", "slosh_dot") {
+                p.a[(i + 1, i)] *= factor * factor;
+            }
+        }
+        Parameter::ActuatorBandwidth | Parameter::Thrust => {
+            for g in pairs("gimbal_", "gimbal_rate_") {
+                for r in 0..n {
+                    if r == g || r == g + 1 {
+                        continue;
+                    }
+                    // Force term F = A[r, g] + B[r, 0]; reaction term -B[r, 0].
+                    let reaction = p.b[(r, 0)];
+                    let force = p.a[(r, g)] + reaction;
+                    if parameter == Parameter::Thrust {
+                        p.a[(r, g)] = factor * force - reaction;
+                    } else {
+                        let scaled = reaction * factor * factor;
+                        p.a[(r, g)] = force - scaled;
+                        p.b[(r, 0)] = scaled;
+                    }
+                }
+                if parameter == Parameter::ActuatorBandwidth {
+                    p.a[(g + 1, g)] *= factor * factor;
+                    p.a[(g + 1, g + 1)] *= factor;
+                    p.b[(g + 1, 0)] *= factor * factor;
+                }
+            }
+        }
+    }
+    p
+}
+
+/// One case at one point and plane: what it leaves of the margins.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Sensitivity {
+    pub time_s: f64,
+    pub plane: &'static str,
+    pub parameter: Parameter,
+    pub factor: f64,
+    pub closed_loop_stable: bool,
+    /// The worst normalized slack left (negative: a target is missed; -10: unstable).
+    pub worst_slack: f64,
+    /// What is worst: the first violation, or the smallest margin.
+    pub worst: String,
+}
+
+/// Every case at one point.
+pub fn at_point(
+    plane: &PlaneLoop,
+    controller: &PlaneController,
+    dt: f64,
+    targets: &Targets,
+    time_s: f64,
+    plane_name: &'static str,
+) -> Result<Vec<Sensitivity>, LtiError> {
+    let k = controller.lti(dt)?;
+    CASES
+        .iter()
+        .map(|&(parameter, factor)| {
+            let changed = plane.with_plant(perturb(&plane.plant, parameter, factor));
+            let m = verify(&changed, &k, dt, targets)?;
+            let worst = m.violations.first().cloned().unwrap_or_else(|| {
+                m.worst_mode()
+                    .map_or_else(|| "rigid loop".to_string(), |w| format!("{} margin {:.1}", w.mode, w.margin))
+            });
+            Ok(Sensitivity {
+                time_s,
+                plane: plane_name,
+                parameter,
+                factor,
+                closed_loop_stable: m.closed_loop_stable,
+                worst_slack: m.worst_slack(targets),
+                worst,
+            })
+        })
+        .collect()
+}
