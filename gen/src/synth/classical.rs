@@ -31,7 +31,7 @@ pub struct Pd {
 
 impl Pd {
     /// Gains from the design model's rigid terms.
-    fn place(design: &Lti, wn: f64) -> Result<Self, LtiError> {
+    pub fn place(design: &Lti, wn: f64) -> Result<Self, LtiError> {
         let find = |prefix: &str| design.states.iter().position(|s| s.starts_with(prefix));
         let (Some(theta), Some(rate)) = (find("theta_"), find("rate_")) else {
             return Err(LtiError::Unsupported("the design model has no attitude and rate".into()));

@@ -1,0 +1,222 @@
+//! Synthesis on the example launcher and on small models with known answers: the separation
+//! principle of the LQG realization, the PD placement, filters, interpolation, the parameter
+//! changes of the sensitivity study and the mode classification of the verification.
+
+use lvgen::lti::freqresp::Evaluator;
+use lvgen::lti::{Lti, margins, sorted_eigenvalues};
+use lvgen::synth::classical::Pd;
+use lvgen::synth::lqg::{self, Noise, Tuning};
+use lvgen::synth::plane::{ModeKind, PlaneLoop};
+use lvgen::synth::sensitivity::{Parameter, perturb};
+use lvgen::synth::verify::{Stabilization, Targets, open_loop, verify};
+use lvgen::synth::{notch::Biquad, schedule};
+use nalgebra::{Complex, DMatrix};
+use plant_sim::linearize::Plane;
+use plant_sim::{Model, Vehicle};
+
+const DT: f64 = 0.01;
+const NOISE: Noise = Noise { attitude_rad: 1e-4, rate_rad_s: 2e-4 };
+const TUNING: Tuning = Tuning { rho: 100.0, measurement_scale: 10.0, velocity_weight: 10.0 };
+
+fn pitch_loop_at(t: f64) -> (Vehicle, PlaneLoop) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher/kestrel2.toml");
+    let v = Vehicle::load(&path).unwrap();
+    let model = Model::new(&v);
+    let lin = lvgen::linearize::along_reference(&model, &[t], &[Plane::Pitch, Plane::Yaw], 4).unwrap();
+    let burning: Vec<bool> = (0..v.spec.engines.len()).map(|e| model.burn.burning(e, t)).collect();
+    let pl = PlaneLoop::new(&v, &lin.models[0].system, Plane::Pitch, &burning, t).unwrap();
+    (v, pl)
+}
+
+/// Matches two eigenvalue lists one to one within `tol` (relative to 1).
+fn same_spectrum(mut a: Vec<Complex<f64>>, mut b: Vec<Complex<f64>>, tol: f64) {
+    assert_eq!(a.len(), b.len());
+    while let Some(x) = a.pop() {
+        let (k, d) = b.iter().enumerate().map(|(k, y)| (k, (x - y).norm())).min_by(|p, q| p.1.total_cmp(&q.1)).unwrap();
+        assert!(d < tol, "eigenvalue {x} has no partner (nearest {d:e})");
+        b.swap_remove(k);
+    }
+}
+
+#[test]
+fn the_design_model_keeps_the_named_physical_states() {
+    let (_, pl) = pitch_loop_at(60.0);
+    let s = &pl.design.states;
+    assert_eq!(s.len(), 13, "{s:?}");
+    assert_eq!(&s[..3], ["theta_pitch_rad", "rate_pitch_rad_s", "v_pitch_m_s"]);
+    assert_eq!(s.iter().filter(|x| x.starts_with("slosh_pitch_m_")).count(), 4);
+    assert!(s.iter().all(|x| !x.contains("S2_vacuum_engine") && !x.starts_with("eta")));
+    assert!(!pl.plant.states.iter().any(|x| x.starts_with("drift")));
+    let bending: Vec<&str> = pl.modes.iter().filter(|m| m.kind == ModeKind::Bending).map(|m| m.name.as_str()).collect();
+    assert_eq!(bending, ["bending 1", "bending 2", "bending 3", "bending 4"]);
+    // Residualized bending keeps the low-frequency response: within 3 % of the full plant's at
+    // 0.05 rad/s (the truncated second slosh harmonics account for the rest).
+    let (mut full, mut red) = (Evaluator::new(&pl.plant), Evaluator::new(&pl.design));
+    let s0 = full.point(0.05);
+    for out in 0..2 {
+        let (f, r) = (full.at(s0).unwrap()[(out, 0)], red.at(s0).unwrap()[(out, 0)]);
+        assert!((f - r).norm() < 0.03 * f.norm(), "output {out}: {f} vs {r}");
+    }
+}
+
+#[test]
+fn the_lqg_loop_on_its_own_model_has_the_separated_spectrum() {
+    let (_, pl) = pitch_loop_at(60.0);
+    let c = lqg::design(&pl, DT, TUNING, NOISE, [Vec::new(), Vec::new()]).unwrap();
+    let own = PlaneLoop { plant: pl.design.clone(), modes: Vec::new(), ..pl };
+    let l = open_loop(&own, &c.lti(DT).unwrap(), DT).unwrap();
+    let m = margins::margins(&l).unwrap();
+    assert!(m.closed_loop_stable);
+    let got: Vec<Complex<f64>> = m.closed_loop_poles.iter().map(|p| Complex::new(p[0], p[1])).collect();
+    let mut want = sorted_eigenvalues(&(&c.a - &c.b * &c.k));
+    want.extend(sorted_eigenvalues(&(&c.a - &c.l * &c.c)));
+    same_spectrum(got, want, 1e-7);
+}
+
+#[test]
+fn interpolation_reproduces_its_end_points() {
+    let (_, pl) = pitch_loop_at(60.0);
+    let f = schedule::filters(&[16.0, 17.0], DT);
+    let a = lqg::design(&pl, DT, TUNING, NOISE, f.clone()).unwrap();
+    let b = lqg::design(&pl, DT, Tuning { rho: 10.0, ..TUNING }, NOISE, f).unwrap();
+    assert_eq!(a.lerp(&b, 0.0), a);
+    assert_eq!(a.lerp(&b, 1.0), b);
+    let mid = a.lerp(&b, 0.5);
+    assert!((mid.k[(0, 0)] - 0.5 * (a.k[(0, 0)] + b.k[(0, 0)])).abs() < 1e-15);
+}
+
+#[test]
+fn filters_notch_the_band_centre_and_pass_dc() {
+    let [att, rate] = schedule::filters(&[16.0, 17.64], DT);
+    assert_eq!(att, rate);
+    let gain = |q: &[Biquad], w: f64| q.iter().fold(Complex::new(1.0, 0.0), |acc, s| acc * s.at(w, DT)).norm();
+    assert!((gain(&att, 0.0) - 1.0).abs() < 1e-12);
+    // Centre sqrt(16 x 17.64) = 16.8; depth zz / zp with zp = 0.5 + (17.64/16 - 1) = 0.6025;
+    // the low-pass at 1.5 x 17.64 rad/s adds its own gain there.
+    let w0 = (16.0f64 * 17.64).sqrt();
+    let notch = att[0].at(w0, DT).norm();
+    assert!((notch - schedule::NOTCH_ZETA_ZERO / 0.6025).abs() < 1e-9, "{notch}");
+}
+
+/// theta' = q, q' = mu_a theta + mu_c g, first-order actuator g' = (u - g) / tau.
+fn rigid(mu_a: f64, mu_c: f64, tau: f64) -> Lti {
+    Lti {
+        a: DMatrix::from_row_slice(3, 3, &[0.0, 1.0, 0.0, mu_a, 0.0, mu_c, 0.0, 0.0, -1.0 / tau]),
+        b: DMatrix::from_row_slice(3, 2, &[0.0, 0.0, 0.0, 0.0, 1.0 / tau, 0.0]),
+        c: DMatrix::from_row_slice(2, 3, &[1.0, 0.0, 0.0, 0.0, 1.0, 0.0]),
+        d: DMatrix::zeros(2, 2),
+        dt: None,
+        states: vec!["theta_pitch_rad".into(), "rate_pitch_rad_s".into(), "gimbal_pitch_rad_E".into()],
+        inputs: vec!["gimbal_cmd_pitch_rad".into(), "wind_alpha_pitch_rad".into()],
+        outputs: vec!["INS_pitch_rad".into(), "gyro_pitch_rate_rad_s".into()],
+    }
+}
+
+#[test]
+fn the_pd_places_the_rigid_pair() {
+    let sys = rigid(0.6, 2.0, 1e-4);
+    let pd = Pd::place(&sys, 2.0).unwrap();
+    // u = -(kp theta + kd q): closed loop A - B [kp kd 0] C-columns.
+    let k = DMatrix::from_row_slice(1, 3, &[pd.kp, pd.kd, 0.0]);
+    let cl = &sys.a - sys.b.columns(0, 1) * k;
+    let pair = sorted_eigenvalues(&cl).into_iter().find(|p| p.im > 0.0).unwrap();
+    assert!((pair.norm() - 2.0).abs() < 2e-3, "{pair}");
+    assert!((-pair.re / pair.norm() - 0.7).abs() < 2e-3, "{pair}");
+}
+
+#[test]
+fn parameter_changes_act_on_the_named_terms() {
+    // One bending oscillator at 10 rad/s (damping 0.01) and one pendulum at 4 rad/s.
+    let mut a = DMatrix::zeros(4, 4);
+    a[(0, 1)] = 1.0;
+    a[(1, 0)] = -100.0;
+    a[(1, 1)] = -0.2;
+    a[(2, 3)] = 1.0;
+    a[(3, 2)] = -16.0;
+    let sys = Lti {
+        a,
+        b: DMatrix::zeros(4, 1),
+        c: DMatrix::zeros(1, 4),
+        d: DMatrix::zeros(1, 1),
+        dt: None,
+        states: ["eta_pitch_1", "eta_dot_pitch_1", "slosh_pitch_m_T_1", "slosh_dot_pitch_m_s_T_1"]
+            .map(String::from)
+            .to_vec(),
+        inputs: vec!["u".into()],
+        outputs: vec!["y".into()],
+    };
+    let freq = |s: &Lti| -> Vec<f64> {
+        let mut w: Vec<f64> = sorted_eigenvalues(&s.a).iter().filter(|p| p.im > 0.0).map(|p| p.norm()).collect();
+        w.sort_by(f64::total_cmp);
+        w
+    };
+    let w = freq(&perturb(&sys, Parameter::BendingFrequency, 1.2));
+    assert!((w[0] - 4.0).abs() < 1e-12 && (w[1] - 12.0).abs() < 1e-9, "{w:?}");
+    let w = freq(&perturb(&sys, Parameter::SloshFrequency, 0.9));
+    assert!((w[0] - 3.6).abs() < 1e-12 && (w[1] - 10.0).abs() < 1e-9, "{w:?}");
+    assert_eq!(perturb(&sys, Parameter::ModalDamping, 0.5).a[(1, 1)], -0.1);
+    // A second-order actuator (wn = 50 rad/s, zeta 0.7) whose engine reacts on the rate: force
+    // term 2 per rad of gimbal, inertia reaction 0.3 per rad of command.
+    let mut act = DMatrix::zeros(4, 4);
+    act[(0, 1)] = 1.0;
+    act[(1, 2)] = 2.0 - 0.3;
+    act[(2, 3)] = 1.0;
+    act[(3, 2)] = -2500.0;
+    act[(3, 3)] = -70.0;
+    let mut b = DMatrix::zeros(4, 1);
+    b[(1, 0)] = 0.3;
+    b[(3, 0)] = 2500.0;
+    let twd = Lti {
+        a: act,
+        b,
+        c: DMatrix::zeros(1, 4),
+        d: DMatrix::zeros(1, 1),
+        dt: None,
+        states: ["theta_pitch_rad", "rate_pitch_rad_s", "gimbal_pitch_rad_E", "gimbal_rate_pitch_rad_s_E"]
+            .map(String::from)
+            .to_vec(),
+        inputs: vec!["u".into()],
+        outputs: vec!["y".into()],
+    };
+    let t = perturb(&twd, Parameter::Thrust, 1.05);
+    assert!((t.a[(1, 2)] - (2.1 - 0.3)).abs() < 1e-12 && t.b[(1, 0)] == 0.3);
+    // Bandwidth x 0.7: the actuator's terms and the reaction (proportional to wn^2) scale; the
+    // force term does not.
+    let s = perturb(&twd, Parameter::ActuatorBandwidth, 0.7);
+    assert!((s.a[(3, 2)] + 2500.0 * 0.49).abs() < 1e-9 && (s.a[(3, 3)] + 49.0).abs() < 1e-12);
+    assert!((s.b[(3, 0)] - 2500.0 * 0.49).abs() < 1e-9 && (s.b[(1, 0)] - 0.3 * 0.49).abs() < 1e-15);
+    assert!((s.a[(1, 2)] + s.b[(1, 0)] - 2.0).abs() < 1e-12);
+}
+
+#[test]
+fn modes_are_classified_by_their_peak_gain() {
+    let (v, pl) = pitch_loop_at(60.0);
+    let c = lqg::design(&pl, DT, TUNING, NOISE, schedule::filters(&[16.5, 16.8], DT)).unwrap();
+    let k = c.lti(DT).unwrap();
+    let m = verify(&pl, &k, DT, &Targets::from(&v.spec.design)).unwrap();
+    let l = open_loop(&pl, &k, DT).unwrap();
+    let mut e = Evaluator::new(&l);
+    assert_eq!(m.modes.len(), pl.modes.len());
+    for md in &m.modes {
+        let wd = md.omega_rad_s * (1.0 - md.zeta * md.zeta).sqrt();
+        let at_wd = 20.0 * e.at(e.point(wd)).unwrap()[(0, 0)].norm().log10();
+        // The sampled peak is at least the gain at the damped frequency and lies on the resonance.
+        assert!(md.peak_gain_db >= at_wd - 1e-9 && md.peak_gain_db < at_wd + 6.0, "{md:?} vs {at_wd}");
+        match md.stabilization {
+            Stabilization::Gain => {
+                assert!((md.margin + md.peak_gain_db).abs() < 1e-12);
+                assert!((md.slack - (md.margin - 6.0)).abs() < 1e-12);
+            }
+            Stabilization::Phase => {
+                assert!(md.peak_gain_db >= 0.0, "{md:?}");
+                assert!((md.slack - (md.margin - 30.0)).abs() < 1e-12);
+            }
+        }
+    }
+    // The violations list exactly the negative slacks and the rigid misses.
+    let negative = m.modes.iter().filter(|x| x.slack < 0.0).count();
+    let rigid = usize::from(m.rigid_gain_margin_db.is_some_and(|g| g.abs() < 6.0))
+        + usize::from(m.rigid_phase_margin_deg.is_some_and(|p| p < 30.0))
+        + usize::from(!m.closed_loop_stable);
+    assert_eq!(m.violations.len(), negative + rigid, "{:?}", m.violations);
+}
