@@ -29,6 +29,9 @@ pub struct PlaneEntry {
     /// The classical PD baseline at the schedule points (with the same filters).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub baseline: Option<Baseline>,
+    /// Phase of the attitude and rate filters at the rigid crossover, degrees (points only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub filter_phase_at_crossover_deg: Option<[f64; 2]>,
 }
 
 /// The classical baseline at one point.
@@ -55,7 +58,7 @@ pub struct MarginsReport {
     pub controller_rate_hz: f64,
     pub targets: Targets,
     pub times: Vec<TimeEntry>,
-    /// `t = .. s (point|midpoint), plane: what` for every missed target.
+    /// `t = .. s (point|midpoint), plane: what` for every missed target (times to 0.01 s).
     pub violations: Vec<String>,
     pub meets_targets: bool,
     /// One-at-a-time parameter changes at every point and plane, worst first.
@@ -157,12 +160,17 @@ fn margins_report(
                 tuning: Some(p.tuning),
                 margins: p.margins.clone(),
                 baseline: Some(Baseline { gains: p.baseline.0.clone(), margins: p.baseline.1.clone() }),
+                filter_phase_at_crossover_deg: p.filter_phase_at_crossover_deg,
             }
         };
         times.push(TimeEntry { time_s: p.time_s, kind: "point", pitch: entry(0), yaw: entry(1) });
         if let Some(m) = s[0].midpoints.get(i) {
-            let entry =
-                |k: usize| PlaneEntry { tuning: None, margins: s[k].midpoints[i].margins.clone(), baseline: None };
+            let entry = |k: usize| PlaneEntry {
+                tuning: None,
+                margins: s[k].midpoints[i].margins.clone(),
+                baseline: None,
+                filter_phase_at_crossover_deg: None,
+            };
             times.push(TimeEntry { time_s: m.time_s, kind: "midpoint", pitch: entry(0), yaw: entry(1) });
         }
     }
@@ -170,7 +178,7 @@ fn margins_report(
     for t in &times {
         for (name, e) in [("pitch", &t.pitch), ("yaw", &t.yaw)] {
             for what in &e.margins.violations {
-                violations.push(format!("t = {} s ({}), {name}: {what}", t.time_s, t.kind));
+                violations.push(format!("t = {:.2} s ({}), {name}: {what}", t.time_s, t.kind));
             }
         }
     }

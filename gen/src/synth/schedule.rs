@@ -41,6 +41,9 @@ pub struct PointDesign {
     pub margins: LoopMargins,
     /// The classical PD baseline with the same filters, for comparison.
     pub baseline: (Pd, LoopMargins),
+    /// Phase of the attitude and rate filter cascades at the rigid crossover (deg): what the
+    /// bending filters cost the rigid loop.
+    pub filter_phase_at_crossover_deg: Option<[f64; 2]>,
 }
 
 /// The verification at a midpoint.
@@ -147,7 +150,16 @@ pub fn design(
             let controller = PlaneController { y_ref: references[i].0, u_ref: references[i].1, ..controller };
             let baseline = classical::tune(&loops[i], &controller.filters, dt, targets)
                 .map_err(|e| format!("t = {} s: classical baseline: {e}", times_s[i]))?;
-            Ok(PointDesign { time_s: times_s[i], tuning, controller, margins, baseline })
+            let filter_phase_at_crossover_deg = margins.rigid_crossover_rad_s.map(|w| {
+                controller.filters.clone().map(|q| {
+                    q.iter()
+                        .map(|s| s.at(w, dt))
+                        .fold(nalgebra::Complex::new(1.0, 0.0), |a, b| a * b)
+                        .arg()
+                        .to_degrees()
+                })
+            });
+            Ok(PointDesign { time_s: times_s[i], tuning, controller, margins, baseline, filter_phase_at_crossover_deg })
         })
         .collect::<Result<_, String>>()?;
     for w in points.windows(2) {
