@@ -17,9 +17,10 @@
 //! Weights: LQR on attitude and rate, `Q = diag(1/theta_s^2, 1/rate_s^2)` on those states, and a
 //! control weight `R = rho / delta_s^2`, with `rho` the one tuning knob (`gen design` scans it per
 //! point for the best margins). Kalman: process noise through the wind input (a wind angle of
-//! attack of `WIND_ALPHA_RAD` per sample) and through the command input (`COMMAND_NOISE_RAD`,
+//! attack of `WIND_ALPHA_RAD` per sample), through the command input (`COMMAND_NOISE_RAD`,
 //! which keeps the loop at the plant input close to the LQR's, loop transfer recovery in the
-//! Doyle-Stein sense), measurement noise the sensors' own `noise_std`.
+//! Doyle-Stein sense) and on the pendulum velocities (`SLOSH_RATE_NOISE_M_S`); measurement noise
+//! the sensors' own `noise_std` times a tuning factor.
 
 use super::lqr::{SynthError, dkalman_gain, dlqr_gain};
 use super::notch::Biquad;
@@ -39,6 +40,10 @@ pub const VELOCITY_SCALE_M_S: f64 = 10.0;
 pub const DELTA_SCALE_RAD: f64 = 0.017_453_292_519_943_295;
 /// Standard deviation of the wind angle of attack per sample, for the Kalman filter.
 pub const WIND_ALPHA_RAD: f64 = 0.02;
+/// Standard deviation of the process noise on each pendulum's velocity per sample: the estimator
+/// then tracks the pendulums instead of cancelling them at one frequency, which a pendulum that
+/// moves by percents between schedule points defeats.
+pub const SLOSH_RATE_NOISE_M_S: f64 = 0.03;
 /// Standard deviation of the fictitious command noise per sample (loop transfer recovery).
 pub const COMMAND_NOISE_RAD: f64 = 0.01;
 
@@ -104,7 +109,12 @@ pub fn design(
     }
     let r = DMatrix::from_element(1, 1, tuning.rho / (DELTA_SCALE_RAD * DELTA_SCALE_RAD));
     let k = dlqr_gain(&d.a, &bu, &q, &r).map_err(|e| SynthError::Field("LQR".into(), e.to_string()))?;
-    let w = &bw * bw.transpose() * WIND_ALPHA_RAD.powi(2) + &bu * bu.transpose() * COMMAND_NOISE_RAD.powi(2);
+    let mut w = &bw * bw.transpose() * WIND_ALPHA_RAD.powi(2) + &bu * bu.transpose() * COMMAND_NOISE_RAD.powi(2);
+    for (i, s) in d.states.iter().enumerate() {
+        if s.starts_with("slosh_dot") {
+            w[(i, i)] += SLOSH_RATE_NOISE_M_S.powi(2);
+        }
+    }
     let s2 = tuning.measurement_scale.powi(2);
     let rn = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![
         noise.attitude_rad.max(1e-6).powi(2) * s2,

@@ -18,9 +18,9 @@ use super::verify::{LoopMargins, Targets, verify};
 use rayon::prelude::*;
 
 /// Control weights scanned per point.
-pub const RHO_GRID: [f64; 8] = [0.316_227_766, 1.0, 3.162_277_66, 10.0, 31.622_776_6, 100.0, 316.227_766, 1000.0];
+pub const RHO_GRID: [f64; 6] = [3.162_277_66, 10.0, 31.622_776_6, 100.0, 316.227_766, 1000.0];
 /// Factors on the sensors' noise for the Kalman filter, scanned per point.
-pub const MEASUREMENT_SCALES: [f64; 2] = [10.0, 30.0];
+pub const MEASUREMENT_SCALES: [f64; 3] = [15.0, 20.0, 30.0];
 /// Weight of the lateral velocity in the LQR (relative, see `lqg`).
 pub const VELOCITY_WEIGHT: f64 = 10.0;
 /// Depth (numerator damping) of the first-bending notch.
