@@ -139,10 +139,46 @@ pub fn run(model: &Model, progress: Progress) -> Result<Outcome, String> {
         sensitivities.extend(cases.into_iter().flatten());
         schedules.push(schedule);
     }
+    progress("aerodynamic sensitivity: the vehicle flown again with changed normal force");
+    sensitivities.extend(aero_sensitivity(model, &times, &schedules, dt, &targets)?);
     sensitivities.sort_by(|a, b| a.worst_slack.total_cmp(&b.worst_slack));
     let report = margins_report(model, &targets, &schedules, sensitivities);
     let (tables_bin, tables_json) = tables(model, &schedules, &program_times_s, &program_elevation_rad)?;
     Ok(Outcome { report, tables_bin, tables_json })
+}
+
+/// The aerodynamic cases of the sensitivity study: per case the vehicle is flown and linearized
+/// again at the schedule points with the changed normal force, and each point's controller is
+/// verified on that plant.
+fn aero_sensitivity(
+    model: &Model,
+    times: &[f64],
+    schedules: &[PlaneSchedule],
+    dt: f64,
+    targets: &Targets,
+) -> Result<Vec<Sensitivity>, String> {
+    let v = model.vehicle;
+    let burning = |t: f64| -> Vec<bool> { (0..v.spec.engines.len()).map(|e| model.burn.burning(e, t)).collect() };
+    let per_case = sensitivity::AERO_CASES
+        .par_iter()
+        .map(|&(parameter, factor)| {
+            let mut changed = Model::new(v);
+            changed.aero_error = sensitivity::aero_error(parameter, factor);
+            let lin = along_reference(&changed, times, &[Plane::Pitch, Plane::Yaw], v.spec.design.bending_modes)
+                .map_err(|e| e.to_string())?;
+            let mut out = Vec::new();
+            for (plane, schedule) in [Plane::Pitch, Plane::Yaw].into_iter().zip(schedules) {
+                for (lin, point) in lin.models.iter().zip(&schedule.points) {
+                    let l = PlaneLoop::new(v, &lin.system, plane, &burning(lin.time_s), lin.time_s)?;
+                    let case = sensitivity::Case { time_s: point.time_s, plane: plane_name(plane), parameter, factor };
+                    out.push(sensitivity::assess(case, &l, &point.controller, dt, targets).map_err(|e| e.to_string())?);
+                }
+            }
+            Ok(out)
+        })
+        .collect::<Result<Vec<Vec<Sensitivity>>, String>>()
+        .map_err(|e| format!("{}: aerodynamic sensitivity: {e}", v.file))?;
+    Ok(per_case.into_iter().flatten().collect())
 }
 
 fn margins_report(

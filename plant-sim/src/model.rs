@@ -35,6 +35,24 @@ pub struct Model<'v> {
     pub vehicle: &'v Vehicle,
     pub burn: Burn,
     pub ascent: Ascent,
+    /// An error applied to the distributed normal force (none by default): for the design's
+    /// sensitivity study, the same vehicle with a different aerodynamic slope or centre of
+    /// pressure.
+    pub aero_error: AeroError,
+}
+
+/// A change of the distributed normal force: every strip's slope times `cn_alpha_factor`, every
+/// strip moved aft by `x_shift_m` (which moves the centre of pressure by the same distance).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct AeroError {
+    pub cn_alpha_factor: f64,
+    pub x_shift_m: f64,
+}
+
+impl Default for AeroError {
+    fn default() -> Self {
+        Self { cn_alpha_factor: 1.0, x_shift_m: 0.0 }
+    }
 }
 
 /// Aerodynamics at one time.
@@ -68,7 +86,7 @@ impl<'v> Model<'v> {
     pub fn new(vehicle: &'v Vehicle) -> Self {
         let burn = Burn::new(vehicle);
         let ascent = Ascent::fly(vehicle, &burn, vehicle.end_time_s());
-        Self { vehicle, burn, ascent }
+        Self { vehicle, burn, ascent, aero_error: AeroError::default() }
     }
 
     /// Checks that t lies in the vehicle's life.
@@ -294,10 +312,20 @@ impl<'v> Model<'v> {
         };
         let count = v.spec.aero.stations.unwrap_or(DEFAULT_AERO_STATIONS);
         let x_aft = v.aft_station_at_m(t_s);
-        match &v.cn_table {
+        let mut strips = match &v.cn_table {
             Some(t) => aero::table_strips(t, mach, x_aft, count),
             None => aero::slender_body_strips(body, x_aft, count, v.reference_area_m2()),
+        };
+        let e = self.aero_error;
+        if e != AeroError::default() {
+            for s in &mut strips {
+                s.cn_alpha_dx *= e.cn_alpha_factor;
+                s.x_fore_m += e.x_shift_m;
+                s.x_aft_m += e.x_shift_m;
+                s.x_center_m += e.x_shift_m;
+            }
         }
+        strips
     }
 
     /// Aerodynamics at t about the current centre of mass.

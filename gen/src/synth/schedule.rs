@@ -185,15 +185,23 @@ pub fn design(
 /// Cost of a design that misses a target, per unit of (normalized) shortfall, against one decade
 /// of tuning change between neighbours.
 pub const VIOLATION_COST: f64 = 20.0;
+/// Reward of a design that meets its targets, per unit of normalized slack up to the cap: margin
+/// at the points is what the interpolated controller at the midpoints lives on.
+pub const SLACK_REWARD: f64 = 1.0;
+pub const SLACK_REWARD_CAP: f64 = 0.5;
 
 /// The candidate index per point (Viterbi): each design costs `VIOLATION_COST` times its
-/// shortfall below the targets (nothing when it meets them, less a small reward for slack), each
+/// shortfall below the targets, or earns `SLACK_REWARD` per unit of slack when it meets them, each
 /// step the change of tuning in decades; the path of least total cost keeps neighbouring
 /// controllers alike, which is what makes their interpolation sound.
 fn choose(all: &[Vec<Candidate>], targets: &Targets) -> Vec<usize> {
     let node = |i: usize, k: usize| {
         let s = all[i][k].2.worst_slack(targets);
-        if all[i][k].2.violations.is_empty() { -1e-3 * s.min(1.0) } else { VIOLATION_COST * (1.0 - s.min(0.0)) }
+        if all[i][k].2.violations.is_empty() {
+            -SLACK_REWARD * s.min(SLACK_REWARD_CAP)
+        } else {
+            VIOLATION_COST * (1.0 - s.min(0.0))
+        }
     };
     let mut cost: Vec<Vec<f64>> = vec![(0..all[0].len()).map(|k| node(0, k)).collect()];
     let mut back: Vec<Vec<usize>> = vec![vec![0; all[0].len()]];

@@ -14,14 +14,16 @@
 //! - thrust x f: the gimbal's force terms (each state's gimbal-angle coefficient less the inertia
 //!   reaction, which does not depend on thrust) x f.
 //!
-//! Aerodynamic changes (normal-force slope, centre of pressure) spread over many terms of the
-//! linear model and need the plant re-linearized with the changed coefficients; they are not in
-//! this list yet.
+//! Aerodynamic changes (normal-force slope +-20 %, centre of pressure +-0.5 m) spread over many
+//! terms of the linear model: for those (`AERO_CASES`) the vehicle is flown and linearized again
+//! with the changed distributed normal force (`plant_sim::model::AeroError`), and the point's
+//! controller is verified on that plant.
 
 use super::lqg::PlaneController;
 use super::plane::PlaneLoop;
 use super::verify::{Targets, verify};
 use crate::lti::{Lti, LtiError};
+use plant_sim::model::AeroError;
 use serde::Serialize;
 
 /// A one-at-a-time parameter change.
@@ -33,6 +35,27 @@ pub enum Parameter {
     SloshFrequency,
     ActuatorBandwidth,
     Thrust,
+    /// Normal-force slope of every strip (the vehicle re-linearized).
+    CnAlpha,
+    /// Centre of pressure moved aft by `factor` metres (the vehicle re-linearized).
+    CenterOfPressure,
+}
+
+/// The aerodynamic cases: the vehicle flown and linearized again with the changed normal force.
+pub const AERO_CASES: [(Parameter, f64); 4] = [
+    (Parameter::CnAlpha, 1.2),
+    (Parameter::CnAlpha, 0.8),
+    (Parameter::CenterOfPressure, 0.5),
+    (Parameter::CenterOfPressure, -0.5),
+];
+
+/// The model's aerodynamic error for an aerodynamic case.
+pub fn aero_error(parameter: Parameter, factor: f64) -> AeroError {
+    match parameter {
+        Parameter::CnAlpha => AeroError { cn_alpha_factor: factor, ..AeroError::default() },
+        Parameter::CenterOfPressure => AeroError { x_shift_m: factor, ..AeroError::default() },
+        _ => AeroError::default(),
+    }
 }
 
 /// The cases: (parameter, factor).
@@ -77,6 +100,7 @@ pub fn perturb(plant: &Lti, parameter: Parameter, factor: f64) -> Lti {
                 p.a[(i + 1, i)] *= factor * factor;
             }
         }
+        Parameter::CnAlpha | Parameter::CenterOfPressure => {}
         Parameter::ActuatorBandwidth | Parameter::Thrust => {
             for g in pairs("gimbal_", "gimbal_rate_") {
                 for r in 0..n {
@@ -119,7 +143,39 @@ pub struct Sensitivity {
     pub worst: String,
 }
 
-/// Every case at one point.
+/// Where a point's controller stands on a changed plant.
+#[derive(Debug, Clone, Copy)]
+pub struct Case {
+    pub time_s: f64,
+    pub plane: &'static str,
+    pub parameter: Parameter,
+    pub factor: f64,
+}
+
+/// Verifies `controller` on `changed` and says what is left.
+pub fn assess(
+    case: Case,
+    changed: &PlaneLoop,
+    controller: &PlaneController,
+    dt: f64,
+    targets: &Targets,
+) -> Result<Sensitivity, LtiError> {
+    let m = verify(changed, &controller.lti(dt)?, dt, targets)?;
+    let worst = m.violations.first().cloned().unwrap_or_else(|| {
+        m.worst_mode().map_or_else(|| "rigid loop".to_string(), |w| format!("{} margin {:.1}", w.mode, w.margin))
+    });
+    Ok(Sensitivity {
+        time_s: case.time_s,
+        plane: case.plane,
+        parameter: case.parameter,
+        factor: case.factor,
+        closed_loop_stable: m.closed_loop_stable,
+        worst_slack: m.worst_slack(targets),
+        worst,
+    })
+}
+
+/// Every linear-model case at one point.
 pub fn at_point(
     plane: &PlaneLoop,
     controller: &PlaneController,
@@ -128,25 +184,11 @@ pub fn at_point(
     time_s: f64,
     plane_name: &'static str,
 ) -> Result<Vec<Sensitivity>, LtiError> {
-    let k = controller.lti(dt)?;
     CASES
         .iter()
         .map(|&(parameter, factor)| {
             let changed = plane.with_plant(perturb(&plane.plant, parameter, factor));
-            let m = verify(&changed, &k, dt, targets)?;
-            let worst = m.violations.first().cloned().unwrap_or_else(|| {
-                m.worst_mode()
-                    .map_or_else(|| "rigid loop".to_string(), |w| format!("{} margin {:.1}", w.mode, w.margin))
-            });
-            Ok(Sensitivity {
-                time_s,
-                plane: plane_name,
-                parameter,
-                factor,
-                closed_loop_stable: m.closed_loop_stable,
-                worst_slack: m.worst_slack(targets),
-                worst,
-            })
+            assess(Case { time_s, plane: plane_name, parameter, factor }, &changed, controller, dt, targets)
         })
         .collect()
 }
