@@ -84,9 +84,11 @@ fn margins_cover_every_point_and_midpoint_of_both_planes() {
     }
     assert_eq!(m["violations"].as_array().unwrap().len(), listed);
     assert_eq!(m["meets_targets"].as_bool().unwrap(), listed == 0);
-    // 31 points x 2 planes x 8 cases, worst first.
+    // 31 points x 2 planes x 12 cases, worst first.
     let s = m["sensitivity"].as_array().unwrap();
-    assert_eq!(s.len(), 31 * 2 * 8);
+    assert_eq!(s.len(), 31 * 2 * 12);
+    let aero = s.iter().filter(|c| c["parameter"] == "cn_alpha" || c["parameter"] == "center_of_pressure").count();
+    assert_eq!(aero, 31 * 2 * 4);
     let slack: Vec<f64> = s.iter().map(|c| c["worst_slack"].as_f64().unwrap()).collect();
     assert!(slack.windows(2).all(|w| w[0] <= w[1]));
 }
