@@ -75,9 +75,11 @@ impl Modal {
     fn at(&self, s: Complex<f64>) -> Result<DMatrix<Complex<f64>>, LtiError> {
         let (p, m) = (self.cv.nrows(), self.wb.ncols());
         let mut g = self.d.map(|x| Complex::new(x, 0.0));
+        // Squared distances: no square root (hypot) per pole.
+        let on_pole = (1e-14 * (self.scale + s.norm())).powi(2);
         for (k, &lambda) in self.poles.iter().enumerate() {
             let gap = s - lambda;
-            if gap.norm() <= 1e-14 * (self.scale + s.norm()) {
+            if gap.norm_sqr() <= on_pole {
                 return Err(LtiError::OnPole(format!("s = {s}")));
             }
             let r = gap.inv();

@@ -84,6 +84,8 @@ fn first_bending(plane: &PlaneLoop) -> Result<f64, String> {
 
 /// Every candidate design at one point, verified.
 /// Every candidate design at one point, verified; or, when none can be made, the first reason.
+/// Where no design of the grid meets the targets, the grid is refined around the best one
+/// (`REFINEMENTS` times, each a finer step in both knobs).
 fn candidates(
     plane: &PlaneLoop,
     filters: &[Vec<Biquad>; 2],
@@ -91,10 +93,46 @@ fn candidates(
     noise: Noise,
     targets: &Targets,
 ) -> Result<Vec<Candidate>, String> {
+    let grid: Vec<(f64, f64)> =
+        MEASUREMENT_SCALES.iter().flat_map(|&m| RHO_GRID.iter().map(move |&r| (r, m))).collect();
+    let mut out = designs(plane, filters, dt, noise, targets, &grid)?;
+    for round in 0..REFINEMENTS {
+        if out.iter().any(|c| c.2.violations.is_empty()) {
+            break;
+        }
+        let Some(best) = out.iter().max_by(|a, b| a.2.worst_slack(targets).total_cmp(&b.2.worst_slack(targets))) else {
+            break;
+        };
+        let (rho, ms) = (best.0.rho, best.0.measurement_scale);
+        let step = 10f64.powf(0.25 / f64::from(1 << round));
+        let scale = 1.0 + 0.3 / f64::from(1 << round);
+        let near: Vec<(f64, f64)> = [(step, 1.0), (1.0 / step, 1.0), (1.0, scale), (1.0, 1.0 / scale)]
+            .iter()
+            .chain(&[(step, scale), (1.0 / step, 1.0 / scale)])
+            .map(|&(fr, fm)| (rho * fr, ms * fm))
+            .collect();
+        out.extend(designs(plane, filters, dt, noise, targets, &near).unwrap_or_default());
+    }
+    Ok(out)
+}
+
+/// Grid refinements at a point where no design meets the targets.
+pub const REFINEMENTS: usize = 2;
+
+/// The designs of the given (rho, measurement scale) pairs that can be made, verified; or, when
+/// none can, the first reason.
+fn designs(
+    plane: &PlaneLoop,
+    filters: &[Vec<Biquad>; 2],
+    dt: f64,
+    noise: Noise,
+    targets: &Targets,
+    tunings: &[(f64, f64)],
+) -> Result<Vec<Candidate>, String> {
     let mut out = Vec::new();
     let mut first_error = None;
-    for &measurement_scale in &MEASUREMENT_SCALES {
-        for &rho in &RHO_GRID {
+    {
+        for &(rho, measurement_scale) in tunings {
             let tuning = Tuning { rho, measurement_scale, velocity_weight: VELOCITY_WEIGHT };
             let made =
                 lqg::design(plane, dt, tuning, noise, filters.clone()).map_err(|e| e.to_string()).and_then(|c| {
@@ -114,6 +152,61 @@ fn candidates(
 
 /// A tuning, its controller and the controller's verification.
 type Candidate = (Tuning, PlaneController, LoopMargins);
+
+/// Alternatives tried per neighbour of a midpoint that misses a target.
+pub const REPAIR_CANDIDATES: usize = 6;
+
+/// How good a verification is, for the choices: its slack (up to the cap) when it meets every
+/// target, `-VIOLATION_COST` times (1 + shortfall) when it does not. The negative of a node's cost.
+fn quality(m: &LoopMargins, targets: &Targets) -> f64 {
+    let s = m.worst_slack(targets);
+    if m.violations.is_empty() { s.min(SLACK_REWARD_CAP) } else { -VIOLATION_COST * (1.0 - s.min(0.0)) }
+}
+
+/// Local repair of the path at midpoints that miss a target: for each, the neighbouring points
+/// try their best few designs that meet their own targets, and the one that most improves the
+/// midpoints it touches is kept. The points stay designs that meet their targets (or keep their
+/// best when none does); only midpoint verifications are added, a few per failing midpoint.
+fn repair_midpoints(all: &[Vec<Candidate>], path: &mut [usize], mid_loops: &[PlaneLoop], dt: f64, targets: &Targets) {
+    let mid = |i: usize, a: usize, b: usize| -> f64 {
+        let c = all[i][a].1.lerp(&all[i + 1][b].1, 0.5);
+        c.lti(dt).and_then(|k| verify(&mid_loops[i], &k, dt, targets)).map_or(-1e3, |m| quality(&m, targets))
+    };
+    let mut scores: Vec<f64> = (0..mid_loops.len()).into_par_iter().map(|i| mid(i, path[i], path[i + 1])).collect();
+    for i in 0..mid_loops.len() {
+        if scores[i] >= 0.0 {
+            continue;
+        }
+        for p in [i, i + 1] {
+            let mut options: Vec<usize> = (0..all[p].len()).filter(|&k| all[p][k].2.violations.is_empty()).collect();
+            options.sort_by(|&a, &b| all[p][b].2.worst_slack(targets).total_cmp(&all[p][a].2.worst_slack(targets)));
+            options.truncate(REPAIR_CANDIDATES);
+            // The midpoints that point p touches, scored with option k at p.
+            let touched: Vec<usize> = [p.wrapping_sub(1), p].into_iter().filter(|&m| m < mid_loops.len()).collect();
+            let current: f64 = touched.iter().map(|&m| scores[m]).sum();
+            let tried: Vec<(usize, Vec<f64>)> = options
+                .par_iter()
+                .map(|&k| {
+                    let s = touched
+                        .iter()
+                        .map(|&m| if m == p { mid(m, k, path[m + 1]) } else { mid(m, path[m], k) })
+                        .collect();
+                    (k, s)
+                })
+                .collect();
+            if let Some((k, s)) = tried
+                .into_iter()
+                .max_by(|a, b| a.1.iter().sum::<f64>().total_cmp(&b.1.iter().sum::<f64>()))
+                .filter(|(_, s)| s.iter().sum::<f64>() > current)
+            {
+                path[p] = k;
+                for (&m, v) in touched.iter().zip(s) {
+                    scores[m] = v;
+                }
+            }
+        }
+    }
+}
 
 /// Distance between two tunings in decades.
 fn distance(a: &Tuning, b: &Tuning) -> f64 {
@@ -141,7 +234,8 @@ pub fn design(
                 .map_err(|e| format!("t = {} s: no tuning gives a design ({e})", times_s[i]))
         })
         .collect::<Result<_, _>>()?;
-    let path = choose(&all, targets);
+    let mut path = choose(&all, targets);
+    repair_midpoints(&all, &mut path, mid_loops, dt, targets);
     let points: Vec<PointDesign> = path
         .par_iter()
         .enumerate()

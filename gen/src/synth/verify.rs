@@ -189,7 +189,7 @@ pub fn verify(plane: &PlaneLoop, controller: &Lti, dt: f64, targets: &Targets) -
     for md in modes.iter().filter(|md| md.slack < 0.0) {
         violations.push(match md.stabilization {
             Stabilization::Gain => format!(
-                "{} at {:.2} rad/s: attenuated {:.1} dB (target {} dB)",
+                "{} at {:.2} rad/s: attenuated {:.2} dB (target {} dB)",
                 md.mode, md.omega_rad_s, md.margin, targets.flex_attenuation_db
             ),
             Stabilization::Phase => format!(
