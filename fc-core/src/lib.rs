@@ -9,15 +9,17 @@
 //! This crate is the foundation layer of the workspace: it depends on nothing that needs `std`.
 //! `msg` defines the messages every transport carries and `frame` how they travel on a byte
 //! stream (COBS, CRC-32, sequence numbers), `filter` the biquad cascades of the sensor channels,
-//! and `table` the gain-schedule format with its validating loader; the tick arrives with the
-//! fc-core issue.
+//! `table` the gain-schedule format with its validating loader, `tick` the control tick that
+//! runs it, and `math` the few transcendental functions it needs.
 #![no_std]
 #![forbid(unsafe_code)]
 
 pub mod filter;
 pub mod frame;
+pub mod math;
 pub mod msg;
 pub mod table;
+pub mod tick;
 
 /// Version of the controller table format this build reads; `gen` writes the same number.
 pub const TABLE_FORMAT_VERSION: u16 = 1;

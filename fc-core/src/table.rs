@@ -35,7 +35,7 @@ pub const MAX_NAME: usize = 32;
 /// The layout every field of this module follows; its hash is in the header, so that a table
 /// written for another layout is refused even when its version number was not bumped.
 pub const SCHEMA: &str = "header{magic[4],version:u16,schema_hash:u32,vehicle:str32,points:u16,states:u8,\
-sections:u8,program:u16,rate_hz:f32,payload_len:u32,payload_crc:u32};limits{gimbal_rad:f32,gimbal_rate_rad_s:f32};\
+sections:u8,program:u16,rate_hz:f32,payload_len:u32,payload_crc:u32};limits{gimbal_rad:f32,gimbal_rate_rad_s:f32,engines:u8};\
 program[]{time_s:f32,elevation_rad:f32};point[]{time_s:f32,plane[2]{a[n*n],b[n],c[2n],d[2],k[n],l[2n],\
 filters[2][]{b[3],a[2]},y_ref[2],u_ref}}";
 
@@ -118,6 +118,8 @@ pub struct Header {
 pub struct Limits {
     pub gimbal_rad: f32,
     pub gimbal_rate_rad_s: f32,
+    /// Bit e set: engine e is commanded (the engines that burn over the schedule).
+    pub engines: u8,
 }
 
 /// One entry of the attitude program: the body axis's elevation above the launch horizontal.
@@ -382,7 +384,7 @@ mod tests {
             .collect();
         let program =
             [ProgramPoint { time_s: 0.0, elevation_rad: 1.57 }, ProgramPoint { time_s: 1.0, elevation_rad: 1.5 }];
-        let limits = Limits { gimbal_rad: 0.1, gimbal_rate_rad_s: 0.3 };
+        let limits = Limits { gimbal_rad: 0.1, gimbal_rate_rad_s: 0.3, engines: 1 };
         let mut out = vec![0u8; 16 * 1024];
         let n = write("test vehicle", 100.0, &limits, &program, &pts, &mut out).unwrap();
         out.truncate(n);
@@ -444,7 +446,7 @@ mod tests {
             })
             .collect();
         let program = [ProgramPoint { time_s: 0.0, elevation_rad: 1.0 }];
-        let limits = Limits { gimbal_rad: 0.1, gimbal_rate_rad_s: 0.3 };
+        let limits = Limits { gimbal_rad: 0.1, gimbal_rate_rad_s: 0.3, engines: 1 };
         let mut out = vec![0u8; 8192];
         let n = write("v", 100.0, &limits, &program, &pts, &mut out).unwrap();
         assert_eq!(Table::load(&out[..n]).unwrap_err(), TableError::NotFinite);

@@ -302,6 +302,7 @@ fn tables(
             .map(|(_, e)| e.gimbal_rate_limit_deg_s)
             .fold(f64::INFINITY, f64::min)
             .to_radians() as f32,
+        engines: burning.iter().filter(|(e, _)| *e < 8).fold(0u8, |m, (e, _)| m | (1 << e)),
     };
     let name = if v.spec.vehicle.name.is_empty() { v.file.as_str() } else { v.spec.vehicle.name.as_str() };
     let mut buf = vec![0u8; 4096 + points.len() * 8192 + program.len() * 16];

@@ -145,3 +145,59 @@ fn a_vehicle_without_an_attitude_sensor_is_refused_before_any_output() {
     assert!(stderr.contains("kestrel2.toml") && stderr.contains("[[sensors]]") && stderr.contains("ins"), "{stderr}");
     assert!(!out_dir.exists());
 }
+
+/// Records a digest (FNV-1a over the postcard bytes) of every command the controller gives.
+struct Recorder<'a> {
+    inner: fc_core::tick::Controller<'a>,
+    digest: u64,
+}
+
+impl plant_sim::sim::Controller for Recorder<'_> {
+    fn tick(&mut self, frame: &fc_core::msg::SensorFrame) -> fc_core::msg::ActuatorCommand {
+        let c = self.inner.tick(frame);
+        let mut buf = [0u8; 64];
+        for b in postcard::to_slice(&c, &mut buf).unwrap().iter() {
+            self.digest = (self.digest ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3);
+        }
+        c
+    }
+}
+
+/// Flies the first-stage burn through the design wind with the given controller.
+fn fly(controller: &mut dyn plant_sim::sim::Controller, seed: u64) -> plant_sim::sim::Summary {
+    use plant_sim::coefficients::Coefficients;
+    use plant_sim::sim::{Scenario, Simulation};
+    let v = plant_sim::Vehicle::load(&examples().join("kestrel2.toml")).unwrap();
+    let model = plant_sim::Model::new(&v);
+    let coefficients = Coefficients::new(&model, v.spec.design.bending_modes).unwrap();
+    let mut scenario = Scenario::nominal(&model, v.first_stage_end_s());
+    scenario.seed = seed;
+    scenario.wind = plant_sim::wind::Wind::load(&examples().join("../wind/design-wind.toml")).unwrap();
+    let mut sim = Simulation::new(&model, &coefficients, scenario);
+    sim.run(controller, None)
+}
+
+#[test]
+fn fc_core_flies_the_tables_through_the_design_wind_deterministically() {
+    let (dir, _) = run_once();
+    let bytes = std::fs::read(dir.path().join("tables.bin")).unwrap();
+    let run = |seed| {
+        let mut r = Recorder {
+            inner: fc_core::tick::Controller::new(Table::load(&bytes).unwrap()).unwrap(),
+            digest: 0xcbf2_9ce4_8422_2325,
+        };
+        let s = fly(&mut r, seed);
+        (s, r.digest)
+    };
+    let (s, digest) = run(1);
+    assert!(s.finite && s.duration_s > 150.0, "{s:?}");
+    // Through the 60 m/s shear and the gust at max q: well inside the 6 deg gimbal limit, and
+    // the loads below those of the baseline PD loop on the same wind (q-alpha 3591 Pa rad,
+    // gimbal 1.72 deg; docs/PERFORMANCE.md and README).
+    assert!(s.max_gimbal_deg < 3.0, "{}", s.max_gimbal_deg);
+    assert!(s.max_q_alpha_pa_rad < 3591.0, "{}", s.max_q_alpha_pa_rad);
+    assert!(s.max_alpha_deg < 10.0, "{}", s.max_alpha_deg);
+    // The same seed gives the same command stream; another seed (turbulence, noise) another.
+    assert_eq!(run(1).1, digest);
+    assert_ne!(run(2).1, digest);
+}

@@ -20,10 +20,14 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Fly the vehicle with the baseline attitude controller and print the run summary.
+    /// Fly the vehicle closed loop (the baseline attitude controller, or fc-core running the
+    /// tables of `gen design` with `--tables`) and print the run summary.
     Run {
         /// Vehicle description (TOML).
         vehicle: PathBuf,
+        /// Controller tables written by `gen design` (tables.bin): fly fc-core with them.
+        #[arg(long)]
+        tables: Option<PathBuf>,
         /// Flight time to simulate, s (default: the first-stage burn).
         #[arg(long)]
         duration: Option<f64>,
@@ -65,7 +69,7 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> Result<String> {
     match cli.command {
-        Command::Run { vehicle, duration, seed, wind, log, no_noise, j2, rotating_earth, json } => {
+        Command::Run { vehicle, tables, duration, seed, wind, log, no_noise, j2, rotating_earth, json } => {
             let v = Vehicle::load(&vehicle)?;
             v.require_engines()?;
             for w in &v.warnings {
@@ -88,10 +92,33 @@ fn run(cli: Cli) -> Result<String> {
                 scenario.environment.gravity = plant_sim::dynamics::Gravity::J2;
             }
             let period_s = scenario.controller_period_us as f64 * 1e-6;
-            let mut controller = Baseline::new(&model, &coefficients, period_s);
+            let bytes = match &tables {
+                Some(path) => Some(std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?),
+                None => None,
+            };
+            let mut controller: Box<dyn plant_sim::sim::Controller> = match (&bytes, &tables) {
+                (Some(b), Some(path)) => {
+                    let table = fc_core::table::Table::load(b).map_err(|e| {
+                        anyhow::anyhow!("{}: the tables are refused: {e:?} (code {})", path.display(), e.code())
+                    })?;
+                    let rate = f64::from(table.header.rate_hz);
+                    if (rate * period_s - 1.0).abs() > 1e-6 {
+                        anyhow::bail!(
+                            "{}: the tables run at {rate} Hz, the vehicle's controller at {} Hz",
+                            path.display(),
+                            1.0 / period_s
+                        );
+                    }
+                    Box::new(
+                        fc_core::tick::Controller::new(table)
+                            .map_err(|e| anyhow::anyhow!("{}: {e:?} (code {})", path.display(), e.code()))?,
+                    )
+                }
+                _ => Box::new(Baseline::new(&model, &coefficients, period_s)),
+            };
             let mut sim = Simulation::new(&model, &coefficients, scenario);
             let mut log_file = LogFile::new(sim.channel_names());
-            let summary = sim.run(&mut controller, log.as_ref().map(|_| &mut log_file));
+            let summary = sim.run(controller.as_mut(), log.as_ref().map(|_| &mut log_file));
             if let Some(path) = &log {
                 write_atomically(path, &log_file.to_bytes().map_err(anyhow::Error::msg)?)
                     .with_context(|| format!("cannot write {}", path.display()))?;

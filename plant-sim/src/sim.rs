@@ -33,6 +33,13 @@ pub trait Controller {
     fn tick(&mut self, frame: &SensorFrame) -> ActuatorCommand;
 }
 
+/// The flight controller itself, running its tables: software in the loop.
+impl Controller for fc_core::tick::Controller<'_> {
+    fn tick(&mut self, frame: &SensorFrame) -> ActuatorCommand {
+        fc_core::tick::Controller::tick(self, frame)
+    }
+}
+
 /// The conditions of one run.
 #[derive(Debug, Clone)]
 pub struct Scenario {

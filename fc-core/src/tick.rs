@@ -1,0 +1,299 @@
+//! The control tick: from a sensor frame to a gimbal command, with the loaded tables.
+//!
+//! In a fixed order: validate the frame (stale or repeated time, sequence gap, NaN or infinite
+//! values, missing INS or first rate gyro) -> scheduling variable (flight time) -> the two
+//! bracketing schedule points (decoded from the table when the segment changes) and the
+//! interpolation fraction -> per plane: attitude error against the program and rate, minus the
+//! reference flight's values, through the biquad cascades (coefficients interpolated, state
+//! kept) -> LQR command on the predicted state plus the reference command -> position and rate
+//! limits -> Kalman predictor update with the applied command (its anti-windup) -> command.
+//!
+//! Degraded modes are explicit: a bad frame holds the last command (`Mode::Degraded`, the fault
+//! bits say why); after `SAFE_AFTER_BAD_TICKS` bad frames in a row the gimbals go to zero
+//! (`Mode::Safe`) until a good frame arrives. Matrices are interpolated elementwise inside the
+//! products, so no interpolated copy is stored; the work scales with the table's dimensions.
+
+use crate::filter::{Coefficients, State};
+use crate::math;
+use crate::msg::{ActuatorCommand, MAX_ENGINES, Mode, SensorFrame, valid};
+use crate::table::{
+    MAX_SECTIONS, MAX_STATES, MEASUREMENTS, PLANES, PlaneGains, Point, ProgramPoint, Table, TableError,
+};
+
+/// Fault bits of `ActuatorCommand::faults`.
+pub mod fault {
+    /// A value in the frame is NaN or infinite.
+    pub const NOT_FINITE: u32 = 1;
+    /// The INS or the first rate gyro is flagged invalid.
+    pub const SENSOR_MISSING: u32 = 1 << 1;
+    /// The sequence number skipped.
+    pub const SEQUENCE_GAP: u32 = 1 << 2;
+    /// The frame's time does not advance.
+    pub const STALE: u32 = 1 << 3;
+}
+
+/// Consecutive bad frames after which the gimbals go to their safe (zero) position.
+pub const SAFE_AFTER_BAD_TICKS: u32 = 10;
+
+/// One plane's controller state.
+#[derive(Debug, Clone, Copy, Default)]
+struct PlaneState {
+    /// Predicted design-model state.
+    x: [f32; MAX_STATES],
+    filters: [[State; MAX_SECTIONS]; MEASUREMENTS],
+    /// Last applied command (absolute), rad.
+    u: f32,
+}
+
+/// The controller running a table.
+#[derive(Debug, Clone)]
+pub struct Controller<'a> {
+    table: Table<'a>,
+    /// Index i of the bracketing points [i, i + 1] held in `lo`, `hi`.
+    segment: usize,
+    lo: Point,
+    hi: Point,
+    program_segment: usize,
+    program: [ProgramPoint; 2],
+    planes: [PlaneState; PLANES],
+    last: Option<(u32, u64)>,
+    bad_ticks: u32,
+    command: ActuatorCommand,
+}
+
+/// `a + f (b - a)`.
+fn mix(a: f32, b: f32, f: f32) -> f32 {
+    a + f * (b - a)
+}
+
+fn mix_at(a: &[f32], b: &[f32], i: usize, f: f32) -> f32 {
+    mix(a.get(i).copied().unwrap_or(0.0), b.get(i).copied().unwrap_or(0.0), f)
+}
+
+/// Rotation-vector components (body axes) of `conj(r) * q`, both unit quaternions (w, x, y, z).
+fn attitude_error(r: [f32; 4], q: [f32; 4]) -> [f32; 3] {
+    let [rw, rx, ry, rz] = r;
+    let (rx, ry, rz) = (-rx, -ry, -rz);
+    let [qw, qx, qy, qz] = q;
+    let w = rw * qw - rx * qx - ry * qy - rz * qz;
+    let x = rw * qx + rx * qw + ry * qz - rz * qy;
+    let y = rw * qy - rx * qz + ry * qw + rz * qx;
+    let z = rw * qz + rx * qy - ry * qx + rz * qw;
+    // The shorter of the two rotations.
+    let (w, x, y, z) = if w < 0.0 { (-w, -x, -y, -z) } else { (w, x, y, z) };
+    let s = math::sqrt(x * x + y * y + z * z);
+    let k = if s > 1e-12 { 2.0 * math::atan2(s, w) / s } else { 2.0 };
+    [k * x, k * y, k * z]
+}
+
+impl<'a> Controller<'a> {
+    /// A controller over a validated table, at its first schedule segment.
+    pub fn new(table: Table<'a>) -> Result<Self, TableError> {
+        let lo = table.point(0)?;
+        let hi = if table.points() > 1 { table.point(1)? } else { lo.clone() };
+        let program = [table.program(0)?, if table.program_len() > 1 { table.program(1)? } else { table.program(0)? }];
+        Ok(Self {
+            table,
+            segment: 0,
+            lo,
+            hi,
+            program_segment: 0,
+            program,
+            planes: [PlaneState::default(); PLANES],
+            last: None,
+            bad_ticks: 0,
+            command: ActuatorCommand::default(),
+        })
+    }
+
+    /// Moves the bracketing points to the segment that contains t (clamped at the ends).
+    fn schedule(&mut self, t: f32) -> Result<f32, TableError> {
+        let n = self.table.points();
+        while self.segment + 2 < n && t > self.hi.time_s {
+            self.segment += 1;
+            self.lo = core::mem::take(&mut self.hi);
+            self.hi = self.table.point(self.segment + 1)?;
+        }
+        let span = self.hi.time_s - self.lo.time_s;
+        Ok(if span > 0.0 { ((t - self.lo.time_s) / span).clamp(0.0, 1.0) } else { 0.0 })
+    }
+
+    /// The program's elevation at t (linear between entries, held at the ends).
+    fn elevation(&mut self, t: f32) -> Result<f32, TableError> {
+        let n = self.table.program_len();
+        while self.program_segment + 2 < n && t > self.program[1].time_s {
+            self.program_segment += 1;
+            self.program = [self.program[1], self.table.program(self.program_segment + 1)?];
+        }
+        let [a, b] = self.program;
+        let span = b.time_s - a.time_s;
+        let f = if span > 0.0 { ((t - a.time_s) / span).clamp(0.0, 1.0) } else { 0.0 };
+        Ok(mix(a.elevation_rad, b.elevation_rad, f))
+    }
+
+    /// Why the frame cannot be used (fault bits; 0 when it can).
+    fn check(&self, frame: &SensorFrame) -> u32 {
+        let mut faults = 0;
+        let finite = frame.attitude.iter().chain(frame.gyro_rad_s[0].iter()).all(|v| v.is_finite());
+        if !finite {
+            faults |= fault::NOT_FINITE;
+        }
+        if frame.valid & valid::INS == 0 || frame.valid & valid::GYRO0 == 0 {
+            faults |= fault::SENSOR_MISSING;
+        }
+        if let Some((seq, time)) = self.last {
+            if frame.sequence != seq.wrapping_add(1) {
+                faults |= fault::SEQUENCE_GAP;
+            }
+            if frame.time_us <= time {
+                faults |= fault::STALE;
+            }
+        }
+        faults
+    }
+
+    /// One tick.
+    pub fn tick(&mut self, frame: &SensorFrame) -> ActuatorCommand {
+        let faults = self.check(frame);
+        self.last = Some((frame.sequence, frame.time_us));
+        let mut out = ActuatorCommand { sequence: frame.sequence, time_us: frame.time_us, ..self.command };
+        out.faults = faults;
+        if faults != 0 {
+            self.bad_ticks = self.bad_ticks.saturating_add(1);
+            if self.bad_ticks >= SAFE_AFTER_BAD_TICKS {
+                out.mode = Mode::Safe;
+                out.gimbal_rad = [[0.0; 2]; MAX_ENGINES];
+            } else {
+                out.mode = Mode::Degraded;
+            }
+            self.command = out;
+            return out;
+        }
+        self.bad_ticks = 0;
+        match self.control(frame) {
+            Ok(u) => {
+                out.mode = Mode::Nominal;
+                let mask = self.table.limits.engines;
+                for (e, g) in out.gimbal_rad.iter_mut().enumerate() {
+                    *g = if mask & (1 << e) != 0 { u } else { [0.0; 2] };
+                }
+            }
+            Err(_) => out.mode = Mode::Safe,
+        }
+        self.command = out;
+        out
+    }
+
+    /// The commands of both planes for a valid frame.
+    fn control(&mut self, frame: &SensorFrame) -> Result<[f32; PLANES], TableError> {
+        let t = frame.time_us as f32 * 1e-6;
+        let f = self.schedule(t)?;
+        let half = 0.5 * (self.elevation(t)? - core::f32::consts::FRAC_PI_2);
+        let reference = [math::cos(half), 0.0, math::sin(half), 0.0];
+        let error = attitude_error(reference, frame.attitude);
+        let dt = 1.0 / self.table.header.rate_hz;
+        let n = usize::from(self.table.header.states);
+        let sections = usize::from(self.table.header.sections);
+        let limits = self.table.limits;
+        let mut u = [0.0; PLANES];
+        for (p, u_p) in u.iter_mut().enumerate() {
+            let axis = p + 1;
+            let (Some(lo), Some(hi)) = (self.lo.planes.get(p), self.hi.planes.get(p)) else { continue };
+            let Some(state) = self.planes.get_mut(p) else { continue };
+            let measured =
+                [error.get(axis).copied().unwrap_or(0.0), frame.gyro_rad_s[0].get(axis).copied().unwrap_or(0.0)];
+            let y = filtered(lo, hi, f, sections, state, measured);
+            *u_p = step(lo, hi, f, n, state, y, dt, limits.gimbal_rad, limits.gimbal_rate_rad_s);
+        }
+        Ok(u)
+    }
+}
+
+/// Deviations from the reference flight through each channel's cascade.
+fn filtered(
+    lo: &PlaneGains,
+    hi: &PlaneGains,
+    f: f32,
+    sections: usize,
+    state: &mut PlaneState,
+    measured: [f32; MEASUREMENTS],
+) -> [f32; MEASUREMENTS] {
+    let mut y = [0.0; MEASUREMENTS];
+    for (c, y_c) in y.iter_mut().enumerate() {
+        let mut v = measured[c] - mix(lo.y_ref[c], hi.y_ref[c], f);
+        let (Some(qa), Some(qb), Some(states)) = (lo.filters.get(c), hi.filters.get(c), state.filters.get_mut(c))
+        else {
+            continue;
+        };
+        for ((a, b), s) in qa.iter().zip(qb.iter()).zip(states.iter_mut()).take(sections) {
+            let q = Coefficients {
+                b: [mix(a.b[0], b.b[0], f), mix(a.b[1], b.b[1], f), mix(a.b[2], b.b[2], f)],
+                a: [mix(a.a[0], b.a[0], f), mix(a.a[1], b.a[1], f)],
+            };
+            v = s.step(&q, v);
+        }
+        *y_c = v;
+    }
+    y
+}
+
+/// The LQR command on the predicted state, limited, then the predictor update with it.
+#[allow(clippy::too_many_arguments)]
+fn step(
+    lo: &PlaneGains,
+    hi: &PlaneGains,
+    f: f32,
+    n: usize,
+    state: &mut PlaneState,
+    y: [f32; MEASUREMENTS],
+    dt: f32,
+    gimbal_rad: f32,
+    rate_rad_s: f32,
+) -> f32 {
+    let x = state.x;
+    let mut du = 0.0;
+    for (j, xj) in x.iter().enumerate().take(n) {
+        du -= mix_at(&lo.k, &hi.k, j, f) * xj;
+    }
+    let u_ref = mix(lo.u_ref, hi.u_ref, f);
+    let step_max = rate_rad_s * dt;
+    let u = (u_ref + du).clamp(state.u - step_max, state.u + step_max).clamp(-gimbal_rad, gimbal_rad);
+    state.u = u;
+    let du = u - u_ref;
+    // Innovation y - C x - D du.
+    let mut innovation = [0.0; MEASUREMENTS];
+    for (c, r) in innovation.iter_mut().enumerate() {
+        let mut v = y[c] - mix(lo.d[c], hi.d[c], f) * du;
+        for (j, xj) in x.iter().enumerate().take(n) {
+            v -= mix_at(&lo.c, &hi.c, c * n + j, f) * xj;
+        }
+        *r = v;
+    }
+    for i in 0..n {
+        let mut v = mix_at(&lo.b, &hi.b, i, f) * du;
+        for (j, xj) in x.iter().enumerate().take(n) {
+            v += mix_at(&lo.a, &hi.a, i * n + j, f) * xj;
+        }
+        for (c, r) in innovation.iter().enumerate() {
+            v += mix_at(&lo.l, &hi.l, i * MEASUREMENTS + c, f) * r;
+        }
+        if let Some(slot) = state.x.get_mut(i) {
+            *slot = v;
+        }
+    }
+    u
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn attitude_error_of_a_small_pitch_rotation() {
+        // The body pitched 0.01 rad beyond a reference at -0.3 rad about y.
+        let q = |a: f32| [math::cos(a / 2.0), 0.0, math::sin(a / 2.0), 0.0];
+        let e = attitude_error(q(-0.3), q(-0.29));
+        assert!((e[1] - 0.01).abs() < 1e-6 && e[0].abs() < 1e-7 && e[2].abs() < 1e-7, "{e:?}");
+        assert_eq!(attitude_error(q(0.2), q(0.2)), [0.0, 0.0, 0.0]);
+    }
+}
