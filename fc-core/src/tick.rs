@@ -286,7 +286,91 @@ fn step(
 
 #[cfg(test)]
 mod tests {
+    extern crate std;
     use super::*;
+    use crate::table::{Limits, write};
+    use std::vec;
+    use std::vec::Vec;
+
+    /// A one-state table whose command is its reference `u_ref` (K x = 0 with x = 0 forever).
+    fn constant_table(u_ref: f32) -> Vec<u8> {
+        let g = PlaneGains {
+            a: [0.5].into_iter().collect(),
+            b: [0.0].into_iter().collect(),
+            c: [0.0, 0.0].into_iter().collect(),
+            d: [0.0, 0.0],
+            k: [1.0].into_iter().collect(),
+            l: [0.0, 0.0].into_iter().collect(),
+            filters: [[Coefficients::IDENTITY].into_iter().collect(), [Coefficients::IDENTITY].into_iter().collect()],
+            y_ref: [0.0, 0.0],
+            u_ref,
+        };
+        let points = [0.0f32, 100.0].map(|t| Point { time_s: t, planes: [g.clone(), g.clone()] });
+        let program = [ProgramPoint { time_s: 0.0, elevation_rad: core::f32::consts::FRAC_PI_2 }];
+        let limits = Limits { gimbal_rad: 0.1, gimbal_rate_rad_s: 0.3, engines: 1 };
+        let mut out = vec![0u8; 8192];
+        let n = write("t", 100.0, &limits, &program, &points, &mut out).unwrap();
+        out.truncate(n);
+        out
+    }
+
+    fn frame(k: u32) -> SensorFrame {
+        SensorFrame {
+            sequence: k,
+            time_us: u64::from(k) * 10_000,
+            attitude: [1.0, 0.0, 0.0, 0.0],
+            valid: valid::INS | valid::GYRO0,
+            ..SensorFrame::default()
+        }
+    }
+
+    #[test]
+    fn limits_and_fault_transitions() {
+        let bytes = constant_table(0.5);
+        let mut c = Controller::new(Table::load(&bytes).unwrap()).unwrap();
+        // The rate limit (0.3 rad/s, 0.003 rad per tick) ramps toward u_ref, the position limit
+        // (0.1 rad) stops it; only engine 0 is commanded.
+        let mut k = 0;
+        let mut last = 0.0;
+        for _ in 0..40 {
+            let cmd = c.tick(&frame(k));
+            k += 1;
+            assert_eq!((cmd.mode, cmd.faults), (Mode::Nominal, 0));
+            let u = cmd.gimbal_rad[0][0];
+            assert!(u - last <= 0.003 + 1e-6 && u <= 0.1, "{u}");
+            assert_eq!(cmd.gimbal_rad[0][1], u);
+            assert_eq!(cmd.gimbal_rad[1], [0.0, 0.0]);
+            last = u;
+        }
+        assert!((last - 0.1).abs() < 1e-6);
+        // A NaN holds the last command, degraded, with its fault bit.
+        let mut bad = frame(k);
+        bad.gyro_rad_s[0][1] = f32::NAN;
+        let cmd = c.tick(&bad);
+        k += 1;
+        assert_eq!((cmd.mode, cmd.faults, cmd.gimbal_rad[0][0]), (Mode::Degraded, fault::NOT_FINITE, last));
+        // A missing INS, a skipped sequence number, a repeated time: each its own bit.
+        let mut missing = frame(k);
+        missing.valid = valid::GYRO0;
+        assert_eq!(c.tick(&missing).faults, fault::SENSOR_MISSING);
+        k += 1;
+        assert_eq!(c.tick(&frame(k + 1)).faults, fault::SEQUENCE_GAP);
+        let mut stale = frame(k + 2);
+        stale.time_us = frame(k + 1).time_us;
+        assert_eq!(c.tick(&stale).faults, fault::STALE);
+        k += 3;
+        // Ten bad frames in a row: safe position.
+        let mut cmd = c.tick(&bad);
+        for _ in 0..SAFE_AFTER_BAD_TICKS {
+            cmd = c.tick(&bad);
+        }
+        assert_eq!((cmd.mode, cmd.gimbal_rad), (Mode::Safe, [[0.0; 2]; MAX_ENGINES]));
+        // A good frame brings it back.
+        let mut good = frame(k);
+        good.sequence = bad.sequence.wrapping_add(1);
+        good.time_us = bad.time_us + 10_000;
+        assert_eq!(c.tick(&good).mode, Mode::Nominal);
+    }
 
     #[test]
     fn attitude_error_of_a_small_pitch_rotation() {

@@ -201,3 +201,101 @@ fn fc_core_flies_the_tables_through_the_design_wind_deterministically() {
     assert_eq!(run(1).1, digest);
     assert_ne!(run(2).1, digest);
 }
+
+/// fc-core's tick (f32) against an independent f64 implementation of the same controller
+/// equations on the written tables: program, attitude error, reference subtraction, interpolated
+/// filters, LQR, limits and predictor, over half a second between two schedule points.
+#[test]
+fn the_tick_matches_an_f64_reimplementation_of_the_tables() {
+    use nalgebra::{DMatrix, UnitQuaternion, Vector3};
+    let (dir, _) = run_once();
+    let bytes = std::fs::read(dir.path().join("tables.bin")).unwrap();
+    let table = Table::load(&bytes).unwrap();
+    let n = usize::from(table.header.states);
+    let points: Vec<_> = (0..table.points()).map(|i| table.point(i).unwrap()).collect();
+    let program: Vec<_> = (0..table.program_len()).map(|i| table.program(i).unwrap()).collect();
+    let mut tick = fc_core::tick::Controller::new(Table::load(&bytes).unwrap()).unwrap();
+    let lerp = |a: f64, b: f64, f: f64| a + f * (b - a);
+    let elevation = |t: f64| {
+        let k = program.iter().rposition(|p| f64::from(p.time_s) <= t).unwrap();
+        let (a, b) = (program[k], program[(k + 1).min(program.len() - 1)]);
+        let span = f64::from(b.time_s - a.time_s);
+        let f = if span > 0.0 { ((t - f64::from(a.time_s)) / span).clamp(0.0, 1.0) } else { 0.0 };
+        lerp(f64::from(a.elevation_rad), f64::from(b.elevation_rad), f)
+    };
+    let mut x = [DMatrix::<f64>::zeros(n, 1), DMatrix::<f64>::zeros(n, 1)];
+    let mut hist = [[[[0.0f64; 4]; 2]; 2]; 2]; // plane, channel, section: x1 x2 y1 y2
+    let mut worst = 0.0f64;
+    let mut u_prev = [0.0f64; 2];
+    // The commanded engine: the S1 cluster, the second in the vehicle file.
+    let engine = (0..8).find(|e| table.limits.engines & (1 << e) != 0).unwrap();
+    assert_eq!(engine, 1);
+    for k in 0..50u32 {
+        let t_us = 60_000_000 + u64::from(k) * 10_000;
+        let t = t_us as f64 * 1e-6;
+        let reference =
+            UnitQuaternion::from_scaled_axis(Vector3::new(0.0, elevation(t) - std::f64::consts::FRAC_PI_2, 0.0));
+        let wobble = Vector3::new(0.0, 2e-3 * (3.0 * t).sin(), 1e-3 * (5.0 * t).cos());
+        let q = reference * UnitQuaternion::from_scaled_axis(wobble);
+        let gyro = [0.0, 1e-3 * (4.0 * t).cos(), -2e-3 * (2.0 * t).sin()];
+        let mut frame = fc_core::msg::SensorFrame {
+            sequence: k,
+            time_us: t_us,
+            attitude: [q.w as f32, q.i as f32, q.j as f32, q.k as f32],
+            valid: fc_core::msg::valid::INS | fc_core::msg::valid::GYRO0,
+            ..Default::default()
+        };
+        frame.gyro_rad_s[0] = gyro.map(|g| g as f32);
+        let got = tick.tick(&frame);
+        assert_eq!(got.mode, fc_core::msg::Mode::Nominal);
+        // The f64 reference: frame values as the tick sees them (f32), arithmetic in f64.
+        let tf = f64::from(t_us as f32 * 1e-6);
+        let i = points.iter().rposition(|p| f64::from(p.time_s) <= tf).unwrap();
+        let (lo, hi) = (&points[i], &points[i + 1]);
+        let f = (tf - f64::from(lo.time_s)) / f64::from(hi.time_s - lo.time_s);
+        let [qw, qx, qy, qz] = frame.attitude.map(f64::from);
+        let measured = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(qw, qx, qy, qz));
+        let e = (reference.inverse() * measured).scaled_axis();
+        for p in 0..2 {
+            let (a, b) = (&lo.planes[p], &hi.planes[p]);
+            let m = |va: &[f32], vb: &[f32], r: usize, c: usize| {
+                DMatrix::from_fn(r, c, |ri, ci| lerp(f64::from(va[ri * c + ci]), f64::from(vb[ri * c + ci]), f))
+            };
+            let raw = [e[p + 1], f64::from(frame.gyro_rad_s[0][p + 1])];
+            let mut y = [0.0; 2];
+            for ch in 0..2 {
+                let mut v = raw[ch] - lerp(f64::from(a.y_ref[ch]), f64::from(b.y_ref[ch]), f);
+                for (s, (qa, qb)) in a.filters[ch].iter().zip(&b.filters[ch]).enumerate() {
+                    let cb = [0, 1, 2].map(|j| lerp(f64::from(qa.b[j]), f64::from(qb.b[j]), f));
+                    let ca = [0, 1].map(|j| lerp(f64::from(qa.a[j]), f64::from(qb.a[j]), f));
+                    let h = &mut hist[p][ch][s];
+                    let out = cb[0] * v + cb[1] * h[0] + cb[2] * h[1] - ca[0] * h[2] - ca[1] * h[3];
+                    *h = [v, h[0], out, h[2]];
+                    v = out;
+                }
+                y[ch] = v;
+            }
+            let (am, bm, cm, km, lm) = (
+                m(&a.a, &b.a, n, n),
+                m(&a.b, &b.b, n, 1),
+                m(&a.c, &b.c, 2, n),
+                m(&a.k, &b.k, 1, n),
+                m(&a.l, &b.l, n, 2),
+            );
+            let dm = DMatrix::from_fn(2, 1, |r, _| lerp(f64::from(a.d[r]), f64::from(b.d[r]), f));
+            let u_ref = lerp(f64::from(a.u_ref), f64::from(b.u_ref), f);
+            let step = f64::from(table.limits.gimbal_rate_rad_s) / f64::from(table.header.rate_hz);
+            let limit = f64::from(table.limits.gimbal_rad);
+            let u = (u_ref - (&km * &x[p])[(0, 0)]).clamp(u_prev[p] - step, u_prev[p] + step).clamp(-limit, limit);
+            u_prev[p] = u;
+            let du = u - u_ref;
+            let innovation = DMatrix::from_row_slice(2, 1, &y) - &cm * &x[p] - &dm * du;
+            x[p] = &am * &x[p] + &bm * du + &lm * innovation;
+            let diff = (f64::from(got.gimbal_rad[engine][p]) - u).abs();
+            worst = worst.max(diff);
+        }
+    }
+    // f32 against f64 through 50 ticks of a 13-state predictor (2e-8 rad here, commands of
+    // about 5e-4 rad): agreement to f32 rounding.
+    assert!(worst < 2e-7, "largest command difference {worst:e} rad");
+}
