@@ -59,6 +59,6 @@ pub struct ActuatorCommand {
     /// Gimbal angle commands per engine: [pitch, yaw], rad.
     pub gimbal_rad: [[f32; 2]; MAX_ENGINES],
     pub mode: Mode,
-    /// Fault bits (defined with the controller's fault logic).
+    /// Fault bits (`tick::fault`).
     pub faults: u32,
 }
