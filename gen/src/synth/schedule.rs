@@ -106,11 +106,17 @@ fn candidates(
         let (rho, ms) = (best.0.rho, best.0.measurement_scale);
         let step = 10f64.powf(0.25 / f64::from(1 << round));
         let scale = 1.0 + 0.3 / f64::from(1 << round);
-        let near: Vec<(f64, f64)> = [(step, 1.0), (1.0 / step, 1.0), (1.0, scale), (1.0, 1.0 / scale)]
-            .iter()
-            .chain(&[(step, scale), (1.0 / step, 1.0 / scale)])
-            .map(|&(fr, fm)| (rho * fr, ms * fm))
-            .collect();
+        let near: Vec<(f64, f64)> = [
+            (step, 1.0),
+            (1.0 / step, 1.0),
+            (1.0, scale),
+            (1.0, 1.0 / scale),
+            (step, scale),
+            (1.0 / step, 1.0 / scale),
+        ]
+        .iter()
+        .map(|&(fr, fm)| (rho * fr, ms * fm))
+        .collect();
         out.extend(designs(plane, filters, dt, noise, targets, &near).unwrap_or_default());
     }
     Ok(out)
@@ -131,19 +137,16 @@ fn designs(
 ) -> Result<Vec<Candidate>, String> {
     let mut out = Vec::new();
     let mut first_error = None;
-    {
-        for &(rho, measurement_scale) in tunings {
-            let tuning = Tuning { rho, measurement_scale, velocity_weight: VELOCITY_WEIGHT };
-            let made =
-                lqg::design(plane, dt, tuning, noise, filters.clone()).map_err(|e| e.to_string()).and_then(|c| {
-                    let m = c.lti(dt).and_then(|k| verify(plane, &k, dt, targets)).map_err(|e| e.to_string())?;
-                    Ok((tuning, c, m))
-                });
-            match made {
-                Ok(c) => out.push(c),
-                Err(e) => {
-                    first_error.get_or_insert(format!("rho {rho}, measurement scale {measurement_scale}: {e}"));
-                }
+    for &(rho, measurement_scale) in tunings {
+        let tuning = Tuning { rho, measurement_scale, velocity_weight: VELOCITY_WEIGHT };
+        let made = lqg::design(plane, dt, tuning, noise, filters.clone()).map_err(|e| e.to_string()).and_then(|c| {
+            let m = c.lti(dt).and_then(|k| verify(plane, &k, dt, targets)).map_err(|e| e.to_string())?;
+            Ok((tuning, c, m))
+        });
+        match made {
+            Ok(c) => out.push(c),
+            Err(e) => {
+                first_error.get_or_insert(format!("rho {rho}, measurement scale {measurement_scale}: {e}"));
             }
         }
     }
