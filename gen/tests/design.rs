@@ -146,23 +146,6 @@ fn a_vehicle_without_an_attitude_sensor_is_refused_before_any_output() {
     assert!(!out_dir.exists());
 }
 
-/// Records a digest (FNV-1a over the postcard bytes) of every command the controller gives.
-struct Recorder<'a> {
-    inner: fc_core::tick::Controller<'a>,
-    digest: u64,
-}
-
-impl plant_sim::sim::Controller for Recorder<'_> {
-    fn tick(&mut self, frame: &fc_core::msg::SensorFrame) -> fc_core::msg::ActuatorCommand {
-        let c = self.inner.tick(frame);
-        let mut buf = [0u8; 64];
-        for b in postcard::to_slice(&c, &mut buf).unwrap().iter() {
-            self.digest = (self.digest ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3);
-        }
-        c
-    }
-}
-
 /// Flies the first-stage burn through the design wind with the given controller.
 fn fly(controller: &mut dyn plant_sim::sim::Controller, seed: u64) -> plant_sim::sim::Summary {
     use plant_sim::coefficients::Coefficients;
@@ -182,10 +165,8 @@ fn fc_core_flies_the_tables_through_the_design_wind_deterministically() {
     let (dir, _) = run_once();
     let bytes = std::fs::read(dir.path().join("tables.bin")).unwrap();
     let run = |seed| {
-        let mut r = Recorder {
-            inner: fc_core::tick::Controller::new(Table::load(&bytes).unwrap()).unwrap(),
-            digest: 0xcbf2_9ce4_8422_2325,
-        };
+        let mut controller = fc_core::tick::Controller::new(Table::load(&bytes).unwrap()).unwrap();
+        let mut r = plant_sim::sim::Digested::new(&mut controller);
         let s = fly(&mut r, seed);
         (s, r.digest)
     };

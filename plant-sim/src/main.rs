@@ -118,7 +118,9 @@ fn run(cli: Cli) -> Result<String> {
             };
             let mut sim = Simulation::new(&model, &coefficients, scenario);
             let mut log_file = LogFile::new(sim.channel_names());
-            let summary = sim.run(controller.as_mut(), log.as_ref().map(|_| &mut log_file));
+            let mut digested = plant_sim::sim::Digested::new(controller.as_mut());
+            let summary = sim.run(&mut digested, log.as_ref().map(|_| &mut log_file));
+            let command_digest = format!("{:016x}", digested.digest);
             if let Some(path) = &log {
                 write_atomically(path, &log_file.to_bytes().map_err(anyhow::Error::msg)?)
                     .with_context(|| format!("cannot write {}", path.display()))?;
@@ -127,14 +129,24 @@ fn run(cli: Cli) -> Result<String> {
                 anyhow::bail!("{}: the state became non-finite at t = {} s", vehicle.display(), summary.duration_s);
             }
             if json {
-                return Ok(serde_json::to_string_pretty(&summary)? + "\n");
+                #[derive(serde::Serialize)]
+                struct Report<'a> {
+                    #[serde(flatten)]
+                    summary: &'a plant_sim::sim::Summary,
+                    command_digest: &'a str,
+                }
+                return Ok(serde_json::to_string_pretty(&Report {
+                    summary: &summary,
+                    command_digest: &command_digest,
+                })? + "\n");
             }
             Ok(format!(
                 "flew {:.1} s ({} steps), lift-off at {:.2} s, staging at {:?} s\n\
                  max q {:.0} Pa at {:.1} s (Mach {:.2}), max q-alpha {:.0} Pa rad, max alpha {:.2} deg\n\
                  max gimbal {:.2} deg, max gimbal rate {:.2} deg/s, max body rate {:.2} deg/s\n\
                  max modal amplitude {:.3e}, max slosh displacement {:.3} m\n\
-                 final altitude {:.0} m, speed {:.1} m/s, mass {:.0} kg\n",
+                 final altitude {:.0} m, speed {:.1} m/s, mass {:.0} kg\n\
+                 command digest {}\n",
                 summary.duration_s,
                 summary.steps,
                 summary.liftoff_s,
@@ -151,7 +163,8 @@ fn run(cli: Cli) -> Result<String> {
                 summary.max_slosh_m,
                 summary.final_altitude_m,
                 summary.final_speed_m_s,
-                summary.final_mass_kg
+                summary.final_mass_kg,
+                command_digest
             ))
         }
         Command::Csv { log, output } => {

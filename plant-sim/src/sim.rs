@@ -33,6 +33,32 @@ pub trait Controller {
     fn tick(&mut self, frame: &SensorFrame) -> ActuatorCommand;
 }
 
+/// A controller that digests every command it passes on (FNV-1a, 64 bit, over each command's
+/// postcard bytes in order), so that two runs, or two transports, can be compared bit for bit.
+pub struct Digested<'c> {
+    pub inner: &'c mut dyn Controller,
+    pub digest: u64,
+}
+
+impl<'c> Digested<'c> {
+    pub fn new(inner: &'c mut dyn Controller) -> Self {
+        Self { inner, digest: 0xcbf2_9ce4_8422_2325 }
+    }
+}
+
+impl Controller for Digested<'_> {
+    fn tick(&mut self, frame: &SensorFrame) -> ActuatorCommand {
+        let command = self.inner.tick(frame);
+        let mut buf = [0u8; 64];
+        if let Ok(bytes) = postcard::to_slice(&command, &mut buf) {
+            for b in bytes.iter() {
+                self.digest = (self.digest ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3);
+            }
+        }
+        command
+    }
+}
+
 /// The flight controller itself, running its tables: software in the loop.
 impl Controller for fc_core::tick::Controller<'_> {
     fn tick(&mut self, frame: &SensorFrame) -> ActuatorCommand {

@@ -123,7 +123,7 @@ fn candidates(
 }
 
 /// Grid refinements at a point where no design meets the targets.
-pub const REFINEMENTS: usize = 2;
+pub const REFINEMENTS: usize = 3;
 
 /// The designs of the given (rho, measurement scale) pairs that can be made, verified; or, when
 /// none can, the first reason.
