@@ -105,3 +105,31 @@ fn a_vehicle_without_engines_has_nothing_to_fly() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("uniform-beam.toml") && err.contains("no engines"), "{err}");
 }
+
+#[test]
+fn the_command_digest_repeats_with_the_seed() {
+    let vehicle = examples().join("launcher/kestrel2.toml");
+    let digest = |seed: &str| {
+        let out = plant_sim(&["run", vehicle.to_str().unwrap(), "--duration", "3", "--seed", seed, "--json"]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        v["command_digest"].as_str().unwrap().to_string()
+    };
+    let a = digest("4");
+    assert_eq!(a.len(), 16);
+    assert_eq!(a, digest("4"));
+    assert_ne!(a, digest("5"));
+}
+
+#[test]
+fn bad_tables_are_refused_with_their_code() {
+    let dir = tempfile::tempdir().unwrap();
+    let vehicle = examples().join("launcher/kestrel2.toml");
+    let tables = dir.path().join("tables.bin");
+    std::fs::write(&tables, [7u8, 0, 1, 2, 3]).unwrap();
+    let out = plant_sim(&["run", vehicle.to_str().unwrap(), "--duration", "1", "--tables", tables.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("tables.bin") && err.contains("Truncated (code 1)"), "{err}");
+}
