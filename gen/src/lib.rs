@@ -1,11 +1,12 @@
 //! The offline generator: from the vehicle description to verified controller tables.
 //!
 //! `gen` drives `plant-sim`'s model of the vehicle: it shows the model at any flight time
-//! (`inspect`: mass properties, aerodynamics, bending modes, slosh) and, as the pipeline grows,
-//! flies the reference trajectory, linearizes along it, reduces the models, synthesizes the
-//! gain-scheduled LQR/Kalman controller with its notch filters, verifies the margins and writes
-//! the tables that `fc-core` runs. `cli` is the command line; each command's logic lives in its
-//! own module so that tests and other tools can call it without a process.
+//! (`inspect`: mass properties, aerodynamics, bending modes, slosh), linearizes along the
+//! reference flight (`linearize`), analyses and reduces linear models (`lti`, with the Riccati
+//! and Lyapunov solvers in `linalg`), synthesizes and verifies the gain-scheduled LQR/Kalman
+//! controller with its filters (`synth`), and runs the whole design that writes the tables
+//! `fc-core` flies (`design`). `cli` is the command line; each command's logic lives in its own
+//! module so that tests and other tools can call it without a process.
 
 pub mod cli;
 pub mod design;

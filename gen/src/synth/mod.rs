@@ -1,5 +1,8 @@
-//! Controller synthesis: LQR state feedback and steady-state Kalman filters (and, with the
-//! synthesis issue, notch filters, the classical baseline, schedules and their verification).
+//! Controller synthesis and its verification, one concept per module: `lqr` (LQR and Kalman gains
+//! in python-control's conventions), `notch` (prewarped Tustin filter sections), `plane` (one
+//! plane's loop and design model at one flight time), `lqg` (the controller fc-core runs),
+//! `classical` (the PD baseline), `verify` (margins on the full-order loop against the targets),
+//! `schedule` (tuning scan, tuning path, midpoints) and `sensitivity` (parameter errors).
 
 pub mod classical;
 pub mod lqg;
