@@ -72,6 +72,10 @@ pub enum Command {
         /// Exit 0 even when a target is missed (the report lists every miss either way).
         #[arg(long)]
         allow_violations: bool,
+        /// Wind file for the closing verification flight (besides the calm one), e.g.
+        /// examples/wind/design-wind.toml.
+        #[arg(long)]
+        wind: Option<PathBuf>,
     },
     /// Fly the reference trajectory (baseline attitude loop, calm air) and save its history.
     Trajectory {
@@ -327,8 +331,13 @@ pub fn run(cli: &Cli) -> Result<String> {
                 }
             }
         }
-        Command::Design { common, output, allow_violations } => {
+        Command::Design { common, output, allow_violations, wind } => {
             let vehicle = load(common)?;
+            let mut cases = vec![("calm".to_string(), plant_sim::wind::Wind::default())];
+            if let Some(path) = wind {
+                let name = path.file_name().map_or("wind".into(), |n| n.to_string_lossy().into_owned());
+                cases.push((name, plant_sim::wind::Wind::load(path)?));
+            }
             let model = Model::new(&vehicle);
             let bar = indicatif::ProgressBar::new_spinner();
             bar.set_style(
@@ -340,28 +349,41 @@ pub fn run(cli: &Cli) -> Result<String> {
             let outcome = crate::design::run(&model, &progress)
                 .map_err(anyhow::Error::msg)
                 .with_context(|| common.vehicle.display().to_string())?;
+            progress("verification flights with fc-core running the tables");
+            let flights = crate::flight::verify(&model, &outcome.tables_bin, &cases)
+                .map_err(anyhow::Error::msg)
+                .with_context(|| common.vehicle.display().to_string())?;
             bar.finish_and_clear();
             std::fs::create_dir_all(output).with_context(|| format!("cannot create {}", output.display()))?;
             let margins = serde_json::to_string_pretty(&outcome.report)? + "\n";
+            let flights_json = serde_json::to_string_pretty(&flights)? + "\n";
             for (name, bytes) in [
                 ("tables.bin", outcome.tables_bin.as_slice()),
                 ("tables.json", outcome.tables_json.as_bytes()),
                 ("margins.json", margins.as_bytes()),
+                ("flights.json", flights_json.as_bytes()),
             ] {
                 let path = output.join(name);
                 write_atomically(&path, bytes).with_context(|| format!("cannot write {}", path.display()))?;
             }
-            let text = output_fmt(common.json, &outcome.report, crate::design::MarginsReport::render)?;
-            if !outcome.report.meets_targets && !allow_violations {
+            let mut text = output_fmt(common.json, &outcome.report, crate::design::MarginsReport::render)?;
+            if !common.json {
+                text += "verification flights, fc-core running the tables (seed 1):\n";
+                for f in &flights {
+                    text += &f.render();
+                }
+            }
+            let failed = flights.iter().filter(|f| !f.pass).count();
+            if (!outcome.report.meets_targets || failed > 0) && !allow_violations {
                 print!("{text}");
                 anyhow::bail!(
-                    "{}: {} targets missed (listed above and in {}); --allow-violations accepts the design",
+                    "{}: {} targets missed, {failed} verification flights failed (listed above and in {}); --allow-violations accepts the design",
                     common.vehicle.display(),
                     outcome.report.violations.len(),
-                    output.join("margins.json").display()
+                    output.display()
                 );
             }
-            Ok(text + &format!("wrote {} (tables.bin, tables.json, margins.json)\n", output.display()))
+            Ok(text + &format!("wrote {} (tables.bin, tables.json, margins.json, flights.json)\n", output.display()))
         }
         Command::Trajectory { common, output } => {
             let vehicle = load(common)?;

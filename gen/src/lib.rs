@@ -10,6 +10,7 @@
 
 pub mod cli;
 pub mod design;
+pub mod flight;
 pub mod inspect;
 pub mod linalg;
 pub mod linearize;

@@ -24,7 +24,8 @@ fn run_once() -> &'static (tempfile::TempDir, Output) {
     static RUN: std::sync::OnceLock<(tempfile::TempDir, Output)> = std::sync::OnceLock::new();
     RUN.get_or_init(|| {
         let dir = tempfile::tempdir().unwrap();
-        let out = design(dir.path(), &["--allow-violations"]);
+        let wind = examples().join("../wind/design-wind.toml");
+        let out = design(dir.path(), &["--allow-violations", "--wind", wind.to_str().unwrap()]);
         (dir, out)
     })
 }
@@ -58,6 +59,22 @@ fn writes_tables_that_fc_core_loads() {
     let k0 = mirror["points"][0]["planes"][0]["k"][0].as_f64().unwrap();
     assert_eq!(k0 as f32, first.planes[0].k[0]);
     assert!(first.planes[0].k[0].abs() > 0.0);
+}
+
+#[test]
+fn the_design_closes_with_two_passing_flights_of_the_tables() {
+    let (dir, out) = run_once();
+    let flights: Value = serde_json::from_slice(&std::fs::read(dir.path().join("flights.json")).unwrap()).unwrap();
+    let f = flights.as_array().unwrap();
+    assert_eq!(f.len(), 2);
+    assert_eq!((f[0]["case"].as_str(), f[1]["case"].as_str()), (Some("calm"), Some("design-wind.toml")));
+    for flight in f {
+        assert_eq!(flight["pass"], true);
+        assert!(flight["summary"]["max_gimbal_deg"].as_f64().unwrap() < 6.0);
+        assert_eq!(flight["command_digest"].as_str().unwrap().len(), 16);
+    }
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("verification flights") && text.contains(f[1]["command_digest"].as_str().unwrap()));
 }
 
 #[test]
@@ -178,7 +195,10 @@ fn fc_core_flies_the_tables_through_the_design_wind_deterministically() {
     assert!(s.max_gimbal_deg < 3.0, "{}", s.max_gimbal_deg);
     assert!(s.max_q_alpha_pa_rad < 3591.0, "{}", s.max_q_alpha_pa_rad);
     assert!(s.max_alpha_deg < 10.0, "{}", s.max_alpha_deg);
-    // The same seed gives the same command stream; another seed (turbulence, noise) another.
+    // The same seed gives the same command stream, and the same one as `gen design`'s own
+    // verification flight through this wind; another seed (turbulence, noise) another.
+    let flights: Value = serde_json::from_slice(&std::fs::read(dir.path().join("flights.json")).unwrap()).unwrap();
+    assert_eq!(flights[1]["command_digest"].as_str().unwrap(), format!("{digest:016x}"));
     assert_eq!(run(1).1, digest);
     assert_ne!(run(2).1, digest);
 }

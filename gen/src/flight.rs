@@ -1,0 +1,76 @@
+//! The closing verification of `gen design`: the nonlinear flexible plant flown with fc-core's
+//! tick running the tables just written (software in the loop), in calm air and through a wind.
+//!
+//! The same code path as `plant-sim run --tables`: the table is loaded through fc-core's
+//! validating loader, the controller is `fc_core::tick::Controller`, every command is digested
+//! (`plant_sim::sim::Digested`) so that later runs can be compared bit for bit.
+
+use fc_core::table::Table;
+use plant_sim::Model;
+use plant_sim::coefficients::Coefficients;
+use plant_sim::sim::{Digested, Scenario, Simulation, Summary};
+use plant_sim::wind::Wind;
+use serde::Serialize;
+
+/// One verification flight.
+#[derive(Debug, Clone, Serialize)]
+pub struct Flight {
+    /// `calm` or the wind file's name.
+    pub case: String,
+    pub summary: Summary,
+    pub command_digest: String,
+    /// The gimbal limit of the commanded engines, deg.
+    pub gimbal_limit_deg: f64,
+    /// Finite throughout and within the gimbal limit.
+    pub pass: bool,
+}
+
+/// Flies the first-stage burn with the tables, seed 1, once per case (in parallel).
+pub fn verify(model: &Model, tables: &[u8], cases: &[(String, Wind)]) -> Result<Vec<Flight>, String> {
+    let v = model.vehicle;
+    let coefficients = Coefficients::new(model, v.spec.design.bending_modes).map_err(|e| e.to_string())?;
+    use rayon::prelude::*;
+    cases
+        .par_iter()
+        .map(|(case, wind)| {
+            let table = Table::load(tables).map_err(|e| format!("the tables do not load: {e:?}"))?;
+            let limit = f64::from(table.limits.gimbal_rad).to_degrees();
+            let mut controller = fc_core::tick::Controller::new(table).map_err(|e| format!("{e:?}"))?;
+            let mut digested = Digested::new(&mut controller);
+            let mut scenario = Scenario::nominal(model, v.first_stage_end_s());
+            scenario.seed = 1;
+            scenario.wind = wind.clone();
+            let summary = Simulation::new(model, &coefficients, scenario).run(&mut digested, None);
+            let pass = summary.finite && summary.max_gimbal_deg < limit;
+            Ok(Flight {
+                case: case.clone(),
+                command_digest: format!("{:016x}", digested.digest),
+                gimbal_limit_deg: limit,
+                pass,
+                summary,
+            })
+        })
+        .collect()
+}
+
+impl Flight {
+    /// One line of the closing summary.
+    pub fn render(&self) -> String {
+        let s = &self.summary;
+        format!(
+            "  {:<20} {} max alpha {:.2} deg, q-alpha {:.0} Pa rad, gimbal {:.2} deg ({:.1} limit), gimbal rate {:.2} deg/s, \
+             body rate {:.2} deg/s, modal {:.2}, slosh {:.3} m, digest {}\n",
+            self.case,
+            if self.pass { "pass" } else { "FAIL" },
+            s.max_alpha_deg,
+            s.max_q_alpha_pa_rad,
+            s.max_gimbal_deg,
+            self.gimbal_limit_deg,
+            s.max_gimbal_rate_deg_s,
+            s.max_rate_deg_s,
+            s.max_bending_eta,
+            s.max_slosh_m,
+            self.command_digest
+        )
+    }
+}
