@@ -2,9 +2,10 @@
 //! flight processor run the same code.
 //!
 //! `libm` (a port of musl's libm) gives the same correctly rounded-or-close results on every
-//! target, in software, without the platform's own math library; micromath's approximations
-//! (about 1e-3 relative for atan2) are not accurate enough for attitude errors of a few
-//! milliradians. Only `sqrt`, `sin`, `cos` and `atan2` are needed.
+//! target, in software, without the platform's own math library. micromath, which the design
+//! card names, documents a maximum error of 0.002 rad for `atan2`, `sin` and `cos` and an average
+//! deviation of about 5 % for `sqrt`: as large as the attitude errors of a few milliradians the
+//! controller acts on, so it is not used here. Only `sqrt`, `sin`, `cos` and `atan2` are needed.
 
 pub fn sqrt(x: f32) -> f32 {
     libm::sqrtf(x)
