@@ -28,7 +28,8 @@ pub enum FrameError {
     BadPayload,
 }
 
-/// CRC-32/ISO-HDLC table, built at compile time.
+/// CRC-32/ISO-HDLC table, built at compile time (an index out of range is a build error).
+#[allow(clippy::indexing_slicing)]
 const CRC_TABLE: [u32; 256] = {
     let mut table = [0u32; 256];
     let mut i = 0;
@@ -49,7 +50,8 @@ const CRC_TABLE: [u32; 256] = {
 pub fn crc32(data: &[u8]) -> u32 {
     let mut c = 0xFFFF_FFFFu32;
     for &b in data {
-        c = CRC_TABLE[((c ^ u32::from(b)) & 0xFF) as usize] ^ (c >> 8);
+        // The index is masked to 0..=255: the lookup cannot miss.
+        c = CRC_TABLE.get(((c ^ u32::from(b)) & 0xFF) as usize).copied().unwrap_or(0) ^ (c >> 8);
     }
     !c
 }
@@ -118,13 +120,14 @@ fn cobs_decode_in_place(buf: &mut [u8], len: usize) -> Result<usize, FrameError>
 /// number of bytes to send.
 pub fn encode<T: Serialize>(seq: u32, msg: &T, out: &mut [u8]) -> Result<usize, FrameError> {
     let mut body = [0u8; MAX_BODY];
-    body[..4].copy_from_slice(&seq.to_le_bytes());
-    let payload_len =
-        postcard::to_slice(msg, &mut body[4..4 + MAX_PAYLOAD]).map_err(|_| FrameError::BufferTooSmall)?.len();
+    let (head, rest) = body.split_at_mut(4);
+    head.copy_from_slice(&seq.to_le_bytes());
+    let room = rest.get_mut(..MAX_PAYLOAD).ok_or(FrameError::BufferTooSmall)?;
+    let payload_len = postcard::to_slice(msg, room).map_err(|_| FrameError::BufferTooSmall)?.len();
     let end = 4 + payload_len;
-    let crc = crc32(&body[..end]);
-    body[end..end + 4].copy_from_slice(&crc.to_le_bytes());
-    let n = cobs_encode(&body[..end + 4], out)?;
+    let crc = crc32(body.get(..end).ok_or(FrameError::BufferTooSmall)?);
+    body.get_mut(end..end + 4).ok_or(FrameError::BufferTooSmall)?.copy_from_slice(&crc.to_le_bytes());
+    let n = cobs_encode(body.get(..end + 4).ok_or(FrameError::BufferTooSmall)?, out)?;
     *out.get_mut(n).ok_or(FrameError::BufferTooSmall)? = 0;
     Ok(n + 1)
 }
@@ -166,11 +169,12 @@ impl Decoder {
     /// Takes one byte; at a delimiter returns the frame that ended (or why it was rejected).
     pub fn push(&mut self, byte: u8) -> Option<Result<Frame<'_>, FrameError>> {
         if byte != 0 {
-            if self.len < self.buf.len() {
-                self.buf[self.len] = byte;
-                self.len += 1;
-            } else {
-                self.overflowed = true;
+            match self.buf.get_mut(self.len) {
+                Some(slot) => {
+                    *slot = byte;
+                    self.len += 1;
+                }
+                None => self.overflowed = true,
             }
             return None;
         }
@@ -192,14 +196,15 @@ impl Decoder {
         if n < 8 {
             return Err(FrameError::TooShort);
         }
-        let body = &self.buf[..n];
+        let body = self.buf.get(..n).ok_or(FrameError::TooShort)?;
         let (data, crc_bytes) = body.split_at(n - 4);
-        let crc = u32::from_le_bytes([crc_bytes[0], crc_bytes[1], crc_bytes[2], crc_bytes[3]]);
+        let crc = u32::from_le_bytes(crc_bytes.try_into().map_err(|_| FrameError::TooShort)?);
         if crc32(data) != crc {
             return Err(FrameError::BadCrc);
         }
-        let seq = u32::from_le_bytes([data[0], data[1], data[2], data[3]]);
-        Ok(Frame { seq, payload: &data[4..] })
+        let (seq_bytes, payload) = data.split_at(4);
+        let seq = u32::from_le_bytes(seq_bytes.try_into().map_err(|_| FrameError::TooShort)?);
+        Ok(Frame { seq, payload })
     }
 }
 

@@ -13,6 +13,9 @@
 //! runs it, and `math` the few transcendental functions it needs.
 #![no_std]
 #![forbid(unsafe_code)]
+// Nothing in the library may panic: no unwrap, expect, panic or unchecked indexing (the tests
+// may). Integer arithmetic is not yet under clippy's `arithmetic_side_effects`.
+#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing))]
 
 pub mod filter;
 pub mod frame;

@@ -39,7 +39,8 @@ sections:u8,program:u16,rate_hz:f32,payload_len:u32,payload_crc:u32};limits{gimb
 program[]{time_s:f32,elevation_rad:f32};point[]{time_s:f32,plane[2]{a[n*n],b[n],c[2n],d[2],k[n],l[2n],\
 filters[2][]{b[3],a[2]},y_ref[2],u_ref}}";
 
-/// FNV-1a, 32 bit.
+/// FNV-1a, 32 bit. Evaluated at compile time only: an index out of range is a build error.
+#[allow(clippy::indexing_slicing)]
 const fn fnv1a(s: &str) -> u32 {
     let bytes = s.as_bytes();
     let mut h: u32 = 0x811c_9dc5;
@@ -204,8 +205,8 @@ fn offset(o: usize) -> Result<u32, TableError> {
 impl<'a> Table<'a> {
     /// Validates `bytes` completely; a table that fails any check is not returned.
     pub fn load(bytes: &'a [u8]) -> Result<Self, TableError> {
-        let len_bytes = bytes.get(..2).ok_or(TableError::Truncated)?;
-        let header_len = usize::from(u16::from_le_bytes([len_bytes[0], len_bytes[1]]));
+        let len_bytes: [u8; 2] = bytes.get(..2).and_then(|b| b.try_into().ok()).ok_or(TableError::Truncated)?;
+        let header_len = usize::from(u16::from_le_bytes(len_bytes));
         let header_bytes = bytes.get(2..2 + header_len).ok_or(TableError::Truncated)?;
         let header: Header = postcard::from_bytes(header_bytes).map_err(|_| TableError::Malformed)?;
         if header.magic != MAGIC {
@@ -345,7 +346,8 @@ pub fn write(
     out.copy_within(HEADER_ROOM..HEADER_ROOM + len, 2 + header_len);
     let prefix = u16::try_from(header_len).map_err(|_| TableError::OverCapacity)?.to_le_bytes();
     out.get_mut(..2).ok_or(TableError::BufferTooSmall)?.copy_from_slice(&prefix);
-    out.get_mut(2..2 + header_len).ok_or(TableError::BufferTooSmall)?.copy_from_slice(&head[..header_len]);
+    let head = head.get(..header_len).ok_or(TableError::BufferTooSmall)?;
+    out.get_mut(2..2 + header_len).ok_or(TableError::BufferTooSmall)?.copy_from_slice(head);
     Ok(2 + header_len + len)
 }
 

@@ -219,8 +219,9 @@ fn filtered(
     measured: [f32; MEASUREMENTS],
 ) -> [f32; MEASUREMENTS] {
     let mut y = [0.0; MEASUREMENTS];
-    for (c, y_c) in y.iter_mut().enumerate() {
-        let mut v = measured[c] - mix(lo.y_ref[c], hi.y_ref[c], f);
+    let references = lo.y_ref.iter().zip(hi.y_ref.iter()).zip(measured.iter());
+    for (c, (y_c, ((r_lo, r_hi), m))) in y.iter_mut().zip(references).enumerate() {
+        let mut v = m - mix(*r_lo, *r_hi, f);
         let (Some(qa), Some(qb), Some(states)) = (lo.filters.get(c), hi.filters.get(c), state.filters.get_mut(c))
         else {
             continue;
@@ -262,8 +263,9 @@ fn step(
     let du = u - u_ref;
     // Innovation y - C x - D du.
     let mut innovation = [0.0; MEASUREMENTS];
-    for (c, r) in innovation.iter_mut().enumerate() {
-        let mut v = y[c] - mix(lo.d[c], hi.d[c], f) * du;
+    let feedthrough = lo.d.iter().zip(hi.d.iter()).zip(y.iter());
+    for (c, (r, ((d_lo, d_hi), y_c))) in innovation.iter_mut().zip(feedthrough).enumerate() {
+        let mut v = y_c - mix(*d_lo, *d_hi, f) * du;
         for (j, xj) in x.iter().enumerate().take(n) {
             v -= mix_at(&lo.c, &hi.c, c * n + j, f) * xj;
         }
