@@ -44,10 +44,10 @@ mod tests {
         let half = (-0.8, 0.8);
         let lib = worst(half.0, half.1, super::sin, f64::sin).max(worst(half.0, half.1, super::cos, f64::cos));
         // Called through the trait: with std linked into the tests, `x.sin()` is std's own.
-        let micro = worst(half.0, half.1, |x| F32Ext::sin(x), f64::sin).max(worst(
+        let micro = worst(half.0, half.1, <f32 as F32Ext>::sin, f64::sin).max(worst(
             half.0,
             half.1,
-            |x| F32Ext::cos(x),
+            <f32 as F32Ext>::cos,
             f64::cos,
         ));
         assert!(lib < 1e-7, "libm sin/cos {lib:e}");
