@@ -9,7 +9,7 @@
 use crate::linearize::{Linearization, Reference, along_reference};
 use crate::synth::classical::Pd;
 use crate::synth::lqg::{Noise, PlaneController, Tuning};
-use crate::synth::plane::{PlaneLoop, plane_name, sensor_labels};
+use crate::synth::plane::{PlaneLoop, controller_sensors, plane_name};
 use crate::synth::schedule::{self, PlaneSchedule};
 use crate::synth::sensitivity::{self, Sensitivity};
 use crate::synth::verify::{LoopMargins, Targets};
@@ -80,11 +80,9 @@ pub const SENSITIVITY_SHOWN: usize = 10;
 pub type Progress<'a> = &'a (dyn Fn(&str) + Sync);
 
 /// The controller's sensor noise from the vehicle's first INS and rate gyro.
-fn noise(model: &Model) -> Noise {
-    use plant_sim::vehicle::spec::SensorKind;
-    let s = &model.vehicle.spec.sensors;
-    let of = |kind| s.iter().find(|x| x.kind == kind).map_or(1e-4, |x| x.noise_std);
-    Noise { attitude_rad: of(SensorKind::Ins), rate_rad_s: of(SensorKind::RateGyro) }
+fn noise(model: &Model) -> Result<Noise, String> {
+    let [ins, gyro] = controller_sensors(model.vehicle)?;
+    Ok(Noise { attitude_rad: ins.noise_std, rate_rad_s: gyro.noise_std })
 }
 
 /// Measurements and command of one plane on the reference flight: the operating point.
@@ -100,7 +98,7 @@ fn operating_point(lin: &Linearization, plane: Plane, burning: &[bool]) -> ([f64
 pub fn run(model: &Model, progress: Progress) -> Result<Outcome, String> {
     let v = model.vehicle;
     v.require_engines().map_err(|e| e.to_string())?;
-    sensor_labels(v)?;
+    let noise = noise(model)?;
     let d = &v.spec.design;
     let dt = 1.0 / d.controller_rate_hz;
     let targets = Targets::from(d);
@@ -115,18 +113,19 @@ pub fn run(model: &Model, progress: Progress) -> Result<Outcome, String> {
     let Reference { models, program_times_s, program_elevation_rad } =
         along_reference(model, &all_times, &[Plane::Pitch, Plane::Yaw], d.bending_modes).map_err(|e| e.to_string())?;
     let at = |t: f64| models.iter().find(|m| m.time_s == t).ok_or_else(|| format!("no linear model at {t} s"));
-    let burning = |t: f64| -> Vec<bool> { (0..v.spec.engines.len()).map(|e| model.burn.burning(e, t)).collect() };
     let mut schedules = Vec::new();
     let mut sensitivities = Vec::new();
     for plane in [Plane::Pitch, Plane::Yaw] {
         let loops_at = |ts: &[f64]| -> Result<Vec<PlaneLoop>, String> {
-            ts.iter().map(|&t| PlaneLoop::new(v, &at(t)?.system, plane, &burning(t), t)).collect()
+            ts.iter().map(|&t| PlaneLoop::new(v, &at(t)?.system, plane, &model.burn.burning_at(t), t)).collect()
         };
-        let references: Vec<([f64; 2], f64)> =
-            times.iter().map(|&t| Ok(operating_point(at(t)?, plane, &burning(t)))).collect::<Result<_, String>>()?;
+        let references: Vec<([f64; 2], f64)> = times
+            .iter()
+            .map(|&t| Ok(operating_point(at(t)?, plane, &model.burn.burning_at(t))))
+            .collect::<Result<_, String>>()?;
         progress(&format!("designing and verifying {} points, {} plane", times.len(), plane_name(plane)));
         let loops = loops_at(&times)?;
-        let schedule = schedule::design(&loops, &loops_at(&mids)?, &times, &references, dt, noise(model), &targets)
+        let schedule = schedule::design(&loops, &loops_at(&mids)?, &times, &references, dt, noise, &targets)
             .map_err(|e| format!("{}, {} plane: {e}", v.file, plane_name(plane)))?;
         progress(&format!("parameter sensitivity, {} plane", plane_name(plane)));
         let cases: Vec<Vec<Sensitivity>> = schedule
@@ -158,7 +157,6 @@ fn aero_sensitivity(
     targets: &Targets,
 ) -> Result<Vec<Sensitivity>, String> {
     let v = model.vehicle;
-    let burning = |t: f64| -> Vec<bool> { (0..v.spec.engines.len()).map(|e| model.burn.burning(e, t)).collect() };
     let per_case = sensitivity::AERO_CASES
         .par_iter()
         .map(|&(parameter, factor)| {
@@ -169,7 +167,7 @@ fn aero_sensitivity(
             let mut out = Vec::new();
             for (plane, schedule) in [Plane::Pitch, Plane::Yaw].into_iter().zip(schedules) {
                 for (lin, point) in lin.models.iter().zip(&schedule.points) {
-                    let l = PlaneLoop::new(v, &lin.system, plane, &burning(lin.time_s), lin.time_s)?;
+                    let l = PlaneLoop::new(v, &lin.system, plane, &model.burn.burning_at(lin.time_s), lin.time_s)?;
                     let case = sensitivity::Case { time_s: point.time_s, plane: plane_name(plane), parameter, factor };
                     out.push(sensitivity::assess(case, &l, &point.controller, dt, targets).map_err(|e| e.to_string())?);
                 }

@@ -25,28 +25,40 @@ pub struct Flight {
     pub pass: bool,
 }
 
+/// One flight of the first-stage burn with fc-core running `tables`: the summary and the
+/// digest of every command.
+pub fn fly(
+    model: &Model,
+    coefficients: &Coefficients,
+    tables: &[u8],
+    wind: &Wind,
+    seed: u64,
+) -> Result<(Summary, u64), String> {
+    let table = Table::load(tables).map_err(|e| format!("the tables do not load: {e:?}"))?;
+    let mut controller = fc_core::tick::Controller::new(table).map_err(|e| format!("{e:?}"))?;
+    let mut digested = Digested::new(&mut controller);
+    let mut scenario = Scenario::nominal(model, model.vehicle.first_stage_end_s());
+    scenario.seed = seed;
+    scenario.wind = wind.clone();
+    let summary = Simulation::new(model, coefficients, scenario).run(&mut digested, None);
+    Ok((summary, digested.digest))
+}
+
 /// Flies the first-stage burn with the tables, seed 1, once per case (in parallel).
 pub fn verify(model: &Model, tables: &[u8], cases: &[(String, Wind)]) -> Result<Vec<Flight>, String> {
-    let v = model.vehicle;
-    let coefficients = Coefficients::new(model, v.spec.design.bending_modes).map_err(|e| e.to_string())?;
     use rayon::prelude::*;
+    let coefficients = Coefficients::new(model, model.vehicle.spec.design.bending_modes).map_err(|e| e.to_string())?;
+    let limit = Table::load(tables).map_err(|e| format!("the tables do not load: {e:?}"))?.limits.gimbal_rad;
+    let gimbal_limit_deg = f64::from(limit).to_degrees();
     cases
         .par_iter()
         .map(|(case, wind)| {
-            let table = Table::load(tables).map_err(|e| format!("the tables do not load: {e:?}"))?;
-            let limit = f64::from(table.limits.gimbal_rad).to_degrees();
-            let mut controller = fc_core::tick::Controller::new(table).map_err(|e| format!("{e:?}"))?;
-            let mut digested = Digested::new(&mut controller);
-            let mut scenario = Scenario::nominal(model, v.first_stage_end_s());
-            scenario.seed = 1;
-            scenario.wind = wind.clone();
-            let summary = Simulation::new(model, &coefficients, scenario).run(&mut digested, None);
-            let pass = summary.finite && summary.max_gimbal_deg < limit;
+            let (summary, digest) = fly(model, &coefficients, tables, wind, 1)?;
             Ok(Flight {
                 case: case.clone(),
-                command_digest: format!("{:016x}", digested.digest),
-                gimbal_limit_deg: limit,
-                pass,
+                command_digest: format!("{digest:016x}"),
+                gimbal_limit_deg,
+                pass: summary.finite && summary.max_gimbal_deg < gimbal_limit_deg,
                 summary,
             })
         })

@@ -163,30 +163,15 @@ fn a_vehicle_without_an_attitude_sensor_is_refused_before_any_output() {
     assert!(!out_dir.exists());
 }
 
-/// Flies the first-stage burn through the design wind with the given controller.
-fn fly(controller: &mut dyn plant_sim::sim::Controller, seed: u64) -> plant_sim::sim::Summary {
-    use plant_sim::coefficients::Coefficients;
-    use plant_sim::sim::{Scenario, Simulation};
-    let v = plant_sim::Vehicle::load(&examples().join("kestrel2.toml")).unwrap();
-    let model = plant_sim::Model::new(&v);
-    let coefficients = Coefficients::new(&model, v.spec.design.bending_modes).unwrap();
-    let mut scenario = Scenario::nominal(&model, v.first_stage_end_s());
-    scenario.seed = seed;
-    scenario.wind = plant_sim::wind::Wind::load(&examples().join("../wind/design-wind.toml")).unwrap();
-    let mut sim = Simulation::new(&model, &coefficients, scenario);
-    sim.run(controller, None)
-}
-
 #[test]
 fn fc_core_flies_the_tables_through_the_design_wind_deterministically() {
     let (dir, _) = run_once();
     let bytes = std::fs::read(dir.path().join("tables.bin")).unwrap();
-    let run = |seed| {
-        let mut controller = fc_core::tick::Controller::new(Table::load(&bytes).unwrap()).unwrap();
-        let mut r = plant_sim::sim::Digested::new(&mut controller);
-        let s = fly(&mut r, seed);
-        (s, r.digest)
-    };
+    let v = plant_sim::Vehicle::load(&examples().join("kestrel2.toml")).unwrap();
+    let model = plant_sim::Model::new(&v);
+    let coefficients = plant_sim::coefficients::Coefficients::new(&model, v.spec.design.bending_modes).unwrap();
+    let wind = plant_sim::wind::Wind::load(&examples().join("../wind/design-wind.toml")).unwrap();
+    let run = |seed| lvgen::flight::fly(&model, &coefficients, &bytes, &wind, seed).unwrap();
     let (s, digest) = run(1);
     assert!(s.finite && s.duration_s > 150.0, "{s:?}");
     // Through the 60 m/s shear and the gust at max q: well inside the 6 deg gimbal limit, and

@@ -6,10 +6,11 @@ use lvgen::lti::freqresp::Evaluator;
 use lvgen::lti::{Lti, margins, sorted_eigenvalues};
 use lvgen::synth::classical::Pd;
 use lvgen::synth::lqg::{self, Noise, Tuning};
+use lvgen::synth::notch::{Biquad, cascade_at};
 use lvgen::synth::plane::{ModeKind, PlaneLoop};
+use lvgen::synth::schedule;
 use lvgen::synth::sensitivity::{Parameter, perturb};
 use lvgen::synth::verify::{Stabilization, Targets, open_loop, verify};
-use lvgen::synth::{notch::Biquad, schedule};
 use nalgebra::{Complex, DMatrix};
 use plant_sim::linearize::Plane;
 use plant_sim::{Model, Vehicle};
@@ -23,8 +24,7 @@ fn pitch_loop_at(t: f64) -> (Vehicle, PlaneLoop) {
     let v = Vehicle::load(&path).unwrap();
     let model = Model::new(&v);
     let lin = lvgen::linearize::along_reference(&model, &[t], &[Plane::Pitch, Plane::Yaw], 4).unwrap();
-    let burning: Vec<bool> = (0..v.spec.engines.len()).map(|e| model.burn.burning(e, t)).collect();
-    let pl = PlaneLoop::new(&v, &lin.models[0].system, Plane::Pitch, &burning, t).unwrap();
+    let pl = PlaneLoop::new(&v, &lin.models[0].system, Plane::Pitch, &model.burn.burning_at(t), t).unwrap();
     (v, pl)
 }
 
@@ -89,7 +89,7 @@ fn interpolation_reproduces_its_end_points() {
 fn filters_notch_the_band_centre_and_pass_dc() {
     let [att, rate] = schedule::filters(&[16.0, 17.64], DT);
     assert_eq!(att, rate);
-    let gain = |q: &[Biquad], w: f64| q.iter().fold(Complex::new(1.0, 0.0), |acc, s| acc * s.at(w, DT)).norm();
+    let gain = |q: &[Biquad], w: f64| cascade_at(q, w, DT).norm();
     assert!((gain(&att, 0.0) - 1.0).abs() < 1e-12);
     // Centre sqrt(16 x 17.64) = 16.8; depth zz / zp with zp = 0.5 + (17.64/16 - 1) = 0.6025;
     // the low-pass at 1.5 x 17.64 rad/s adds its own gain there.

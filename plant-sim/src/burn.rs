@@ -97,6 +97,11 @@ impl Burn {
         (v.spec.tanks[k].initial_mass_kg - self.drawn_kg(v, k, t_s)).max(0.0)
     }
 
+    /// Which engines burn at flight time t, in the order of the vehicle's engines.
+    pub fn burning_at(&self, t_s: f64) -> Vec<bool> {
+        (0..self.ignition_s.len()).map(|e| self.burning(e, t_s)).collect()
+    }
+
     /// Whether engine e is burning at flight time t.
     pub fn burning(&self, e: usize, t_s: f64) -> bool {
         t_s >= self.ignition_s[e] && t_s < self.cutoff_s[e]

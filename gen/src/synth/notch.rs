@@ -76,6 +76,11 @@ impl Biquad {
     }
 }
 
+/// Response of a cascade of biquads at angular frequency w for sample time dt.
+pub fn cascade_at(sections: &[Biquad], w_rad_s: f64, dt: f64) -> Complex<f64> {
+    sections.iter().fold(Complex::new(1.0, 0.0), |acc, s| acc * s.at(w_rad_s, dt))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

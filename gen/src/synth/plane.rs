@@ -17,7 +17,7 @@ use crate::lti::partition::{Drop, keep_states};
 use nalgebra::DMatrix;
 use plant_sim::linearize::Plane;
 use plant_sim::vehicle::Vehicle;
-use plant_sim::vehicle::spec::SensorKind;
+use plant_sim::vehicle::spec::{Sensor, SensorKind};
 
 /// Name of a plane in the linearization's names.
 pub fn plane_name(plane: Plane) -> &'static str {
@@ -46,7 +46,6 @@ pub enum ModeKind {
 /// The plane's loop at one flight time.
 #[derive(Debug, Clone)]
 pub struct PlaneLoop {
-    pub plane: Plane,
     /// Full order but for the lateral drift (a guidance quantity: the attitude loop does not
     /// stabilize it, and it feeds back into the other states by about 1e-6 per metre), continuous:
     /// every state of the plane; inputs the plane's gimbal command and
@@ -57,17 +56,16 @@ pub struct PlaneLoop {
     pub modes: Vec<PlantMode>,
 }
 
-/// Labels of the controller's sensors: the first INS and the first rate gyro.
-pub fn sensor_labels(v: &Vehicle) -> Result<(String, String), String> {
+/// The controller's sensors: the first INS (attitude) and the first rate gyro.
+pub fn controller_sensors(v: &Vehicle) -> Result<[&Sensor; 2], String> {
     let find = |kind: SensorKind, what: &str| {
         v.spec
             .sensors
             .iter()
             .find(|s| s.kind == kind)
-            .map(|s| s.name.replace(' ', "_"))
             .ok_or_else(|| format!("{}: the controller needs an {what} in [[sensors]]", v.file))
     };
-    Ok((find(SensorKind::Ins, "attitude sensor (kind = \"ins\")")?, find(SensorKind::RateGyro, "rate gyro")?))
+    Ok([find(SensorKind::Ins, "attitude sensor (kind = \"ins\")")?, find(SensorKind::RateGyro, "rate gyro")?])
 }
 
 impl PlaneLoop {
@@ -79,7 +77,7 @@ impl PlaneLoop {
         if active.is_empty() {
             return Err(format!("{}: no engine burns at t = {t_s} s: nothing to steer with", v.file));
         }
-        let (ins, gyro) = sensor_labels(v)?;
+        let [ins, gyro] = controller_sensors(v)?.map(|s| s.name.replace(' ', "_"));
         let index = |names: &[String], want: &str| {
             names.iter().position(|n| n == want).ok_or_else(|| format!("linear model has no `{want}`"))
         };
@@ -118,12 +116,12 @@ impl PlaneLoop {
         let design = keep_states(&without_drift, &named(&controlled), Drop::Residualize).map_err(err)?;
         let modes = plant_modes(&without_drift);
         let plant = without_drift;
-        Ok(Self { plane, plant, design, modes })
+        Ok(Self { plant, design, modes })
     }
 
     /// The same loop with another full-order plant (same states), its modes found again.
     pub fn with_plant(&self, plant: Lti) -> Self {
-        Self { plane: self.plane, modes: plant_modes(&plant), plant, design: self.design.clone() }
+        Self { modes: plant_modes(&plant), plant, design: self.design.clone() }
     }
 }
 

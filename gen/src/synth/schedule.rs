@@ -12,7 +12,7 @@
 
 use super::classical::{self, Pd};
 use super::lqg::{self, Noise, PlaneController, Tuning};
-use super::notch::{Biquad, Section};
+use super::notch::{Biquad, Section, cascade_at};
 use super::plane::{ModeKind, PlaneLoop};
 use super::verify::{LoopMargins, Targets, verify};
 use rayon::prelude::*;
@@ -159,11 +159,12 @@ type Candidate = (Tuning, PlaneController, LoopMargins);
 /// Alternatives tried per neighbour of a midpoint that misses a target.
 pub const REPAIR_CANDIDATES: usize = 6;
 
-/// How good a verification is, for the choices: its slack (up to the cap) when it meets every
-/// target, `-VIOLATION_COST` times (1 + shortfall) when it does not. The negative of a node's cost.
+/// How good a verification is, for the choices: `SLACK_REWARD` times its slack (up to the cap)
+/// when it meets every target, `-VIOLATION_COST` times (1 + shortfall) when it does not. A
+/// point's cost in the tuning path is its negative.
 fn quality(m: &LoopMargins, targets: &Targets) -> f64 {
     let s = m.worst_slack(targets);
-    if m.violations.is_empty() { s.min(SLACK_REWARD_CAP) } else { -VIOLATION_COST * (1.0 - s.min(0.0)) }
+    if m.violations.is_empty() { SLACK_REWARD * s.min(SLACK_REWARD_CAP) } else { -VIOLATION_COST * (1.0 - s.min(0.0)) }
 }
 
 /// Local repair of the path at midpoints that miss a target: for each, the neighbouring points
@@ -247,15 +248,9 @@ pub fn design(
             let controller = PlaneController { y_ref: references[i].0, u_ref: references[i].1, ..controller };
             let baseline = classical::tune(&loops[i], &controller.filters, dt, targets)
                 .map_err(|e| format!("t = {} s: classical baseline: {e}", times_s[i]))?;
-            let filter_phase_at_crossover_deg = margins.rigid_crossover_rad_s.map(|w| {
-                controller.filters.clone().map(|q| {
-                    q.iter()
-                        .map(|s| s.at(w, dt))
-                        .fold(nalgebra::Complex::new(1.0, 0.0), |a, b| a * b)
-                        .arg()
-                        .to_degrees()
-                })
-            });
+            let filter_phase_at_crossover_deg = margins
+                .rigid_crossover_rad_s
+                .map(|w| [0, 1].map(|c| cascade_at(&controller.filters[c], w, dt).arg().to_degrees()));
             Ok(PointDesign { time_s: times_s[i], tuning, controller, margins, baseline, filter_phase_at_crossover_deg })
         })
         .collect::<Result<_, String>>()?;
@@ -292,14 +287,7 @@ pub const SLACK_REWARD_CAP: f64 = 0.5;
 /// step the change of tuning in decades; the path of least total cost keeps neighbouring
 /// controllers alike, which is what makes their interpolation sound.
 fn choose(all: &[Vec<Candidate>], targets: &Targets) -> Vec<usize> {
-    let node = |i: usize, k: usize| {
-        let s = all[i][k].2.worst_slack(targets);
-        if all[i][k].2.violations.is_empty() {
-            -SLACK_REWARD * s.min(SLACK_REWARD_CAP)
-        } else {
-            VIOLATION_COST * (1.0 - s.min(0.0))
-        }
-    };
+    let node = |i: usize, k: usize| -quality(&all[i][k].2, targets);
     let mut cost: Vec<Vec<f64>> = vec![(0..all[0].len()).map(|k| node(0, k)).collect()];
     let mut back: Vec<Vec<usize>> = vec![vec![0; all[0].len()]];
     for i in 1..all.len() {
