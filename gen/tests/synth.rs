@@ -49,14 +49,20 @@ fn the_design_model_keeps_the_named_physical_states() {
     assert!(!pl.plant.states.iter().any(|x| x.starts_with("drift")));
     let bending: Vec<&str> = pl.modes.iter().filter(|m| m.kind == ModeKind::Bending).map(|m| m.name.as_str()).collect();
     assert_eq!(bending, ["bending 1", "bending 2", "bending 3", "bending 4"]);
-    // Residualized bending keeps the low-frequency response: within 3 % of the full plant's at
-    // 0.05 rad/s (the truncated second slosh harmonics account for the rest).
+    // Residualized bending keeps the low-frequency response: at 0.05 rad/s the attitude
+    // channel, which sees the static deflection's slope, matches the full plant to 2e-5; the rate
+    // channel loses the rate of that deflection (the residualized modes have no velocity), about
+    // 2 % of the gyro's reading here.
     let (mut full, mut red) = (Evaluator::new(&pl.plant), Evaluator::new(&pl.design));
     let s0 = full.point(0.05);
-    for out in 0..2 {
+    let relative = |out: usize, full: &mut Evaluator, red: &mut Evaluator| {
         let (f, r) = (full.at(s0).unwrap()[(out, 0)], red.at(s0).unwrap()[(out, 0)]);
-        assert!((f - r).norm() < 0.03 * f.norm(), "output {out}: {f} vs {r}");
-    }
+        (f - r).norm() / f.norm()
+    };
+    let attitude = relative(0, &mut full, &mut red);
+    let rate = relative(1, &mut full, &mut red);
+    assert!(attitude < 1e-4, "attitude channel {attitude:e}");
+    assert!(rate > 5e-3 && rate < 0.03, "rate channel {rate:e}");
 }
 
 #[test]
