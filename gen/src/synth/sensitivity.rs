@@ -137,7 +137,7 @@ pub struct Sensitivity {
     pub parameter: Parameter,
     pub factor: f64,
     pub closed_loop_stable: bool,
-    /// The worst normalized slack left (negative: a target is missed; -10: unstable).
+    /// The worst normalized slack left (negative: a target is missed; `UNSTABLE_SLACK`: unstable).
     pub worst_slack: f64,
     /// What is worst: the first violation, or the smallest margin.
     pub worst: String,

@@ -25,6 +25,9 @@ use serde::Serialize;
 /// Relative half-width of the frequency window that attributes a crossing to a mode.
 pub const MODE_WINDOW: f64 = 0.1;
 
+/// The worst slack of an unstable closed loop: below any shortfall of a stable one.
+pub const UNSTABLE_SLACK: f64 = -10.0;
+
 /// The margin targets (from the vehicle's `[design]`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Targets {
@@ -88,7 +91,7 @@ impl LoopMargins {
     /// The smallest slack over every target, normalized by the target (negative: violated).
     pub fn worst_slack(&self, t: &Targets) -> f64 {
         if !self.closed_loop_stable {
-            return -10.0;
+            return UNSTABLE_SLACK;
         }
         let gm = self.rigid_gain_margin_db.map_or(1.0, |g| g.abs() / t.rigid_gain_margin_db - 1.0);
         let pm = self.rigid_phase_margin_deg.map_or(1.0, |p| p / t.rigid_phase_margin_deg - 1.0);
