@@ -6,9 +6,25 @@ cd "$(dirname "$0")/.."
 
 echo "== toolchain: $(cargo --version)"
 
+# The Cortex-M cross-builds and QEMU (tests/cross.sh): Debian's ARM linker and QEMU, and Debian's
+# rustc-web with the core sources where no rustup target for Cortex-M is installed.
+need=()
+command -v arm-none-eabi-ld >/dev/null || need+=(gcc-arm-none-eabi binutils-arm-none-eabi)
+command -v qemu-system-arm >/dev/null || need+=(qemu-system-arm)
+if ! rustup target list --installed 2>/dev/null | grep -q thumbv7em-none-eabihf && [ ! -d /usr/lib/rustlib/src/rust/library ]; then
+  need+=(rustc-web cargo-web rust-web-src)
+fi
+if [ ${#need[@]} -gt 0 ]; then
+  echo "== apt-get install ${need[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null ||
+    { apt-get update -qq && apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null; }
+fi
+
 if cargo fmt --version >/dev/null 2>&1; then
   echo "== cargo fmt --check"
   cargo fmt --all --check
+  (cd firmware && cargo fmt --check)
 else
   echo "== rustfmt not installed: formatting check skipped"
 fi
@@ -28,4 +44,7 @@ cargo test --workspace 2>&1 | tee "$log" || status=$?
 # One closing line over every test binary (cargo prints one result line per binary).
 awk '/^test result:/ { for (i = 1; i <= NF; i++) { if ($(i+1) ~ /^passed/) p += $i; if ($(i+1) ~ /^failed/) f += $i } }
      END { printf "summary: %d passed, %d failed\n", p, f }' "$log"
+
+echo "== flight processors (tests/cross.sh)"
+bash tests/cross.sh || status=$?
 exit "$status"

@@ -10,13 +10,15 @@
 //! `msg` defines the messages every transport carries and `frame` how they travel on a byte
 //! stream (COBS, CRC-32, sequence numbers), `filter` the biquad cascades of the sensor channels,
 //! `table` the gain-schedule format with its validating loader, `tick` the control tick that
-//! runs it, and `math` the few transcendental functions it needs.
+//! runs it, `digest` the fingerprint of a command sequence that host and target compare, and
+//! `math` the few transcendental functions it needs.
 #![no_std]
 #![forbid(unsafe_code)]
 // Nothing in the library may panic: no unwrap, expect, panic or unchecked indexing (the tests
 // may). Integer arithmetic is not yet under clippy's `arithmetic_side_effects`.
 #![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing))]
 
+pub mod digest;
 pub mod filter;
 pub mod frame;
 pub mod math;

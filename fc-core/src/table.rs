@@ -77,6 +77,8 @@ pub enum TableError {
     NotIncreasing,
     /// The output buffer is too small (writing).
     BufferTooSmall,
+    /// A gimbal or gimbal-rate limit is not positive.
+    BadLimits,
 }
 
 impl TableError {
@@ -92,6 +94,7 @@ impl TableError {
             Self::NotFinite => 8,
             Self::NotIncreasing => 9,
             Self::BufferTooSmall => 10,
+            Self::BadLimits => 11,
         }
     }
 }
@@ -238,6 +241,9 @@ impl<'a> Table<'a> {
         let (limits, mut at): (Limits, usize) = take(payload, 0)?;
         if !(limits.gimbal_rad.is_finite() && limits.gimbal_rate_rad_s.is_finite()) {
             return Err(TableError::NotFinite);
+        }
+        if !(limits.gimbal_rad > 0.0 && limits.gimbal_rate_rad_s > 0.0) {
+            return Err(TableError::BadLimits);
         }
         let mut table =
             Self { header, limits, payload, program_at: heapless::Vec::new(), point_at: heapless::Vec::new() };
@@ -455,6 +461,14 @@ mod tests {
         let same_time = [0, 1].map(|_| Point { time_s: 0.0, planes: [gains(3, 0.0), gains(3, 0.0)] });
         let n = write("v", 100.0, &limits, &program, &same_time, &mut out).unwrap();
         assert_eq!(Table::load(&out[..n]).unwrap_err(), TableError::NotIncreasing);
+        let program = [ProgramPoint { time_s: 0.0, elevation_rad: 1.0 }];
+        for limits in [
+            Limits { gimbal_rad: 0.0, gimbal_rate_rad_s: 0.3, engines: 1 },
+            Limits { gimbal_rad: 0.1, gimbal_rate_rad_s: -0.3, engines: 1 },
+        ] {
+            let n = write("v", 100.0, &limits, &program, &pts[..1], &mut out).unwrap();
+            assert_eq!(Table::load(&out[..n]).unwrap_err(), TableError::BadLimits);
+        }
         let codes: Vec<u8> = [
             TableError::Truncated,
             TableError::BadMagic,
@@ -466,6 +480,7 @@ mod tests {
             TableError::NotFinite,
             TableError::NotIncreasing,
             TableError::BufferTooSmall,
+            TableError::BadLimits,
         ]
         .iter()
         .map(|e| e.code())

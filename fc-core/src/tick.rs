@@ -66,6 +66,12 @@ fn mix(a: f32, b: f32, f: f32) -> f32 {
     a + f * (b - a)
 }
 
+/// `x` limited to `[lo, hi]` as `f32::clamp` does, without its panic when `lo > hi` (then `hi`).
+fn limit(x: f32, lo: f32, hi: f32) -> f32 {
+    let x = if x < lo { lo } else { x };
+    if x > hi { hi } else { x }
+}
+
 fn mix_at(a: &[f32], b: &[f32], i: usize, f: f32) -> f32 {
     mix(a.get(i).copied().unwrap_or(0.0), b.get(i).copied().unwrap_or(0.0), f)
 }
@@ -258,7 +264,7 @@ fn step(
     }
     let u_ref = mix(lo.u_ref, hi.u_ref, f);
     let step_max = rate_rad_s * dt;
-    let u = (u_ref + du).clamp(state.u - step_max, state.u + step_max).clamp(-gimbal_rad, gimbal_rad);
+    let u = limit(limit(u_ref + du, state.u - step_max, state.u + step_max), -gimbal_rad, gimbal_rad);
     state.u = u;
     let du = u - u_ref;
     // Innovation y - C x - D du.

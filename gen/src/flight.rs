@@ -41,7 +41,7 @@ pub fn fly(
     scenario.seed = seed;
     scenario.wind = wind.clone();
     let summary = Simulation::new(model, coefficients, scenario).run(&mut digested, None);
-    Ok((summary, digested.digest))
+    Ok((summary, digested.digest.value()))
 }
 
 /// Flies the first-stage burn with the tables, seed 1, once per case (in parallel).

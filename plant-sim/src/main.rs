@@ -40,6 +40,10 @@ enum Command {
         /// Write the run log (postcard) here.
         #[arg(long)]
         log: Option<PathBuf>,
+        /// Write every sensor frame the controller received here, as the framed byte stream a
+        /// transport carries (for replay on the flight processor: `firmware/`).
+        #[arg(long)]
+        record_frames: Option<PathBuf>,
         /// Turn sensor noise off.
         #[arg(long)]
         no_noise: bool,
@@ -69,7 +73,19 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> Result<String> {
     match cli.command {
-        Command::Run { vehicle, tables, duration, seed, wind, log, no_noise, j2, rotating_earth, json } => {
+        Command::Run {
+            vehicle,
+            tables,
+            duration,
+            seed,
+            wind,
+            log,
+            record_frames,
+            no_noise,
+            j2,
+            rotating_earth,
+            json,
+        } => {
             let v = Vehicle::load(&vehicle)?;
             v.require_engines()?;
             for w in &v.warnings {
@@ -118,9 +134,13 @@ fn run(cli: Cli) -> Result<String> {
             };
             let mut sim = Simulation::new(&model, &coefficients, scenario);
             let mut log_file = LogFile::new(sim.channel_names());
-            let mut digested = plant_sim::sim::Digested::new(controller.as_mut());
+            let mut recorded = plant_sim::sim::Recorded::new(controller.as_mut());
+            let mut digested = plant_sim::sim::Digested::new(&mut recorded);
             let summary = sim.run(&mut digested, log.as_ref().map(|_| &mut log_file));
-            let command_digest = format!("{:016x}", digested.digest);
+            let command_digest = format!("{:016x}", digested.digest.value());
+            if let Some(path) = &record_frames {
+                write_atomically(path, &recorded.stream).with_context(|| format!("cannot write {}", path.display()))?;
+            }
             if let Some(path) = &log {
                 write_atomically(path, &log_file.to_bytes().map_err(anyhow::Error::msg)?)
                     .with_context(|| format!("cannot write {}", path.display()))?;

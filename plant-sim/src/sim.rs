@@ -23,6 +23,7 @@ use crate::model::Model;
 use crate::sensor::{Sensors, Truth};
 use crate::vehicle::spec::SensorKind;
 use crate::wind::{TurbulenceState, Wind};
+use fc_core::digest::CommandDigest;
 use fc_core::msg::{ActuatorCommand, MAX_ACCELEROMETERS, MAX_ENGINES, MAX_GYROS, SensorFrame, valid};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
@@ -33,29 +34,48 @@ pub trait Controller {
     fn tick(&mut self, frame: &SensorFrame) -> ActuatorCommand;
 }
 
-/// A controller that digests every command it passes on (FNV-1a, 64 bit, over each command's
-/// postcard bytes in order), so that two runs, or two transports, can be compared bit for bit.
+/// A controller that digests every command it passes on (`fc_core::digest`), so that two runs,
+/// or two transports, can be compared bit for bit.
 pub struct Digested<'c> {
     pub inner: &'c mut dyn Controller,
-    pub digest: u64,
+    pub digest: CommandDigest,
 }
 
 impl<'c> Digested<'c> {
     pub fn new(inner: &'c mut dyn Controller) -> Self {
-        Self { inner, digest: 0xcbf2_9ce4_8422_2325 }
+        Self { inner, digest: CommandDigest::default() }
     }
 }
 
 impl Controller for Digested<'_> {
     fn tick(&mut self, frame: &SensorFrame) -> ActuatorCommand {
         let command = self.inner.tick(frame);
-        let mut buf = [0u8; 64];
-        if let Ok(bytes) = postcard::to_slice(&command, &mut buf) {
-            for b in bytes.iter() {
-                self.digest = (self.digest ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3);
-            }
-        }
+        self.digest.push(&command);
         command
+    }
+}
+
+/// A controller that records every frame it passes on as the byte stream a transport carries
+/// (`fc_core::frame`: COBS, CRC, the frame's sequence number), for replay on another target.
+pub struct Recorded<'c> {
+    pub inner: &'c mut dyn Controller,
+    pub stream: Vec<u8>,
+}
+
+impl<'c> Recorded<'c> {
+    pub fn new(inner: &'c mut dyn Controller) -> Self {
+        Self { inner, stream: Vec::new() }
+    }
+}
+
+impl Controller for Recorded<'_> {
+    fn tick(&mut self, frame: &SensorFrame) -> ActuatorCommand {
+        let mut buf = [0u8; fc_core::frame::MAX_FRAME];
+        // A sensor frame always fits a frame buffer (its size is fixed by its fields).
+        if let Ok(n) = fc_core::frame::encode(frame.sequence, frame, &mut buf) {
+            self.stream.extend_from_slice(buf.get(..n).unwrap_or_default());
+        }
+        self.inner.tick(frame)
     }
 }
 

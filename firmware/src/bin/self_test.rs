@@ -1,0 +1,109 @@
+//! The semihosting self-test: the embedded tables run a recorded frame sequence, and the run's
+//! command digest, instruction counts and stack depth are printed for the host to compare.
+//!
+//! Reads `frames.bin` (the framed stream `plant-sim run --record-frames` writes) from QEMU's
+//! working directory, ticks the controller on every frame, and prints one line:
+//! `self-test ticks N bad-frames B digest D instructions-mean M instructions-max X stack-max S
+//! calibration C`. Exits 1 if the tables are refused or the file cannot be read.
+#![no_std]
+#![no_main]
+
+use core::hint::black_box;
+use cortex_m_rt::entry;
+use fc_core::digest::CommandDigest;
+use fc_core::frame::Decoder;
+use fc_core::msg::{ActuatorCommand, SensorFrame};
+use fc_core::table::Table;
+use fc_core::tick::Controller;
+use fc_firmware::text::Line;
+use fc_firmware::{TABLES, clock, host, stack};
+
+const FRAMES_FILE: &[u8] = b"frames.bin\0";
+
+/// What the run measured.
+#[derive(Default)]
+struct Run {
+    ticks: u64,
+    bad_frames: u64,
+    counts_total: u64,
+    counts_max: u32,
+    stack_max: u32,
+    digest: CommandDigest,
+}
+
+/// The tick, out of line so that all of its stack lies below the caller's painted pointer.
+#[inline(never)]
+fn tick(controller: &mut Controller, frame: &SensorFrame) -> ActuatorCommand {
+    controller.tick(frame)
+}
+
+impl Run {
+    /// One tick, counted and its stack measured.
+    #[inline(always)]
+    fn measure(&mut self, controller: &mut Controller, frame: &SensorFrame) -> ActuatorCommand {
+        let sp = stack::pointer();
+        stack::paint(sp);
+        let t0 = clock::now();
+        let command = black_box(tick(controller, black_box(frame)));
+        let counts = clock::counts_between(t0, clock::now());
+        self.stack_max = self.stack_max.max(stack::used(sp));
+        self.counts_total += u64::from(counts);
+        self.counts_max = self.counts_max.max(counts);
+        self.ticks += 1;
+        self.digest.push(&command);
+        command
+    }
+}
+
+fn fail(what: &str, code: u64) -> ! {
+    host::print(Line::default().str("self-test failed: ").str(what).str(" ").dec(code).str("\n").as_bytes());
+    host::exit(false)
+}
+
+#[entry]
+fn main() -> ! {
+    let table = Table::load(TABLES).unwrap_or_else(|e| fail("embedded tables refused, code", u64::from(e.code())));
+    let mut controller = Controller::new(table).unwrap_or_else(|e| fail("tables refused, code", u64::from(e.code())));
+    // SAFETY: the only user of the core peripherals; nothing else runs.
+    let mut syst = unsafe { cortex_m::Peripherals::steal() }.SYST;
+    clock::start(&mut syst);
+    let calibration = clock::calibrate();
+    let mut file = host::File::open(FRAMES_FILE).unwrap_or_else(|| fail("cannot open frames.bin", 0));
+    let mut decoder = Decoder::new();
+    let mut run = Run::default();
+    let mut chunk = [0u8; 512];
+    loop {
+        let n = file.read(&mut chunk);
+        if n == 0 {
+            break;
+        }
+        for &b in chunk.get(..n).unwrap_or_default() {
+            let Some(decoded) = decoder.push(b) else { continue };
+            match decoded.and_then(|f| f.message::<SensorFrame>()) {
+                Ok(frame) => {
+                    run.measure(&mut controller, &frame);
+                }
+                Err(_) => run.bad_frames += 1,
+            }
+        }
+    }
+    let mean = if run.ticks > 0 { run.counts_total * u64::from(clock::INSTRUCTIONS_PER_COUNT) / run.ticks } else { 0 };
+    let mut line = Line::default();
+    line.str("self-test ticks ")
+        .dec(run.ticks)
+        .str(" bad-frames ")
+        .dec(run.bad_frames)
+        .str(" digest ")
+        .hex64(run.digest.value())
+        .str(" instructions-mean ")
+        .dec(mean)
+        .str(" instructions-max ")
+        .dec(u64::from(run.counts_max) * u64::from(clock::INSTRUCTIONS_PER_COUNT))
+        .str(" stack-max ")
+        .dec(u64::from(run.stack_max))
+        .str(" calibration ")
+        .dec(u64::from(calibration))
+        .str("\n");
+    host::print(line.as_bytes());
+    host::exit(run.ticks > 0)
+}

@@ -1,0 +1,90 @@
+#!/usr/bin/env bash
+# fc-core on the flight processors: cross-builds fc-core for the Cortex-M4F/M7, M3 and M33 targets,
+# builds the firmware (firmware/) for QEMU's mps2-an386 (M4F) and mps2-an385 (M3) with the example's
+# tables embedded, runs its semihosting self-test on the frames of a recorded closed-loop flight, and
+# checks that the emulated processors command bit for bit what the host commanded (the digests).
+# Prints flash and RAM of the firmware, the instructions and stack of a tick; writes them to
+# target/cross/report.txt. The README's test command (tests/run.sh) runs this.
+#
+# Toolchain: a rustup target when it is installed (the normal path with internet); otherwise
+# Debian's rustc-web with -Zbuild-std=core (packages rustc-web, cargo-web, rust-web-src). Linking
+# with arm-none-eabi-ld (gcc-arm-none-eabi) where it exists. QEMU from qemu-system-arm.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$PWD
+out=$root/target/cross
+mkdir -p "$out"
+
+vehicle=examples/launcher/kestrel2.toml
+wind=examples/wind/design-wind.toml
+# The firmware boards: target, QEMU machine, CPU.
+boards=("thumbv7em-none-eabihf mps2-an386 cortex-m4" "thumbv7m-none-eabi mps2-an385 cortex-m3")
+library_targets=(thumbv7em-none-eabihf thumbv7m-none-eabi thumbv8m.main-none-eabihf)
+
+# Cargo for a Cortex-M target: prints the command prefix (rustup's cargo when the target is
+# installed, Debian's otherwise).
+cross_cargo() {
+  local target=$1
+  if rustup target list --installed 2>/dev/null | grep -qx "$target"; then
+    echo "cargo build --target $target"
+  elif [ -x /usr/bin/cargo ] && [ -d /usr/lib/rustlib/src/rust/library ]; then
+    echo "env RUSTC=/usr/bin/rustc RUSTC_BOOTSTRAP=1 /usr/bin/cargo build -Zbuild-std=core --target $target"
+  else
+    echo "cross.sh: no toolchain for $target: install it with 'rustup target add $target', or Debian's rustc-web cargo-web rust-web-src" >&2
+    return 1
+  fi
+}
+
+linker_env() {
+  local target=$1
+  if command -v arm-none-eabi-ld >/dev/null; then
+    local var="CARGO_TARGET_$(echo "$target" | tr 'a-z.-' 'A-Z__')_LINKER"
+    echo "$var=arm-none-eabi-ld"
+  fi
+}
+
+echo "== cross: the example's tables and a recorded closed-loop flight (host)"
+cargo build --release --quiet -p gen -p plant-sim
+./target/release/gen design "$vehicle" -o "$out/design" --allow-violations --wind "$wind" >"$out/design.log"
+./target/release/plant-sim run "$vehicle" --tables "$out/design/tables.bin" --wind "$wind" \
+  --record-frames "$out/frames.bin" --json >"$out/host.json"
+host_digest=$(sed -n 's/.*"command_digest": "\([0-9a-f]*\)".*/\1/p' "$out/host.json")
+echo "host: command digest $host_digest"
+
+echo "== cross: fc-core for ${library_targets[*]}"
+for t in "${library_targets[@]}"; do
+  cmd=$(cross_cargo "$t")
+  $cmd --release --quiet -p fc-core
+  echo "fc-core builds for $t"
+done
+
+status=0
+report=$out/report.txt
+: >"$report"
+for board in "${boards[@]}"; do
+  read -r target machine cpu <<<"$board"
+  echo "== cross: firmware for $target ($machine)"
+  cmd=$(cross_cargo "$target")
+  # The panic handler calls a function that does not exist: this link fails if any panic path
+  # is left in the image.
+  (cd firmware && env FC_TABLES="$out/design/tables.bin" $(linker_env "$target") $cmd --release --quiet)
+  elf_dir=firmware/target/$target/release
+  size=$(arm-none-eabi-size "$elf_dir/serve" | awk 'NR==2 { print "flash " $1 + $2 " B, RAM " $2 + $3 " B (static)" }')
+  line=$(cd "$out" && timeout 600 qemu-system-arm -machine "$machine" -cpu "$cpu" -nographic -monitor none \
+    -serial none -semihosting-config enable=on,target=native -icount shift=0 -kernel "$root/$elf_dir/self_test")
+  digest=$(echo "$line" | sed -n 's/.* digest \([0-9a-f]*\) .*/\1/p')
+  {
+    echo "$target on $machine: serve firmware $size"
+    echo "$target on $machine: $line"
+  } | tee -a "$report"
+  if [ "$digest" != "$host_digest" ]; then
+    echo "FAIL: $machine commanded digest $digest, the host $host_digest" | tee -a "$report"
+    status=1
+  elif ! echo "$line" | grep -q " bad-frames 0 "; then
+    echo "FAIL: $machine refused frames of the recorded stream" | tee -a "$report"
+    status=1
+  else
+    echo "ok: $machine commands bit-identical to the host" | tee -a "$report"
+  fi
+done
+exit "$status"
