@@ -47,4 +47,7 @@ awk '/^test result:/ { for (i = 1; i <= NF; i++) { if ($(i+1) ~ /^passed/) p += 
 
 echo "== flight processors (tests/cross.sh)"
 bash tests/cross.sh || status=$?
+
+echo "== fuzzing (tests/fuzz.sh)"
+bash tests/fuzz.sh || status=$?
 exit "$status"

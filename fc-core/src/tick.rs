@@ -1,7 +1,7 @@
 //! The control tick: from a sensor frame to a gimbal command, with the loaded tables.
 //!
 //! In a fixed order: validate the frame (stale or repeated time, sequence gap, NaN or infinite
-//! values, missing INS or first rate gyro) -> scheduling variable (flight time) -> the two
+//! values, out of range, missing INS or first rate gyro) -> scheduling variable (flight time) -> the two
 //! bracketing schedule points (decoded from the table when the segment changes) and the
 //! interpolation fraction -> per plane: attitude error against the program and rate, minus the
 //! reference flight's values, through the biquad cascades (coefficients interpolated, state
@@ -10,7 +10,8 @@
 //!
 //! Degraded modes are explicit: a bad frame holds the last command (`Mode::Degraded`, the fault
 //! bits say why); after `SAFE_AFTER_BAD_TICKS` bad frames in a row the gimbals go to zero
-//! (`Mode::Safe`) until a good frame arrives. Matrices are interpolated elementwise inside the
+//! (`Mode::Safe`) until a good frame arrives. An estimate that becomes non-finite is reset and
+//! its command held (`fault::DIVERGED`), so no command is ever NaN. Matrices are interpolated elementwise inside the
 //! products, so no interpolated copy is stored; the work scales with the table's dimensions.
 
 use crate::filter::{Coefficients, State};
@@ -30,7 +31,19 @@ pub mod fault {
     pub const SEQUENCE_GAP: u32 = 1 << 2;
     /// The frame's time does not advance.
     pub const STALE: u32 = 1 << 3;
+    /// The INS quaternion is far from unit length, or a body rate beyond `MAX_RATE_RAD_S`.
+    pub const OUT_OF_RANGE: u32 = 1 << 4;
+    /// A plane's estimate became non-finite: its estimator and filters were reset, the command
+    /// held.
+    pub const DIVERGED: u32 = 1 << 5;
 }
+
+/// The largest body rate a frame may report, rad/s (570 deg/s: a rate gyro's full scale, far
+/// beyond any launcher's motion).
+pub const MAX_RATE_RAD_S: f32 = 10.0;
+
+/// The INS quaternion's squared norm must lie in this range (norm 0.9 to 1.1).
+const QUATERNION_NORM_SQ: (f32, f32) = (0.81, 1.21);
 
 /// Consecutive bad frames after which the gimbals go to their safe (zero) position.
 pub const SAFE_AFTER_BAD_TICKS: u32 = 10;
@@ -147,6 +160,14 @@ impl<'a> Controller<'a> {
         if frame.valid & valid::INS == 0 || frame.valid & valid::GYRO0 == 0 {
             faults |= fault::SENSOR_MISSING;
         }
+        // Only the channels flagged valid are judged.
+        let norm_sq: f32 = frame.attitude.iter().map(|v| v * v).sum();
+        let bad_attitude =
+            frame.valid & valid::INS != 0 && !(QUATERNION_NORM_SQ.0..=QUATERNION_NORM_SQ.1).contains(&norm_sq);
+        let too_fast = frame.valid & valid::GYRO0 != 0 && frame.gyro_rad_s[0].iter().any(|w| w.abs() > MAX_RATE_RAD_S);
+        if finite && (bad_attitude || too_fast) {
+            faults |= fault::OUT_OF_RANGE;
+        }
         if let Some((seq, time)) = self.last {
             if frame.sequence != seq.wrapping_add(1) {
                 faults |= fault::SEQUENCE_GAP;
@@ -177,8 +198,11 @@ impl<'a> Controller<'a> {
         }
         self.bad_ticks = 0;
         match self.control(frame) {
-            Ok(u) => {
-                out.mode = Mode::Nominal;
+            Ok((u, diverged)) => {
+                out.mode = if diverged { Mode::Degraded } else { Mode::Nominal };
+                if diverged {
+                    out.faults |= fault::DIVERGED;
+                }
                 let mask = self.table.limits.engines;
                 for (e, g) in out.gimbal_rad.iter_mut().enumerate() {
                     *g = if mask & (1 << e) != 0 { u } else { [0.0; 2] };
@@ -190,8 +214,9 @@ impl<'a> Controller<'a> {
         out
     }
 
-    /// The commands of both planes for a valid frame.
-    fn control(&mut self, frame: &SensorFrame) -> Result<[f32; PLANES], TableError> {
+    /// The commands of both planes for a valid frame, and whether a plane diverged (its state is
+    /// then reset and its last command held).
+    fn control(&mut self, frame: &SensorFrame) -> Result<([f32; PLANES], bool), TableError> {
         let t = frame.time_us as f32 * 1e-6;
         let f = self.schedule(t)?;
         let half = 0.5 * (self.elevation(t)? - core::f32::consts::FRAC_PI_2);
@@ -202,16 +227,25 @@ impl<'a> Controller<'a> {
         let sections = usize::from(self.table.header.sections);
         let limits = self.table.limits;
         let mut u = [0.0; PLANES];
+        let mut diverged = false;
         for (p, u_p) in u.iter_mut().enumerate() {
             let axis = p + 1;
             let (Some(lo), Some(hi)) = (self.lo.planes.get(p), self.hi.planes.get(p)) else { continue };
             let Some(state) = self.planes.get_mut(p) else { continue };
             let measured =
                 [error.get(axis).copied().unwrap_or(0.0), frame.gyro_rad_s[0].get(axis).copied().unwrap_or(0.0)];
+            let previous = state.u;
             let y = filtered(lo, hi, f, sections, state, measured);
-            *u_p = step(lo, hi, f, n, state, y, dt, limits.gimbal_rad, limits.gimbal_rate_rad_s);
+            let command = step(lo, hi, f, n, state, y, dt, limits.gimbal_rad, limits.gimbal_rate_rad_s);
+            if command.is_finite() && state.x.iter().all(|v| v.is_finite()) {
+                *u_p = command;
+            } else {
+                *state = PlaneState { u: previous, ..PlaneState::default() };
+                *u_p = previous;
+                diverged = true;
+            }
         }
-        Ok(u)
+        Ok((u, diverged))
     }
 }
 
@@ -378,6 +412,47 @@ mod tests {
         good.sequence = bad.sequence.wrapping_add(1);
         good.time_us = bad.time_us + 10_000;
         assert_eq!(c.tick(&good).mode, Mode::Nominal);
+    }
+
+    #[test]
+    fn out_of_range_frames_are_refused() {
+        let bytes = constant_table(0.0);
+        let mut c = Controller::new(Table::load(&bytes).unwrap()).unwrap();
+        let mut f = frame(0);
+        f.attitude = [0.5, 0.0, 0.0, 0.0];
+        assert_eq!(c.tick(&f).faults, fault::OUT_OF_RANGE);
+        let mut f = frame(1);
+        f.gyro_rad_s[0][2] = -1.01 * MAX_RATE_RAD_S;
+        assert_eq!(c.tick(&f).faults, fault::OUT_OF_RANGE);
+        let mut f = frame(2);
+        f.gyro_rad_s[0][2] = 0.99 * MAX_RATE_RAD_S;
+        assert_eq!(c.tick(&f).faults, 0);
+    }
+
+    /// An estimator that overflows (A = 1e20) is reset and its command held, never NaN.
+    #[test]
+    fn a_diverging_estimate_is_reset_and_the_command_held() {
+        let mut bytes = constant_table(0.5);
+        let mut table = Table::load(&bytes).unwrap();
+        let mut points = [table.point(0).unwrap(), table.point(1).unwrap()];
+        for p in points.iter_mut() {
+            for g in p.planes.iter_mut() {
+                g.a[0] = 1e20;
+                g.b[0] = 1.0;
+                g.k[0] = 0.0;
+            }
+        }
+        let program = [table.program(0).unwrap()];
+        let limits = table.limits;
+        bytes = vec![0u8; 8192];
+        let n = write("t", 100.0, &limits, &program, &points, &mut bytes).unwrap();
+        table = Table::load(&bytes[..n]).unwrap();
+        let mut c = Controller::new(table).unwrap();
+        let commands: Vec<ActuatorCommand> = (0..8).map(|k| c.tick(&frame(k))).collect();
+        assert!(commands.iter().all(|c| c.gimbal_rad.iter().flatten().all(|g| g.is_finite() && g.abs() <= 0.1)));
+        let diverged = commands.iter().position(|c| c.faults == fault::DIVERGED).expect("the estimate overflows");
+        let held = &commands[diverged];
+        assert_eq!((held.mode, held.gimbal_rad), (Mode::Degraded, commands[diverged - 1].gimbal_rad));
     }
 
     #[test]

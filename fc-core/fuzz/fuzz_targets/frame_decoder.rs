@@ -1,0 +1,27 @@
+//! Arbitrary bytes into the stream decoder: no panic, and every frame it accepts re-encodes to a
+//! frame that decodes to the same sequence number and payload.
+#![no_main]
+
+use fc_core::frame::{Decoder, MAX_FRAME, encode};
+use fc_core::msg::{ActuatorCommand, SensorFrame};
+use libfuzzer_sys::fuzz_target;
+
+fuzz_target!(|data: &[u8]| {
+    let mut decoder = Decoder::new();
+    for &b in data {
+        let Some(Ok(frame)) = decoder.push(b) else { continue };
+        let seq = frame.seq;
+        let _ = frame.message::<ActuatorCommand>();
+        let Ok(sensor) = frame.message::<SensorFrame>() else { continue };
+        let mut out = [0u8; MAX_FRAME];
+        let n = encode(seq, &sensor, &mut out).expect("a decoded frame re-encodes");
+        let mut again = Decoder::new();
+        let (&last, body) = out[..n].split_last().expect("a frame is not empty");
+        assert!(body.iter().all(|&b| again.push(b).is_none()), "a frame ends only at its delimiter");
+        let round = again.push(last).expect("one frame").expect("valid");
+        assert_eq!(round.seq, seq);
+        let back: SensorFrame = round.message().expect("decodes");
+        assert_eq!(back.sequence, sensor.sequence);
+        assert_eq!(back.time_us, sensor.time_us);
+    }
+});
