@@ -9,7 +9,7 @@
 //! This crate is the foundation layer of the workspace: it depends on nothing that needs `std`.
 //! `msg` defines the messages every transport carries and `frame` how they travel on a byte
 //! stream (COBS, CRC-32, sequence numbers), `filter` the biquad cascades of the sensor channels,
-//! `table` the gain-schedule format with its validating loader, `tick` the control tick that
+//! `table` the gain-schedule format with its validating loader, `view` its points read in place, `tick` the control tick that
 //! runs it, `digest` the fingerprint of a command sequence that host and target compare, and
 //! `math` the few transcendental functions it needs.
 #![no_std]
@@ -25,6 +25,7 @@ pub mod math;
 pub mod msg;
 pub mod table;
 pub mod tick;
+pub mod view;
 
 /// Version of the controller table format this build reads; `gen` writes the same number.
 pub const TABLE_FORMAT_VERSION: u16 = 1;

@@ -13,6 +13,7 @@
 
 use crate::filter::Coefficients;
 use crate::frame::crc32;
+use crate::view::{Layout, PointView};
 use serde::{Deserialize, Serialize};
 
 /// The first four bytes of the header.
@@ -190,6 +191,7 @@ pub struct Table<'a> {
     pub header: Header,
     pub limits: Limits,
     payload: &'a [u8],
+    layout: Layout,
     program_at: heapless::Vec<u32, MAX_PROGRAM>,
     point_at: heapless::Vec<u32, MAX_POINTS>,
 }
@@ -245,8 +247,14 @@ impl<'a> Table<'a> {
         if !(limits.gimbal_rad > 0.0 && limits.gimbal_rate_rad_s > 0.0) {
             return Err(TableError::BadLimits);
         }
-        let mut table =
-            Self { header, limits, payload, program_at: heapless::Vec::new(), point_at: heapless::Vec::new() };
+        let mut table = Self {
+            header,
+            limits,
+            payload,
+            layout: Layout::new(n, s),
+            program_at: heapless::Vec::new(),
+            point_at: heapless::Vec::new(),
+        };
         let mut last = f32::NEG_INFINITY;
         for _ in 0..m {
             table.program_at.push(offset(at)?).map_err(|_| TableError::OverCapacity)?;
@@ -274,6 +282,11 @@ impl<'a> Table<'a> {
             for g in &point.planes {
                 g.check(n, s)?;
             }
+            // The tick reads the numbers in place (`view`): the record must be where its layout
+            // says.
+            if next - at != table.layout.point_bytes() {
+                return Err(TableError::Malformed);
+            }
             at = next;
         }
         if at != payload.len() {
@@ -286,6 +299,13 @@ impl<'a> Table<'a> {
     pub fn point(&self, i: usize) -> Result<Point, TableError> {
         let at = *self.point_at.get(i).ok_or(TableError::OverCapacity)? as usize;
         take(self.payload, at).map(|(p, _)| p)
+    }
+
+    /// Schedule point i, read in place.
+    pub fn point_view(&self, i: usize) -> Result<PointView<'a>, TableError> {
+        let at = *self.point_at.get(i).ok_or(TableError::OverCapacity)? as usize;
+        let bytes = self.payload.get(at..at + self.layout.point_bytes()).ok_or(TableError::Truncated)?;
+        Ok(PointView::new(bytes, self.layout))
     }
 
     /// Attitude program entry i.
@@ -361,6 +381,7 @@ pub fn write(
 mod tests {
     extern crate std;
     use super::*;
+    use crate::view::floats;
     use std::vec;
     use std::vec::Vec;
 
@@ -412,6 +433,53 @@ mod tests {
         assert_eq!(t.program(1).unwrap().elevation_rad, 1.5);
         assert_eq!(t.limits.gimbal_rate_rad_s, 0.3);
         assert!(t.point(4).is_err());
+    }
+
+    /// The in-place view reads every number the decoder reads, at small dimensions and at ones
+    /// whose lengths need two-byte varints (n = 13: 169 entries of A).
+    #[test]
+    fn views_read_what_the_decoder_reads() {
+        for (n, s) in [(3, 1), (13, 2), (MAX_STATES, MAX_SECTIONS)] {
+            let section = |k: f32| Coefficients { b: [k, k + 0.1, k + 0.2], a: [k + 0.3, k + 0.4] };
+            let mut g = gains(n, 0.5);
+            g.filters = [(0..s).map(|q| section(q as f32)).collect(), (0..s).map(|q| section(-(q as f32))).collect()];
+            let pts: Vec<Point> = (0..3)
+                .map(|i| {
+                    let mut h = g.clone();
+                    h.u_ref = i as f32;
+                    Point { time_s: i as f32, planes: [g.clone(), h] }
+                })
+                .collect();
+            let program = [ProgramPoint { time_s: 0.0, elevation_rad: 1.0 }];
+            let limits = Limits { gimbal_rad: 0.1, gimbal_rate_rad_s: 0.3, engines: 1 };
+            let mut out = vec![0u8; 64 * 1024];
+            let len = write("v", 100.0, &limits, &program, &pts, &mut out).unwrap();
+            let t = Table::load(&out[..len]).unwrap();
+            for i in 0..t.points() {
+                let (p, v) = (t.point(i).unwrap(), t.point_view(i).unwrap());
+                assert_eq!(v.time_s(), p.time_s);
+                for (pl, g) in p.planes.iter().enumerate() {
+                    let w = v.plane(pl);
+                    let all = |b: &[u8]| floats(b).collect::<Vec<f32>>();
+                    let a: Vec<f32> = (0..n).flat_map(|r| all(w.a_row(r))).collect();
+                    assert_eq!(a, g.a.to_vec());
+                    assert_eq!(all(w.b()), g.b.to_vec());
+                    let c: Vec<f32> = (0..MEASUREMENTS).flat_map(|r| all(w.c_row(r))).collect();
+                    assert_eq!(c, g.c.to_vec());
+                    assert_eq!(all(w.d()), g.d.to_vec());
+                    assert_eq!(all(w.k()), g.k.to_vec());
+                    let l: Vec<f32> = (0..n).flat_map(|r| all(w.l_row(r))).collect();
+                    assert_eq!(l, g.l.to_vec());
+                    for ch in 0..MEASUREMENTS {
+                        for q in 0..s {
+                            assert_eq!(w.section(ch, q), g.filters[ch][q]);
+                        }
+                    }
+                    assert_eq!(all(w.y_ref()), g.y_ref.to_vec());
+                    assert_eq!(w.u_ref(), g.u_ref);
+                }
+            }
+        }
     }
 
     /// Rewrites the header through `edit` (CRC kept), payload unchanged.

@@ -17,9 +17,8 @@
 use crate::filter::{Coefficients, State};
 use crate::math;
 use crate::msg::{ActuatorCommand, MAX_ENGINES, Mode, SensorFrame, valid};
-use crate::table::{
-    MAX_SECTIONS, MAX_STATES, MEASUREMENTS, PLANES, PlaneGains, Point, ProgramPoint, Table, TableError,
-};
+use crate::table::{MAX_SECTIONS, MAX_STATES, MEASUREMENTS, PLANES, ProgramPoint, Table, TableError};
+use crate::view::{PlaneView, PointView, floats};
 
 /// Fault bits of `ActuatorCommand::faults`.
 pub mod fault {
@@ -64,8 +63,8 @@ pub struct Controller<'a> {
     table: Table<'a>,
     /// Index i of the bracketing points [i, i + 1] held in `lo`, `hi`.
     segment: usize,
-    lo: Point,
-    hi: Point,
+    lo: PointView<'a>,
+    hi: PointView<'a>,
     program_segment: usize,
     program: [ProgramPoint; 2],
     planes: [PlaneState; PLANES],
@@ -85,8 +84,9 @@ fn limit(x: f32, lo: f32, hi: f32) -> f32 {
     if x > hi { hi } else { x }
 }
 
-fn mix_at(a: &[f32], b: &[f32], i: usize, f: f32) -> f32 {
-    mix(a.get(i).copied().unwrap_or(0.0), b.get(i).copied().unwrap_or(0.0), f)
+/// The interpolated values of two rows read in place.
+fn mixed<'r>(lo: &'r [u8], hi: &'r [u8], f: f32) -> impl Iterator<Item = f32> + 'r {
+    floats(lo).zip(floats(hi)).map(move |(a, b)| mix(a, b, f))
 }
 
 /// Rotation-vector components (body axes) of `conj(r) * q`, both unit quaternions (w, x, y, z).
@@ -108,8 +108,8 @@ fn attitude_error(r: [f32; 4], q: [f32; 4]) -> [f32; 3] {
 impl<'a> Controller<'a> {
     /// A controller over a validated table, at its first schedule segment.
     pub fn new(table: Table<'a>) -> Result<Self, TableError> {
-        let lo = table.point(0)?;
-        let hi = if table.points() > 1 { table.point(1)? } else { lo.clone() };
+        let lo = table.point_view(0)?;
+        let hi = if table.points() > 1 { table.point_view(1)? } else { lo };
         let program = [table.program(0)?, if table.program_len() > 1 { table.program(1)? } else { table.program(0)? }];
         Ok(Self {
             table,
@@ -128,13 +128,14 @@ impl<'a> Controller<'a> {
     /// Moves the bracketing points to the segment that contains t (clamped at the ends).
     fn schedule(&mut self, t: f32) -> Result<f32, TableError> {
         let n = self.table.points();
-        while self.segment + 2 < n && t > self.hi.time_s {
+        while self.segment + 2 < n && t > self.hi.time_s() {
             self.segment += 1;
-            self.lo = core::mem::take(&mut self.hi);
-            self.hi = self.table.point(self.segment + 1)?;
+            self.lo = self.hi;
+            self.hi = self.table.point_view(self.segment + 1)?;
         }
-        let span = self.hi.time_s - self.lo.time_s;
-        Ok(if span > 0.0 { ((t - self.lo.time_s) / span).clamp(0.0, 1.0) } else { 0.0 })
+        let (t_lo, t_hi) = (self.lo.time_s(), self.hi.time_s());
+        let span = t_hi - t_lo;
+        Ok(if span > 0.0 { ((t - t_lo) / span).clamp(0.0, 1.0) } else { 0.0 })
     }
 
     /// The program's elevation at t (linear between entries, held at the ends).
@@ -230,13 +231,13 @@ impl<'a> Controller<'a> {
         let mut diverged = false;
         for (p, u_p) in u.iter_mut().enumerate() {
             let axis = p + 1;
-            let (Some(lo), Some(hi)) = (self.lo.planes.get(p), self.hi.planes.get(p)) else { continue };
+            let (lo, hi) = (self.lo.plane(p), self.hi.plane(p));
             let Some(state) = self.planes.get_mut(p) else { continue };
             let measured =
                 [error.get(axis).copied().unwrap_or(0.0), frame.gyro_rad_s[0].get(axis).copied().unwrap_or(0.0)];
             let previous = state.u;
-            let y = filtered(lo, hi, f, sections, state, measured);
-            let command = step(lo, hi, f, n, state, y, dt, limits.gimbal_rad, limits.gimbal_rate_rad_s);
+            let y = filtered(&lo, &hi, f, sections, state, measured);
+            let command = step(&lo, &hi, f, n, state, y, dt, limits.gimbal_rad, limits.gimbal_rate_rad_s);
             if command.is_finite() && state.x.iter().all(|v| v.is_finite()) {
                 *u_p = command;
             } else {
@@ -251,22 +252,20 @@ impl<'a> Controller<'a> {
 
 /// Deviations from the reference flight through each channel's cascade.
 fn filtered(
-    lo: &PlaneGains,
-    hi: &PlaneGains,
+    lo: &PlaneView,
+    hi: &PlaneView,
     f: f32,
     sections: usize,
     state: &mut PlaneState,
     measured: [f32; MEASUREMENTS],
 ) -> [f32; MEASUREMENTS] {
     let mut y = [0.0; MEASUREMENTS];
-    let references = lo.y_ref.iter().zip(hi.y_ref.iter()).zip(measured.iter());
-    for (c, (y_c, ((r_lo, r_hi), m))) in y.iter_mut().zip(references).enumerate() {
-        let mut v = m - mix(*r_lo, *r_hi, f);
-        let (Some(qa), Some(qb), Some(states)) = (lo.filters.get(c), hi.filters.get(c), state.filters.get_mut(c))
-        else {
-            continue;
-        };
-        for ((a, b), s) in qa.iter().zip(qb.iter()).zip(states.iter_mut()).take(sections) {
+    let references = mixed(lo.y_ref(), hi.y_ref(), f).zip(measured.iter());
+    for (c, (y_c, (r, m))) in y.iter_mut().zip(references).enumerate() {
+        let mut v = m - r;
+        let Some(states) = state.filters.get_mut(c) else { continue };
+        for (q, s) in states.iter_mut().enumerate().take(sections) {
+            let (a, b) = (lo.section(c, q), hi.section(c, q));
             let q = Coefficients {
                 b: [mix(a.b[0], b.b[0], f), mix(a.b[1], b.b[1], f), mix(a.b[2], b.b[2], f)],
                 a: [mix(a.a[0], b.a[0], f), mix(a.a[1], b.a[1], f)],
@@ -281,8 +280,8 @@ fn filtered(
 /// The LQR command on the predicted state, limited, then the predictor update with it.
 #[allow(clippy::too_many_arguments)]
 fn step(
-    lo: &PlaneGains,
-    hi: &PlaneGains,
+    lo: &PlaneView,
+    hi: &PlaneView,
     f: f32,
     n: usize,
     state: &mut PlaneState,
@@ -293,35 +292,34 @@ fn step(
 ) -> f32 {
     let x = state.x;
     let mut du = 0.0;
-    for (j, xj) in x.iter().enumerate().take(n) {
-        du -= mix_at(&lo.k, &hi.k, j, f) * xj;
+    for (k_j, xj) in mixed(lo.k(), hi.k(), f).zip(x.iter()) {
+        du -= k_j * xj;
     }
-    let u_ref = mix(lo.u_ref, hi.u_ref, f);
+    let u_ref = mix(lo.u_ref(), hi.u_ref(), f);
     let step_max = rate_rad_s * dt;
     let u = limit(limit(u_ref + du, state.u - step_max, state.u + step_max), -gimbal_rad, gimbal_rad);
     state.u = u;
     let du = u - u_ref;
     // Innovation y - C x - D du.
     let mut innovation = [0.0; MEASUREMENTS];
-    let feedthrough = lo.d.iter().zip(hi.d.iter()).zip(y.iter());
-    for (c, (r, ((d_lo, d_hi), y_c))) in innovation.iter_mut().zip(feedthrough).enumerate() {
-        let mut v = y_c - mix(*d_lo, *d_hi, f) * du;
-        for (j, xj) in x.iter().enumerate().take(n) {
-            v -= mix_at(&lo.c, &hi.c, c * n + j, f) * xj;
+    let feedthrough = mixed(lo.d(), hi.d(), f).zip(y.iter());
+    for (c, (r, (d_c, y_c))) in innovation.iter_mut().zip(feedthrough).enumerate() {
+        let mut v = y_c - d_c * du;
+        for (c_j, xj) in mixed(lo.c_row(c), hi.c_row(c), f).zip(x.iter()) {
+            v -= c_j * xj;
         }
         *r = v;
     }
-    for i in 0..n {
-        let mut v = mix_at(&lo.b, &hi.b, i, f) * du;
-        for (j, xj) in x.iter().enumerate().take(n) {
-            v += mix_at(&lo.a, &hi.a, i * n + j, f) * xj;
+    let b = mixed(lo.b(), hi.b(), f);
+    for ((i, slot), b_i) in state.x.iter_mut().enumerate().take(n).zip(b) {
+        let mut v = b_i * du;
+        for (a_ij, xj) in mixed(lo.a_row(i), hi.a_row(i), f).zip(x.iter()) {
+            v += a_ij * xj;
         }
-        for (c, r) in innovation.iter().enumerate() {
-            v += mix_at(&lo.l, &hi.l, i * MEASUREMENTS + c, f) * r;
+        for (l_ic, r) in mixed(lo.l_row(i), hi.l_row(i), f).zip(innovation.iter()) {
+            v += l_ic * r;
         }
-        if let Some(slot) = state.x.get_mut(i) {
-            *slot = v;
-        }
+        *slot = v;
     }
     u
 }
@@ -330,7 +328,7 @@ fn step(
 mod tests {
     extern crate std;
     use super::*;
-    use crate::table::{Limits, write};
+    use crate::table::{Limits, PlaneGains, Point, write};
     use std::vec;
     use std::vec::Vec;
 

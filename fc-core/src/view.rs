@@ -1,0 +1,161 @@
+//! Schedule points read in place from the validated table bytes (flash), without decoding.
+//!
+//! A point's record is postcard: an `f32` is its 4 little-endian bytes, a variable-length vector
+//! is its length as a varint followed by its elements, fixed arrays and structs are their fields
+//! in order. Every record of a loaded table has the same dimensions (the loader decodes and
+//! checks each one, and its size against this layout), so every field lies at the same offset in
+//! every record: `Layout` computes those offsets once from the number of states and sections, and
+//! the tick reads the numbers where they lie. Without it the tick would hold decoded copies of the
+//! two bracketing points (6 KB of RAM, most of a tick's stack while a copy is being made) and
+//! decode a point at each segment change (about 80,000 instructions on a Cortex-M4F, 7 times a
+//! whole tick).
+
+use crate::filter::Coefficients;
+use crate::table::{MEASUREMENTS, PLANES};
+
+/// Bytes of the varint that postcard writes for a length.
+const fn varint_len(mut v: usize) -> usize {
+    let mut n = 1;
+    while v >= 0x80 {
+        v >>= 7;
+        n += 1;
+    }
+    n
+}
+
+/// Bytes of an `f32` and of a biquad section (`b0 b1 b2 a1 a2`).
+const F32: usize = 4;
+const SECTION: usize = 5 * F32;
+
+/// Where one plane's fields lie in its record (`table::PlaneGains`, in field order), and the
+/// record's size.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Layout {
+    n: usize,
+    a: usize,
+    b: usize,
+    c: usize,
+    d: usize,
+    k: usize,
+    l: usize,
+    filters: [usize; MEASUREMENTS],
+    y_ref: usize,
+    u_ref: usize,
+    plane_bytes: usize,
+}
+
+impl Layout {
+    /// The layout of records with `n` states and `s` sections per channel.
+    pub const fn new(n: usize, s: usize) -> Self {
+        let a = varint_len(n * n);
+        let b = a + F32 * n * n + varint_len(n);
+        let c = b + F32 * n + varint_len(MEASUREMENTS * n);
+        let d = c + F32 * MEASUREMENTS * n;
+        let k = d + F32 * MEASUREMENTS + varint_len(n);
+        let l = k + F32 * n + varint_len(MEASUREMENTS * n);
+        let f0 = l + F32 * MEASUREMENTS * n + varint_len(s);
+        let f1 = f0 + SECTION * s + varint_len(s);
+        let y_ref = f1 + SECTION * s;
+        let u_ref = y_ref + F32 * MEASUREMENTS;
+        Self { n, a, b, c, d, k, l, filters: [f0, f1], y_ref, u_ref, plane_bytes: u_ref + F32 }
+    }
+
+    /// Bytes of a point's record: its time, then the planes.
+    pub const fn point_bytes(&self) -> usize {
+        F32 + PLANES * self.plane_bytes
+    }
+}
+
+/// The little-endian `f32`s of `bytes`, in order.
+pub fn floats(bytes: &[u8]) -> impl Iterator<Item = f32> + '_ {
+    bytes.chunks_exact(F32).map(|c| f32::from_le_bytes(c.try_into().unwrap_or([0; F32])))
+}
+
+/// One schedule point of a loaded table, in place.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct PointView<'a> {
+    bytes: &'a [u8],
+    layout: Layout,
+}
+
+/// One plane of a point, in place.
+#[derive(Debug, Clone, Copy)]
+pub struct PlaneView<'a> {
+    bytes: &'a [u8],
+    layout: Layout,
+}
+
+impl<'a> PointView<'a> {
+    /// The point whose record is `bytes` (the loader checked its length against `layout`).
+    pub(crate) fn new(bytes: &'a [u8], layout: Layout) -> Self {
+        Self { bytes, layout }
+    }
+
+    pub fn time_s(&self) -> f32 {
+        floats(self.bytes.get(..F32).unwrap_or_default()).next().unwrap_or(0.0)
+    }
+
+    /// Plane p (0 pitch, 1 yaw).
+    pub fn plane(&self, p: usize) -> PlaneView<'a> {
+        let size = self.layout.plane_bytes;
+        let start = F32 + p * size;
+        PlaneView { bytes: self.bytes.get(start..start + size).unwrap_or_default(), layout: self.layout }
+    }
+}
+
+impl<'a> PlaneView<'a> {
+    fn slice(&self, at: usize, count: usize) -> &'a [u8] {
+        self.bytes.get(at..at + F32 * count).unwrap_or_default()
+    }
+
+    /// Row i of the design model's A (n values).
+    pub fn a_row(&self, i: usize) -> &'a [u8] {
+        self.slice(self.layout.a + F32 * i * self.layout.n, self.layout.n)
+    }
+
+    /// B (n values).
+    pub fn b(&self) -> &'a [u8] {
+        self.slice(self.layout.b, self.layout.n)
+    }
+
+    /// Row `channel` of C (n values).
+    pub fn c_row(&self, channel: usize) -> &'a [u8] {
+        self.slice(self.layout.c + F32 * channel * self.layout.n, self.layout.n)
+    }
+
+    /// D (one value per channel).
+    pub fn d(&self) -> &'a [u8] {
+        self.slice(self.layout.d, MEASUREMENTS)
+    }
+
+    /// The LQR gain K (n values).
+    pub fn k(&self) -> &'a [u8] {
+        self.slice(self.layout.k, self.layout.n)
+    }
+
+    /// Row i of the predictor gain L (one value per channel).
+    pub fn l_row(&self, i: usize) -> &'a [u8] {
+        self.slice(self.layout.l + F32 * MEASUREMENTS * i, MEASUREMENTS)
+    }
+
+    /// Section q of channel `channel`'s cascade.
+    pub fn section(&self, channel: usize, q: usize) -> Coefficients {
+        let at = self.layout.filters.get(channel).copied().unwrap_or(0) + SECTION * q;
+        let mut v = [0.0; 5];
+        for (slot, x) in v.iter_mut().zip(floats(self.slice(at, 5))) {
+            *slot = x;
+        }
+        let [b0, b1, b2, a1, a2] = v;
+        Coefficients { b: [b0, b1, b2], a: [a1, a2] }
+    }
+
+    /// The measurements on the reference flight (one value per channel).
+    pub fn y_ref(&self) -> &'a [u8] {
+        self.slice(self.layout.y_ref, MEASUREMENTS)
+    }
+
+    /// The command on the reference flight.
+    pub fn u_ref(&self) -> f32 {
+        floats(self.slice(self.layout.u_ref, 1)).next().unwrap_or(0.0)
+    }
+}
