@@ -87,4 +87,31 @@ for board in "${boards[@]}"; do
     echo "ok: $machine commands bit-identical to the host" | tee -a "$report"
   fi
 done
+# Processor in the loop: the plant flies the first PIL_SECONDS of the ascent with the controller on
+# the emulated M4F, frames and commands over its UART (a Unix socket), against the same flight
+# with fc-core in process.
+pil_seconds=${PIL_SECONDS:-20}
+echo "== cross: processor in the loop, ${pil_seconds} s of flight over mps2-an386's UART"
+socket=$out/uart.sock
+rm -f "$socket"
+qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic -monitor none \
+  -chardev "socket,id=s0,path=$socket,server=on,wait=off" -serial chardev:s0 \
+  -kernel firmware/target/thumbv7em-none-eabihf/release/serve >"$out/qemu-serve.log" 2>&1 &
+qemu=$!
+trap 'kill $qemu 2>/dev/null || true' EXIT
+for _ in $(seq 50); do [ -S "$socket" ] && break; sleep 0.1; done
+sil=$(./target/release/plant-sim run "$vehicle" --tables "$out/design/tables.bin" --wind "$wind" \
+  --duration "$pil_seconds" --json | sed -n 's/.*"command_digest": "\([0-9a-f]*\)".*/\1/p')
+start_ns=$(date +%s%N)
+pil=$(./target/release/plant-sim run "$vehicle" --pil "$socket" --wind "$wind" --duration "$pil_seconds" --json |
+  sed -n 's/.*"command_digest": "\([0-9a-f]*\)".*/\1/p') || true
+elapsed_ms=$(( ($(date +%s%N) - start_ns) / 1000000 ))
+kill $qemu 2>/dev/null || true
+echo "processor in the loop: $pil_seconds s of flight in $elapsed_ms ms, digest ${pil:-none} (in process: $sil)" | tee -a "$report"
+if [ -n "$pil" ] && [ "$pil" = "$sil" ]; then
+  echo "ok: the flight with the controller on the emulated processor is bit-identical to the flight in process" | tee -a "$report"
+else
+  echo "FAIL: processor-in-the-loop digest ${pil:-none}, in process $sil" | tee -a "$report"
+  status=1
+fi
 exit "$status"

@@ -1,10 +1,11 @@
 //! The bridge between the plant and a controller that runs elsewhere.
 //!
-//! `hil-bridge` carries fc-core's frames between `plant-sim` and a controller in another
-//! process (iceoryx2 shared memory, lockstep) or on an emulated flight processor (COBS frames
-//! over the UART of QEMU's `mps2-an386`). It also holds the Cortex-M firmware, built outside
-//! the host workspace with its own target settings. The services arrive with the closed-loop
-//! issues; this crate currently only fixes its place in the dependency graph.
+//! `hil-bridge` carries fc-core's frames (`fc_core::frame`: COBS, CRC-32, sequence numbers) between
+//! the plant and a controller in another place. `uart` is the processor-in-the-loop link: the
+//! firmware (`firmware/`, program `serve`) on QEMU's `mps2-an386`, whose UART0 QEMU exposes as a
+//! Unix socket; `plant-sim run --pil SOCKET` flies the vehicle with it. The iceoryx2 shared-memory
+//! transport for a controller in another host process is not built yet. Nothing here depends on
+//! the plant: the plant wraps these links in its own controller trait.
 #![forbid(unsafe_code)]
 
-pub use fc_core::TABLE_FORMAT_VERSION;
+pub mod uart;

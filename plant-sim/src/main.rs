@@ -40,6 +40,10 @@ enum Command {
         /// Write the run log (postcard) here.
         #[arg(long)]
         log: Option<PathBuf>,
+        /// Fly the controller on the emulated flight processor instead: the firmware `serve`
+        /// (with its embedded tables) in QEMU, whose UART0 is this Unix socket (see docs/cli.md).
+        #[arg(long, conflicts_with = "tables")]
+        pil: Option<PathBuf>,
         /// Write every sensor frame the controller received here, as the framed byte stream a
         /// transport carries (for replay on the flight processor: `firmware/`).
         #[arg(long)]
@@ -76,6 +80,7 @@ fn run(cli: Cli) -> Result<String> {
         Command::Run {
             vehicle,
             tables,
+            pil,
             duration,
             seed,
             wind,
@@ -112,8 +117,12 @@ fn run(cli: Cli) -> Result<String> {
                 Some(path) => Some(std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?),
                 None => None,
             };
-            let mut controller: Box<dyn plant_sim::sim::Controller> = match (&bytes, &tables) {
-                (Some(b), Some(path)) => {
+            let mut controller: Box<dyn plant_sim::sim::Controller> = match (&bytes, &tables, &pil) {
+                (_, _, Some(socket)) => Box::new(plant_sim::sim::Remote::new(hil_bridge::uart::UartLink::connect(
+                    socket,
+                    std::time::Duration::from_secs(10),
+                )?)),
+                (Some(b), Some(path), None) => {
                     let table = fc_core::table::Table::load(b).map_err(|e| {
                         anyhow::anyhow!("{}: the tables are refused: {e:?} (code {})", path.display(), e.code())
                     })?;
@@ -138,6 +147,9 @@ fn run(cli: Cli) -> Result<String> {
             let mut digested = plant_sim::sim::Digested::new(&mut recorded);
             let summary = sim.run(&mut digested, log.as_ref().map(|_| &mut log_file));
             let command_digest = format!("{:016x}", digested.digest.value());
+            if let Some(why) = plant_sim::sim::Controller::failure(&digested) {
+                anyhow::bail!("{}: the flight processor stopped answering: {why}", pil.unwrap_or_default().display());
+            }
             if let Some(path) = &record_frames {
                 write_atomically(path, &recorded.stream).with_context(|| format!("cannot write {}", path.display()))?;
             }

@@ -32,6 +32,12 @@ use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 /// flight processor all sit behind this trait.
 pub trait Controller {
     fn tick(&mut self, frame: &SensorFrame) -> ActuatorCommand;
+
+    /// Why the controller stopped answering, for one that can fail (a remote link); the run
+    /// that used it is then void.
+    fn failure(&self) -> Option<String> {
+        None
+    }
 }
 
 /// A controller that digests every command it passes on (`fc_core::digest`), so that two runs,
@@ -52,6 +58,10 @@ impl Controller for Digested<'_> {
         let command = self.inner.tick(frame);
         self.digest.push(&command);
         command
+    }
+
+    fn failure(&self) -> Option<String> {
+        self.inner.failure()
     }
 }
 
@@ -76,6 +86,46 @@ impl Controller for Recorded<'_> {
             self.stream.extend_from_slice(buf.get(..n).unwrap_or_default());
         }
         self.inner.tick(frame)
+    }
+
+    fn failure(&self) -> Option<String> {
+        self.inner.failure()
+    }
+}
+
+/// The controller on the emulated flight processor, over its UART (processor in the loop). A
+/// link failure is kept, reported by `failure`, and every later tick answered with a safe
+/// command.
+pub struct Remote {
+    link: hil_bridge::uart::UartLink,
+    error: Option<hil_bridge::uart::LinkError>,
+}
+
+impl Remote {
+    pub fn new(link: hil_bridge::uart::UartLink) -> Self {
+        Self { link, error: None }
+    }
+}
+
+impl Controller for Remote {
+    fn tick(&mut self, frame: &SensorFrame) -> ActuatorCommand {
+        let safe = ActuatorCommand {
+            sequence: frame.sequence,
+            time_us: frame.time_us,
+            mode: fc_core::msg::Mode::Safe,
+            ..ActuatorCommand::default()
+        };
+        if self.error.is_some() {
+            return safe;
+        }
+        self.link.exchange(frame).unwrap_or_else(|e| {
+            self.error = Some(e);
+            safe
+        })
+    }
+
+    fn failure(&self) -> Option<String> {
+        self.error.as_ref().map(ToString::to_string)
     }
 }
 
