@@ -2,8 +2,9 @@
 //!
 //! The plant (in-process, another process, or the emulated flight processor's UART) sends one
 //! `SensorFrame` per controller tick and receives one `ActuatorCommand` for it. Values are `f32`,
-//! the controller's arithmetic; angles in radians, times in integer microseconds. Both derive
-//! serde so that postcard carries them unchanged over every transport.
+//! the controller's arithmetic; angles in radians, times in integer microseconds. The controller
+//! also keeps a `Telemetry` record of its last tick (the project's log record, with the `Health`
+//! counters). All derive serde so that postcard carries them unchanged over every transport.
 
 use serde::{Deserialize, Serialize};
 
@@ -61,4 +62,32 @@ pub struct ActuatorCommand {
     pub mode: Mode,
     /// Fault bits (`tick::fault`).
     pub faults: u32,
+}
+
+/// Counters since the controller started: its health.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Health {
+    pub ticks: u32,
+    /// Frames refused by validation.
+    pub bad_frames: u32,
+    /// Estimator resets after a non-finite estimate.
+    pub resets: u32,
+}
+
+/// The controller's record of one tick. Plane index 0 is pitch, 1 yaw; channel 0 is the attitude
+/// error, 1 the body rate.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Telemetry {
+    pub sequence: u32,
+    pub time_us: u64,
+    pub mode: Mode,
+    pub faults: u32,
+    /// Schedule segment i (between points i and i + 1) and the fraction of the way through it.
+    pub segment: u16,
+    pub fraction: f32,
+    /// Per plane, the filtered deviations from the reference flight the estimator took (rad, rad/s).
+    pub measured: [[f32; 2]; 2],
+    /// Per plane, the command applied, rad.
+    pub command_rad: [f32; 2],
+    pub health: Health,
 }

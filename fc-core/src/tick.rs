@@ -16,7 +16,7 @@
 
 use crate::filter::{Coefficients, State};
 use crate::math;
-use crate::msg::{ActuatorCommand, MAX_ENGINES, Mode, SensorFrame, valid};
+use crate::msg::{ActuatorCommand, MAX_ENGINES, Mode, SensorFrame, Telemetry, valid};
 use crate::table::{MAX_SECTIONS, MAX_STATES, MEASUREMENTS, PLANES, ProgramPoint, Table, TableError};
 use crate::view::{PlaneView, PointView, floats};
 
@@ -71,7 +71,11 @@ pub struct Controller<'a> {
     last: Option<(u32, u64)>,
     bad_ticks: u32,
     command: ActuatorCommand,
+    telemetry: Telemetry,
 }
+
+// The telemetry record's arrays are per plane and per channel.
+const _: () = assert!(PLANES == 2 && MEASUREMENTS == 2);
 
 /// `a + f (b - a)`.
 fn mix(a: f32, b: f32, f: f32) -> f32 {
@@ -122,6 +126,7 @@ impl<'a> Controller<'a> {
             last: None,
             bad_ticks: 0,
             command: ActuatorCommand::default(),
+            telemetry: Telemetry::default(),
         })
     }
 
@@ -180,8 +185,34 @@ impl<'a> Controller<'a> {
         faults
     }
 
+    /// The record of the last tick.
+    pub fn telemetry(&self) -> &Telemetry {
+        &self.telemetry
+    }
+
     /// One tick.
     pub fn tick(&mut self, frame: &SensorFrame) -> ActuatorCommand {
+        let out = self.command_for(frame);
+        let t = &mut self.telemetry;
+        t.sequence = out.sequence;
+        t.time_us = out.time_us;
+        t.mode = out.mode;
+        t.faults = out.faults;
+        t.segment = u16::try_from(self.segment).unwrap_or(u16::MAX);
+        t.health.ticks = t.health.ticks.wrapping_add(1);
+        if out.faults & !fault::DIVERGED != 0 {
+            t.health.bad_frames = t.health.bad_frames.wrapping_add(1);
+        }
+        if out.faults & fault::DIVERGED != 0 {
+            t.health.resets = t.health.resets.wrapping_add(1);
+        }
+        for (c, p) in t.command_rad.iter_mut().zip(self.planes.iter()) {
+            *c = p.u;
+        }
+        out
+    }
+
+    fn command_for(&mut self, frame: &SensorFrame) -> ActuatorCommand {
         let faults = self.check(frame);
         self.last = Some((frame.sequence, frame.time_us));
         let mut out = ActuatorCommand { sequence: frame.sequence, time_us: frame.time_us, ..self.command };
@@ -220,6 +251,7 @@ impl<'a> Controller<'a> {
     fn control(&mut self, frame: &SensorFrame) -> Result<([f32; PLANES], bool), TableError> {
         let t = frame.time_us as f32 * 1e-6;
         let f = self.schedule(t)?;
+        self.telemetry.fraction = f;
         let half = 0.5 * (self.elevation(t)? - core::f32::consts::FRAC_PI_2);
         let reference = [math::cos(half), 0.0, math::sin(half), 0.0];
         let error = attitude_error(reference, frame.attitude);
@@ -237,6 +269,9 @@ impl<'a> Controller<'a> {
                 [error.get(axis).copied().unwrap_or(0.0), frame.gyro_rad_s[0].get(axis).copied().unwrap_or(0.0)];
             let previous = state.u;
             let y = filtered(&lo, &hi, f, sections, state, measured);
+            if let Some(slot) = self.telemetry.measured.get_mut(p) {
+                *slot = y;
+            }
             let command = step(&lo, &hi, f, n, state, y, dt, limits.gimbal_rad, limits.gimbal_rate_rad_s);
             if command.is_finite() && state.x.iter().all(|v| v.is_finite()) {
                 *u_p = command;
@@ -413,6 +448,29 @@ mod tests {
     }
 
     #[test]
+    fn telemetry_reports_each_tick() {
+        let bytes = constant_table(0.05);
+        let mut c = Controller::new(Table::load(&bytes).unwrap()).unwrap();
+        for k in 0..5 {
+            let cmd = c.tick(&frame(k));
+            let t = *c.telemetry();
+            assert_eq!((t.sequence, t.time_us, t.mode, t.faults), (k, cmd.time_us, Mode::Nominal, 0));
+            assert_eq!(t.command_rad, [cmd.gimbal_rad[0][0], cmd.gimbal_rad[0][1]]);
+            // Points at 0 and 100 s: the fraction is the time over 100 s.
+            assert_eq!(t.segment, 0);
+            assert!((t.fraction - k as f32 * 0.01 / 100.0).abs() < 1e-7, "{}", t.fraction);
+            assert_eq!(t.measured, [[0.0; 2]; 2]);
+        }
+        let mut bad = frame(5);
+        bad.valid = 0;
+        c.tick(&bad);
+        let health = c.telemetry().health;
+        assert_eq!((health.ticks, health.bad_frames, health.resets), (6, 1, 0));
+        let mut buf = [0u8; crate::frame::MAX_PAYLOAD];
+        assert!(postcard::to_slice(c.telemetry(), &mut buf).is_ok(), "a record fits a frame");
+    }
+
+    #[test]
     fn out_of_range_frames_are_refused() {
         let bytes = constant_table(0.0);
         let mut c = Controller::new(Table::load(&bytes).unwrap()).unwrap();
@@ -451,6 +509,7 @@ mod tests {
         let diverged = commands.iter().position(|c| c.faults == fault::DIVERGED).expect("the estimate overflows");
         let held = &commands[diverged];
         assert_eq!((held.mode, held.gimbal_rad), (Mode::Degraded, commands[diverged - 1].gimbal_rad));
+        assert!(c.telemetry().health.resets >= 1);
     }
 
     #[test]
