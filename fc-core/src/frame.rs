@@ -72,16 +72,16 @@ fn cobs_encode(input: &[u8], out: &mut [u8]) -> Result<usize, FrameError> {
         if b == 0 {
             *out.get_mut(code_at).ok_or(FrameError::BufferTooSmall)? = code;
             code_at = write;
-            write += 1;
+            write = write.saturating_add(1);
             code = 1;
         } else {
             *out.get_mut(write).ok_or(FrameError::BufferTooSmall)? = b;
-            write += 1;
-            code += 1;
+            write = write.saturating_add(1);
+            code = code.saturating_add(1);
             if code == 0xFF {
                 *out.get_mut(code_at).ok_or(FrameError::BufferTooSmall)? = code;
                 code_at = write;
-                write += 1;
+                write = write.saturating_add(1);
                 code = 1;
             }
         }
@@ -98,19 +98,19 @@ fn cobs_decode_in_place(buf: &mut [u8], len: usize) -> Result<usize, FrameError>
         if code == 0 {
             return Err(FrameError::BadCobs);
         }
-        read += 1;
+        read = read.saturating_add(1);
         for _ in 1..code {
             let b = *buf.get(read).ok_or(FrameError::BadCobs)?;
             if read >= len || b == 0 {
                 return Err(FrameError::BadCobs);
             }
             *buf.get_mut(write).ok_or(FrameError::BadCobs)? = b;
-            read += 1;
-            write += 1;
+            read = read.saturating_add(1);
+            write = write.saturating_add(1);
         }
         if code != 0xFF && read < len {
             *buf.get_mut(write).ok_or(FrameError::BadCobs)? = 0;
-            write += 1;
+            write = write.saturating_add(1);
         }
     }
     Ok(write)
@@ -124,12 +124,13 @@ pub fn encode<T: Serialize>(seq: u32, msg: &T, out: &mut [u8]) -> Result<usize, 
     head.copy_from_slice(&seq.to_le_bytes());
     let room = rest.get_mut(..MAX_PAYLOAD).ok_or(FrameError::BufferTooSmall)?;
     let payload_len = postcard::to_slice(msg, room).map_err(|_| FrameError::BufferTooSmall)?.len();
-    let end = 4 + payload_len;
+    let end = payload_len.saturating_add(4);
+    let crc_end = end.saturating_add(4);
     let crc = crc32(body.get(..end).ok_or(FrameError::BufferTooSmall)?);
-    body.get_mut(end..end + 4).ok_or(FrameError::BufferTooSmall)?.copy_from_slice(&crc.to_le_bytes());
-    let n = cobs_encode(body.get(..end + 4).ok_or(FrameError::BufferTooSmall)?, out)?;
+    body.get_mut(end..crc_end).ok_or(FrameError::BufferTooSmall)?.copy_from_slice(&crc.to_le_bytes());
+    let n = cobs_encode(body.get(..crc_end).ok_or(FrameError::BufferTooSmall)?, out)?;
     *out.get_mut(n).ok_or(FrameError::BufferTooSmall)? = 0;
-    Ok(n + 1)
+    Ok(n.saturating_add(1))
 }
 
 /// A stream decoder: feed bytes, get frames. Bytes after an error are discarded up to the next
@@ -172,7 +173,7 @@ impl Decoder {
             match self.buf.get_mut(self.len) {
                 Some(slot) => {
                     *slot = byte;
-                    self.len += 1;
+                    self.len = self.len.saturating_add(1);
                 }
                 None => self.overflowed = true,
             }
@@ -197,7 +198,7 @@ impl Decoder {
             return Err(FrameError::TooShort);
         }
         let body = self.buf.get(..n).ok_or(FrameError::TooShort)?;
-        let (data, crc_bytes) = body.split_at(n - 4);
+        let (data, crc_bytes) = body.split_at(n.saturating_sub(4));
         let crc = u32::from_le_bytes(crc_bytes.try_into().map_err(|_| FrameError::TooShort)?);
         if crc32(data) != crc {
             return Err(FrameError::BadCrc);

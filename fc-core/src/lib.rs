@@ -14,9 +14,18 @@
 //! `math` the few transcendental functions it needs.
 #![no_std]
 #![forbid(unsafe_code)]
-// Nothing in the library may panic: no unwrap, expect, panic or unchecked indexing (the tests
-// may). Integer arithmetic is not yet under clippy's `arithmetic_side_effects`.
-#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing))]
+// Nothing in the library may panic: no unwrap, expect, panic, unchecked indexing or integer
+// arithmetic that can overflow (the tests may). The firmware's link proves the same for the image.
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic,
+        clippy::indexing_slicing,
+        clippy::arithmetic_side_effects
+    )
+)]
 
 pub mod digest;
 pub mod filter;

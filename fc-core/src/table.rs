@@ -49,7 +49,7 @@ const fn fnv1a(s: &str) -> u32 {
     while i < bytes.len() {
         h ^= bytes[i] as u32;
         h = h.wrapping_mul(0x0100_0193);
-        i += 1;
+        i = i.saturating_add(1);
     }
     h
 }
@@ -167,11 +167,11 @@ impl PlaneGains {
     /// Whether the dimensions agree with n states and s sections, and every number is finite.
     fn check(&self, n: usize, s: usize) -> Result<(), TableError> {
         let shapes = [
-            (self.a.len(), n * n),
+            (self.a.len(), n.saturating_mul(n)),
             (self.b.len(), n),
-            (self.c.len(), MEASUREMENTS * n),
+            (self.c.len(), n.saturating_mul(MEASUREMENTS)),
             (self.k.len(), n),
-            (self.l.len(), MEASUREMENTS * n),
+            (self.l.len(), n.saturating_mul(MEASUREMENTS)),
             (self.filters[0].len(), s),
             (self.filters[1].len(), s),
         ];
@@ -200,7 +200,7 @@ pub struct Table<'a> {
 fn take<'de, T: Deserialize<'de>>(payload: &'de [u8], offset: usize) -> Result<(T, usize), TableError> {
     let bytes = payload.get(offset..).ok_or(TableError::Truncated)?;
     let (value, rest) = postcard::take_from_bytes::<T>(bytes).map_err(|_| TableError::Malformed)?;
-    Ok((value, payload.len() - rest.len()))
+    Ok((value, payload.len().saturating_sub(rest.len())))
 }
 
 fn offset(o: usize) -> Result<u32, TableError> {
@@ -236,7 +236,8 @@ impl<'a> Table<'a> {
             return Err(TableError::NotFinite);
         }
         let payload_len = usize::try_from(header.payload_len).map_err(|_| TableError::OverCapacity)?;
-        let payload = bytes.get(2 + header_len..2 + header_len + payload_len).ok_or(TableError::Truncated)?;
+        let payload_at = header_len.saturating_add(2);
+        let payload = bytes.get(payload_at..payload_at.saturating_add(payload_len)).ok_or(TableError::Truncated)?;
         if crc32(payload) != header.payload_crc {
             return Err(TableError::BadCrc);
         }
@@ -284,7 +285,7 @@ impl<'a> Table<'a> {
             }
             // The tick reads the numbers in place (`view`): the record must be where its layout
             // says.
-            if next - at != table.layout.point_bytes() {
+            if next.saturating_sub(at) != table.layout.point_bytes() {
                 return Err(TableError::Malformed);
             }
             at = next;
@@ -304,7 +305,7 @@ impl<'a> Table<'a> {
     /// Schedule point i, read in place.
     pub fn point_view(&self, i: usize) -> Result<PointView<'a>, TableError> {
         let at = *self.point_at.get(i).ok_or(TableError::OverCapacity)? as usize;
-        let bytes = self.payload.get(at..at + self.layout.point_bytes()).ok_or(TableError::Truncated)?;
+        let bytes = self.payload.get(at..at.saturating_add(self.layout.point_bytes())).ok_or(TableError::Truncated)?;
         Ok(PointView::new(bytes, self.layout))
     }
 
@@ -359,22 +360,29 @@ pub fn write(
     let mut len = postcard::to_slice(limits, body).map_err(|_| TableError::BufferTooSmall)?.len();
     for q in program {
         let rest = body.get_mut(len..).ok_or(TableError::BufferTooSmall)?;
-        len += postcard::to_slice(q, rest).map_err(|_| TableError::BufferTooSmall)?.len();
+        len = len.saturating_add(postcard::to_slice(q, rest).map_err(|_| TableError::BufferTooSmall)?.len());
     }
     for p in points {
         let rest = body.get_mut(len..).ok_or(TableError::BufferTooSmall)?;
-        len += postcard::to_slice(p, rest).map_err(|_| TableError::BufferTooSmall)?.len();
+        len = len.saturating_add(postcard::to_slice(p, rest).map_err(|_| TableError::BufferTooSmall)?.len());
     }
     header.payload_len = offset(len)?;
     header.payload_crc = crc32(body.get(..len).ok_or(TableError::BufferTooSmall)?);
     let mut head = [0u8; HEADER_ROOM];
     let header_len = postcard::to_slice(&header, &mut head).map_err(|_| TableError::BufferTooSmall)?.len();
-    out.copy_within(HEADER_ROOM..HEADER_ROOM + len, 2 + header_len);
+    // The payload moves down behind the header; both ranges lie inside `out` (the payload was
+    // written there, and the header is shorter than its room), checked so copy_within cannot panic.
+    let payload_at = header_len.saturating_add(2);
+    let payload_end = HEADER_ROOM.saturating_add(len);
+    if payload_at > HEADER_ROOM || payload_end > out.len() {
+        return Err(TableError::BufferTooSmall);
+    }
+    out.copy_within(HEADER_ROOM..payload_end, payload_at);
     let prefix = u16::try_from(header_len).map_err(|_| TableError::OverCapacity)?.to_le_bytes();
     out.get_mut(..2).ok_or(TableError::BufferTooSmall)?.copy_from_slice(&prefix);
     let head = head.get(..header_len).ok_or(TableError::BufferTooSmall)?;
-    out.get_mut(2..2 + header_len).ok_or(TableError::BufferTooSmall)?.copy_from_slice(head);
-    Ok(2 + header_len + len)
+    out.get_mut(2..payload_at).ok_or(TableError::BufferTooSmall)?.copy_from_slice(head);
+    Ok(payload_at.saturating_add(len))
 }
 
 #[cfg(test)]

@@ -133,10 +133,10 @@ impl<'a> Controller<'a> {
     /// Moves the bracketing points to the segment that contains t (clamped at the ends).
     fn schedule(&mut self, t: f32) -> Result<f32, TableError> {
         let n = self.table.points();
-        while self.segment + 2 < n && t > self.hi.time_s() {
-            self.segment += 1;
+        while self.segment.saturating_add(2) < n && t > self.hi.time_s() {
+            self.segment = self.segment.saturating_add(1);
             self.lo = self.hi;
-            self.hi = self.table.point_view(self.segment + 1)?;
+            self.hi = self.table.point_view(self.segment.saturating_add(1))?;
         }
         let (t_lo, t_hi) = (self.lo.time_s(), self.hi.time_s());
         let span = t_hi - t_lo;
@@ -146,9 +146,9 @@ impl<'a> Controller<'a> {
     /// The program's elevation at t (linear between entries, held at the ends).
     fn elevation(&mut self, t: f32) -> Result<f32, TableError> {
         let n = self.table.program_len();
-        while self.program_segment + 2 < n && t > self.program[1].time_s {
-            self.program_segment += 1;
-            self.program = [self.program[1], self.table.program(self.program_segment + 1)?];
+        while self.program_segment.saturating_add(2) < n && t > self.program[1].time_s {
+            self.program_segment = self.program_segment.saturating_add(1);
+            self.program = [self.program[1], self.table.program(self.program_segment.saturating_add(1))?];
         }
         let [a, b] = self.program;
         let span = b.time_s - a.time_s;
@@ -262,7 +262,7 @@ impl<'a> Controller<'a> {
         let mut u = [0.0; PLANES];
         let mut diverged = false;
         for (p, u_p) in u.iter_mut().enumerate() {
-            let axis = p + 1;
+            let axis = p.saturating_add(1);
             let (lo, hi) = (self.lo.plane(p), self.hi.plane(p));
             let Some(state) = self.planes.get_mut(p) else { continue };
             let measured =

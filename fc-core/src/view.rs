@@ -15,10 +15,10 @@ use crate::table::{MEASUREMENTS, PLANES};
 
 /// Bytes of the varint that postcard writes for a length.
 const fn varint_len(mut v: usize) -> usize {
-    let mut n = 1;
+    let mut n: usize = 1;
     while v >= 0x80 {
         v >>= 7;
-        n += 1;
+        n = n.saturating_add(1);
     }
     n
 }
@@ -46,6 +46,9 @@ pub struct Layout {
 
 impl Layout {
     /// The layout of records with `n` states and `s` sections per channel.
+    // The loader calls this only with n <= MAX_STATES and s <= MAX_SECTIONS: every offset is
+    // below 2 KiB, far from overflow.
+    #[allow(clippy::arithmetic_side_effects)]
     pub const fn new(n: usize, s: usize) -> Self {
         let a = varint_len(n * n);
         let b = a + F32 * n * n + varint_len(n);
@@ -62,7 +65,7 @@ impl Layout {
 
     /// Bytes of a point's record: its time, then the planes.
     pub const fn point_bytes(&self) -> usize {
-        F32 + PLANES * self.plane_bytes
+        self.plane_bytes.saturating_mul(PLANES).saturating_add(F32)
     }
 }
 
@@ -98,19 +101,25 @@ impl<'a> PointView<'a> {
     /// Plane p (0 pitch, 1 yaw).
     pub fn plane(&self, p: usize) -> PlaneView<'a> {
         let size = self.layout.plane_bytes;
-        let start = F32 + p * size;
-        PlaneView { bytes: self.bytes.get(start..start + size).unwrap_or_default(), layout: self.layout }
+        let start = p.saturating_mul(size).saturating_add(F32);
+        PlaneView { bytes: self.bytes.get(start..start.saturating_add(size)).unwrap_or_default(), layout: self.layout }
     }
 }
 
 impl<'a> PlaneView<'a> {
+    /// `count` floats from byte `at` (empty if out of the record).
     fn slice(&self, at: usize, count: usize) -> &'a [u8] {
-        self.bytes.get(at..at + F32 * count).unwrap_or_default()
+        self.bytes.get(at..at.saturating_add(count.saturating_mul(F32))).unwrap_or_default()
+    }
+
+    /// The byte offset of row `row` of `width` floats in the field at `field`.
+    fn row_at(field: usize, row: usize, width: usize) -> usize {
+        field.saturating_add(row.saturating_mul(width).saturating_mul(F32))
     }
 
     /// Row i of the design model's A (n values).
     pub fn a_row(&self, i: usize) -> &'a [u8] {
-        self.slice(self.layout.a + F32 * i * self.layout.n, self.layout.n)
+        self.slice(Self::row_at(self.layout.a, i, self.layout.n), self.layout.n)
     }
 
     /// B (n values).
@@ -120,7 +129,7 @@ impl<'a> PlaneView<'a> {
 
     /// Row `channel` of C (n values).
     pub fn c_row(&self, channel: usize) -> &'a [u8] {
-        self.slice(self.layout.c + F32 * channel * self.layout.n, self.layout.n)
+        self.slice(Self::row_at(self.layout.c, channel, self.layout.n), self.layout.n)
     }
 
     /// D (one value per channel).
@@ -135,12 +144,12 @@ impl<'a> PlaneView<'a> {
 
     /// Row i of the predictor gain L (one value per channel).
     pub fn l_row(&self, i: usize) -> &'a [u8] {
-        self.slice(self.layout.l + F32 * MEASUREMENTS * i, MEASUREMENTS)
+        self.slice(Self::row_at(self.layout.l, i, MEASUREMENTS), MEASUREMENTS)
     }
 
     /// Section q of channel `channel`'s cascade.
     pub fn section(&self, channel: usize, q: usize) -> Coefficients {
-        let at = self.layout.filters.get(channel).copied().unwrap_or(0) + SECTION * q;
+        let at = self.layout.filters.get(channel).copied().unwrap_or(0).saturating_add(q.saturating_mul(SECTION));
         let mut v = [0.0; 5];
         for (slot, x) in v.iter_mut().zip(floats(self.slice(at, 5))) {
             *slot = x;
