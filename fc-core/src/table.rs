@@ -303,7 +303,7 @@ impl<'a> Table<'a> {
     }
 
     /// Schedule point i, read in place.
-    pub fn point_view(&self, i: usize) -> Result<PointView<'a>, TableError> {
+    pub(crate) fn point_view(&self, i: usize) -> Result<PointView<'a>, TableError> {
         let at = *self.point_at.get(i).ok_or(TableError::OverCapacity)? as usize;
         let bytes = self.payload.get(at..at.saturating_add(self.layout.point_bytes())).ok_or(TableError::Truncated)?;
         Ok(PointView::new(bytes, self.layout))

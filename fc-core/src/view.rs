@@ -75,6 +75,11 @@ pub fn floats(bytes: &[u8]) -> impl Iterator<Item = f32> + '_ {
 }
 
 /// One schedule point of a loaded table, in place.
+///
+/// The accessors compute offsets with wrapping arithmetic (plain adds and multiplies on the
+/// processor: saturating ones cost a third of a tick): their callers in this crate pass rows and
+/// channels below the dimensions, so no offset comes near overflow, and every read goes through a
+/// checked `get` that yields nothing outside the record.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct PointView<'a> {
     bytes: &'a [u8],
@@ -94,62 +99,62 @@ impl<'a> PointView<'a> {
         Self { bytes, layout }
     }
 
-    pub fn time_s(&self) -> f32 {
+    pub(crate) fn time_s(&self) -> f32 {
         floats(self.bytes.get(..F32).unwrap_or_default()).next().unwrap_or(0.0)
     }
 
     /// Plane p (0 pitch, 1 yaw).
-    pub fn plane(&self, p: usize) -> PlaneView<'a> {
+    pub(crate) fn plane(&self, p: usize) -> PlaneView<'a> {
         let size = self.layout.plane_bytes;
-        let start = p.saturating_mul(size).saturating_add(F32);
-        PlaneView { bytes: self.bytes.get(start..start.saturating_add(size)).unwrap_or_default(), layout: self.layout }
+        let start = p.wrapping_mul(size).wrapping_add(F32);
+        PlaneView { bytes: self.bytes.get(start..start.wrapping_add(size)).unwrap_or_default(), layout: self.layout }
     }
 }
 
 impl<'a> PlaneView<'a> {
     /// `count` floats from byte `at` (empty if out of the record).
     fn slice(&self, at: usize, count: usize) -> &'a [u8] {
-        self.bytes.get(at..at.saturating_add(count.saturating_mul(F32))).unwrap_or_default()
+        self.bytes.get(at..at.wrapping_add(count.wrapping_mul(F32))).unwrap_or_default()
     }
 
     /// The byte offset of row `row` of `width` floats in the field at `field`.
     fn row_at(field: usize, row: usize, width: usize) -> usize {
-        field.saturating_add(row.saturating_mul(width).saturating_mul(F32))
+        field.wrapping_add(row.wrapping_mul(width).wrapping_mul(F32))
     }
 
     /// Row i of the design model's A (n values).
-    pub fn a_row(&self, i: usize) -> &'a [u8] {
+    pub(crate) fn a_row(&self, i: usize) -> &'a [u8] {
         self.slice(Self::row_at(self.layout.a, i, self.layout.n), self.layout.n)
     }
 
     /// B (n values).
-    pub fn b(&self) -> &'a [u8] {
+    pub(crate) fn b(&self) -> &'a [u8] {
         self.slice(self.layout.b, self.layout.n)
     }
 
     /// Row `channel` of C (n values).
-    pub fn c_row(&self, channel: usize) -> &'a [u8] {
+    pub(crate) fn c_row(&self, channel: usize) -> &'a [u8] {
         self.slice(Self::row_at(self.layout.c, channel, self.layout.n), self.layout.n)
     }
 
     /// D (one value per channel).
-    pub fn d(&self) -> &'a [u8] {
+    pub(crate) fn d(&self) -> &'a [u8] {
         self.slice(self.layout.d, MEASUREMENTS)
     }
 
     /// The LQR gain K (n values).
-    pub fn k(&self) -> &'a [u8] {
+    pub(crate) fn k(&self) -> &'a [u8] {
         self.slice(self.layout.k, self.layout.n)
     }
 
     /// Row i of the predictor gain L (one value per channel).
-    pub fn l_row(&self, i: usize) -> &'a [u8] {
+    pub(crate) fn l_row(&self, i: usize) -> &'a [u8] {
         self.slice(Self::row_at(self.layout.l, i, MEASUREMENTS), MEASUREMENTS)
     }
 
     /// Section q of channel `channel`'s cascade.
-    pub fn section(&self, channel: usize, q: usize) -> Coefficients {
-        let at = self.layout.filters.get(channel).copied().unwrap_or(0).saturating_add(q.saturating_mul(SECTION));
+    pub(crate) fn section(&self, channel: usize, q: usize) -> Coefficients {
+        let at = self.layout.filters.get(channel).copied().unwrap_or(0).wrapping_add(q.wrapping_mul(SECTION));
         let mut v = [0.0; 5];
         for (slot, x) in v.iter_mut().zip(floats(self.slice(at, 5))) {
             *slot = x;
@@ -159,12 +164,12 @@ impl<'a> PlaneView<'a> {
     }
 
     /// The measurements on the reference flight (one value per channel).
-    pub fn y_ref(&self) -> &'a [u8] {
+    pub(crate) fn y_ref(&self) -> &'a [u8] {
         self.slice(self.layout.y_ref, MEASUREMENTS)
     }
 
     /// The command on the reference flight.
-    pub fn u_ref(&self) -> f32 {
+    pub(crate) fn u_ref(&self) -> f32 {
         floats(self.slice(self.layout.u_ref, 1)).next().unwrap_or(0.0)
     }
 }
