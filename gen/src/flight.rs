@@ -21,7 +21,9 @@ pub struct Flight {
     pub command_digest: String,
     /// The gimbal limit of the commanded engines, deg.
     pub gimbal_limit_deg: f64,
-    /// Finite throughout and within the gimbal limit.
+    /// What the flight exceeded (`Summary::exceeded`): the vehicle file's limits, the gimbal
+    /// limit, faulted commands.
+    pub exceeded: Vec<String>,
     pub pass: bool,
 }
 
@@ -54,11 +56,13 @@ pub fn verify(model: &Model, tables: &[u8], cases: &[(String, Wind)]) -> Result<
         .par_iter()
         .map(|(case, wind)| {
             let (summary, digest) = fly(model, &coefficients, tables, wind, 1)?;
+            let exceeded = summary.exceeded(&model.vehicle.spec.limits, gimbal_limit_deg);
             Ok(Flight {
                 case: case.clone(),
                 command_digest: format!("{digest:016x}"),
                 gimbal_limit_deg,
-                pass: summary.finite && summary.max_gimbal_deg < gimbal_limit_deg,
+                pass: exceeded.is_empty(),
+                exceeded,
                 summary,
             })
         })
@@ -66,14 +70,15 @@ pub fn verify(model: &Model, tables: &[u8], cases: &[(String, Wind)]) -> Result<
 }
 
 impl Flight {
-    /// One line of the closing summary.
+    /// The flight's lines of the closing summary: its peaks, then anything it exceeded.
     pub fn render(&self) -> String {
         let s = &self.summary;
-        format!(
-            "  {:<20} {} max alpha {:.2} deg, q-alpha {:.0} Pa rad, gimbal {:.2} deg ({:.1} limit), gimbal rate {:.2} deg/s, \
-             body rate {:.2} deg/s, modal {:.2}, slosh {:.3} m, digest {}\n",
+        let mut out = format!(
+            "  {:<20} {} attitude error {:.2} deg, max alpha {:.2} deg, q-alpha {:.0} Pa rad, gimbal {:.2} deg ({:.1} limit), \
+             gimbal rate {:.2} deg/s, body rate {:.2} deg/s, modal {:.2}, slosh {:.3} m, faults {}, digest {}\n",
             self.case,
             if self.pass { "pass" } else { "FAIL" },
+            s.max_attitude_error_deg,
             s.max_alpha_deg,
             s.max_q_alpha_pa_rad,
             s.max_gimbal_deg,
@@ -82,7 +87,12 @@ impl Flight {
             s.max_rate_deg_s,
             s.max_bending_eta,
             s.max_slosh_m,
+            s.fault_ticks,
             self.command_digest
-        )
+        );
+        for e in &self.exceeded {
+            out += &format!("  {:<20}      exceeded: {e}\n", "");
+        }
+        out
     }
 }

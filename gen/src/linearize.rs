@@ -78,15 +78,15 @@ pub fn along_reference(
         };
         let [w, x, y, z] = frame.attitude.map(f64::from);
         let measured = UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z));
-        let e = (controller.reference(frame.time_us as f64 * 1e-6).inverse() * measured).scaled_axis();
+        let e = (controller.program().reference(frame.time_us as f64 * 1e-6).inverse() * measured).scaled_axis();
         let attitude_error_rad = [e.x, e.y, e.z];
         out.push(Linearization { time_s: t, system, condition: sim.last_outputs, frame, command, attitude_error_rad });
     }
-    let (program_times_s, program_elevation_rad) = controller.program();
+    let program = controller.program();
     Ok(Reference {
         models: out,
-        program_times_s: program_times_s.to_vec(),
-        program_elevation_rad: program_elevation_rad.to_vec(),
+        program_times_s: program.times_s.clone(),
+        program_elevation_rad: program.elevation_rad.clone(),
     })
 }
 

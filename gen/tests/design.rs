@@ -70,6 +70,7 @@ fn the_design_closes_with_two_passing_flights_of_the_tables() {
     assert_eq!((f[0]["case"].as_str(), f[1]["case"].as_str()), (Some("calm"), Some("design-wind.toml")));
     for flight in f {
         assert_eq!(flight["pass"], true);
+        assert_eq!(flight["exceeded"].as_array().map(Vec::len), Some(0));
         assert!(flight["summary"]["max_gimbal_deg"].as_f64().unwrap() < 6.0);
         assert_eq!(flight["command_digest"].as_str().unwrap().len(), 16);
     }
@@ -180,6 +181,9 @@ fn fc_core_flies_the_tables_through_the_design_wind_deterministically() {
     assert!(s.max_gimbal_deg < 3.0, "{}", s.max_gimbal_deg);
     assert!(s.max_q_alpha_pa_rad < 3591.0, "{}", s.max_q_alpha_pa_rad);
     assert!(s.max_alpha_deg < 10.0, "{}", s.max_alpha_deg);
+    // Within every limit of the vehicle file, and no faulted command.
+    assert_eq!(s.exceeded(&v.spec.limits, 6.0), Vec::<String>::new());
+    assert!(v.spec.limits.q_alpha_pa_rad.is_some() && s.max_attitude_error_deg > 0.0);
     // The same seed gives the same command stream, and the same one as `gen design`'s own
     // verification flight through this wind; another seed (turbulence, noise) another.
     let flights: Value = serde_json::from_slice(&std::fs::read(dir.path().join("flights.json")).unwrap()).unwrap();

@@ -11,13 +11,13 @@
 //! flight program's pitch attitude (vertical rise, kick, then the point-mass gravity turn),
 //! expressed in the launch frame; yaw reference zero; roll is not controlled.
 
-use crate::ascent::pitch_rad;
 use crate::coefficients::{Coefficients, Sample};
 use crate::interp;
 use crate::model::Model;
+use crate::program::AttitudeProgram;
 use crate::sim::Controller;
 use fc_core::msg::{ActuatorCommand, MAX_ENGINES, SensorFrame, valid};
-use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use nalgebra::{Quaternion, UnitQuaternion};
 
 /// Closed-loop natural frequency of the rigid attitude loop.
 pub const WN_RAD_S: f64 = 2.0;
@@ -60,11 +60,10 @@ impl LowPass {
 /// The baseline PD controller.
 #[derive(Debug, Clone)]
 pub struct Baseline {
-    times_s: Vec<f64>,
+    /// The gains at the program's times.
     kp: Vec<f64>,
     kd: Vec<f64>,
-    /// Elevation of the body axis above the launch horizontal.
-    elevation_rad: Vec<f64>,
+    program: AttitudeProgram,
     filters: [LowPass; 2],
 }
 
@@ -72,13 +71,11 @@ impl Baseline {
     /// Schedules the gains over the vehicle's flight at 1 s steps.
     pub fn new(model: &Model, coefficients: &Coefficients, period_s: f64) -> Self {
         let v = model.vehicle;
-        let end = v.end_time_s().max(1.0);
-        let times_s: Vec<f64> = (0..=end.ceil() as usize).map(|i| (i as f64).min(end)).collect();
-        let (mut kp, mut kd, mut elevation_rad) = (Vec::new(), Vec::new(), Vec::new());
+        let program = AttitudeProgram::new(model);
+        let (mut kp, mut kd) = (Vec::new(), Vec::new());
         let mut sample = Sample::default();
-        for &t in &times_s {
+        for &t in &program.times_s {
             coefficients.at(t, &mut sample);
-            let flight = model.flight(t);
             // Thrust-weighted gimbal arm of the burning engines.
             let (mut t_arm, mut thrust) = (0.0, 0.0);
             for (e, eng) in v.spec.engines.iter().enumerate() {
@@ -100,23 +97,14 @@ impl Baseline {
                 kp.push(0.0);
                 kd.push(0.0);
             }
-            let gamma = flight.flight_path_deg.to_radians();
-            elevation_rad.push(pitch_rad(v, t, gamma) - flight.downrange_angle_rad);
         }
         let filter = LowPass::new(LOWPASS_HZ, ZETA, period_s);
-        Self { times_s, kp, kd, elevation_rad, filters: [filter; 2] }
+        Self { kp, kd, program, filters: [filter; 2] }
     }
 
-    /// The attitude program: flight times and the body axis's elevation above the launch
-    /// horizontal (the reference the gain-scheduled controller flies too).
-    pub fn program(&self) -> (&[f64], &[f64]) {
-        (&self.times_s, &self.elevation_rad)
-    }
-
-    /// Attitude reference in the launch frame at t.
-    pub fn reference(&self, t_s: f64) -> UnitQuaternion<f64> {
-        let elevation = interp::linear(&self.times_s, &self.elevation_rad, t_s);
-        UnitQuaternion::from_scaled_axis(Vector3::new(0.0, elevation - std::f64::consts::FRAC_PI_2, 0.0))
+    /// The attitude program it flies (the gain-scheduled controller flies it too).
+    pub fn program(&self) -> &AttitudeProgram {
+        &self.program
     }
 }
 
@@ -132,11 +120,11 @@ impl Controller for Baseline {
         }
         let [w, x, y, z] = frame.attitude.map(f64::from);
         let measured = UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z));
-        let error = self.reference(t).inverse() * measured;
+        let error = self.program.reference(t).inverse() * measured;
         let e = error.scaled_axis();
         let rate = frame.gyro_rad_s[0].map(f64::from);
-        let kp = interp::linear(&self.times_s, &self.kp, t);
-        let kd = interp::linear(&self.times_s, &self.kd, t);
+        let kp = interp::linear(&self.program.times_s, &self.kp, t);
+        let kd = interp::linear(&self.program.times_s, &self.kd, t);
         let pitch = self.filters[0].step(-(kp * e.y + kd * rate[1]));
         let yaw = self.filters[1].step(-(kp * e.z + kd * rate[2]));
         for g in command.gimbal_rad.iter_mut().take(MAX_ENGINES) {

@@ -32,6 +32,7 @@ pub mod log;
 pub mod mass;
 pub mod model;
 pub mod modes;
+pub mod program;
 pub mod provenance;
 pub mod sensor;
 pub mod sim;

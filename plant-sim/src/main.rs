@@ -160,23 +160,33 @@ fn run(cli: Cli) -> Result<String> {
             if !summary.finite {
                 anyhow::bail!("{}: the state became non-finite at t = {} s", vehicle.display(), summary.duration_s);
             }
+            let gimbal_limit_deg = v.spec.engines.iter().map(|e| e.gimbal_limit_deg).fold(f64::INFINITY, f64::min);
+            let exceeded = summary.exceeded(&v.spec.limits, gimbal_limit_deg);
             if json {
                 #[derive(serde::Serialize)]
                 struct Report<'a> {
                     #[serde(flatten)]
                     summary: &'a plant_sim::sim::Summary,
                     command_digest: &'a str,
+                    limits_exceeded: &'a [String],
                 }
                 return Ok(serde_json::to_string_pretty(&Report {
                     summary: &summary,
                     command_digest: &command_digest,
+                    limits_exceeded: &exceeded,
                 })? + "\n");
             }
+            let limits = if exceeded.is_empty() {
+                "within the vehicle's limits".to_string()
+            } else {
+                format!("limits exceeded: {}", exceeded.join("; "))
+            };
             Ok(format!(
                 "flew {:.1} s ({} steps), lift-off at {:.2} s, staging at {:?} s\n\
                  max q {:.0} Pa at {:.1} s (Mach {:.2}), max q-alpha {:.0} Pa rad, max alpha {:.2} deg\n\
                  max gimbal {:.2} deg, max gimbal rate {:.2} deg/s, max body rate {:.2} deg/s\n\
                  max modal amplitude {:.3e}, max slosh displacement {:.3} m\n\
+                 max attitude error {:.2} deg, {} faulted commands after lift-off, {}\n\
                  final altitude {:.0} m, speed {:.1} m/s, mass {:.0} kg\n\
                  command digest {}\n",
                 summary.duration_s,
@@ -193,6 +203,9 @@ fn run(cli: Cli) -> Result<String> {
                 summary.max_rate_deg_s,
                 summary.max_bending_eta,
                 summary.max_slosh_m,
+                summary.max_attitude_error_deg,
+                summary.fault_ticks,
+                limits,
                 summary.final_altitude_m,
                 summary.final_speed_m_s,
                 summary.final_mass_kg,

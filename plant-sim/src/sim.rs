@@ -20,6 +20,7 @@ use crate::integrate::Rk4;
 use crate::interp;
 use crate::log::LogFile;
 use crate::model::Model;
+use crate::program::AttitudeProgram;
 use crate::sensor::{Sensors, Truth};
 use crate::vehicle::spec::SensorKind;
 use crate::wind::{TurbulenceState, Wind};
@@ -184,12 +185,44 @@ pub struct Summary {
     pub max_rate_deg_s: f64,
     pub max_bending_eta: f64,
     pub max_slosh_m: f64,
+    /// Largest angle between the body attitude and the attitude program, at the controller ticks.
+    pub max_attitude_error_deg: f64,
+    /// Commands after lift-off that reported a fault or a mode other than nominal.
+    pub fault_ticks: u64,
     pub staging_times_s: Vec<f64>,
     pub final_altitude_m: f64,
     pub final_speed_m_s: f64,
     pub final_mass_kg: f64,
     /// Whether every state stayed finite.
     pub finite: bool,
+}
+
+impl Summary {
+    /// What the flight exceeded: each vehicle-file limit that is set, the gimbal limit (a gimbal
+    /// at its stop has lost authority), commands with faults, a non-finite state. Empty when the
+    /// flight passes.
+    pub fn exceeded(&self, limits: &crate::vehicle::spec::FlightLimits, gimbal_limit_deg: f64) -> Vec<String> {
+        let mut out = Vec::new();
+        if !self.finite {
+            out.push(format!("the state became non-finite at {:.2} s", self.duration_s));
+        }
+        let checks = [
+            ("attitude error", self.max_attitude_error_deg, limits.attitude_error_deg, "deg"),
+            ("angle of attack", self.max_alpha_deg, limits.alpha_deg, "deg"),
+            ("q-alpha", self.max_q_alpha_pa_rad, limits.q_alpha_pa_rad, "Pa rad"),
+            ("gimbal", self.max_gimbal_deg, Some(gimbal_limit_deg), "deg"),
+        ];
+        for (what, value, limit, unit) in checks {
+            // A value not below its limit, or NaN, exceeds it.
+            if let Some(limit) = limit.filter(|&l| value.partial_cmp(&l) != Some(std::cmp::Ordering::Less)) {
+                out.push(format!("{what} {value:.2} {unit} (limit {limit:.2})"));
+            }
+        }
+        if self.fault_ticks > 0 {
+            out.push(format!("{} commands after lift-off reported faults", self.fault_ticks));
+        }
+        out
+    }
 }
 
 /// One run in progress.
@@ -208,6 +241,8 @@ pub struct Simulation<'a> {
     pub(crate) q_ir: UnitQuaternion<f64>,
     stage: usize,
     on_pad: bool,
+    /// The attitude program the flight's attitude error is measured against.
+    program: AttitudeProgram,
     sequence: u32,
     pub last_outputs: Outputs,
     pub summary: Summary,
@@ -301,6 +336,7 @@ impl<'a> Simulation<'a> {
             q_ir,
             stage: 0,
             on_pad: true,
+            program: AttitudeProgram::new(model),
             sequence: 0,
             last_outputs: Outputs::default(),
             summary: Summary { finite: true, ..Summary::default() },
@@ -332,6 +368,13 @@ impl<'a> Simulation<'a> {
             if self.t_us.is_multiple_of(self.scenario.controller_period_us) {
                 let frame = self.frame();
                 command = controller.tick(&frame);
+                if !self.on_pad {
+                    if command.faults != 0 || command.mode != fc_core::msg::Mode::Nominal {
+                        self.summary.fault_ticks += 1;
+                    }
+                    let error = self.program.reference(self.t_us as f64 * 1e-6).angle_to(&self.attitude());
+                    self.summary.max_attitude_error_deg = self.summary.max_attitude_error_deg.max(error.to_degrees());
+                }
                 let log_period = self.scenario.log_period_us.max(self.scenario.controller_period_us);
                 if let Some(log) = log.as_deref_mut().filter(|_| self.t_us.is_multiple_of(log_period)) {
                     let row = self.record(&frame, &command);

@@ -350,3 +350,29 @@ fn a_static_vehicle_has_finite_coefficients_at_every_time() {
         assert!(c.body_mass_kg.is_finite() && c.phi.iter().all(|v| v.is_finite()), "t = {t}");
     }
 }
+
+/// Every limit is reported when reached and only then; unset limits are not checked.
+#[test]
+fn exceeded_names_each_limit_reached() {
+    use plant_sim::vehicle::spec::FlightLimits;
+    let summary = plant_sim::sim::Summary {
+        finite: true,
+        max_attitude_error_deg: 2.0,
+        max_alpha_deg: 8.0,
+        max_q_alpha_pa_rad: 3000.0,
+        max_gimbal_deg: 1.0,
+        ..Default::default()
+    };
+    let within = FlightLimits { attitude_error_deg: Some(2.01), alpha_deg: Some(8.01), q_alpha_pa_rad: Some(3001.0) };
+    assert!(summary.exceeded(&within, 6.0).is_empty());
+    assert!(summary.exceeded(&FlightLimits::default(), 6.0).is_empty());
+    let tight = FlightLimits { attitude_error_deg: Some(2.0), alpha_deg: Some(7.0), q_alpha_pa_rad: Some(2999.0) };
+    let got = summary.exceeded(&tight, 1.0);
+    assert_eq!(got.len(), 4, "{got:?}");
+    for (line, what) in got.iter().zip(["attitude error", "angle of attack", "q-alpha", "gimbal"]) {
+        assert!(line.starts_with(what), "{line}");
+    }
+    let faulted = plant_sim::sim::Summary { fault_ticks: 3, finite: false, ..summary };
+    let got = faulted.exceeded(&within, 6.0);
+    assert!(got[0].contains("non-finite") && got[1].starts_with("3 commands"), "{got:?}");
+}

@@ -89,6 +89,22 @@ fn controller_rate_divides_the_plant_step() {
 }
 
 #[test]
+fn flight_limits_are_positive_and_named() {
+    assert_err(
+        load_edited("q_alpha_pa_rad = 4000.0", "q_alpha_pa_rad = -4000.0"),
+        &["limits.q_alpha_pa_rad", "must be positive"],
+    );
+    assert_err(
+        load_edited(
+            "alpha_deg = 10.0",
+            "alpha_deg = 10.0
+beta_deg = 3.0",
+        ),
+        &["limits", "beta_deg"],
+    );
+}
+
+#[test]
 fn tank_must_fit_the_body() {
     assert_err(load_edited("radius_m = 1.78", "radius_m = 1.9"), &["tanks[0].radius_m", "larger than the body radius"]);
 }

@@ -32,7 +32,22 @@ pub struct VehicleSpec {
     #[serde(default)]
     pub design: Design,
     #[serde(default)]
+    pub limits: FlightLimits,
+    #[serde(default)]
     pub corrections: Corrections,
+}
+
+/// What a closed-loop flight must stay within (a verification flight fails otherwise). Each limit
+/// is checked only when given; the gimbal limits are the engines'.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FlightLimits {
+    /// Largest angle between the body attitude and the attitude program, deg.
+    pub attitude_error_deg: Option<f64>,
+    /// Largest total angle of attack while the dynamic pressure exceeds 1 kPa, deg.
+    pub alpha_deg: Option<f64>,
+    /// Largest product of dynamic pressure and total angle of attack, Pa rad.
+    pub q_alpha_pa_rad: Option<f64>,
 }
 
 #[derive(Debug, Clone, Default, Deserialize)]

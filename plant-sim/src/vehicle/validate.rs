@@ -344,6 +344,14 @@ pub(super) fn check(v: &Vehicle, thrust_tables: &[Option<Table>], text: &str) ->
         }
     }
 
+    let l = &s.limits;
+    for (name, value) in
+        [("attitude_error_deg", l.attitude_error_deg), ("alpha_deg", l.alpha_deg), ("q_alpha_pa_rad", l.q_alpha_pa_rad)]
+    {
+        if let Some(v) = value {
+            c.positive(&format!("limits.{name}"), v)?;
+        }
+    }
     let d = &s.design;
     c.positive("design.controller_rate_hz", d.controller_rate_hz)?;
     // The controller runs every whole number of 1 ms plant steps.
