@@ -133,7 +133,6 @@ fn a_second_run_is_byte_identical_and_the_exit_status_follows_the_targets() {
 }
 
 #[test]
-#[ignore = "not met yet: the example's LQG misses targets at points and midpoints (see margins.json)"]
 fn the_example_meets_its_targets_at_every_point_and_midpoint() {
     let m = margins();
     assert!(m["meets_targets"].as_bool().unwrap(), "{:#?}", m["violations"]);

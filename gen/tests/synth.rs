@@ -194,8 +194,12 @@ fn parameter_changes_act_on_the_named_terms() {
     assert!((s.a[(1, 2)] + s.b[(1, 0)] - 2.0).abs() < 1e-12);
 }
 
+/// Each mode against an independent sweep of its resonance (801 frequencies over the same band):
+/// a mode whose loop stays 6 dB below 0 dB is gain-stabilized with the attenuation of its peak;
+/// one that reaches higher is phase-stabilized, its margin the smallest distance of the phase from
+/// the critical phase wherever the gain is above that floor (the Nichols exclusion zone).
 #[test]
-fn modes_are_classified_by_their_peak_gain() {
+fn modes_are_gain_or_phase_stabilized_by_where_their_loop_reaches() {
     let (v, pl) = pitch_loop_at(60.0);
     let c = lqg::design(&pl, DT, TUNING, NOISE, schedule::filters(&[16.5, 16.8], DT)).unwrap();
     let k = c.lti(DT).unwrap();
@@ -203,22 +207,39 @@ fn modes_are_classified_by_their_peak_gain() {
     let l = open_loop(&pl, &k, DT).unwrap();
     let mut e = Evaluator::new(&l);
     assert_eq!(m.modes.len(), pl.modes.len());
+    let floor = 10f64.powf(-6.0 / 20.0);
+    let mut kinds = [0, 0];
     for md in &m.modes {
         let wd = md.omega_rad_s * (1.0 - md.zeta * md.zeta).sqrt();
-        let at_wd = 20.0 * e.at(e.point(wd)).unwrap()[(0, 0)].norm().log10();
-        // The sampled peak is at least the gain at the damped frequency and lies on the resonance.
-        assert!(md.peak_gain_db >= at_wd - 1e-9 && md.peak_gain_db < at_wd + 6.0, "{md:?} vs {at_wd}");
+        let sweep: Vec<_> = (-400..=400)
+            .map(|k| wd * (1.0 + f64::from(k) / 200.0 * md.zeta))
+            .filter(|&w| w < std::f64::consts::PI / DT)
+            .map(|w| e.at(e.point(w)).unwrap()[(0, 0)])
+            .collect();
+        let peak_db = 20.0 * sweep.iter().map(|v| v.norm()).fold(0.0, f64::max).log10();
+        // The sampled peak is within the resolution of its samples of the swept one.
+        assert!((md.peak_gain_db - peak_db).abs() < 0.1, "{md:?} vs {peak_db}");
+        let clearance = sweep
+            .iter()
+            .filter(|v| v.norm() >= floor)
+            .map(|v| 180.0 - v.arg().to_degrees().abs())
+            .fold(f64::INFINITY, f64::min);
         match md.stabilization {
             Stabilization::Gain => {
+                kinds[0] += 1;
+                assert!(peak_db < -6.0 + 0.1, "{md:?}");
                 assert!((md.margin + md.peak_gain_db).abs() < 1e-12);
                 assert!((md.slack - (md.margin - 6.0)).abs() < 1e-12);
             }
             Stabilization::Phase => {
-                assert!(md.peak_gain_db >= 0.0, "{md:?}");
+                kinds[1] += 1;
+                assert!(peak_db >= -6.0 - 0.1, "{md:?}");
+                assert!((md.margin - clearance).abs() < 2.0, "{md:?}: swept clearance {clearance}");
                 assert!((md.slack - (md.margin - 30.0)).abs() < 1e-12);
             }
         }
     }
+    assert!(kinds[0] > 0 && kinds[1] > 0, "both kinds occur at 60 s: {kinds:?}");
     // The violations list exactly the negative slacks and the rigid misses.
     let negative = m.modes.iter().filter(|x| x.slack < 0.0).count();
     let rigid = usize::from(m.rigid_gain_margin_db.is_some_and(|g| g.abs() < 6.0))

@@ -96,34 +96,34 @@ fn candidates(
     let grid: Vec<(f64, f64)> =
         MEASUREMENT_SCALES.iter().flat_map(|&m| RHO_GRID.iter().map(move |&r| (r, m))).collect();
     let mut out = designs(plane, filters, dt, noise, targets, &grid)?;
-    for round in 0..REFINEMENTS {
+    for round in 0..REFINEMENTS as u32 {
         if out.iter().any(|c| c.2.violations.is_empty()) {
             break;
         }
         let Some(best) = out.iter().max_by(|a, b| a.2.worst_slack(targets).total_cmp(&b.2.worst_slack(targets))) else {
             break;
         };
-        let (rho, ms) = (best.0.rho, best.0.measurement_scale);
-        let step = 10f64.powf(0.25 / f64::from(1 << round));
-        let scale = 1.0 + 0.3 / f64::from(1 << round);
-        let near: Vec<(f64, f64)> = [
-            (step, 1.0),
-            (1.0 / step, 1.0),
-            (1.0, scale),
-            (1.0, 1.0 / scale),
-            (step, scale),
-            (1.0 / step, 1.0 / scale),
-        ]
-        .iter()
-        .map(|&(fr, fm)| (rho * fr, ms * fm))
-        .collect();
-        out.extend(designs(plane, filters, dt, noise, targets, &near).unwrap_or_default());
+        out.extend(designs(plane, filters, dt, noise, targets, &near(&best.0, round)).unwrap_or_default());
     }
     Ok(out)
 }
 
+/// Six tunings around `t`, closer at each refinement round: rho by a quarter decade and the
+/// measurement scale by 30 %, halved each round.
+fn near(t: &Tuning, round: u32) -> Vec<(f64, f64)> {
+    let step = 10f64.powf(0.25 / f64::from(1 << round));
+    let scale = 1.0 + 0.3 / f64::from(1 << round);
+    [(step, 1.0), (1.0 / step, 1.0), (1.0, scale), (1.0, 1.0 / scale), (step, scale), (1.0 / step, 1.0 / scale)]
+        .iter()
+        .map(|&(fr, fm)| (t.rho * fr, t.measurement_scale * fm))
+        .collect()
+}
+
 /// Grid refinements at a point where no design meets the targets.
 pub const REFINEMENTS: usize = 3;
+
+/// Refinements of the points beside midpoints that still miss a target after the repair.
+pub const MIDPOINT_REFINEMENTS: usize = 2;
 
 /// The designs of the given (rho, measurement scale) pairs that can be made, verified; or, when
 /// none can, the first reason.
@@ -156,8 +156,11 @@ fn designs(
 /// A tuning, its controller and the controller's verification.
 type Candidate = (Tuning, PlaneController, LoopMargins);
 
-/// Alternatives tried per neighbour of a midpoint that misses a target.
+/// Alternatives tried per point in the window around a midpoint that misses a target.
 pub const REPAIR_CANDIDATES: usize = 6;
+
+/// Points on each side of a failing midpoint whose designs the repair may change.
+pub const REPAIR_REACH: usize = 3;
 
 /// How good a verification is, for the choices: `SLACK_REWARD` times its slack (up to the cap)
 /// when it meets every target, `-VIOLATION_COST` times (1 + shortfall) when it does not. A
@@ -167,49 +170,94 @@ fn quality(m: &LoopMargins, targets: &Targets) -> f64 {
     if m.violations.is_empty() { SLACK_REWARD * s.min(SLACK_REWARD_CAP) } else { -VIOLATION_COST * (1.0 - s.min(0.0)) }
 }
 
-/// Local repair of the path at midpoints that miss a target: for each, the neighbouring points
-/// try their best few designs that meet their own targets, and the one that most improves the
-/// midpoints it touches is kept. The points stay designs that meet their targets (or keep their
-/// best when none does); only midpoint verifications are added, a few per failing midpoint.
-fn repair_midpoints(all: &[Vec<Candidate>], path: &mut [usize], mid_loops: &[PlaneLoop], dt: f64, targets: &Targets) {
+/// Local repair of the path at midpoints that miss a target. Around each, the points within
+/// `REPAIR_REACH` choose again among their best few designs that meet their own targets: an exact
+/// chain optimization (dynamic programming) of the points' and the window's midpoints' qualities,
+/// the window's ends joined to the path outside it. The points stay designs that meet their
+/// targets (or keep their own when none does); only midpoint verifications are added, a few
+/// hundred per failing midpoint. Returns the midpoints that still miss a target.
+fn repair_midpoints(
+    all: &[Vec<Candidate>],
+    path: &mut [usize],
+    mid_loops: &[PlaneLoop],
+    dt: f64,
+    targets: &Targets,
+) -> Vec<usize> {
     let mid = |i: usize, a: usize, b: usize| -> f64 {
         let c = all[i][a].1.lerp(&all[i + 1][b].1, 0.5);
         c.lti(dt).and_then(|k| verify(&mid_loops[i], &k, dt, targets)).map_or(-1e3, |m| quality(&m, targets))
     };
-    let mut scores: Vec<f64> = (0..mid_loops.len()).into_par_iter().map(|i| mid(i, path[i], path[i + 1])).collect();
-    for i in 0..mid_loops.len() {
+    let node = |p: usize, a: usize| quality(&all[p][a].2, targets);
+    let n_mid = mid_loops.len();
+    let mut scores: Vec<f64> = (0..n_mid).into_par_iter().map(|i| mid(i, path[i], path[i + 1])).collect();
+    for i in 0..n_mid {
         if scores[i] >= 0.0 {
             continue;
         }
-        for p in [i, i + 1] {
-            let mut options: Vec<usize> = (0..all[p].len()).filter(|&k| all[p][k].2.violations.is_empty()).collect();
-            options.sort_by(|&a, &b| all[p][b].2.worst_slack(targets).total_cmp(&all[p][a].2.worst_slack(targets)));
-            options.truncate(REPAIR_CANDIDATES);
-            // The midpoints that point p touches, scored with option k at p.
-            let touched: Vec<usize> = [p.wrapping_sub(1), p].into_iter().filter(|&m| m < mid_loops.len()).collect();
-            let current: f64 = touched.iter().map(|&m| scores[m]).sum();
-            let tried: Vec<(usize, Vec<f64>)> = options
+        // Points lo..=hi may change; midpoints lo - 1 and hi join the window to the fixed path.
+        let lo = (i + 1).saturating_sub(REPAIR_REACH);
+        let hi = (i + REPAIR_REACH).min(n_mid);
+        let options: Vec<Vec<usize>> = (lo..=hi)
+            .map(|p| {
+                let mut o: Vec<usize> = (0..all[p].len()).filter(|&k| all[p][k].2.violations.is_empty()).collect();
+                o.sort_by(|&a, &b| all[p][b].2.worst_slack(targets).total_cmp(&all[p][a].2.worst_slack(targets)));
+                o.truncate(REPAIR_CANDIDATES);
+                if !o.contains(&path[p]) {
+                    o.push(path[p]);
+                }
+                o
+            })
+            .collect();
+        // The window's value now: its points and every midpoint it touches.
+        let before: f64 = (lo..=hi).map(|p| node(p, path[p])).sum::<f64>()
+            + (lo.saturating_sub(1)..=hi.min(n_mid - 1)).map(|m| scores[m]).sum::<f64>();
+        // value[j][a]: the best value of points lo..=lo + j with option a at lo + j, and its choice.
+        let edge = |j: usize, a: usize, b: usize| mid(lo + j, a, b);
+        let mut value: Vec<Vec<(f64, usize)>> = vec![
+            options[0]
                 .par_iter()
-                .map(|&k| {
-                    let s = touched
+                .map(|&a| (node(lo, a) + if lo > 0 { mid(lo - 1, path[lo - 1], a) } else { 0.0 }, usize::MAX))
+                .collect(),
+        ];
+        for j in 1..options.len() {
+            let prev = &value[j - 1];
+            let row: Vec<(f64, usize)> = options[j]
+                .par_iter()
+                .map(|&b| {
+                    let (best, from) = options[j - 1]
                         .iter()
-                        .map(|&m| if m == p { mid(m, k, path[m + 1]) } else { mid(m, path[m], k) })
-                        .collect();
-                    (k, s)
+                        .enumerate()
+                        .map(|(k, &a)| (prev[k].0 + edge(j - 1, a, b), k))
+                        .max_by(|x, y| x.0.total_cmp(&y.0))
+                        .unwrap_or((f64::NEG_INFINITY, 0));
+                    (best + node(lo + j, b), from)
                 })
                 .collect();
-            if let Some((k, s)) = tried
-                .into_iter()
-                .max_by(|a, b| a.1.iter().sum::<f64>().total_cmp(&b.1.iter().sum::<f64>()))
-                .filter(|(_, s)| s.iter().sum::<f64>() > current)
-            {
-                path[p] = k;
-                for (&m, v) in touched.iter().zip(s) {
-                    scores[m] = v;
-                }
+            value.push(row);
+        }
+        let last = options.len() - 1;
+        let tail = |b: usize| if hi < n_mid { mid(hi, b, path[hi + 1]) } else { 0.0 };
+        let ends: Vec<f64> = options[last].par_iter().map(|&b| tail(b)).collect();
+        let Some((mut k, best)) =
+            value[last].iter().zip(&ends).map(|(v, t)| v.0 + t).enumerate().max_by(|x, y| x.1.total_cmp(&y.1))
+        else {
+            continue;
+        };
+        let mut choice = vec![0; options.len()];
+        for j in (0..options.len()).rev() {
+            choice[j] = options[j][k];
+            k = value[j][k].1;
+        }
+        if best > before + 1e-12 {
+            for (j, &a) in choice.iter().enumerate() {
+                path[lo + j] = a;
+            }
+            for m in lo.saturating_sub(1)..=hi.min(n_mid - 1) {
+                scores[m] = mid(m, path[m], path[m + 1]);
             }
         }
     }
+    (0..n_mid).filter(|&i| scores[i] < 0.0).collect()
 }
 
 /// Distance between two tunings in decades.
@@ -230,16 +278,37 @@ pub fn design(
 ) -> Result<PlaneSchedule, String> {
     let bending: Vec<f64> = loops.iter().map(first_bending).collect::<Result<_, _>>()?;
     let n = loops.len();
-    let all: Vec<Vec<Candidate>> = (0..n)
+    let point_filters: Vec<[Vec<Biquad>; 2]> =
+        (0..n).map(|i| filters(&bending[i.saturating_sub(1)..(i + 2).min(n)], dt)).collect();
+    let mut all: Vec<Vec<Candidate>> = (0..n)
         .into_par_iter()
         .map(|i| {
-            let span = &bending[i.saturating_sub(1)..(i + 2).min(n)];
-            candidates(&loops[i], &filters(span, dt), dt, noise, targets)
+            candidates(&loops[i], &point_filters[i], dt, noise, targets)
                 .map_err(|e| format!("t = {} s: no tuning gives a design ({e})", times_s[i]))
         })
         .collect::<Result<_, _>>()?;
     let mut path = choose(&all, targets);
-    repair_midpoints(&all, &mut path, mid_loops, dt, targets);
+    let mut failing = repair_midpoints(&all, &mut path, mid_loops, dt, targets);
+    // Where a midpoint still misses, the points beside it get designs near their chosen ones
+    // (margin to spare at the points is what the midpoint lives on), and the repair runs again.
+    for round in 0..MIDPOINT_REFINEMENTS as u32 {
+        if failing.is_empty() {
+            break;
+        }
+        let mut neighbours: Vec<usize> = failing.iter().flat_map(|&i| [i, i + 1]).collect();
+        neighbours.dedup();
+        let added: Vec<(usize, Vec<Candidate>)> = neighbours
+            .par_iter()
+            .map(|&p| {
+                let tunings = near(&all[p][path[p]].0, round + 1);
+                (p, designs(&loops[p], &point_filters[p], dt, noise, targets, &tunings).unwrap_or_default())
+            })
+            .collect();
+        for (p, c) in added {
+            all[p].extend(c);
+        }
+        failing = repair_midpoints(&all, &mut path, mid_loops, dt, targets);
+    }
     let points: Vec<PointDesign> = path
         .par_iter()
         .enumerate()

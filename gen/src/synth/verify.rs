@@ -6,12 +6,17 @@
 //! discretized by ZOH at the controller period, in series with the discrete controller (filters
 //! and predictor, see `lqg`), `L = -K(z) P(z)` for negative feedback. A crossing belongs to a mode
 //! when it lies within `MODE_WINDOW` (relative, or 4 damping ratios when wider) of the mode's
-//! frequency, else to the rigid loop. A mode whose peak `|L|` stays below 0 dB is gain-stabilized
-//! (its margin is the attenuation of that peak); one whose peak rises above is phase-stabilized
-//! (its margin is the smallest phase margin of its gain crossings). A phase margin here is the
-//! distance `|180 deg + arg L|` of a crossing from the critical point, whichever way round: with
-//! several crossings and an unstable plant the sign alone says nothing; closed-loop stability is
-//! decided by the eigenvalues.
+//! frequency, else to the rigid loop. Each mode's resonance is sampled across twice its half-power
+//! band. A mode whose loop stays below the attenuation target (6 dB below 0 dB) is gain-stabilized,
+//! its margin the attenuation of its peak. One that reaches above it is phase-stabilized: wherever
+//! its gain is above that floor (and at its own gain crossings) its phase must keep the phase
+//! target away from the critical phase, and its margin is the smallest such distance: the Nichols
+//! chart's exclusion zone around the critical point. So a mode that peaks a little below 0 dB with
+//! its phase well away from -180 deg meets the targets (a gain error that lifts it through 0 dB
+//! crosses with at least that phase margin), and one that peaks above 0 dB is judged on more than
+//! its crossings. A phase distance here is `|180 deg + arg L|`, whichever way round: with several
+//! crossings and an unstable plant the sign alone says nothing; closed-loop stability is decided
+//! by the eigenvalues.
 
 use super::plane::{PlaneLoop, PlantMode};
 use crate::lti::c2d::c2d;
@@ -149,19 +154,33 @@ pub fn verify(plane: &PlaneLoop, controller: &Lti, dt: f64, targets: &Targets) -
         .min_by(|a, b| a.phase_margin_deg.abs().total_cmp(&b.phase_margin_deg.abs()));
     let mut eval = Evaluator::new(&l);
     let mut modes = Vec::new();
+    let floor = 10f64.powf(-targets.flex_attenuation_db / 20.0);
     for (k, mode) in plane.modes.iter().enumerate() {
-        let peak = peak_gain(&mut eval, mode, dt);
+        // Coarse first; a mode that reaches the floor is sampled finely enough for its phase
+        // (at zeta / 16: at most 3.6 deg of phase apart, at the peak of the resonance).
+        let mut samples = resonance(&mut eval, mode, dt, (-32..=32).step_by(4));
+        if samples.iter().any(|v| v.norm() >= floor) {
+            samples = resonance(&mut eval, mode, dt, -32..=32);
+        }
+        let peak = samples.iter().map(|v| v.norm()).fold(0.0, f64::max);
         let own_pm = m
             .gain_crossings
             .iter()
             .filter(|c| owner(c.omega_rad_s) == Some(k))
             .map(|c| c.phase_margin_deg.abs())
             .fold(f64::INFINITY, f64::min);
-        let (stabilization, margin, slack) = if peak < 1.0 || !own_pm.is_finite() {
+        // Where the mode's loop rises above the attenuation floor, its phase must stay clear of
+        // the critical phase (the Nichols exclusion zone around -1).
+        let clearance = samples
+            .iter()
+            .filter(|v| v.norm() >= floor)
+            .map(|v| 180.0 - v.arg().to_degrees().abs())
+            .fold(own_pm, f64::min);
+        let (stabilization, margin, slack) = if clearance.is_finite() {
+            (Stabilization::Phase, clearance, clearance - targets.flex_phase_margin_deg)
+        } else {
             let att = -20.0 * peak.log10();
             (Stabilization::Gain, att, att - targets.flex_attenuation_db)
-        } else {
-            (Stabilization::Phase, own_pm, own_pm - targets.flex_phase_margin_deg)
         };
         modes.push(ModeMargin {
             mode: mode.name.clone(),
@@ -213,15 +232,19 @@ pub fn verify(plane: &PlaneLoop, controller: &Lti, dt: f64, targets: &Targets) -
     })
 }
 
-/// Largest |L| across a mode's resonance: samples over twice its half-power band,
-/// `omega_d (1 + k zeta / 4)` for |k| <= 8, so that a neighbouring mode's peak is not taken.
-fn peak_gain(eval: &mut Evaluator, mode: &PlantMode, dt: f64) -> f64 {
+/// L across a mode's resonance at `omega_d (1 + k zeta / 16)` for the given k (|k| <= 32 spans
+/// twice its half-power band, so that a neighbouring mode's peak is not taken).
+fn resonance(
+    eval: &mut Evaluator,
+    mode: &PlantMode,
+    dt: f64,
+    ks: impl Iterator<Item = i32>,
+) -> Vec<nalgebra::Complex<f64>> {
     let nyquist = std::f64::consts::PI / dt;
     let wd = mode.omega_rad_s * (1.0 - mode.zeta * mode.zeta).max(0.0).sqrt();
     let z = mode.zeta.max(1e-4);
-    (-8..=8)
-        .map(|k| wd * (1.0 + f64::from(k) * 0.25 * z))
+    ks.map(|k| wd * (1.0 + f64::from(k) / 16.0 * z))
         .filter(|&w| w > 0.0 && w < nyquist)
-        .filter_map(|w| eval.at(eval.point(w)).ok().map(|v| v[(0, 0)].norm()))
-        .fold(0.0, f64::max)
+        .filter_map(|w| eval.at(eval.point(w)).ok().map(|v| v[(0, 0)]))
+        .collect()
 }
