@@ -143,15 +143,15 @@ fn run(cli: Cli) -> Result<String> {
             };
             let mut sim = Simulation::new(&model, &coefficients, scenario);
             let mut log_file = LogFile::new(sim.channel_names());
-            let mut recorded = plant_sim::sim::Recorded::new(controller.as_mut());
+            let mut recorded = plant_sim::sim::Recorded::new(controller.as_mut(), record_frames.is_some());
             let mut digested = plant_sim::sim::Digested::new(&mut recorded);
             let summary = sim.run(&mut digested, log.as_ref().map(|_| &mut log_file));
             let command_digest = format!("{:016x}", digested.digest.value());
             if let Some(why) = plant_sim::sim::Controller::failure(&digested) {
                 anyhow::bail!("{}: the flight processor stopped answering: {why}", pil.unwrap_or_default().display());
             }
-            if let Some(path) = &record_frames {
-                write_atomically(path, &recorded.stream).with_context(|| format!("cannot write {}", path.display()))?;
+            if let (Some(path), Some(stream)) = (&record_frames, &recorded.stream) {
+                write_atomically(path, stream).with_context(|| format!("cannot write {}", path.display()))?;
             }
             if let Some(path) = &log {
                 write_atomically(path, &log_file.to_bytes().map_err(anyhow::Error::msg)?)

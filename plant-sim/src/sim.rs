@@ -67,24 +67,27 @@ impl Controller for Digested<'_> {
 }
 
 /// A controller that records every frame it passes on as the byte stream a transport carries
-/// (`fc_core::frame`: COBS, CRC, the frame's sequence number), for replay on another target.
+/// (`fc_core::frame`: COBS, CRC, the frame's sequence number), for replay on another target;
+/// `stream` is `None` when nothing is to be recorded.
 pub struct Recorded<'c> {
     pub inner: &'c mut dyn Controller,
-    pub stream: Vec<u8>,
+    pub stream: Option<Vec<u8>>,
 }
 
 impl<'c> Recorded<'c> {
-    pub fn new(inner: &'c mut dyn Controller) -> Self {
-        Self { inner, stream: Vec::new() }
+    pub fn new(inner: &'c mut dyn Controller, record: bool) -> Self {
+        Self { inner, stream: record.then(Vec::new) }
     }
 }
 
 impl Controller for Recorded<'_> {
     fn tick(&mut self, frame: &SensorFrame) -> ActuatorCommand {
-        let mut buf = [0u8; fc_core::frame::MAX_FRAME];
-        // A sensor frame always fits a frame buffer (its size is fixed by its fields).
-        if let Ok(n) = fc_core::frame::encode(frame.sequence, frame, &mut buf) {
-            self.stream.extend_from_slice(buf.get(..n).unwrap_or_default());
+        if let Some(stream) = self.stream.as_mut() {
+            let mut buf = [0u8; fc_core::frame::MAX_FRAME];
+            // A sensor frame always fits a frame buffer (its size is fixed by its fields).
+            if let Ok(n) = fc_core::frame::encode(frame.sequence, frame, &mut buf) {
+                stream.extend_from_slice(buf.get(..n).unwrap_or_default());
+            }
         }
         self.inner.tick(frame)
     }

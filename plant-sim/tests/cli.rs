@@ -133,3 +133,30 @@ fn bad_tables_are_refused_with_their_code() {
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(err.contains("tables.bin") && err.contains("Truncated (code 1)"), "{err}");
 }
+
+/// `--record-frames` writes the frames the controller received as a framed stream: every frame
+/// decodes, in order, one per controller tick; and a `--pil` socket nobody serves is a one-line
+/// error naming it.
+#[test]
+fn recorded_frames_replay_and_a_missing_processor_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let vehicle = examples().join("launcher/kestrel2.toml");
+    let frames = dir.path().join("frames.bin");
+    let out =
+        plant_sim(&["run", vehicle.to_str().unwrap(), "--duration", "2", "--record-frames", frames.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let mut decoder = fc_core::frame::Decoder::new();
+    let decoded: Vec<fc_core::msg::SensorFrame> = std::fs::read(&frames)
+        .unwrap()
+        .iter()
+        .filter_map(|&b| decoder.push(b).map(|r| r.unwrap().message().unwrap()))
+        .collect();
+    // 100 Hz over 2 s.
+    assert_eq!(decoded.len(), 200);
+    assert!(decoded.windows(2).all(|w| w[1].sequence == w[0].sequence + 1 && w[1].time_us == w[0].time_us + 10_000));
+    let socket = dir.path().join("nobody.sock");
+    let out = plant_sim(&["run", vehicle.to_str().unwrap(), "--duration", "1", "--pil", socket.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.lines().count() == 1 && err.contains("nobody.sock"), "{err}");
+}
