@@ -43,12 +43,15 @@ linker_env() {
   fi
 }
 
+# The command digest of a `plant-sim run --json` on standard input.
+digest_of() { sed -n 's/.*"command_digest": "\([0-9a-f]*\)".*/\1/p'; }
+
 echo "== cross: the example's tables and a recorded closed-loop flight (host)"
 cargo build --release --quiet -p gen -p plant-sim
 ./target/release/gen design "$vehicle" -o "$out/design" --allow-violations --wind "$wind" >"$out/design.log"
 ./target/release/plant-sim run "$vehicle" --tables "$out/design/tables.bin" --wind "$wind" \
   --record-frames "$out/frames.bin" --json >"$out/host.json"
-host_digest=$(sed -n 's/.*"command_digest": "\([0-9a-f]*\)".*/\1/p' "$out/host.json")
+host_digest=$(digest_of <"$out/host.json")
 echo "host: command digest $host_digest"
 
 echo "== cross: fc-core for ${library_targets[*]}"
@@ -101,10 +104,10 @@ qemu=$!
 trap 'kill $qemu 2>/dev/null || true' EXIT
 for _ in $(seq 50); do [ -S "$socket" ] && break; sleep 0.1; done
 sil=$(./target/release/plant-sim run "$vehicle" --tables "$out/design/tables.bin" --wind "$wind" \
-  --duration "$pil_seconds" --json | sed -n 's/.*"command_digest": "\([0-9a-f]*\)".*/\1/p')
+  --duration "$pil_seconds" --json | digest_of)
 start_ns=$(date +%s%N)
 pil=$(./target/release/plant-sim run "$vehicle" --pil "$socket" --wind "$wind" --duration "$pil_seconds" --json |
-  sed -n 's/.*"command_digest": "\([0-9a-f]*\)".*/\1/p') || true
+  digest_of) || true
 elapsed_ms=$(( ($(date +%s%N) - start_ns) / 1000000 ))
 kill $qemu 2>/dev/null || true
 echo "processor in the loop: $pil_seconds s of flight in $elapsed_ms ms, digest ${pil:-none} (in process: $sil)" | tee -a "$report"

@@ -294,7 +294,7 @@ fn tables(
     let first = s[0].points[0].time_s;
     let burning: Vec<_> = v.spec.engines.iter().enumerate().filter(|(e, _)| model.burn.burning(*e, first)).collect();
     let limits = Limits {
-        gimbal_rad: burning.iter().map(|(_, e)| e.gimbal_limit_deg).fold(f64::INFINITY, f64::min).to_radians() as f32,
+        gimbal_rad: model.gimbal_limit_deg(first, first).to_radians() as f32,
         gimbal_rate_rad_s: burning
             .iter()
             .map(|(_, e)| e.gimbal_rate_limit_deg_s)

@@ -102,6 +102,11 @@ impl Burn {
         (0..self.ignition_s.len()).map(|e| self.burning(e, t_s)).collect()
     }
 
+    /// Whether engine e burns at some moment of the flight interval [t0, t1].
+    pub fn burns_during(&self, e: usize, t0_s: f64, t1_s: f64) -> bool {
+        self.ignition_s[e] <= t1_s && self.cutoff_s[e] > t0_s
+    }
+
     /// Whether engine e is burning at flight time t.
     pub fn burning(&self, e: usize, t_s: f64) -> bool {
         t_s >= self.ignition_s[e] && t_s < self.cutoff_s[e]

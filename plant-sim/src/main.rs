@@ -160,8 +160,7 @@ fn run(cli: Cli) -> Result<String> {
             if !summary.finite {
                 anyhow::bail!("{}: the state became non-finite at t = {} s", vehicle.display(), summary.duration_s);
             }
-            let gimbal_limit_deg = v.spec.engines.iter().map(|e| e.gimbal_limit_deg).fold(f64::INFINITY, f64::min);
-            let exceeded = summary.exceeded(&v.spec.limits, gimbal_limit_deg);
+            let exceeded = summary.exceeded(&v.spec.limits, model.gimbal_limit_deg(0.0, summary.duration_s));
             if json {
                 #[derive(serde::Serialize)]
                 struct Report<'a> {

@@ -99,6 +99,16 @@ impl<'v> Model<'v> {
         Ok(())
     }
 
+    /// The smallest gimbal limit of the engines that burn during [t0, t1], deg (infinite when
+    /// none does): the limit a flight over that interval is checked against.
+    pub fn gimbal_limit_deg(&self, t0_s: f64, t1_s: f64) -> f64 {
+        let engines = self.vehicle.spec.engines.iter().enumerate();
+        engines
+            .filter(|(e, _)| self.burn.burns_during(*e, t0_s, t1_s))
+            .map(|(_, e)| e.gimbal_limit_deg)
+            .fold(f64::INFINITY, f64::min)
+    }
+
     pub fn flight(&self, t_s: f64) -> FlightCondition {
         self.ascent.at(t_s)
     }

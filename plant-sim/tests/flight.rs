@@ -376,3 +376,17 @@ fn exceeded_names_each_limit_reached() {
     let got = faulted.exceeded(&within, 6.0);
     assert!(got[0].contains("non-finite") && got[1].starts_with("3 commands"), "{got:?}");
 }
+
+/// The gimbal limit a flight is checked against is the smallest of the engines that burn during
+/// it: Kestrel-2's first stage gimbals 6 deg, its second-stage engine 5 deg.
+#[test]
+fn the_gimbal_limit_is_that_of_the_engines_burning() {
+    let v = plant_sim::Vehicle::load(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher/kestrel2.toml"),
+    )
+    .unwrap();
+    let model = plant_sim::Model::new(&v);
+    let s1_end = v.first_stage_end_s();
+    assert_eq!(model.gimbal_limit_deg(0.0, s1_end - 1.0), 6.0);
+    assert_eq!(model.gimbal_limit_deg(0.0, v.end_time_s()), 5.0);
+}

@@ -212,7 +212,6 @@ fn repair_midpoints(
         let before: f64 = (lo..=hi).map(|p| node(p, path[p])).sum::<f64>()
             + (lo.saturating_sub(1)..=hi.min(n_mid - 1)).map(|m| scores[m]).sum::<f64>();
         // value[j][a]: the best value of points lo..=lo + j with option a at lo + j, and its choice.
-        let edge = |j: usize, a: usize, b: usize| mid(lo + j, a, b);
         let mut value: Vec<Vec<(f64, usize)>> = vec![
             options[0]
                 .par_iter()
@@ -227,7 +226,7 @@ fn repair_midpoints(
                     let (best, from) = options[j - 1]
                         .iter()
                         .enumerate()
-                        .map(|(k, &a)| (prev[k].0 + edge(j - 1, a, b), k))
+                        .map(|(k, &a)| (prev[k].0 + mid(lo + j - 1, a, b), k))
                         .max_by(|x, y| x.0.total_cmp(&y.0))
                         .unwrap_or((f64::NEG_INFINITY, 0));
                     (best + node(lo + j, b), from)
