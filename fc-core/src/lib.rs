@@ -10,8 +10,9 @@
 //! `msg` defines the messages every transport carries and `frame` how they travel on a byte
 //! stream (COBS, CRC-32, sequence numbers), `filter` the biquad cascades of the sensor channels,
 //! `table` the gain-schedule format with its validating loader, `view` its points read in place, `tick` the control tick that
-//! runs it, `digest` the fingerprint of a command sequence that host and target compare, and
-//! `math` the few transcendental functions it needs.
+//! runs it, `digest` the fingerprint of a command sequence that host and target compare,
+//! `math` the few transcendental functions it needs, and `port` the trait through which the plant
+//! sees a controller wherever it runs (in process, another process, the flight processor).
 #![no_std]
 #![forbid(unsafe_code)]
 // Nothing in the library may panic: no unwrap, expect, panic, unchecked indexing or integer
@@ -32,6 +33,7 @@ pub mod filter;
 pub mod frame;
 pub mod math;
 pub mod msg;
+pub mod port;
 pub mod table;
 pub mod tick;
 pub mod view;

@@ -3,12 +3,15 @@
 //!
 //! The same code path as `plant-sim run --tables`: the table is loaded through fc-core's
 //! validating loader, the controller is `fc_core::tick::Controller`, every command is digested
-//! (`plant_sim::sim::Digested`) so that later runs can be compared bit for bit.
+//! (`fc_core::port::Digested`) so that later runs can be compared bit for bit.
 
+use fc_core::port::Digested;
 use fc_core::table::Table;
 use plant_sim::Model;
 use plant_sim::coefficients::Coefficients;
-use plant_sim::sim::{Digested, Scenario, Simulation, Summary};
+use plant_sim::scenario::Scenario;
+use plant_sim::sim::Simulation;
+use plant_sim::summary::Summary;
 use plant_sim::wind::Wind;
 use serde::Serialize;
 

@@ -297,7 +297,7 @@ pub struct TrajectoryReport {
     pub csv: String,
     pub binary: String,
     pub rows: usize,
-    pub summary: plant_sim::sim::Summary,
+    pub summary: plant_sim::summary::Summary,
     pub burnouts: Vec<plant_sim::trajectory::Burnout>,
     pub engines: Vec<String>,
 }

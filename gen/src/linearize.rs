@@ -6,11 +6,13 @@
 
 use crate::lti::Lti;
 use fc_core::msg::{ActuatorCommand, SensorFrame};
+use fc_core::port::ControllerPort;
 use nalgebra::{Quaternion, UnitQuaternion};
 use plant_sim::baseline::Baseline;
 use plant_sim::coefficients::Coefficients;
 use plant_sim::linearize::Plane;
-use plant_sim::sim::{Controller, Scenario, Simulation};
+use plant_sim::scenario::Scenario;
+use plant_sim::sim::Simulation;
 use plant_sim::{Model, ModelError};
 
 /// One linear model and the flight condition it was taken at.

@@ -1,11 +1,16 @@
 //! The bridge between the plant and a controller that runs elsewhere.
 //!
-//! `hil-bridge` carries fc-core's frames (`fc_core::frame`: COBS, CRC-32, sequence numbers) between
-//! the plant and a controller in another place. `uart` is the processor-in-the-loop link: the
-//! firmware (`firmware/`, program `serve`) on QEMU's `mps2-an386`, whose UART0 QEMU exposes as a
-//! Unix socket; `plant-sim run --pil SOCKET` flies the vehicle with it. The iceoryx2 shared-memory
-//! transport for a controller in another host process is not built yet. Nothing here depends on
-//! the plant: the plant wraps these links in its own controller trait.
-#![forbid(unsafe_code)]
+//! `hil-bridge` carries fc-core's messages (`fc_core::msg`, framed by `fc_core::frame`) between
+//! the plant and a controller in another place, behind the plant's one controller trait
+//! (`fc_core::port::ControllerPort`). `ipc` is the iceoryx2 shared-memory transport between two
+//! host processes (`ipc::plant` the plant's port, `ipc::serve` the controller's loop); `uart` the
+//! flight processor's byte stream (QEMU's UART socket or a serial port); `qemu` starts the
+//! emulated flight processor; `inject` the test faults on a link; `process` the child processes
+//! a run starts and always ends. The `hil-bridge` program serves fc-core's tick on the host
+//! (`controller`) or forwards to the flight processor (`target`).
 
+pub mod inject;
+pub mod ipc;
+pub mod process;
+pub mod qemu;
 pub mod uart;

@@ -1,14 +1,19 @@
-//! The emulated flight processor's UART as a lockstep link: one sensor frame out, the actuator
-//! command that answers it back.
+//! The flight processor's UART as a lockstep link: one sensor frame out, the actuator command
+//! that answers it back.
 //!
-//! QEMU connects the board's UART0 to a Unix socket
-//! (`-chardev socket,id=s0,path=SOCK,server=on,wait=off -serial chardev:s0`). Each exchange writes
-//! one framed `SensorFrame` and reads until a framed `ActuatorCommand` with the same sequence
-//! number arrives; frames that fail their CRC or answer another sequence number are skipped (the
-//! stream resynchronises at the next delimiter), and silence longer than the timeout is an error.
+//! The byte stream is QEMU's UART0 behind a Unix socket
+//! (`-chardev socket,id=s0,path=SOCK,server=on,wait=off -serial chardev:s0`) or a real serial
+//! port (raw mode), with the same code path. Each exchange writes one framed `SensorFrame` and
+//! reads until a framed `ActuatorCommand` with the same sequence number arrives; frames that fail
+//! their CRC or answer another sequence number are skipped (the stream resynchronises at the next
+//! delimiter), and silence longer than the timeout is an error. `hello` asks the firmware which
+//! tables it flies (`Control::Hello`).
 
 use fc_core::frame::{Decoder, MAX_FRAME, encode};
-use fc_core::msg::{ActuatorCommand, SensorFrame};
+use fc_core::msg::{ActuatorCommand, Control, SensorFrame};
+use fc_core::port::{ControllerPort, safe_command};
+use serde::Serialize;
+use serde::de::DeserializeOwned;
 use std::io::{ErrorKind, Read, Write};
 use std::os::unix::net::UnixStream;
 use std::path::Path;
@@ -27,11 +32,39 @@ pub enum LinkError {
     Io(#[from] std::io::Error),
     #[error("frame {sequence} does not fit a frame")]
     Encode { sequence: u32 },
+    #[error("cannot set up the serial port {path}: {detail}")]
+    Serial { path: String, detail: String },
 }
 
-/// A lockstep link to the controller behind a Unix socket.
+/// A byte stream with a read timeout (a read that times out is an error, never `Ok(0)`).
+trait Stream: Read + Write + Send {}
+impl<T: Read + Write + Send> Stream for T {}
+
+/// A serial port in raw mode whose reads time out.
+struct Serial(std::fs::File);
+
+impl Read for Serial {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        match self.0.read(buf)? {
+            0 => Err(ErrorKind::TimedOut.into()),
+            n => Ok(n),
+        }
+    }
+}
+
+impl Write for Serial {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.0.write(buf)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.0.flush()
+    }
+}
+
+/// A lockstep link to the controller behind a byte stream.
 pub struct UartLink {
-    stream: UnixStream,
+    stream: Box<dyn Stream>,
     decoder: Decoder,
     /// Bytes read but not yet given to the decoder.
     pending: Vec<u8>,
@@ -44,14 +77,47 @@ impl UartLink {
         let connect_error = |source| LinkError::Connect { path: path.display().to_string(), source };
         let stream = UnixStream::connect(path).map_err(connect_error)?;
         stream.set_read_timeout(Some(timeout)).map_err(connect_error)?;
-        Ok(Self { stream, decoder: Decoder::new(), pending: Vec::new(), timeout })
+        Ok(Self::over(Box::new(stream), timeout))
+    }
+
+    /// Opens the serial port `path` in raw mode (the baud rate as the port is set up); `timeout`
+    /// bounds the wait for each command, at most 25.5 s (the terminal's limit).
+    pub fn open_serial(path: &Path, timeout: Duration) -> Result<Self, LinkError> {
+        use rustix::termios::{OptionalActions, SpecialCodeIndex, tcgetattr, tcsetattr};
+        let serial_error = |detail: String| LinkError::Serial { path: path.display().to_string(), detail };
+        let file =
+            std::fs::OpenOptions::new().read(true).write(true).open(path).map_err(|e| serial_error(e.to_string()))?;
+        let mut termios = tcgetattr(&file).map_err(|e| serial_error(e.to_string()))?;
+        termios.make_raw();
+        termios.special_codes[SpecialCodeIndex::VMIN] = 0;
+        termios.special_codes[SpecialCodeIndex::VTIME] = (timeout.as_millis() / 100).clamp(1, 255) as u8;
+        tcsetattr(&file, OptionalActions::Now, &termios).map_err(|e| serial_error(e.to_string()))?;
+        Ok(Self::over(Box::new(Serial(file)), timeout))
+    }
+
+    fn over(stream: Box<dyn Stream>, timeout: Duration) -> Self {
+        Self { stream, decoder: Decoder::new(), pending: Vec::new(), timeout }
     }
 
     /// Sends `frame` and returns the command that answers it.
     pub fn exchange(&mut self, frame: &SensorFrame) -> Result<ActuatorCommand, LinkError> {
-        let sequence = frame.sequence;
+        self.request(frame.sequence, frame, |c: &ActuatorCommand| c.sequence == frame.sequence)
+    }
+
+    /// Asks the flight processor which tables it flies: its `Control::Hello`.
+    pub fn hello(&mut self, ours: &Control) -> Result<Control, LinkError> {
+        self.request(0, ours, |c: &Control| matches!(c, Control::Hello { .. }))
+    }
+
+    /// Sends `msg` as frame `sequence` and reads until an answer of type `A` that `wanted` takes.
+    fn request<M: Serialize, A: DeserializeOwned>(
+        &mut self,
+        sequence: u32,
+        msg: &M,
+        wanted: impl Fn(&A) -> bool,
+    ) -> Result<A, LinkError> {
         let mut out = [0u8; MAX_FRAME];
-        let n = encode(sequence, frame, &mut out).map_err(|_| LinkError::Encode { sequence })?;
+        let n = encode(sequence, msg, &mut out).map_err(|_| LinkError::Encode { sequence })?;
         self.stream.write_all(out.get(..n).unwrap_or_default())?;
         let mut buf = [0u8; 256];
         loop {
@@ -60,16 +126,16 @@ impl UartLink {
             for &b in &self.pending {
                 used += 1;
                 if let Some(Ok(f)) = self.decoder.push(b)
-                    && let Ok(command) = f.message::<ActuatorCommand>()
-                    && command.sequence == sequence
+                    && let Ok(a) = f.message::<A>()
+                    && wanted(&a)
                 {
-                    answer = Some(command);
+                    answer = Some(a);
                     break;
                 }
             }
             self.pending.drain(..used);
-            if let Some(command) = answer {
-                return Ok(command);
+            if let Some(a) = answer {
+                return Ok(a);
             }
             match self.stream.read(&mut buf) {
                 Ok(0) => return Err(LinkError::Closed { sequence }),
@@ -81,6 +147,35 @@ impl UartLink {
                 Err(e) => return Err(e.into()),
             }
         }
+    }
+}
+
+/// The flight processor behind a UART as a controller port. A link failure is kept, reported by
+/// `failure`, and every later tick answered with the safe command.
+pub struct UartPort {
+    link: UartLink,
+    error: Option<LinkError>,
+}
+
+impl UartPort {
+    pub fn new(link: UartLink) -> Self {
+        Self { link, error: None }
+    }
+}
+
+impl ControllerPort for UartPort {
+    fn tick(&mut self, frame: &SensorFrame) -> ActuatorCommand {
+        if self.error.is_some() {
+            return safe_command(frame);
+        }
+        self.link.exchange(frame).unwrap_or_else(|e| {
+            self.error = Some(e);
+            safe_command(frame)
+        })
+    }
+
+    fn failure(&self) -> Option<&dyn core::fmt::Display> {
+        self.error.as_ref().map(|e| e as &dyn core::fmt::Display)
     }
 }
 

@@ -8,7 +8,8 @@
 
 use plant_sim::baseline::Baseline;
 use plant_sim::coefficients::Coefficients;
-use plant_sim::sim::{Scenario, Simulation};
+use plant_sim::scenario::Scenario;
+use plant_sim::sim::Simulation;
 use plant_sim::{Model, Vehicle};
 use std::path::Path;
 use std::time::Instant;

@@ -15,8 +15,8 @@ use crate::coefficients::{Coefficients, Sample};
 use crate::interp;
 use crate::model::Model;
 use crate::program::AttitudeProgram;
-use crate::sim::Controller;
 use fc_core::msg::{ActuatorCommand, MAX_ENGINES, SensorFrame, valid};
+use fc_core::port::ControllerPort;
 use nalgebra::{Quaternion, UnitQuaternion};
 
 /// Closed-loop natural frequency of the rigid attitude loop.
@@ -108,7 +108,7 @@ impl Baseline {
     }
 }
 
-impl Controller for Baseline {
+impl ControllerPort for Baseline {
     fn tick(&mut self, frame: &SensorFrame) -> ActuatorCommand {
         let t = frame.time_us as f64 * 1e-6;
         let mut command =

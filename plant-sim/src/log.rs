@@ -1,15 +1,18 @@
-//! The run log: named channels sampled at every controller tick, as serde records.
+//! The run log: named channels sampled at every controller tick, as serde records, and every
+//! frame the controller received with the command it gave (what `plant-sim replay` feeds to a
+//! controller again).
 //!
 //! The binary form is postcard (`LogFile`: format version, channel names, rows), compact and
 //! exact; `to_csv` writes the same data with a header of names, so any variable can be plotted
 //! against any other. Files are written through a temporary name and renamed: a failed run leaves
 //! no half-written log.
 
+use fc_core::msg::{ActuatorCommand, SensorFrame};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Version of the binary log format.
-pub const LOG_FORMAT_VERSION: u16 = 1;
+pub const LOG_FORMAT_VERSION: u16 = 2;
 
 /// A log in memory and on disk.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -17,11 +20,13 @@ pub struct LogFile {
     pub version: u16,
     pub names: Vec<String>,
     pub rows: Vec<Vec<f64>>,
+    /// Each logged tick's sensor frame and the command that answered it.
+    pub exchanges: Vec<(SensorFrame, ActuatorCommand)>,
 }
 
 impl LogFile {
     pub fn new(names: Vec<String>) -> Self {
-        Self { version: LOG_FORMAT_VERSION, names, rows: Vec::new() }
+        Self { version: LOG_FORMAT_VERSION, names, rows: Vec::new(), exchanges: Vec::new() }
     }
 
     /// Values of one channel.

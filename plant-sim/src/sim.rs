@@ -1,4 +1,5 @@
-//! The closed loop: the flexible plant, its sensors and a controller behind one trait.
+//! The closed loop: the flexible plant and its sensors, flown with a controller behind
+//! `fc_core::port::ControllerPort` (the run's conditions are a `Scenario`, its peaks a `Summary`).
 //!
 //! Time is an integer count of microseconds. The plant advances by fixed RK4 steps of
 //! `plant_step_us` (1000 by default); the controller runs every `controller_period_us` (a
@@ -13,7 +14,7 @@
 use crate::aero;
 use crate::atmosphere;
 use crate::coefficients::{AeroSums, Coefficients, Point, Sample};
-use crate::dynamics::{Dynamics, EngineData, Environment, Layout, OMEGA_EARTH_RAD_S, Outputs, StepInputs};
+use crate::dynamics::{Dynamics, EngineData, Layout, OMEGA_EARTH_RAD_S, Outputs, StepInputs};
 use crate::engine;
 use crate::gravity::R_EARTH_M;
 use crate::integrate::Rk4;
@@ -21,212 +22,14 @@ use crate::interp;
 use crate::log::LogFile;
 use crate::model::Model;
 use crate::program::AttitudeProgram;
+use crate::scenario::Scenario;
 use crate::sensor::{Sensors, Truth};
+use crate::summary::Summary;
 use crate::vehicle::spec::SensorKind;
-use crate::wind::{TurbulenceState, Wind};
-use fc_core::digest::CommandDigest;
+use crate::wind::TurbulenceState;
 use fc_core::msg::{ActuatorCommand, MAX_ACCELEROMETERS, MAX_ENGINES, MAX_GYROS, SensorFrame, valid};
+use fc_core::port::ControllerPort;
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
-
-/// A flight controller as the plant sees it: one frame in, one command out, per tick.
-/// The in-process fc-core controller, a controller in another process and one on an emulated
-/// flight processor all sit behind this trait.
-pub trait Controller {
-    fn tick(&mut self, frame: &SensorFrame) -> ActuatorCommand;
-
-    /// Why the controller stopped answering, for one that can fail (a remote link); the run
-    /// that used it is then void.
-    fn failure(&self) -> Option<String> {
-        None
-    }
-}
-
-/// A controller that digests every command it passes on (`fc_core::digest`), so that two runs,
-/// or two transports, can be compared bit for bit.
-pub struct Digested<'c> {
-    pub inner: &'c mut dyn Controller,
-    pub digest: CommandDigest,
-}
-
-impl<'c> Digested<'c> {
-    pub fn new(inner: &'c mut dyn Controller) -> Self {
-        Self { inner, digest: CommandDigest::default() }
-    }
-}
-
-impl Controller for Digested<'_> {
-    fn tick(&mut self, frame: &SensorFrame) -> ActuatorCommand {
-        let command = self.inner.tick(frame);
-        self.digest.push(&command);
-        command
-    }
-
-    fn failure(&self) -> Option<String> {
-        self.inner.failure()
-    }
-}
-
-/// A controller that records every frame it passes on as the byte stream a transport carries
-/// (`fc_core::frame`: COBS, CRC, the frame's sequence number), for replay on another target;
-/// `stream` is `None` when nothing is to be recorded.
-pub struct Recorded<'c> {
-    pub inner: &'c mut dyn Controller,
-    pub stream: Option<Vec<u8>>,
-}
-
-impl<'c> Recorded<'c> {
-    pub fn new(inner: &'c mut dyn Controller, record: bool) -> Self {
-        Self { inner, stream: record.then(Vec::new) }
-    }
-}
-
-impl Controller for Recorded<'_> {
-    fn tick(&mut self, frame: &SensorFrame) -> ActuatorCommand {
-        if let Some(stream) = self.stream.as_mut() {
-            let mut buf = [0u8; fc_core::frame::MAX_FRAME];
-            // A sensor frame always fits a frame buffer (its size is fixed by its fields).
-            if let Ok(n) = fc_core::frame::encode(frame.sequence, frame, &mut buf) {
-                stream.extend_from_slice(buf.get(..n).unwrap_or_default());
-            }
-        }
-        self.inner.tick(frame)
-    }
-
-    fn failure(&self) -> Option<String> {
-        self.inner.failure()
-    }
-}
-
-/// The controller on the emulated flight processor, over its UART (processor in the loop). A
-/// link failure is kept, reported by `failure`, and every later tick answered with a safe
-/// command.
-pub struct Remote {
-    link: hil_bridge::uart::UartLink,
-    error: Option<hil_bridge::uart::LinkError>,
-}
-
-impl Remote {
-    pub fn new(link: hil_bridge::uart::UartLink) -> Self {
-        Self { link, error: None }
-    }
-}
-
-impl Controller for Remote {
-    fn tick(&mut self, frame: &SensorFrame) -> ActuatorCommand {
-        let safe = ActuatorCommand {
-            sequence: frame.sequence,
-            time_us: frame.time_us,
-            mode: fc_core::msg::Mode::Safe,
-            ..ActuatorCommand::default()
-        };
-        if self.error.is_some() {
-            return safe;
-        }
-        self.link.exchange(frame).unwrap_or_else(|e| {
-            self.error = Some(e);
-            safe
-        })
-    }
-
-    fn failure(&self) -> Option<String> {
-        self.error.as_ref().map(ToString::to_string)
-    }
-}
-
-/// The flight controller itself, running its tables: software in the loop.
-impl Controller for fc_core::tick::Controller<'_> {
-    fn tick(&mut self, frame: &SensorFrame) -> ActuatorCommand {
-        fc_core::tick::Controller::tick(self, frame)
-    }
-}
-
-/// The conditions of one run.
-#[derive(Debug, Clone)]
-pub struct Scenario {
-    pub duration_s: f64,
-    pub seed: u64,
-    pub wind: Wind,
-    pub environment: Environment,
-    pub sensor_noise: bool,
-    pub plant_step_us: u64,
-    pub controller_period_us: u64,
-    /// Log every this many microseconds (a multiple of the controller period); 0 logs every tick.
-    pub log_period_us: u64,
-}
-
-impl Scenario {
-    /// Nominal run of a vehicle: its controller rate, 1 ms plant step, calm air, noisy sensors.
-    pub fn nominal(model: &Model, duration_s: f64) -> Self {
-        let rate = model.vehicle.spec.design.controller_rate_hz;
-        Self {
-            duration_s,
-            seed: 1,
-            wind: Wind::default(),
-            environment: Environment::default(),
-            sensor_noise: true,
-            plant_step_us: 1000,
-            controller_period_us: ((1e6 / rate).round() as u64).max(1000),
-            log_period_us: 0,
-        }
-    }
-}
-
-/// Peak values and events of a run.
-#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
-pub struct Summary {
-    pub duration_s: f64,
-    pub steps: u64,
-    pub liftoff_s: f64,
-    pub max_dynamic_pressure_pa: f64,
-    pub max_q_time_s: f64,
-    pub max_q_mach: f64,
-    pub max_q_alpha_pa_rad: f64,
-    /// Largest total angle of attack while the dynamic pressure exceeds 1 kPa.
-    pub max_alpha_deg: f64,
-    pub max_gimbal_deg: f64,
-    pub max_gimbal_rate_deg_s: f64,
-    pub max_rate_deg_s: f64,
-    pub max_bending_eta: f64,
-    pub max_slosh_m: f64,
-    /// Largest angle between the body attitude and the attitude program, at the controller ticks.
-    pub max_attitude_error_deg: f64,
-    /// Commands after lift-off that reported a fault or a mode other than nominal.
-    pub fault_ticks: u64,
-    pub staging_times_s: Vec<f64>,
-    pub final_altitude_m: f64,
-    pub final_speed_m_s: f64,
-    pub final_mass_kg: f64,
-    /// Whether every state stayed finite.
-    pub finite: bool,
-}
-
-impl Summary {
-    /// What the flight exceeded: each vehicle-file limit that is set, the gimbal limit (a gimbal
-    /// at its stop has lost authority), commands with faults, a non-finite state. Empty when the
-    /// flight passes.
-    pub fn exceeded(&self, limits: &crate::vehicle::spec::FlightLimits, gimbal_limit_deg: f64) -> Vec<String> {
-        let mut out = Vec::new();
-        if !self.finite {
-            out.push(format!("the state became non-finite at {:.2} s", self.duration_s));
-        }
-        let checks = [
-            ("attitude error", self.max_attitude_error_deg, limits.attitude_error_deg, "deg"),
-            ("angle of attack", self.max_alpha_deg, limits.alpha_deg, "deg"),
-            ("q-alpha", self.max_q_alpha_pa_rad, limits.q_alpha_pa_rad, "Pa rad"),
-            ("gimbal", self.max_gimbal_deg, Some(gimbal_limit_deg), "deg"),
-        ];
-        for (what, value, limit, unit) in checks {
-            // A value not below its limit, or NaN, exceeds it.
-            if let Some(limit) = limit.filter(|&l| value.partial_cmp(&l) != Some(std::cmp::Ordering::Less)) {
-                out.push(format!("{what} {value:.2} {unit} (limit {limit:.2})"));
-            }
-        }
-        if self.fault_ticks > 0 {
-            out.push(format!("{} commands after lift-off reported faults", self.fault_ticks));
-        }
-        out
-    }
-}
 
 /// One run in progress.
 pub struct Simulation<'a> {
@@ -363,11 +166,12 @@ impl<'a> Simulation<'a> {
         &self.sample
     }
 
-    /// Runs to the scenario's end with `controller`, logging every tick into `log` if given.
-    pub fn run(&mut self, controller: &mut dyn Controller, mut log: Option<&mut LogFile>) -> Summary {
+    /// Runs to the scenario's end with `controller`, logging every tick into `log` if given; a
+    /// controller port that reports a failure (a lost remote link) ends the run there.
+    pub fn run(&mut self, controller: &mut dyn ControllerPort, mut log: Option<&mut LogFile>) -> Summary {
         let end_us = (self.scenario.duration_s * 1e6).round() as u64;
         let mut command = ActuatorCommand::default();
-        while self.t_us < end_us && self.summary.finite {
+        while self.t_us < end_us && self.summary.finite && controller.failure().is_none() {
             if self.t_us.is_multiple_of(self.scenario.controller_period_us) {
                 let frame = self.frame();
                 command = controller.tick(&frame);
@@ -382,6 +186,7 @@ impl<'a> Simulation<'a> {
                 if let Some(log) = log.as_deref_mut().filter(|_| self.t_us.is_multiple_of(log_period)) {
                     let row = self.record(&frame, &command);
                     log.rows.push(row);
+                    log.exchanges.push((frame, command));
                 }
             }
             self.set_command(&command);

@@ -11,7 +11,9 @@ use crate::coefficients::Coefficients;
 use crate::error::ModelError;
 use crate::log::LogFile;
 use crate::model::Model;
-use crate::sim::{Scenario, Simulation, Summary};
+use crate::scenario::Scenario;
+use crate::sim::Simulation;
+use crate::summary::Summary;
 use serde::Serialize;
 
 /// The reference history is kept at 10 Hz: fine enough to linearize about, small enough to read.

@@ -3,12 +3,14 @@
 //! their stations; then the example launcher's closed-loop first-stage flight and determinism.
 
 use fc_core::msg::{ActuatorCommand, SensorFrame};
+use fc_core::port::ControllerPort;
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 use plant_sim::baseline::Baseline;
 use plant_sim::coefficients::Coefficients;
 use plant_sim::dynamics::{Environment, Gravity, Layout};
 use plant_sim::log::LogFile;
-use plant_sim::sim::{Controller, Scenario, Simulation};
+use plant_sim::scenario::Scenario;
+use plant_sim::sim::Simulation;
 use plant_sim::wind::Wind;
 use plant_sim::{Model, Vehicle};
 use std::path::Path;
@@ -19,7 +21,7 @@ struct Recorder {
     frames: Vec<SensorFrame>,
 }
 
-impl Controller for Recorder {
+impl ControllerPort for Recorder {
     fn tick(&mut self, frame: &SensorFrame) -> ActuatorCommand {
         self.frames.push(*frame);
         ActuatorCommand::default()
@@ -283,7 +285,7 @@ fn fly(
     noise: bool,
     wind: Wind,
     duration_s: f64,
-) -> (plant_sim::sim::Summary, LogFile) {
+) -> (plant_sim::summary::Summary, LogFile) {
     let mut sc = Scenario::nominal(model, duration_s);
     sc.seed = seed;
     sc.sensor_noise = noise;
@@ -355,7 +357,7 @@ fn a_static_vehicle_has_finite_coefficients_at_every_time() {
 #[test]
 fn exceeded_names_each_limit_reached() {
     use plant_sim::vehicle::spec::FlightLimits;
-    let summary = plant_sim::sim::Summary {
+    let summary = plant_sim::summary::Summary {
         finite: true,
         max_attitude_error_deg: 2.0,
         max_alpha_deg: 8.0,
@@ -372,7 +374,7 @@ fn exceeded_names_each_limit_reached() {
     for (line, what) in got.iter().zip(["attitude error", "angle of attack", "q-alpha", "gimbal"]) {
         assert!(line.starts_with(what), "{line}");
     }
-    let faulted = plant_sim::sim::Summary { fault_ticks: 3, finite: false, ..summary };
+    let faulted = plant_sim::summary::Summary { fault_ticks: 3, finite: false, ..summary };
     let got = faulted.exceeded(&within, 6.0);
     assert!(got[0].contains("non-finite") && got[1].starts_with("3 commands"), "{got:?}");
 }

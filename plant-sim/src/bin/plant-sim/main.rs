@@ -1,11 +1,19 @@
-//! `plant-sim`: fly a vehicle closed loop and handle run logs (see `docs/cli.md`).
+//! `plant-sim`: fly a vehicle closed loop, replay a logged run, and handle run logs (see
+//! `docs/cli.md`).
+
+mod controllers;
+mod replay;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
+use controllers::{Bridge, BridgeOptions, Where};
+use fc_core::port::{ControllerPort, Digested};
 use plant_sim::baseline::Baseline;
 use plant_sim::coefficients::Coefficients;
 use plant_sim::log::{LogFile, write_atomically};
-use plant_sim::sim::{Scenario, Simulation};
+use plant_sim::recording::Recorded;
+use plant_sim::scenario::Scenario;
+use plant_sim::sim::Simulation;
 use plant_sim::wind::Wind;
 use plant_sim::{Model, Vehicle};
 use std::path::PathBuf;
@@ -28,6 +36,12 @@ enum Command {
         /// Controller tables written by `gen design` (tables.bin): fly fc-core with them.
         #[arg(long)]
         tables: Option<PathBuf>,
+        /// Where fc-core runs the tables: in this process, in a second process over iceoryx2, or
+        /// on the emulated flight processor behind the same bridge (with `--firmware`).
+        #[arg(long, value_enum, default_value = "in-process", requires = "tables")]
+        controller: Where,
+        #[command(flatten)]
+        bridge: BridgeOptions,
         /// Flight time to simulate, s (default: the first-stage burn).
         #[arg(long)]
         duration: Option<f64>,
@@ -40,8 +54,8 @@ enum Command {
         /// Write the run log (postcard) here.
         #[arg(long)]
         log: Option<PathBuf>,
-        /// Fly the controller on the emulated flight processor instead: the firmware `serve`
-        /// (with its embedded tables) in QEMU, whose UART0 is this Unix socket (see docs/cli.md).
+        /// Fly the controller on the emulated flight processor directly over its UART: the
+        /// firmware `serve` (with its embedded tables) in QEMU, whose UART0 is this Unix socket.
         #[arg(long, conflicts_with = "tables")]
         pil: Option<PathBuf>,
         /// Write every sensor frame the controller received here, as the framed byte stream a
@@ -61,6 +75,8 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Feed a logged run's frames to a controller again and compare its commands bit for bit.
+    Replay(replay::Replay),
     /// Convert a run log to CSV (one column per channel).
     Csv {
         /// Log written by `plant-sim run --log`.
@@ -80,6 +96,8 @@ fn run(cli: Cli) -> Result<String> {
         Command::Run {
             vehicle,
             tables,
+            controller: place,
+            bridge,
             pil,
             duration,
             seed,
@@ -117,40 +135,55 @@ fn run(cli: Cli) -> Result<String> {
                 Some(path) => Some(std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?),
                 None => None,
             };
-            let mut controller: Box<dyn plant_sim::sim::Controller> = match (&bytes, &tables, &pil) {
-                (_, _, Some(socket)) => Box::new(plant_sim::sim::Remote::new(hil_bridge::uart::UartLink::connect(
-                    socket,
-                    std::time::Duration::from_secs(10),
-                )?)),
-                (Some(b), Some(path), None) => {
-                    let table = fc_core::table::Table::load(b).map_err(|e| {
-                        anyhow::anyhow!("{}: the tables are refused: {e:?} (code {})", path.display(), e.code())
-                    })?;
-                    let rate = f64::from(table.header.rate_hz);
-                    if (rate * period_s - 1.0).abs() > 1e-6 {
-                        anyhow::bail!(
-                            "{}: the tables run at {rate} Hz, the vehicle's controller at {} Hz",
-                            path.display(),
-                            1.0 / period_s
-                        );
-                    }
-                    Box::new(
-                        fc_core::tick::Controller::new(table)
-                            .map_err(|e| anyhow::anyhow!("{}: {e:?} (code {})", path.display(), e.code()))?,
-                    )
+            let table = match (&bytes, &tables) {
+                (Some(b), Some(path)) => Some(replay::load_tables(b, path, period_s)?),
+                _ => None,
+            };
+            let interrupted = interrupt_flag()?;
+            let started = std::time::Instant::now();
+            let mut remote = None;
+            let mut local: Option<Box<dyn ControllerPort>> = None;
+            match (&table, &tables, &pil) {
+                (_, _, Some(socket)) => {
+                    let link = hil_bridge::uart::UartLink::connect(socket, std::time::Duration::from_secs(10))?;
+                    local = Some(Box::new(hil_bridge::uart::UartPort::new(link)));
                 }
-                _ => Box::new(Baseline::new(&model, &coefficients, period_s)),
+                (Some(t), Some(path), None) if place != Where::InProcess => {
+                    let hello = controllers::hello_of(t);
+                    remote = Some(Bridge::start(place, path, hello, &bridge, period_s, interrupted)?);
+                }
+                (Some(t), Some(path), None) => {
+                    local = Some(Box::new(
+                        fc_core::tick::Controller::new(t.clone())
+                            .map_err(|e| anyhow::anyhow!("{}: {e:?} (code {})", path.display(), e.code()))?,
+                    ))
+                }
+                _ => local = Some(Box::new(Baseline::new(&model, &coefficients, period_s))),
+            }
+            let port: &mut dyn ControllerPort = match (remote.as_mut(), local.as_mut()) {
+                (Some(b), _) => &mut b.port,
+                (None, Some(c)) => c.as_mut(),
+                (None, None) => anyhow::bail!("no controller"),
             };
             let mut sim = Simulation::new(&model, &coefficients, scenario);
             let mut log_file = LogFile::new(sim.channel_names());
-            let mut recorded = plant_sim::sim::Recorded::new(controller.as_mut(), record_frames.is_some());
-            let mut digested = plant_sim::sim::Digested::new(&mut recorded);
+            let mut recorded = Recorded::new(port, record_frames.is_some());
+            let mut digested = Digested::new(&mut recorded);
             let summary = sim.run(&mut digested, log.as_ref().map(|_| &mut log_file));
             let command_digest = format!("{:016x}", digested.digest.value());
-            if let Some(why) = plant_sim::sim::Controller::failure(&digested) {
-                anyhow::bail!("{}: the flight processor stopped answering: {why}", pil.unwrap_or_default().display());
+            let failure = digested.failure().map(|f| f.to_string());
+            let stream = recorded.stream.take();
+            let link = remote.map(Bridge::finish);
+            let wall_s = started.elapsed().as_secs_f64();
+            if let Some(why) = failure {
+                let via = match (&pil, place) {
+                    (Some(socket), _) => format!("{}: the flight processor stopped answering", socket.display()),
+                    (None, Where::Pil) => "the flight processor behind the bridge stopped answering".into(),
+                    _ => "the controller process stopped answering".into(),
+                };
+                anyhow::bail!("{via}: {why}");
             }
-            if let (Some(path), Some(stream)) = (&record_frames, &recorded.stream) {
+            if let (Some(path), Some(stream)) = (&record_frames, &stream) {
                 write_atomically(path, stream).with_context(|| format!("cannot write {}", path.display()))?;
             }
             if let Some(path) = &log {
@@ -165,14 +198,28 @@ fn run(cli: Cli) -> Result<String> {
                 #[derive(serde::Serialize)]
                 struct Report<'a> {
                     #[serde(flatten)]
-                    summary: &'a plant_sim::sim::Summary,
+                    summary: &'a plant_sim::summary::Summary,
                     command_digest: &'a str,
                     limits_exceeded: &'a [String],
+                    controller: &'a str,
+                    ticks: u64,
+                    late_ticks: u64,
+                    lost_frames: u64,
+                    wall_s: f64,
+                    /// The bridge's link: faults seen, latencies, events (ipc and pil).
+                    link: Option<&'a hil_bridge::ipc::plant::LinkReport>,
                 }
+                let ticks = summary.steps.div_ceil((period_s * 1e3).round() as u64);
                 return Ok(serde_json::to_string_pretty(&Report {
                     summary: &summary,
                     command_digest: &command_digest,
                     limits_exceeded: &exceeded,
+                    controller: controller_name(tables.is_some(), place, pil.is_some()),
+                    ticks: link.as_ref().map_or(ticks, |l| l.ticks),
+                    late_ticks: link.as_ref().map_or(0, |l| l.late_ticks),
+                    lost_frames: link.as_ref().map_or(0, |l| l.lost_frames),
+                    wall_s,
+                    link: link.as_ref(),
                 })? + "\n");
             }
             let limits = if exceeded.is_empty() {
@@ -187,7 +234,7 @@ fn run(cli: Cli) -> Result<String> {
                  max modal amplitude {:.3e}, max slosh displacement {:.3} m\n\
                  max attitude error {:.2} deg, {} faulted commands after lift-off, {}\n\
                  final altitude {:.0} m, speed {:.1} m/s, mass {:.0} kg\n\
-                 command digest {}\n",
+                 command digest {}\n{}",
                 summary.duration_s,
                 summary.steps,
                 summary.liftoff_s,
@@ -208,9 +255,11 @@ fn run(cli: Cli) -> Result<String> {
                 summary.final_altitude_m,
                 summary.final_speed_m_s,
                 summary.final_mass_kg,
-                command_digest
+                command_digest,
+                link.as_ref().map(render_link).unwrap_or_default()
             ))
         }
+        Command::Replay(replay) => replay.run(),
         Command::Csv { log, output } => {
             let bytes = std::fs::read(&log).with_context(|| format!("cannot read {}", log.display()))?;
             let file =
@@ -220,4 +269,46 @@ fn run(cli: Cli) -> Result<String> {
             Ok(format!("{} rows of {} channels written to {}\n", file.rows.len(), file.names.len(), output.display()))
         }
     }
+}
+
+/// The controller's name in the JSON summary.
+fn controller_name(tables: bool, place: Where, pil_socket: bool) -> &'static str {
+    match (tables, place, pil_socket) {
+        (_, _, true) => "pil-uart",
+        (false, _, _) => "baseline",
+        (true, Where::InProcess, _) => "in-process",
+        (true, Where::Ipc, _) => "ipc",
+        (true, Where::Pil, _) => "pil",
+    }
+}
+
+/// The link's lines of the text summary.
+fn render_link(link: &hil_bridge::ipc::plant::LinkReport) -> String {
+    let l = &link.latency_ns;
+    let mut out = format!(
+        "link: {} ticks, {} late, {} lost, {} corrupt, {} stale, {} outage ticks, {} resyncs; round trip median {:.1} us, p99 {:.1} us, max {:.1} us\n",
+        link.ticks,
+        link.late_ticks,
+        link.lost_frames,
+        link.corrupt,
+        link.stale,
+        link.outage_ticks,
+        link.resyncs,
+        l.median_ns as f64 * 1e-3,
+        l.p99_ns as f64 * 1e-3,
+        l.max_ns as f64 * 1e-3
+    );
+    for e in &link.events {
+        out += &format!("link: {e}\n");
+    }
+    out
+}
+
+/// A flag that Ctrl-C sets: the run then ends through its port and every child is ended.
+fn interrupt_flag() -> Result<std::sync::Arc<std::sync::atomic::AtomicBool>> {
+    let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(signal, std::sync::Arc::clone(&flag)).context("cannot handle Ctrl-C")?;
+    }
+    Ok(flag)
 }

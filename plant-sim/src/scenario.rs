@@ -1,0 +1,37 @@
+//! The conditions of one closed-loop run: duration, seed, wind, environment switches, the plant
+//! step and the controller period.
+
+use crate::dynamics::Environment;
+use crate::model::Model;
+use crate::wind::Wind;
+
+/// The conditions of one run.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    pub duration_s: f64,
+    pub seed: u64,
+    pub wind: Wind,
+    pub environment: Environment,
+    pub sensor_noise: bool,
+    pub plant_step_us: u64,
+    pub controller_period_us: u64,
+    /// Log every this many microseconds (a multiple of the controller period); 0 logs every tick.
+    pub log_period_us: u64,
+}
+
+impl Scenario {
+    /// Nominal run of a vehicle: its controller rate, 1 ms plant step, calm air, noisy sensors.
+    pub fn nominal(model: &Model, duration_s: f64) -> Self {
+        let rate = model.vehicle.spec.design.controller_rate_hz;
+        Self {
+            duration_s,
+            seed: 1,
+            wind: Wind::default(),
+            environment: Environment::default(),
+            sensor_noise: true,
+            plant_step_us: 1000,
+            controller_period_us: ((1e6 / rate).round() as u64).max(1000),
+            log_period_us: 0,
+        }
+    }
+}

@@ -1,0 +1,58 @@
+//! What a run reports: its peaks and events, and what it exceeded of the vehicle's limits.
+
+/// Peak values and events of a run.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct Summary {
+    pub duration_s: f64,
+    pub steps: u64,
+    pub liftoff_s: f64,
+    pub max_dynamic_pressure_pa: f64,
+    pub max_q_time_s: f64,
+    pub max_q_mach: f64,
+    pub max_q_alpha_pa_rad: f64,
+    /// Largest total angle of attack while the dynamic pressure exceeds 1 kPa.
+    pub max_alpha_deg: f64,
+    pub max_gimbal_deg: f64,
+    pub max_gimbal_rate_deg_s: f64,
+    pub max_rate_deg_s: f64,
+    pub max_bending_eta: f64,
+    pub max_slosh_m: f64,
+    /// Largest angle between the body attitude and the attitude program, at the controller ticks.
+    pub max_attitude_error_deg: f64,
+    /// Commands after lift-off that reported a fault or a mode other than nominal.
+    pub fault_ticks: u64,
+    pub staging_times_s: Vec<f64>,
+    pub final_altitude_m: f64,
+    pub final_speed_m_s: f64,
+    pub final_mass_kg: f64,
+    /// Whether every state stayed finite.
+    pub finite: bool,
+}
+
+impl Summary {
+    /// What the flight exceeded: each vehicle-file limit that is set, the gimbal limit (a gimbal
+    /// at its stop has lost authority), commands with faults, a non-finite state. Empty when the
+    /// flight passes.
+    pub fn exceeded(&self, limits: &crate::vehicle::spec::FlightLimits, gimbal_limit_deg: f64) -> Vec<String> {
+        let mut out = Vec::new();
+        if !self.finite {
+            out.push(format!("the state became non-finite at {:.2} s", self.duration_s));
+        }
+        let checks = [
+            ("attitude error", self.max_attitude_error_deg, limits.attitude_error_deg, "deg"),
+            ("angle of attack", self.max_alpha_deg, limits.alpha_deg, "deg"),
+            ("q-alpha", self.max_q_alpha_pa_rad, limits.q_alpha_pa_rad, "Pa rad"),
+            ("gimbal", self.max_gimbal_deg, Some(gimbal_limit_deg), "deg"),
+        ];
+        for (what, value, limit, unit) in checks {
+            // A value not below its limit, or NaN, exceeds it.
+            if let Some(limit) = limit.filter(|&l| value.partial_cmp(&l) != Some(std::cmp::Ordering::Less)) {
+                out.push(format!("{what} {value:.2} {unit} (limit {limit:.2})"));
+            }
+        }
+        if self.fault_ticks > 0 {
+            out.push(format!("{} commands after lift-off reported faults", self.fault_ticks));
+        }
+        out
+    }
+}
