@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # fc-core on the flight processors: cross-builds fc-core for the Cortex-M4F/M7, M3 and M33 targets,
-# builds the firmware (firmware/) for QEMU's mps2-an386 (M4F) and mps2-an385 (M3) with the example's
+# builds the firmware (fc-core/firmware/) for QEMU's mps2-an386 (M4F) and mps2-an385 (M3) with the example's
 # tables embedded, runs its semihosting self-test on the frames of a recorded closed-loop flight, and
 # checks that the emulated processors command bit for bit what the host commanded (the digests).
 # Prints flash and RAM of the firmware, the instructions and stack of a tick; writes them to
@@ -70,8 +70,8 @@ for board in "${boards[@]}"; do
   cmd=$(cross_cargo "$target")
   # The panic handler calls a function that does not exist: this link fails if any panic path
   # is left in the image.
-  (cd firmware && env FC_TABLES="$out/design/tables.bin" $(linker_env "$target") $cmd --release --quiet)
-  elf_dir=firmware/target/$target/release
+  (cd fc-core/firmware && env FC_TABLES="$out/design/tables.bin" $(linker_env "$target") $cmd --release --quiet)
+  elf_dir=fc-core/firmware/target/$target/release
   size=$(arm-none-eabi-size "$elf_dir/serve" | awk 'NR==2 { print "flash " $1 + $2 " B, RAM " $2 + $3 " B (static)" }')
   line=$(cd "$out" && timeout 600 qemu-system-arm -machine "$machine" -cpu "$cpu" -nographic -monitor none \
     -serial none -semihosting-config enable=on,target=native -icount shift=0 -kernel "$root/$elf_dir/self_test")
@@ -99,7 +99,7 @@ socket=$out/uart.sock
 rm -f "$socket"
 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic -monitor none \
   -chardev "socket,id=s0,path=$socket,server=on,wait=off" -serial chardev:s0 \
-  -kernel firmware/target/thumbv7em-none-eabihf/release/serve >"$out/qemu-serve.log" 2>&1 &
+  -kernel fc-core/firmware/target/thumbv7em-none-eabihf/release/serve >"$out/qemu-serve.log" 2>&1 &
 qemu=$!
 trap 'kill $qemu 2>/dev/null || true' EXIT
 for _ in $(seq 50); do [ -S "$socket" ] && break; sleep 0.1; done
@@ -115,6 +115,43 @@ if [ -n "$pil" ] && [ "$pil" = "$sil" ]; then
   echo "ok: the flight with the controller on the emulated processor is bit-identical to the flight in process" | tee -a "$report"
 else
   echo "FAIL: processor-in-the-loop digest ${pil:-none}, in process $sil" | tee -a "$report"
+  status=1
+fi
+# The same flight with the flight processor behind the iceoryx2 bridge (`--controller pil`: the
+# plant starts `hil-bridge target`, which starts QEMU and checks the firmware's tables by their
+# CRC), then with QEMU killed mid-flight: the bridge reports the lost UART and exits, the plant
+# notices, flies the safe command, restarts the bridge and its emulator, and resynchronises; no
+# emulator may be left running.
+serve_elf=$root/fc-core/firmware/target/thumbv7em-none-eabihf/release/serve
+cargo build --release --quiet -p hil-bridge
+echo "== cross: processor in the loop behind the bridge (--controller pil), ${pil_seconds} s"
+start_ns=$(date +%s%N)
+bridged=$(./target/release/plant-sim run "$vehicle" --tables "$out/design/tables.bin" --wind "$wind" \
+  --duration "$pil_seconds" --controller pil --firmware "$serve_elf" --json | digest_of) || true
+elapsed_ms=$(( ($(date +%s%N) - start_ns) / 1000000 ))
+echo "processor in the loop over the bridge: $pil_seconds s of flight in $elapsed_ms ms, digest ${bridged:-none} (in process: $sil)" | tee -a "$report"
+if [ -n "$bridged" ] && [ "$bridged" = "$sil" ]; then
+  echo "ok: the flight processor behind the bridge commands bit for bit what fc-core in process does" | tee -a "$report"
+else
+  echo "FAIL: the flight processor behind the bridge: digest ${bridged:-none}, in process $sil" | tee -a "$report"
+  status=1
+fi
+echo "== cross: QEMU killed mid-flight (real time, 8 s)"
+./target/release/plant-sim run "$vehicle" --tables "$out/design/tables.bin" --duration 8 --realtime \
+  --controller pil --firmware "$serve_elf" --json >"$out/qemu-killed.json" 2>"$out/qemu-killed.err" &
+plant=$!
+sleep 4
+pkill -KILL -f "qemu-system-arm.*$serve_elf" || true
+wait "$plant" || true
+sleep 0.5
+lost=$(grep -c 'the controller process \(died\|is gone\)' "$out/qemu-killed.json" || true)
+resynced=$(grep -c 'resynchronised' "$out/qemu-killed.json" || true)
+left=$(pgrep -f "qemu-system-arm.*$serve_elf" || true)
+if [ "$lost" -ge 1 ] && [ "$resynced" -ge 1 ] && [ -z "$left" ]; then
+  echo "ok: QEMU killed mid-flight: detected, safe command, bridge restarted and resynchronised, no emulator left" | tee -a "$report"
+else
+  echo "FAIL: QEMU killed mid-flight: $lost losses and $resynced resyncs reported, emulators left: ${left:-none}" | tee -a "$report"
+  cat "$out/qemu-killed.err" >&2
   status=1
 fi
 exit "$status"

@@ -24,7 +24,7 @@ fi
 if cargo fmt --version >/dev/null 2>&1; then
   echo "== cargo fmt --check"
   cargo fmt --all --check
-  (cd firmware && cargo fmt --check)
+  (cd fc-core/firmware && cargo fmt --check)
 else
   echo "== rustfmt not installed: formatting check skipped"
 fi
@@ -35,6 +35,9 @@ if cargo clippy --version >/dev/null 2>&1; then
 else
   echo "== clippy not installed: lint check skipped"
 fi
+
+echo "== cargo build --release --bins (the closed-loop tests drive the release programs)"
+cargo build --release --bins --quiet
 
 echo "== cargo test"
 log=$(mktemp)

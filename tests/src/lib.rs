@@ -1,11 +1,15 @@
 //! Behaviour tests of the whole product through its public interfaces.
 //!
 //! The tests live in `tests/tests/`: the shipped examples loaded through the public model API
-//! with the physical checks of the model issue, and (with later issues) determinism and timing
-//! of the closed loop. Command-line tests sit next to their binaries (`gen/tests/`), where
-//! Cargo builds them. This library holds only what the tests share: where the examples are.
+//! with the physical checks of the model issue (`vehicle_model`), and the closed loop across
+//! processes, its determinism, faults and timing (`closed_loop`), which drive the release
+//! programs as a user does. Command-line tests of one program sit next to it (`gen/tests/`).
+//! This library holds what the tests share: where the examples and the programs are, and the
+//! example's tables, designed once per test binary.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
 
 /// The workspace root.
 pub fn root() -> PathBuf {
@@ -15,4 +19,42 @@ pub fn root() -> PathBuf {
 /// Path of a file under `examples/`.
 pub fn example(rel: &str) -> PathBuf {
     root().join("examples").join(rel)
+}
+
+/// A release program of the workspace (`gen`, `plant-sim`, `hil-bridge`). The closed-loop tests
+/// drive the programs a user runs; `tests/run.sh` builds them first.
+pub fn program(name: &str) -> PathBuf {
+    let path = root().join("target/release").join(name);
+    assert!(
+        path.is_file(),
+        "{}: build the programs first: cargo build --release --bins (tests/run.sh does)",
+        path.display()
+    );
+    path
+}
+
+/// Runs a release program with `args`.
+pub fn run(name: &str, args: &[&str]) -> Output {
+    Command::new(program(name)).args(args).output().unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+/// The example's tables (`gen design` on Kestrel-2), written once per test binary.
+pub fn example_tables() -> &'static Path {
+    static DESIGN: OnceLock<PathBuf> = OnceLock::new();
+    DESIGN.get_or_init(|| {
+        let dir = std::env::temp_dir().join(format!("fc-tests-design-{}", std::process::id()));
+        let vehicle = example("launcher/kestrel2.toml");
+        let out = run(
+            "gen",
+            &[
+                "design",
+                vehicle.to_str().unwrap_or_default(),
+                "-o",
+                dir.to_str().unwrap_or_default(),
+                "--allow-violations",
+            ],
+        );
+        assert!(out.status.success(), "gen design: {}", String::from_utf8_lossy(&out.stderr));
+        dir.join("tables.bin")
+    })
 }

@@ -210,8 +210,10 @@ impl Endpoint {
                 .publish_subscribe::<Wire>()
                 .history_size(0)
                 .subscriber_max_buffer_size(8)
-                .max_publishers(1)
-                .max_subscribers(1)
+                // One port each side, and room for a side that joins afresh while its old ports
+                // are still being dropped.
+                .max_publishers(2)
+                .max_subscribers(2)
                 .open_or_create()
                 .map_err(ice("service"))
         };

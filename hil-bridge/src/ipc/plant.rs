@@ -73,7 +73,8 @@ pub type Respawn = Box<dyn FnMut() -> Result<(), String>>;
 
 /// The plant's port to a controller in another process.
 pub struct IpcPort {
-    endpoint: Endpoint,
+    /// The plant's ports on the run's services.
+    endpoint: Option<Endpoint>,
     config: Config,
     hello: Control,
     timing: Timing,
@@ -95,7 +96,7 @@ impl IpcPort {
         let config = config(run_id).map_err(|e| e.to_string())?;
         let endpoint = Endpoint::open(&config, Side::Plant).map_err(|e| e.to_string())?;
         let mut port = Self {
-            endpoint,
+            endpoint: Some(endpoint),
             config,
             hello,
             timing,
@@ -140,12 +141,12 @@ impl IpcPort {
         let mut next_hello = Instant::now();
         while Instant::now() < deadline {
             if Instant::now() >= next_hello {
-                self.endpoint.send_control(&self.hello).map_err(|e| e.to_string())?;
+                self.ports().and_then(|p| p.send_control(&self.hello)).map_err(|e| e.to_string())?;
                 next_hello = Instant::now() + Duration::from_millis(10);
             }
             let wait = next_hello.min(deadline);
             if let Received::Control(theirs @ Control::Hello { .. }) =
-                self.endpoint.receive::<ActuatorCommand>(wait).map_err(|e| e.to_string())?
+                self.ports().and_then(|p| p.receive::<ActuatorCommand>(wait)).map_err(|e| e.to_string())?
             {
                 return self.accept(theirs);
             }
@@ -167,36 +168,65 @@ impl IpcPort {
                 "the controller flies tables with CRC {tables_crc:08x} (format {format_version}), the plant was given {ours:08x} (format {our_version})"
             ));
         }
-        self.endpoint.drain().map_err(|e| e.to_string())?;
+        self.ports().and_then(Endpoint::drain).map_err(|e| e.to_string())?;
         self.connected = true;
         Ok(())
+    }
+
+    /// Leaves the run's services and joins them afresh. Removing a dead controller's resources
+    /// can remove the services it created while the plant still holds them; the plant's old
+    /// ports would then never meet a new controller's.
+    fn rejoin(&mut self) -> Result<(), IpcError> {
+        self.endpoint = None;
+        super::remove_dead_nodes(&self.config);
+        self.endpoint = Some(Endpoint::open(&self.config, Side::Plant)?);
+        Ok(())
+    }
+
+    /// The plant's ports (absent only inside `rejoin`).
+    fn ports(&self) -> Result<&Endpoint, IpcError> {
+        self.endpoint.as_ref().ok_or(IpcError::Iceoryx { what: "ports", detail: "not joined".into() })
     }
 
     fn event(&mut self, frame: &SensorFrame, what: &str) {
         self.report.events.push(format!("{:.3} s (frame {}): {what}", frame.time_us as f64 * 1e-6, frame.sequence));
     }
 
-    /// With the controller gone: restart it if we can and wait for its hello (lockstep), or look
-    /// for a hello without waiting (real time).
+    /// With the controller gone: restart it if we can and wait for its hello; else wait for a
+    /// hello up to the timeout (lockstep), or say hello and look for an answer without waiting
+    /// (real time: the plant flies on).
     fn reconnect(&mut self, frame: &SensorFrame) {
-        if let Some(respawn) = self.respawn.as_mut()
-            && peer(&self.config, super::CONTROLLER_NODE) != Peer::Alive
-        {
-            super::remove_dead_nodes(&self.config);
-            if let Err(e) = respawn() {
-                self.failure = Some(format!("cannot restart the controller: {e}"));
+        if let Some(respawn) = self.respawn.as_mut() {
+            if peer(&self.config, super::CONTROLLER_NODE) != Peer::Alive {
+                if let Err(e) = respawn() {
+                    self.failure = Some(format!("cannot restart the controller: {e}"));
+                    return;
+                }
+                self.event(frame, "controller restarted");
+            }
+            if let Err(e) = self.handshake() {
+                self.failure = Some(e);
+            }
+        } else if self.timing.realtime_deadline.is_some() {
+            // Real time flies on: say hello (a new controller answers it) and look for an answer.
+            if let Err(e) = self.ports().and_then(|p| p.send_control(&self.hello)) {
+                self.failure = Some(e.to_string());
                 return;
             }
-            self.event(frame, "controller restarted");
-            match self.handshake() {
-                Ok(()) => {}
-                Err(e) => self.failure = Some(e),
+            while let Ok(received) = self.ports().and_then(|p| p.receive::<ActuatorCommand>(Instant::now())) {
+                match received {
+                    Received::Control(hello @ Control::Hello { .. }) => {
+                        if let Err(e) = self.accept(hello) {
+                            self.failure = Some(e);
+                        }
+                        break;
+                    }
+                    Received::Timeout => break,
+                    _ => {}
+                }
             }
-        } else if let Ok(Received::Control(hello @ Control::Hello { .. })) =
-            self.endpoint.receive::<ActuatorCommand>(Instant::now())
-            && let Err(e) = self.accept(hello)
-        {
-            self.failure = Some(e);
+        } else if let Err(e) = self.handshake() {
+            self.failure = Some(format!("{e} after the controller was lost"));
         }
         if self.connected {
             self.report.resyncs += 1;
@@ -204,8 +234,9 @@ impl IpcPort {
         }
     }
 
-    /// The command for `frame` from the controller, or what to apply without one.
-    fn exchange(&mut self, frame: &SensorFrame) -> Result<ActuatorCommand, IpcError> {
+    /// In real time, waits for the wall time of `frame`'s flight time (the first frame sets the
+    /// epoch), whether or not a controller is there.
+    fn pace(&mut self, frame: &SensorFrame) {
         if self.timing.realtime_deadline.is_some() {
             let epoch = *self.epoch.get_or_insert_with(|| Instant::now() - Duration::from_micros(frame.time_us));
             let due = epoch + Duration::from_micros(frame.time_us);
@@ -213,13 +244,17 @@ impl IpcPort {
                 std::thread::sleep((due - Instant::now()).min(Duration::from_micros(200)));
             }
         }
+    }
+
+    /// The command for `frame` from the controller, or what to apply without one.
+    fn exchange(&mut self, frame: &SensorFrame) -> Result<ActuatorCommand, IpcError> {
         let sent = Instant::now();
-        self.endpoint.send_data(frame.sequence, frame)?;
+        self.ports()?.send_data(frame.sequence, frame)?;
         self.report.ticks += 1;
         let wait = self.timing.realtime_deadline.unwrap_or(self.timing.timeout);
         let deadline = sent + wait;
         loop {
-            match self.endpoint.receive::<ActuatorCommand>(deadline)? {
+            match self.ports()?.receive::<ActuatorCommand>(deadline)? {
                 Received::Data(_, command) if command.sequence == frame.sequence => {
                     self.latencies.push(sent.elapsed().as_nanos() as u64);
                     self.held = command;
@@ -248,6 +283,7 @@ impl IpcPort {
                     frame,
                     &format!("the controller process {what}: safe command until a controller says hello"),
                 );
+                self.rejoin()?;
                 Ok(safe_command(frame))
             }
         }
@@ -262,6 +298,7 @@ impl ControllerPort for IpcPort {
         if self.failure.is_some() {
             return safe_command(frame);
         }
+        self.pace(frame);
         if !self.connected {
             self.reconnect(frame);
             if !self.connected {
@@ -286,6 +323,8 @@ impl ControllerPort for IpcPort {
 impl Drop for IpcPort {
     /// Tells the controller side the run is over.
     fn drop(&mut self) {
-        let _ = self.endpoint.send_control(&Control::Stop);
+        if let Ok(p) = self.ports() {
+            let _ = p.send_control(&Control::Stop);
+        }
     }
 }

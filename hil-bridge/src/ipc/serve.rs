@@ -84,6 +84,10 @@ pub fn serve(
                         continue;
                     };
                     let command = port.tick(&frame);
+                    if let Some(why) = port.failure() {
+                        // The plant sees this process gone and flies on without it.
+                        return Err(format!("the controller stopped answering at frame {}: {why}", frame.sequence));
+                    }
                     report.ticks += 1;
                     if options.crash_after_ticks == Some(report.ticks) {
                         eprintln!("hil-bridge: crashing after {} ticks as asked (--crash-after-ticks)", report.ticks);

@@ -49,6 +49,10 @@ pub struct BridgeOptions {
     /// The run id naming the iceoryx2 services (default: a fresh one).
     #[arg(long)]
     pub run_id: Option<String>,
+    /// Start no bridge: join the one already serving `--run-id` (started by hand). A controller
+    /// that dies is then waited for, not restarted.
+    #[arg(long, requires = "run_id")]
+    pub attach: bool,
     /// Test switch: faults on the bridge's link, drop:P,duplicate:P,reorder:P,corrupt:P.
     #[arg(long, help_heading = "Test switches")]
     pub inject: Option<String>,
@@ -108,7 +112,12 @@ impl Bridge {
                 ChildGuard::spawn(command, &format!("{} (hil-bridge)", program.display()), true)
             }
         };
-        let child = Rc::new(RefCell::new(Some(spawn(options.crash_controller_after).map_err(anyhow::Error::msg)?)));
+        let first_child = if options.attach {
+            None
+        } else {
+            Some(spawn(options.crash_controller_after).map_err(anyhow::Error::msg)?)
+        };
+        let child = Rc::new(RefCell::new(first_child));
         let timing = Timing {
             timeout: Duration::from_millis(options.timeout_ms).max(Duration::from_millis(1)),
             realtime_deadline: options.realtime.then(|| Duration::from_secs_f64(period_s * options.deadline_fraction)),
@@ -121,13 +130,15 @@ impl Bridge {
         })?;
         port.set_timing(timing);
         port.interrupt_on(interrupted);
-        let restarted = Rc::clone(&child);
-        port.respawn_with(Box::new(move || {
-            // The dead one is reaped before its successor starts.
-            restarted.borrow_mut().take();
-            *restarted.borrow_mut() = Some(spawn(None)?);
-            Ok(())
-        }));
+        if !options.attach {
+            let restarted = Rc::clone(&child);
+            port.respawn_with(Box::new(move || {
+                // The dead one is reaped before its successor starts.
+                restarted.borrow_mut().take();
+                *restarted.borrow_mut() = Some(spawn(None)?);
+                Ok(())
+            }));
+        }
         Ok(Self { port, child })
     }
 

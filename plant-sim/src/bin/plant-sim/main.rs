@@ -59,7 +59,7 @@ enum Command {
         #[arg(long, conflicts_with = "tables")]
         pil: Option<PathBuf>,
         /// Write every sensor frame the controller received here, as the framed byte stream a
-        /// transport carries (for replay on the flight processor: `firmware/`).
+        /// transport carries (for replay on the flight processor: `fc-core/firmware`).
         #[arg(long)]
         record_frames: Option<PathBuf>,
         /// Turn sensor noise off.

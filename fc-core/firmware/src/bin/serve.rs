@@ -2,15 +2,17 @@
 //!
 //! Every sensor frame that arrives (COBS/postcard, `fc_core::frame`) is ticked with the embedded
 //! tables and answered with its actuator command, framed the same way and carrying the frame's
-//! sequence number. Frames that fail their CRC or do not decode are dropped; the controller sees
-//! the gap in the next frame's sequence number and reports it. If the embedded tables are
-//! refused the firmware answers nothing, so the plant side times out and reports it.
+//! sequence number. A `Control::Hello` is answered with the firmware's own: the CRC and format
+//! version of the tables it embeds, which the plant compares with the tables it was given.
+//! Frames that fail their CRC or do not decode are dropped; the controller sees the gap in the
+//! next frame's sequence number and reports it. If the embedded tables are refused the firmware
+//! answers nothing, not even hello, so the plant side times out and reports it.
 #![no_std]
 #![no_main]
 
 use cortex_m_rt::entry;
 use fc_core::frame::{Decoder, MAX_FRAME, encode};
-use fc_core::msg::SensorFrame;
+use fc_core::msg::{Control, SensorFrame};
 use fc_core::table::Table;
 use fc_core::tick::Controller;
 use fc_firmware::{TABLES, uart};
@@ -25,13 +27,26 @@ fn halt() -> ! {
 fn main() -> ! {
     uart::init();
     let Ok(table) = Table::load(TABLES) else { halt() };
+    let hello = Control::Hello {
+        tables_crc: table.header.payload_crc,
+        format_version: table.header.version,
+        process_id: 0,
+    };
     let Ok(mut controller) = Controller::new(table) else { halt() };
     let mut decoder = Decoder::new();
     let mut out = [0u8; MAX_FRAME];
     loop {
         let Some(b) = uart::try_read() else { continue };
         let Some(Ok(frame)) = decoder.push(b) else { continue };
-        let Ok(sensor) = frame.message::<SensorFrame>() else { continue };
+        // A sensor frame is longer than any control message, so the two never decode as each other.
+        let Ok(sensor) = frame.message::<SensorFrame>() else {
+            if let Ok(Control::Hello { .. }) = frame.message::<Control>()
+                && let Ok(n) = encode(0, &hello, &mut out)
+            {
+                uart::write_all(out.get(..n).unwrap_or_default());
+            }
+            continue;
+        };
         let command = controller.tick(&sensor);
         if let Ok(n) = encode(command.sequence, &command, &mut out) {
             uart::write_all(out.get(..n).unwrap_or_default());
