@@ -27,11 +27,8 @@ fn halt() -> ! {
 fn main() -> ! {
     uart::init();
     let Ok(table) = Table::load(TABLES) else { halt() };
-    let hello = Control::Hello {
-        tables_crc: table.header.payload_crc,
-        format_version: table.header.version,
-        process_id: 0,
-    };
+    let hello =
+        Control::Hello { tables_crc: table.header.payload_crc, format_version: table.header.version, process_id: 0 };
     let Ok(mut controller) = Controller::new(table) else { halt() };
     let mut decoder = Decoder::new();
     let mut out = [0u8; MAX_FRAME];
