@@ -136,22 +136,63 @@ else
   echo "FAIL: the flight processor behind the bridge: digest ${bridged:-none}, in process $sil" | tee -a "$report"
   status=1
 fi
-echo "== cross: QEMU killed mid-flight (real time, 8 s)"
-./target/release/plant-sim run "$vehicle" --tables "$out/design/tables.bin" --duration 8 --realtime \
-  --controller pil --firmware "$serve_elf" --json >"$out/qemu-killed.json" 2>"$out/qemu-killed.err" &
-plant=$!
-sleep 4
-pkill -KILL -f "qemu-system-arm.*$serve_elf" || true
-wait "$plant" || true
-sleep 0.5
-lost=$(grep -c 'the controller process \(died\|is gone\)' "$out/qemu-killed.json" || true)
-resynced=$(grep -c 'resynchronised' "$out/qemu-killed.json" || true)
-left=$(pgrep -f "qemu-system-arm.*$serve_elf" || true)
-if [ "$lost" -ge 1 ] && [ "$resynced" -ge 1 ] && [ -z "$left" ]; then
-  echo "ok: QEMU killed mid-flight: detected, safe command, bridge restarted and resynchronised, no emulator left" | tee -a "$report"
+echo "== cross: the flight processor on a serial port (QEMU's UART as a pseudo-terminal), 5 s"
+qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic -monitor none -icount shift=0 \
+  -serial pty -kernel "$serve_elf" >"$out/qemu-pty.log" 2>&1 &
+qemu=$!
+for _ in $(seq 50); do grep -q '/dev/pts/' "$out/qemu-pty.log" && break; sleep 0.1; done
+pty=$(grep -o '/dev/pts/[0-9]*' "$out/qemu-pty.log" | head -1)
+serial_sil=$(./target/release/plant-sim run "$vehicle" --tables "$out/design/tables.bin" --wind "$wind" \
+  --duration 5 --json | digest_of)
+serial=$(./target/release/plant-sim run "$vehicle" --tables "$out/design/tables.bin" --wind "$wind" \
+  --duration 5 --controller pil --serial "$pty" --json | digest_of) || true
+kill $qemu 2>/dev/null || true
+if [ -n "$serial" ] && [ "$serial" = "$serial_sil" ]; then
+  echo "ok: the flight processor on serial port $pty commands bit for bit what fc-core in process does" | tee -a "$report"
 else
-  echo "FAIL: QEMU killed mid-flight: $lost losses and $resynced resyncs reported, emulators left: ${left:-none}" | tee -a "$report"
-  cat "$out/qemu-killed.err" >&2
+  echo "FAIL: the flight processor on serial port ${pty:-none}: digest ${serial:-none}, in process $serial_sil" | tee -a "$report"
   status=1
 fi
+# Flies 8 s in real time with the processor behind the bridge, sends QEMU signal $1 after 4 s, and
+# writes the run's JSON summary to $out/qemu-$2.json.
+disrupt_qemu() {
+  ./target/release/plant-sim run "$vehicle" --tables "$out/design/tables.bin" --duration 8 --realtime \
+    --controller pil --firmware "$serve_elf" --json >"$out/qemu-$2.json" 2>"$out/qemu-$2.err" &
+  local plant=$!
+  sleep 4
+  pkill "-$1" -f "qemu-system-arm.*$serve_elf" || true
+  wait "$plant" || true
+  sleep 0.5
+}
+# What the disrupted run reported: the link's events and slips, and any emulator left running.
+lost_of() { grep -c 'the controller process \(died\|is gone\)' "$out/qemu-$1.json" || true; }
+resynced_of() { grep -c 'resynchronised' "$out/qemu-$1.json" || true; }
+late_of() { sed -n 's/.*"late_ticks": \([0-9]*\).*/\1/p' "$out/qemu-$1.json" | head -1; }
+emulators_left() { pgrep -f "qemu-system-arm.*$serve_elf" || true; }
+# Reports a disrupted run: $1 the check's status, $2 the run's name, $3 the line if it passed, $4
+# if it failed (then the run's stderr follows).
+verdict() {
+  if [ "$1" -eq 0 ]; then
+    echo "ok: $3" | tee -a "$report"
+  else
+    echo "FAIL: $4" | tee -a "$report"
+    cat "$out/qemu-$2.err" >&2
+    status=1
+  fi
+}
+
+echo "== cross: QEMU killed mid-flight (real time, 8 s)"
+disrupt_qemu KILL killed
+lost=$(lost_of killed) resynced=$(resynced_of killed) left=$(emulators_left)
+passed=0
+{ [ "$lost" -ge 1 ] && [ "$resynced" -ge 1 ] && [ -z "$left" ]; } || passed=1
+verdict $passed killed "QEMU killed mid-flight: detected, safe command, bridge restarted and resynchronised, no emulator left" \
+  "QEMU killed mid-flight: $lost losses and $resynced resyncs reported, emulators left: ${left:-none}"
+echo "== cross: QEMU hung mid-flight (SIGSTOP; real time, 8 s)"
+disrupt_qemu STOP hung
+late=$(late_of hung) resynced=$(resynced_of hung) left=$(emulators_left)
+passed=0
+{ [ "${late:-0}" -ge 1 ] && [ "$resynced" -ge 1 ] && [ -z "$left" ]; } || passed=1
+verdict $passed hung "QEMU hung mid-flight: $late slips while the bridge waited for the UART, bridge and emulator restarted, no emulator left" \
+  "QEMU hung mid-flight: ${late:-no} slips, $resynced resyncs, emulators left: ${left:-none}"
 exit "$status"

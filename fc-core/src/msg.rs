@@ -96,12 +96,10 @@ pub struct Telemetry {
 /// flight processor), beside the frames and commands.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Control {
-    /// Sent by each side when it is ready: the CRC and format version of the tables it flies
-    /// (the table header's `payload_crc` and `version`). The plant refuses a controller whose
-    /// tables are not the ones it was given.
+    /// Sent by each side when it is ready, and answered with the other's: the CRC and format
+    /// version of the tables it flies (the table header's `payload_crc` and `version`). The
+    /// plant refuses a controller whose tables are not the ones it was given.
     Hello { tables_crc: u32, format_version: u16, process_id: u32 },
-    /// The controller asks for hello: sent by a side that has (re)started.
-    Query,
     /// The plant has finished: the controller side exits.
     Stop,
     /// Sent by an idle controller side while it waits, so the plant can tell a slow controller

@@ -6,7 +6,6 @@
 
 use crate::lti::Lti;
 use fc_core::msg::{ActuatorCommand, SensorFrame};
-use fc_core::port::ControllerPort;
 use nalgebra::{Quaternion, UnitQuaternion};
 use plant_sim::baseline::Baseline;
 use plant_sim::coefficients::Coefficients;
@@ -56,17 +55,8 @@ pub fn along_reference(
     let mut controller = Baseline::new(model, &coefficients, period as f64 * 1e-6);
     let mut sim = Simulation::new(model, &coefficients, scenario);
     let mut out = Vec::with_capacity(times.len());
-    let (mut frame, mut command) = (SensorFrame::default(), ActuatorCommand::default());
     for &t in &times {
-        let target_us = (t * 1e6).round() as u64;
-        while sim.t_us < target_us {
-            if sim.t_us.is_multiple_of(period) {
-                frame = sim.frame();
-                command = controller.tick(&frame);
-                sim.set_command(&command);
-            }
-            sim.step();
-        }
+        let (frame, command) = sim.advance_to((t * 1e6).round() as u64, &mut controller, None);
         let lin = sim.linearize(planes);
         let system = Lti {
             a: lin.a,

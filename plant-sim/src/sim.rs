@@ -50,6 +50,8 @@ pub struct Simulation<'a> {
     /// The attitude program the flight's attitude error is measured against.
     program: AttitudeProgram,
     sequence: u32,
+    /// The last frame and the command that answered it (held until the next tick).
+    exchange: (SensorFrame, ActuatorCommand),
     pub last_outputs: Outputs,
     pub summary: Summary,
     /// Squared peaks of gimbal angle, gimbal rate, body rate and slosh displacement.
@@ -144,6 +146,7 @@ impl<'a> Simulation<'a> {
             on_pad: true,
             program: AttitudeProgram::new(model),
             sequence: 0,
+            exchange: (SensorFrame::default(), ActuatorCommand::default()),
             last_outputs: Outputs::default(),
             summary: Summary { finite: true, ..Summary::default() },
             peaks2: [0.0; 4],
@@ -168,13 +171,25 @@ impl<'a> Simulation<'a> {
 
     /// Runs to the scenario's end with `controller`, logging every tick into `log` if given; a
     /// controller port that reports a failure (a lost remote link) ends the run there.
-    pub fn run(&mut self, controller: &mut dyn ControllerPort, mut log: Option<&mut LogFile>) -> Summary {
+    pub fn run(&mut self, controller: &mut dyn ControllerPort, log: Option<&mut LogFile>) -> Summary {
         let end_us = (self.scenario.duration_s * 1e6).round() as u64;
-        let mut command = ActuatorCommand::default();
+        self.advance_to(end_us, controller, log);
+        self.finish()
+    }
+
+    /// Flies on to `end_us` (or until the state turns non-finite or the port fails): every
+    /// controller tick gets a frame and its command is held to the next tick. Returns the last
+    /// frame and the command that answered it. The one loop every flight goes through.
+    pub fn advance_to(
+        &mut self,
+        end_us: u64,
+        controller: &mut dyn ControllerPort,
+        mut log: Option<&mut LogFile>,
+    ) -> (SensorFrame, ActuatorCommand) {
         while self.t_us < end_us && self.summary.finite && controller.failure().is_none() {
             if self.t_us.is_multiple_of(self.scenario.controller_period_us) {
                 let frame = self.frame();
-                command = controller.tick(&frame);
+                let command = controller.tick(&frame);
                 if !self.on_pad {
                     if command.faults != 0 || command.mode != fc_core::msg::Mode::Nominal {
                         self.summary.fault_ticks += 1;
@@ -188,11 +203,12 @@ impl<'a> Simulation<'a> {
                     log.rows.push(row);
                     log.exchanges.push((frame, command));
                 }
+                self.exchange = (frame, command);
+                self.set_command(&command);
             }
-            self.set_command(&command);
             self.step();
         }
-        self.finish()
+        self.exchange
     }
 
     /// Applies a command to every engine it names (ZOH until the next call).

@@ -58,3 +58,22 @@ pub fn example_tables() -> &'static Path {
         dir.join("tables.bin")
     })
 }
+
+/// `plant-sim run` of the example (Kestrel-2, its tables, the design wind) for `seconds` of
+/// flight with a JSON summary; the caller adds the controller's options.
+pub fn example_flight(seconds: &str) -> Vec<String> {
+    let vehicle = example("launcher/kestrel2.toml");
+    let wind = example("wind/design-wind.toml");
+    let path = |p: &Path| p.to_str().unwrap_or_default().to_owned();
+    vec![
+        "run".into(),
+        path(&vehicle),
+        "--tables".into(),
+        path(example_tables()),
+        "--wind".into(),
+        path(&wind),
+        "--duration".into(),
+        seconds.into(),
+        "--json".into(),
+    ]
+}

@@ -10,26 +10,7 @@
 use serde_json::Value;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
-use tests::{example, example_tables, program, run};
-
-/// The flight arguments shared by every test: the example, its tables, the design wind.
-fn flight(seconds: &str) -> Vec<String> {
-    let vehicle = example("launcher/kestrel2.toml");
-    let wind = example("wind/design-wind.toml");
-    [
-        "run",
-        vehicle.to_str().unwrap(),
-        "--tables",
-        example_tables().to_str().unwrap(),
-        "--wind",
-        wind.to_str().unwrap(),
-        "--duration",
-        seconds,
-        "--json",
-    ]
-    .map(String::from)
-    .to_vec()
-}
+use tests::{example_flight as flight, example_tables, program, run};
 
 /// `plant-sim` with the flight arguments and `extra`; the JSON summary on success.
 fn fly(seconds: &str, extra: &[&str]) -> Value {
@@ -73,6 +54,13 @@ fn bridge(id: &str, extra: &[&str]) -> Child {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap()
+}
+
+/// `plant-sim` with the flight arguments and `extra`, in the background.
+fn spawn_plant(seconds: &str, extra: &[&str], output: Stdio) -> Child {
+    let mut args = flight(seconds);
+    args.extend(extra.iter().map(|s| (*s).to_owned()));
+    Command::new(program("plant-sim")).args(&args).stdout(output).stderr(Stdio::piped()).spawn().unwrap()
 }
 
 /// Waits up to `limit` for `child` to exit; its status, or `None` (then it is killed).
@@ -177,10 +165,8 @@ fn a_dead_controller_is_detected_restarted_and_resynchronised() {
 fn a_killed_controller_is_noticed_and_a_new_one_taken_back() {
     let id = run_id("kill-controller");
     let mut first = bridge(&id, &[]);
-    let mut args = flight("6");
-    args.extend(["--controller", "ipc", "--attach", "--run-id", &id, "--realtime"].map(String::from));
     let mut plant =
-        Command::new(program("plant-sim")).args(&args).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
+        spawn_plant("6", &["--controller", "ipc", "--attach", "--run-id", &id, "--realtime"], Stdio::piped());
     std::thread::sleep(Duration::from_secs(2));
     first.kill().unwrap();
     first.wait().unwrap();
@@ -209,10 +195,8 @@ fn a_killed_controller_is_noticed_and_a_new_one_taken_back() {
 fn a_killed_plant_lets_the_controller_exit_cleanly() {
     let id = run_id("kill-plant");
     let mut controller = bridge(&id, &[]);
-    let mut args = flight("20");
-    args.extend(["--controller", "ipc", "--attach", "--run-id", &id, "--realtime"].map(String::from));
     let mut plant =
-        Command::new(program("plant-sim")).args(&args).stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap();
+        spawn_plant("20", &["--controller", "ipc", "--attach", "--run-id", &id, "--realtime"], Stdio::null());
     std::thread::sleep(Duration::from_millis(1500));
     plant.kill().unwrap();
     plant.wait().unwrap();
@@ -221,6 +205,25 @@ fn a_killed_plant_lets_the_controller_exit_cleanly() {
     let mut stderr = String::new();
     std::io::Read::read_to_string(controller.stderr.as_mut().unwrap(), &mut stderr).unwrap();
     assert!(stderr.contains("the plant's process is dead"), "{stderr}");
+    assert_no_leftovers(&id);
+}
+
+/// Ctrl-C (SIGINT to the plant alone, as a terminal sends it to the plant's process group) ends
+/// the run through its link: one line, exit 1, the bridge it started ended, nothing left.
+#[test]
+fn ctrl_c_ends_the_run_and_everything_it_started() {
+    let id = run_id("ctrl-c");
+    let mut plant = spawn_plant("20", &["--controller", "ipc", "--run-id", &id, "--realtime"], Stdio::null());
+    std::thread::sleep(Duration::from_millis(2000));
+    let sent = Command::new("kill").args(["-INT", &plant.id().to_string()]).status().unwrap();
+    assert!(sent.success());
+    let status = wait_for(&mut plant, Duration::from_secs(5));
+    assert_eq!(status.and_then(|s| s.code()), Some(1), "the plant did not end on SIGINT");
+    let mut stderr = String::new();
+    std::io::Read::read_to_string(plant.stderr.as_mut().unwrap(), &mut stderr).unwrap();
+    assert!(stderr.contains("interrupted"), "{stderr}");
+    let bridges = Command::new("pgrep").args(["-f", &format!("--run-id {id}")]).output().unwrap();
+    assert!(bridges.stdout.is_empty(), "bridge processes left: {}", String::from_utf8_lossy(&bridges.stdout));
     assert_no_leftovers(&id);
 }
 

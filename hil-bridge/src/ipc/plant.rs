@@ -293,7 +293,7 @@ impl IpcPort {
 impl ControllerPort for IpcPort {
     fn tick(&mut self, frame: &SensorFrame) -> ActuatorCommand {
         if self.interrupted.as_ref().is_some_and(|f| f.load(Ordering::Relaxed)) {
-            self.failure.get_or_insert_with(|| "interrupted".into());
+            self.failure.get_or_insert_with(|| "the run was interrupted (SIGINT or SIGTERM)".into());
         }
         if self.failure.is_some() {
             return safe_command(frame);

@@ -33,9 +33,12 @@ pub enum Where {
 /// How the bridge is run: real time or lockstep, timeouts, test switches.
 #[derive(Debug, Clone, clap::Args)]
 pub struct BridgeOptions {
-    /// The `serve` firmware (ELF) for `--controller pil`.
+    /// The `serve` firmware (ELF) for `--controller pil`: run on QEMU's Cortex-M4F.
     #[arg(long)]
     pub firmware: Option<PathBuf>,
+    /// For `--controller pil`: the flight processor on this serial port instead (raw mode).
+    #[arg(long, conflicts_with = "firmware")]
+    pub serial: Option<PathBuf>,
     /// Keep wall-clock time: each command must arrive within the deadline or the held command is
     /// applied (a slip). Without it the plant waits for each command (lockstep).
     #[arg(long)]
@@ -76,22 +79,16 @@ pub struct Bridge {
 
 impl Bridge {
     /// Starts `hil-bridge` for `place` with `tables` (the file and its hello) and connects to it.
-    pub fn start(
-        place: Where,
-        tables: &Path,
-        hello: Control,
-        options: &BridgeOptions,
-        period_s: f64,
-        interrupted: Arc<AtomicBool>,
-    ) -> Result<Self> {
+    pub fn start(place: Where, tables: &Path, hello: Control, options: &BridgeOptions, period_s: f64) -> Result<Self> {
         let run_id = options.run_id.clone().unwrap_or_else(hil_bridge::ipc::new_run_id);
         let program = bridge_program()?;
         let mut args: Vec<String> = match place {
             Where::Ipc => vec!["controller".into(), "--tables".into(), tables.display().to_string()],
-            Where::Pil => {
-                let elf = options.firmware.as_ref().ok_or_else(|| anyhow!("--controller pil needs --firmware ELF"))?;
-                vec!["target".into(), "--firmware".into(), elf.display().to_string()]
-            }
+            Where::Pil => match (&options.firmware, &options.serial) {
+                (Some(elf), _) => vec!["target".into(), "--firmware".into(), elf.display().to_string()],
+                (None, Some(device)) => vec!["target".into(), "--serial".into(), device.display().to_string()],
+                (None, None) => bail!("--controller pil needs --firmware ELF or --serial DEVICE"),
+            },
             Where::InProcess => bail!("the in-process controller needs no bridge"),
         };
         args.extend(["--run-id".into(), run_id.clone()]);
@@ -129,7 +126,7 @@ impl Bridge {
             anyhow!("{e}{}", exited.map(|s| format!(" (hil-bridge exited: {s})")).unwrap_or_default())
         })?;
         port.set_timing(timing);
-        port.interrupt_on(interrupted);
+        port.interrupt_on(interrupt_flag()?);
         if !options.attach {
             let restarted = Rc::clone(&child);
             port.respawn_with(Box::new(move || {
@@ -177,4 +174,14 @@ pub fn hello_of(table: &fc_core::table::Table) -> Control {
         format_version: table.header.version,
         process_id: std::process::id(),
     }
+}
+
+/// A flag that Ctrl-C (or SIGTERM) sets while a bridge runs: the run then ends through the port
+/// and every child is ended. Only then: a run without a bridge keeps the default (it just ends).
+fn interrupt_flag() -> Result<Arc<AtomicBool>> {
+    let flag = Arc::new(AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(signal, Arc::clone(&flag)).context("cannot handle Ctrl-C")?;
+    }
+    Ok(flag)
 }

@@ -139,7 +139,6 @@ fn run(cli: Cli) -> Result<String> {
                 (Some(b), Some(path)) => Some(replay::load_tables(b, path, period_s)?),
                 _ => None,
             };
-            let interrupted = interrupt_flag()?;
             let started = std::time::Instant::now();
             let mut remote = None;
             let mut local: Option<Box<dyn ControllerPort>> = None;
@@ -150,7 +149,7 @@ fn run(cli: Cli) -> Result<String> {
                 }
                 (Some(t), Some(path), None) if place != Where::InProcess => {
                     let hello = controllers::hello_of(t);
-                    remote = Some(Bridge::start(place, path, hello, &bridge, period_s, interrupted)?);
+                    remote = Some(Bridge::start(place, path, hello, &bridge, period_s)?);
                 }
                 (Some(t), Some(path), None) => {
                     local = Some(Box::new(
@@ -178,8 +177,8 @@ fn run(cli: Cli) -> Result<String> {
             if let Some(why) = failure {
                 let via = match (&pil, place) {
                     (Some(socket), _) => format!("{}: the flight processor stopped answering", socket.display()),
-                    (None, Where::Pil) => "the flight processor behind the bridge stopped answering".into(),
-                    _ => "the controller process stopped answering".into(),
+                    (None, Where::Pil) => "the flight processor behind the bridge".into(),
+                    _ => "the controller over iceoryx2".into(),
                 };
                 anyhow::bail!("{via}: {why}");
             }
@@ -302,13 +301,4 @@ fn render_link(link: &hil_bridge::ipc::plant::LinkReport) -> String {
         out += &format!("link: {e}\n");
     }
     out
-}
-
-/// A flag that Ctrl-C sets: the run then ends through its port and every child is ended.
-fn interrupt_flag() -> Result<std::sync::Arc<std::sync::atomic::AtomicBool>> {
-    let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(signal, std::sync::Arc::clone(&flag)).context("cannot handle Ctrl-C")?;
-    }
-    Ok(flag)
 }

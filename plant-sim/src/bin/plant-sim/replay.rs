@@ -84,9 +84,7 @@ impl Replay {
                     .map_err(|e| anyhow!("{}: {e:?} (code {})", self.tables.display(), e.code()))?,
             );
         } else {
-            let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-            bridge =
-                Some(Bridge::start(self.controller, &self.tables, hello_of(&table), &self.bridge, period_s, flag)?);
+            bridge = Some(Bridge::start(self.controller, &self.tables, hello_of(&table), &self.bridge, period_s)?);
         }
         let port: &mut dyn ControllerPort = match (bridge.as_mut(), local.as_mut()) {
             (Some(b), _) => &mut b.port,
