@@ -38,11 +38,21 @@ pub fn run(name: &str, args: &[&str]) -> Output {
     Command::new(program(name)).args(args).output().unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
-/// The example's tables (`gen design` on Kestrel-2), written once per test binary.
+/// The example's tables (`gen design` on Kestrel-2), written once per test binary under
+/// `target/tests/design-PID`; the folders of test processes that have ended are removed.
 pub fn example_tables() -> &'static Path {
     static DESIGN: OnceLock<PathBuf> = OnceLock::new();
     DESIGN.get_or_init(|| {
-        let dir = std::env::temp_dir().join(format!("fc-tests-design-{}", std::process::id()));
+        let parent = root().join("target/tests");
+        for entry in std::fs::read_dir(&parent).into_iter().flatten().flatten() {
+            let name = entry.file_name().to_string_lossy().into_owned();
+            if let Some(pid) = name.strip_prefix("design-")
+                && !Path::new("/proc").join(pid).exists()
+            {
+                let _ = std::fs::remove_dir_all(entry.path());
+            }
+        }
+        let dir = parent.join(format!("design-{}", std::process::id()));
         let vehicle = example("launcher/kestrel2.toml");
         let out = run(
             "gen",
