@@ -2,13 +2,13 @@
 
 /// A line being built; bytes past its capacity are dropped.
 pub struct Line {
-    buf: [u8; 160],
+    buf: [u8; 256],
     len: usize,
 }
 
 impl Default for Line {
     fn default() -> Self {
-        Self { buf: [0; 160], len: 0 }
+        Self { buf: [0; 256], len: 0 }
     }
 }
 

@@ -4,14 +4,15 @@
 //! Reads `frames.bin` (the framed stream `plant-sim run --record-frames` writes) from QEMU's
 //! working directory, ticks the controller on every frame, and prints one line:
 //! `self-test ticks N bad-frames B digest D instructions-mean M instructions-max X stack-max S
-//! calibration C`. Exits 1 if the tables are refused or the file cannot be read.
+//! calibration C frame-receive-mean R command-frame-mean F` (R and F: instructions per tick to
+//! receive a frame, COBS, CRC and postcard, and to frame the command). Exits 1 if the tables are refused or the file cannot be read.
 #![no_std]
 #![no_main]
 
 use core::hint::black_box;
 use cortex_m_rt::entry;
 use fc_core::digest::CommandDigest;
-use fc_core::frame::Decoder;
+use fc_core::frame::{Decoder, MAX_FRAME, encode};
 use fc_core::msg::{ActuatorCommand, SensorFrame};
 use fc_core::table::Table;
 use fc_core::tick::Controller;
@@ -29,6 +30,9 @@ struct Run {
     counts_max: u32,
     stack_max: u32,
     digest: CommandDigest,
+    /// Counts spent receiving frames (COBS, CRC, postcard) and framing the commands.
+    decode_counts: u64,
+    encode_counts: u64,
 }
 
 /// The tick, out of line so that all of its stack lies below the caller's painted pointer.
@@ -51,6 +55,12 @@ impl Run {
         self.counts_max = self.counts_max.max(counts);
         self.ticks += 1;
         self.digest.push(&command);
+        // Framing the command as `serve` does, counted apart from the tick.
+        let mut out = [0u8; MAX_FRAME];
+        let t0 = clock::now();
+        let framed = black_box(encode(command.sequence, black_box(&command), &mut out));
+        self.encode_counts += u64::from(clock::counts_between(t0, clock::now()));
+        let _ = black_box(framed);
         command
     }
 }
@@ -78,16 +88,22 @@ fn main() -> ! {
             break;
         }
         for &b in chunk.get(..n).unwrap_or_default() {
-            let Some(decoded) = decoder.push(b) else { continue };
-            match decoded.and_then(|f| f.message::<SensorFrame>()) {
-                Ok(frame) => {
+            // Each byte's reception is counted (one count is 40 instructions: short spans read
+            // 0 or 1 count with the right odds, so the sum is unbiased).
+            let t0 = clock::now();
+            let received = decoder.push(b).map(|decoded| decoded.and_then(|f| f.message::<SensorFrame>()));
+            run.decode_counts += u64::from(clock::counts_between(t0, clock::now()));
+            match received {
+                None => {}
+                Some(Ok(frame)) => {
                     run.measure(&mut controller, &frame);
                 }
-                Err(_) => run.bad_frames += 1,
+                Some(Err(_)) => run.bad_frames += 1,
             }
         }
     }
-    let mean = if run.ticks > 0 { run.counts_total * u64::from(clock::INSTRUCTIONS_PER_COUNT) / run.ticks } else { 0 };
+    let per_tick = |counts: u64| counts * u64::from(clock::INSTRUCTIONS_PER_COUNT) / run.ticks.max(1);
+    let mean = per_tick(run.counts_total);
     let mut line = Line::default();
     line.str("self-test ticks ")
         .dec(run.ticks)
@@ -103,6 +119,10 @@ fn main() -> ! {
         .dec(u64::from(run.stack_max))
         .str(" calibration ")
         .dec(u64::from(calibration))
+        .str(" frame-receive-mean ")
+        .dec(per_tick(run.decode_counts))
+        .str(" command-frame-mean ")
+        .dec(per_tick(run.encode_counts))
         .str("\n");
     host::print(line.as_bytes());
     host::exit(run.ticks > 0)
