@@ -7,6 +7,13 @@
 //! garbage, resynchronises at the next zero. The CRC is CRC-32/ISO-HDLC (the IEEE 802.3
 //! polynomial 0x04C11DB7, reflected, check value 0xCBF43926 for "123456789"). Nothing here
 //! allocates or panics: buffers are caller-provided or fixed arrays, every index is checked.
+//!
+//! The CRC is the `crc` crate's and the COBS encoder the `cobs` crate's (the one postcard's COBS
+//! flavor uses). The decoder is written here: `cobs` 0.3.0's `decode_in_place` leaves a panic
+//! path in the firmware image, which its link-time proof refuses, and postcard's
+//! `CobsAccumulator` decodes through it. Measured on the emulated M4F (docs/firmware.md): the
+//! crates cost 95 instructions more per received frame and 55 per framed command than the
+//! hand-written code did, and 196 B of flash.
 
 use serde::Serialize;
 use serde::de::DeserializeOwned;
@@ -28,32 +35,12 @@ pub enum FrameError {
     BadPayload,
 }
 
-/// CRC-32/ISO-HDLC table, built at compile time (an index out of range is a build error).
-#[allow(clippy::indexing_slicing)]
-const CRC_TABLE: [u32; 256] = {
-    let mut table = [0u32; 256];
-    let mut i = 0;
-    while i < 256 {
-        let mut c = i as u32;
-        let mut k = 0;
-        while k < 8 {
-            c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
-            k += 1;
-        }
-        table[i] = c;
-        i += 1;
-    }
-    table
-};
+/// CRC-32/ISO-HDLC from the `crc` crate (table-driven, built at compile time).
+const CRC32: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
 
 /// CRC-32/ISO-HDLC of `data`.
 pub fn crc32(data: &[u8]) -> u32 {
-    let mut c = 0xFFFF_FFFFu32;
-    for &b in data {
-        // The index is masked to 0..=255: the lookup cannot miss.
-        c = CRC_TABLE.get(((c ^ u32::from(b)) & 0xFF) as usize).copied().unwrap_or(0) ^ (c >> 8);
-    }
-    !c
+    CRC32.checksum(data)
 }
 
 /// Largest message payload a frame carries.
@@ -63,31 +50,10 @@ const MAX_BODY: usize = 4 + MAX_PAYLOAD + 4;
 /// Largest encoded frame: COBS adds one byte per 254, plus the first code and the delimiter.
 pub const MAX_FRAME: usize = MAX_BODY + MAX_BODY / 254 + 2;
 
-/// COBS-encodes `input` into `out`; returns the encoded length (no delimiter).
+/// COBS-encodes `input` into `out` (the `cobs` crate, postcard's); returns the encoded length
+/// (no delimiter).
 fn cobs_encode(input: &[u8], out: &mut [u8]) -> Result<usize, FrameError> {
-    let mut code_at = 0;
-    let mut write = 1;
-    let mut code: u8 = 1;
-    for &b in input {
-        if b == 0 {
-            *out.get_mut(code_at).ok_or(FrameError::BufferTooSmall)? = code;
-            code_at = write;
-            write = write.saturating_add(1);
-            code = 1;
-        } else {
-            *out.get_mut(write).ok_or(FrameError::BufferTooSmall)? = b;
-            write = write.saturating_add(1);
-            code = code.saturating_add(1);
-            if code == 0xFF {
-                *out.get_mut(code_at).ok_or(FrameError::BufferTooSmall)? = code;
-                code_at = write;
-                write = write.saturating_add(1);
-                code = 1;
-            }
-        }
-    }
-    *out.get_mut(code_at).ok_or(FrameError::BufferTooSmall)? = code;
-    Ok(write)
+    cobs::try_encode(input, out).map_err(|_| FrameError::BufferTooSmall)
 }
 
 /// COBS-decodes `buf[..len]` in place; returns the decoded length.
