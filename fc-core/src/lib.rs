@@ -6,7 +6,8 @@
 //! (frame validation, scheduling, gain interpolation, notch filters, Kalman filter, LQR command,
 //! limits). The same code builds for the host and for Cortex-M targets.
 //!
-//! This crate is the foundation layer of the workspace: it depends on nothing that needs `std`.
+//! This crate is the foundation layer of the workspace: it depends on nothing that needs `std`
+//! (serde, postcard, heapless, libm, nalgebra without its defaults, crc, cobs).
 //! `msg` defines the messages every transport carries and `frame` how they travel on a byte
 //! stream (COBS, CRC-32, sequence numbers), `filter` the biquad cascades of the sensor channels,
 //! `table` the gain-schedule format with its validating loader, `view` its points read in place, `tick` the control tick that

@@ -6,11 +6,8 @@
 //! card names, trades accuracy for size: measured on the ranges the tick uses (the test below),
 //! its `sin`/`cos` are off by 1.1e-3 rad and its `atan2` by 2.8e-3 rad on attitude errors up to
 //! 0.2 rad, against 3e-8 and 7e-9 for libm; the controller acts on errors of a few milliradians,
-//! so micromath is used nowhere. Only `sqrt`, `sin`, `cos` and `atan2` are needed.
-
-pub fn sqrt(x: f32) -> f32 {
-    libm::sqrtf(x)
-}
+//! so micromath is used nowhere. The tick calls `sin` and `cos` here; the attitude error's
+//! `sqrt` and `atan2` are nalgebra's, which its `libm` feature routes through the same libm.
 
 pub fn sin(x: f32) -> f32 {
     libm::sinf(x)
@@ -18,10 +15,6 @@ pub fn sin(x: f32) -> f32 {
 
 pub fn cos(x: f32) -> f32 {
     libm::cosf(x)
-}
-
-pub fn atan2(y: f32, x: f32) -> f32 {
-    libm::atan2f(y, x)
 }
 
 #[cfg(test)]
@@ -56,7 +49,7 @@ mod tests {
         // atan2(|v|, w) of an attitude error up to 0.2 rad: |v| = sin(e/2), w = cos(e/2).
         let angle = |e: f32| (libm::sinf(e / 2.0), libm::cosf(e / 2.0));
         let exact = |e: f64| (e / 2.0).sin().atan2((e / 2.0).cos());
-        let lib = worst(0.0, 0.2, |e| super::atan2(angle(e).0, angle(e).1), exact);
+        let lib = worst(0.0, 0.2, |e| libm::atan2f(angle(e).0, angle(e).1), exact);
         let micro = worst(0.0, 0.2, |e| F32Ext::atan2(angle(e).0, angle(e).1), exact);
         assert!(lib < 1e-7, "libm atan2 {lib:e}");
         // Measured 7.5e-9 and 2.8e-3.
