@@ -89,6 +89,23 @@ for board in "${boards[@]}"; do
   else
     echo "ok: $machine commands bit-identical to the host" | tee -a "$report"
   fi
+  # The budgets, deterministic under -icount: flash 128 KiB and a tick's stack 8 KiB on every
+  # board, 20,000 instructions per tick on the M4F, and SysTick's 40 instructions per count.
+  field() { echo "$line" | sed -n "s/.* $1 \([0-9]*\).*/\1/p"; }
+  flash=$(arm-none-eabi-size "$elf_dir/serve" | awk 'NR==2 { print $1 + $2 }')
+  over=()
+  [ "$flash" -le 131072 ] || over+=("flash $flash B > 131072")
+  [ "$(field stack-max)" -le 8192 ] || over+=("stack $(field stack-max) B > 8192")
+  [ "$(field calibration)" = 100 ] || over+=("calibration $(field calibration), not 100")
+  if [ "$machine" = mps2-an386 ] && [ "$(field instructions-max)" -gt 20000 ]; then
+    over+=("instructions-max $(field instructions-max) > 20000")
+  fi
+  if [ ${#over[@]} -eq 0 ]; then
+    echo "ok: $machine within its budgets" | tee -a "$report"
+  else
+    echo "FAIL: $machine over budget: ${over[*]}" | tee -a "$report"
+    status=1
+  fi
 done
 # Processor in the loop: the plant flies the first PIL_SECONDS of the ascent with the controller on
 # the emulated M4F, frames and commands over its UART (a Unix socket), against the same flight
