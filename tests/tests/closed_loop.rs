@@ -289,7 +289,9 @@ fn a_controller_with_other_tables_is_refused() {
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("the controller flies tables with CRC") && err.contains("the plant was given"), "{err}");
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
-    wait_for(&mut controller, Duration::from_secs(5));
+    // The refusing controller exits too, and the refused run leaves nothing behind.
+    assert!(wait_for(&mut controller, Duration::from_secs(5)).is_some_and(|s| !s.success()));
+    assert_no_leftovers(&id);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
