@@ -35,7 +35,19 @@ pub mod fault {
     /// A plane's estimate became non-finite: its estimator and filters were reset, the command
     /// held.
     pub const DIVERGED: u32 = 1 << 5;
+    /// The frame's time is not where its sequence number puts it on the timeline (one controller
+    /// period a frame, within half a period), or the sequence jumped more than `MAX_GAP_FRAMES`.
+    pub const TIME_JUMP: u32 = 1 << 6;
 }
+
+/// The longest run of lost frames after which the timeline still continues (1 s at 100 Hz);
+/// beyond it a frame is a time jump until the timeline is re-established.
+pub const MAX_GAP_FRAMES: u32 = 100;
+
+/// Frames in a row, each one period after the one before, that establish a new timeline after
+/// a time jump (a restarted plant, a clock step): the frames until then are refused, the next
+/// one is flown.
+pub const RESYNC_AFTER_FRAMES: u32 = 10;
 
 /// The largest body rate a frame may report, rad/s (570 deg/s: a rate gyro's full scale, far
 /// beyond any launcher's motion).
@@ -68,7 +80,12 @@ pub struct Controller<'a> {
     program_segment: usize,
     program: [ProgramPoint; 2],
     planes: [PlaneState; PLANES],
+    /// The last frame on the timeline (sequence, time): the one later frames are judged against.
     last: Option<(u32, u64)>,
+    /// Frames off the timeline that agree among themselves: the last one and how many in a row.
+    candidate: Option<(u32, u64, u32)>,
+    /// The controller period, us.
+    period_us: u64,
     bad_ticks: u32,
     command: ActuatorCommand,
     telemetry: Telemetry,
@@ -86,6 +103,28 @@ fn mix(a: f32, b: f32, f: f32) -> f32 {
 fn limit(x: f32, lo: f32, hi: f32) -> f32 {
     let x = if x < lo { lo } else { x };
     if x > hi { hi } else { x }
+}
+
+/// Whether segment `i` of `n` points, from `t_lo` to `t_hi`, holds `t` (the first and last
+/// segments reach out to hold the times before and after the schedule).
+fn holds(i: usize, n: usize, t_lo: f32, t_hi: f32, t: f32) -> bool {
+    (i == 0 || t > t_lo) && (i.saturating_add(2) >= n || t <= t_hi)
+}
+
+/// The segment [i, i + 1] of a schedule of `n` ascending times that holds `t`: the first whose
+/// end is not before `t`, clamped to the first and last segments. By bisection, so a jump
+/// either way costs log2(n) reads, never a walk.
+fn bracket(n: usize, t: f32, time_of: impl Fn(usize) -> Result<f32, TableError>) -> Result<usize, TableError> {
+    let (mut lo, mut hi) = (0usize, n.saturating_sub(2));
+    while lo < hi {
+        let mid = lo.saturating_add(hi.saturating_sub(lo) / 2);
+        if t <= time_of(mid.saturating_add(1))? {
+            hi = mid;
+        } else {
+            lo = mid.saturating_add(1);
+        }
+    }
+    Ok(lo)
 }
 
 /// The interpolated values of two rows read in place.
@@ -112,6 +151,10 @@ impl<'a> Controller<'a> {
         let lo = table.point_view(0)?;
         let hi = if table.points() > 1 { table.point_view(1)? } else { lo };
         let program = [table.program(0)?, if table.program_len() > 1 { table.program(1)? } else { table.program(0)? }];
+        // The loader refuses a rate that is not positive and finite; rounded to the microsecond,
+        // through u32 (one VCVT on the M4F; LLVM's f32 -> u64 sequence broke the Thumb assembler:
+        // "out of range pc-relative fixup value").
+        let period_us = u64::from(((1e6 / table.header.rate_hz + 0.5) as u32).max(1));
         Ok(Self {
             table,
             segment: 0,
@@ -121,19 +164,24 @@ impl<'a> Controller<'a> {
             program,
             planes: [PlaneState::default(); PLANES],
             last: None,
+            candidate: None,
+            period_us,
             bad_ticks: 0,
             command: ActuatorCommand::default(),
             telemetry: Telemetry::default(),
         })
     }
 
-    /// Moves the bracketing points to the segment that contains t (clamped at the ends).
+    /// Moves the bracketing points to the segment that contains t (clamped at the ends), either
+    /// way in time.
     fn schedule(&mut self, t: f32) -> Result<f32, TableError> {
-        let n = self.table.points();
-        while self.segment.saturating_add(2) < n && t > self.hi.time_s() {
-            self.segment = self.segment.saturating_add(1);
-            self.lo = self.hi;
-            self.hi = self.table.point_view(self.segment.saturating_add(1))?;
+        let (t_lo, t_hi) = (self.lo.time_s(), self.hi.time_s());
+        let table = &self.table;
+        let n = table.points();
+        if !holds(self.segment, n, t_lo, t_hi, t) {
+            self.segment = bracket(n, t, |i| Ok(table.point_view(i)?.time_s()))?;
+            self.lo = table.point_view(self.segment)?;
+            self.hi = table.point_view(self.segment.saturating_add(1).min(n.saturating_sub(1)))?;
         }
         let (t_lo, t_hi) = (self.lo.time_s(), self.hi.time_s());
         let span = t_hi - t_lo;
@@ -142,10 +190,13 @@ impl<'a> Controller<'a> {
 
     /// The program's elevation at t (linear between entries, held at the ends).
     fn elevation(&mut self, t: f32) -> Result<f32, TableError> {
-        let n = self.table.program_len();
-        while self.program_segment.saturating_add(2) < n && t > self.program[1].time_s {
-            self.program_segment = self.program_segment.saturating_add(1);
-            self.program = [self.program[1], self.table.program(self.program_segment.saturating_add(1))?];
+        let table = &self.table;
+        let n = table.program_len();
+        if !holds(self.program_segment, n, self.program[0].time_s, self.program[1].time_s, t) {
+            let segment = bracket(n, t, |i| Ok(table.program(i)?.time_s))?;
+            self.program_segment = segment;
+            self.program =
+                [table.program(segment)?, table.program(segment.saturating_add(1).min(n.saturating_sub(1)))?];
         }
         let [a, b] = self.program;
         let span = b.time_s - a.time_s;
@@ -172,14 +223,50 @@ impl<'a> Controller<'a> {
             faults |= fault::OUT_OF_RANGE;
         }
         if let Some((seq, time)) = self.last {
-            if frame.sequence != seq.wrapping_add(1) {
-                faults |= fault::SEQUENCE_GAP;
-            }
-            if frame.time_us <= time {
+            let steps = frame.sequence.wrapping_sub(seq);
+            if steps == 0 || frame.time_us <= time {
                 faults |= fault::STALE;
+            } else {
+                if steps != 1 {
+                    faults |= fault::SEQUENCE_GAP;
+                }
+                if steps > MAX_GAP_FRAMES || !self.on_time(frame.time_us, time, steps) {
+                    faults |= fault::TIME_JUMP;
+                }
             }
         }
         faults
+    }
+
+    /// Whether `time_us` lies `steps` periods after `since_us`, within half a period.
+    fn on_time(&self, time_us: u64, since_us: u64, steps: u32) -> bool {
+        let expected = since_us.saturating_add(u64::from(steps).saturating_mul(self.period_us));
+        time_us.abs_diff(expected) <= self.period_us / 2
+    }
+
+    /// Keeps the timeline: a frame on it moves it on; frames off it (stale, or a time jump)
+    /// leave it, unless `RESYNC_AFTER_FRAMES` of them in a row agree on a new one.
+    fn follow_timeline(&mut self, frame: &SensorFrame, faults: u32) {
+        if faults & (fault::STALE | fault::TIME_JUMP) == 0 {
+            self.last = Some((frame.sequence, frame.time_us));
+            self.candidate = None;
+            return;
+        }
+        let run = match self.candidate {
+            Some((seq, time, run))
+                if frame.sequence == seq.wrapping_add(1)
+                    && frame.time_us > time
+                    && self.on_time(frame.time_us, time, 1) =>
+            {
+                run.saturating_add(1)
+            }
+            _ => 1,
+        };
+        self.candidate = Some((frame.sequence, frame.time_us, run));
+        if run >= RESYNC_AFTER_FRAMES {
+            self.last = Some((frame.sequence, frame.time_us));
+            self.candidate = None;
+        }
     }
 
     /// The record of the last tick.
@@ -211,7 +298,7 @@ impl<'a> Controller<'a> {
 
     fn command_for(&mut self, frame: &SensorFrame) -> ActuatorCommand {
         let faults = self.check(frame);
-        self.last = Some((frame.sequence, frame.time_us));
+        self.follow_timeline(frame, faults);
         let mut out = ActuatorCommand { sequence: frame.sequence, time_us: frame.time_us, ..self.command };
         out.faults = faults;
         if faults != 0 {
@@ -432,16 +519,67 @@ mod tests {
         assert_eq!(c.tick(&stale).faults, fault::STALE);
         k += 3;
         // Ten bad frames in a row: safe position.
-        let mut cmd = c.tick(&bad);
+        let mut cmd = c.tick(&frame(k));
         for _ in 0..SAFE_AFTER_BAD_TICKS {
+            k += 1;
+            let mut bad = frame(k);
+            bad.gyro_rad_s[0][1] = f32::NAN;
             cmd = c.tick(&bad);
         }
         assert_eq!((cmd.mode, cmd.gimbal_rad), (Mode::Safe, [[0.0; 2]; MAX_ENGINES]));
         // A good frame brings it back.
-        let mut good = frame(k);
-        good.sequence = bad.sequence.wrapping_add(1);
-        good.time_us = bad.time_us + 10_000;
-        assert_eq!(c.tick(&good).mode, Mode::Nominal);
+        assert_eq!(c.tick(&frame(k + 1)).mode, Mode::Nominal);
+    }
+
+    /// One frame 1000 s ahead is a time jump: refused with its bit, the command held, and the
+    /// next frame on the timeline flies on the same segment. A new timeline (a plant restarted
+    /// at another time) is taken after `RESYNC_AFTER_FRAMES` frames that agree on it, and the
+    /// schedule follows it back in time.
+    #[test]
+    fn a_time_jump_is_refused_and_a_new_timeline_taken_after_agreeing_frames() {
+        let bytes = constant_table(0.05);
+        let mut c = Controller::new(Table::load(&bytes).unwrap()).unwrap();
+        for k in 0..30 {
+            assert_eq!(c.tick(&frame(k)).faults, 0);
+        }
+        let held = c.tick(&frame(30));
+        let mut jump = frame(31);
+        jump.time_us += 1_000_000_000;
+        let cmd = c.tick(&jump);
+        assert_eq!((cmd.mode, cmd.faults, cmd.gimbal_rad), (Mode::Degraded, fault::TIME_JUMP, held.gimbal_rad));
+        // The next frame is one gap after the last on the timeline: flown (the gap reported).
+        assert_eq!(c.tick(&frame(32)).faults, fault::SEQUENCE_GAP);
+        assert_eq!(c.tick(&frame(33)).faults, 0);
+        assert_eq!(c.telemetry().segment, 0);
+        // Half a period off is still on time; more is a jump.
+        let mut late = frame(34);
+        late.time_us += 5_000;
+        assert_eq!(c.tick(&late).faults, 0);
+        let mut later = frame(35);
+        later.time_us += 5_000 + 5_001;
+        assert_eq!(c.tick(&later).faults, fault::TIME_JUMP);
+        // A restarted plant: time starts again at 50 ms, the sequence goes on. Refused until
+        // RESYNC_AFTER_FRAMES frames agree, then flown.
+        let restarted = |i: u32| SensorFrame { time_us: 50_000 + u64::from(i) * 10_000, ..frame(36 + i) };
+        for i in 0..RESYNC_AFTER_FRAMES {
+            assert_ne!(c.tick(&restarted(i)).faults & fault::STALE, 0, "frame {i} of the new timeline");
+        }
+        let cmd = c.tick(&restarted(RESYNC_AFTER_FRAMES));
+        assert_eq!((cmd.mode, cmd.faults), (Mode::Nominal, 0));
+        assert!((c.telemetry().fraction - 0.0015).abs() < 1e-6, "{}", c.telemetry().fraction);
+    }
+
+    /// The bracketing segment of a schedule for times before, inside and after it.
+    #[test]
+    fn bracket_finds_the_segment_that_holds_a_time() {
+        let times = [1.0f32, 2.0, 4.0, 8.0, 16.0];
+        let at = |i: usize| Ok(times[i]);
+        for (t, segment) in [(0.5, 0), (1.0, 0), (2.0, 0), (2.5, 1), (8.0, 2), (9.0, 3), (1e9, 3)] {
+            assert_eq!(bracket(5, t, at).unwrap(), segment, "t = {t}");
+            assert!(holds(segment, 5, times[segment], times[segment + 1], t), "t = {t}");
+            assert!(!holds((segment + 1) % 4, 5, times[(segment + 1) % 4], times[(segment + 1) % 4 + 1], t));
+        }
+        assert_eq!(bracket(1, 3.0, |_| Ok(1.0)).unwrap(), 0);
     }
 
     #[test]
