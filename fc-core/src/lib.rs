@@ -16,6 +16,9 @@
 //! sees a controller wherever it runs (in process, another process, the flight processor).
 #![no_std]
 #![forbid(unsafe_code)]
+// The tests compute their references with std's float functions, which `clippy.toml` keeps out of
+// the flight code.
+#![cfg_attr(test, allow(clippy::disallowed_methods))]
 // Nothing in the library may panic: no unwrap, expect, panic, unchecked indexing or integer
 // arithmetic that can overflow (the tests may). The firmware's link proves the same for the image.
 #![cfg_attr(

@@ -20,21 +20,28 @@ pub fn pointer() -> u32 {
     cortex_m::register::msp::read()
 }
 
-/// Paints the window below `sp` (taken with `pointer()` just before).
-pub fn paint(sp: u32) {
+/// Paints the window below `sp`.
+///
+/// # Safety
+/// `sp` must be the current stack pointer, taken with `pointer()` just before, with at least
+/// `WINDOW_BYTES` of RAM below it that nothing live occupies (the stack grows down from the top
+/// of the 4 MiB data RAM, and nothing else runs).
+pub unsafe fn paint(sp: u32) {
     let mut at = sp.wrapping_sub(WINDOW_BYTES);
     while at < sp.wrapping_sub(GUARD_BYTES) {
-        // SAFETY: the window lies below the live stack (nothing is stored there) and inside RAM
-        // (the stack starts at the top of the 4 MiB data RAM).
+        // SAFETY: the window lies below the live stack and inside RAM (the caller's contract).
         unsafe { write_volatile(at as *mut u32, PATTERN) };
         at = at.wrapping_add(4);
     }
 }
 
 /// Bytes below `sp` used since `paint(sp)`.
-pub fn used(sp: u32) -> u32 {
+///
+/// # Safety
+/// `sp` must be the value `paint` was given, in the same stack frame.
+pub unsafe fn used(sp: u32) -> u32 {
     let mut at = sp.wrapping_sub(WINDOW_BYTES);
-    // SAFETY: the same words `paint` wrote.
+    // SAFETY: the same words `paint` wrote (the caller's contract).
     while at < sp.wrapping_sub(GUARD_BYTES) && unsafe { read_volatile(at as *const u32) } == PATTERN {
         at = at.wrapping_add(4);
     }

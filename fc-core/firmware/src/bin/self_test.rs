@@ -46,11 +46,13 @@ impl Run {
     #[inline(always)]
     fn measure(&mut self, controller: &mut Controller, frame: &SensorFrame) -> ActuatorCommand {
         let sp = stack::pointer();
-        stack::paint(sp);
+        // SAFETY: `sp` is the stack pointer just taken; the window below it is free RAM.
+        unsafe { stack::paint(sp) };
         let t0 = clock::now();
         let command = black_box(tick(controller, black_box(frame)));
         let counts = clock::counts_between(t0, clock::now());
-        self.stack_max = self.stack_max.max(stack::used(sp));
+        // SAFETY: the `sp` painted above, in this frame.
+        self.stack_max = self.stack_max.max(unsafe { stack::used(sp) });
         self.counts_total += u64::from(counts);
         self.counts_max = self.counts_max.max(counts);
         self.ticks += 1;
