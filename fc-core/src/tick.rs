@@ -26,7 +26,8 @@ pub mod fault {
     pub const NOT_FINITE: u32 = 1;
     /// The INS or the first rate gyro is flagged invalid.
     pub const SENSOR_MISSING: u32 = 1 << 1;
-    /// The sequence number skipped.
+    /// The sequence number skipped: frames were lost before this one. Reported, not refused: a
+    /// frame on the timeline after a gap is flown, so a gap costs only the frames lost.
     pub const SEQUENCE_GAP: u32 = 1 << 2;
     /// The frame's time does not advance.
     pub const STALE: u32 = 1 << 3;
@@ -284,7 +285,7 @@ impl<'a> Controller<'a> {
         t.faults = out.faults;
         t.segment = u16::try_from(self.segment).unwrap_or(u16::MAX);
         t.health.ticks = t.health.ticks.wrapping_add(1);
-        if out.faults & !fault::DIVERGED != 0 {
+        if out.faults & !(fault::DIVERGED | fault::SEQUENCE_GAP) != 0 {
             t.health.bad_frames = t.health.bad_frames.wrapping_add(1);
         }
         if out.faults & fault::DIVERGED != 0 {
@@ -301,7 +302,8 @@ impl<'a> Controller<'a> {
         self.follow_timeline(frame, faults);
         let mut out = ActuatorCommand { sequence: frame.sequence, time_us: frame.time_us, ..self.command };
         out.faults = faults;
-        if faults != 0 {
+        // A gap alone is reported and the frame flown; every other fault refuses it.
+        if faults & !fault::SEQUENCE_GAP != 0 {
             self.bad_ticks = self.bad_ticks.saturating_add(1);
             if self.bad_ticks >= SAFE_AFTER_BAD_TICKS {
                 out.mode = Mode::Safe;
@@ -513,7 +515,9 @@ mod tests {
         missing.valid = valid::GYRO0;
         assert_eq!(c.tick(&missing).faults, fault::SENSOR_MISSING);
         k += 1;
-        assert_eq!(c.tick(&frame(k + 1)).faults, fault::SEQUENCE_GAP);
+        // The frame after a lost one is flown, the gap reported.
+        let after_gap = c.tick(&frame(k + 1));
+        assert_eq!((after_gap.mode, after_gap.faults), (Mode::Nominal, fault::SEQUENCE_GAP));
         let mut stale = frame(k + 2);
         stale.time_us = frame(k + 1).time_us;
         assert_eq!(c.tick(&stale).faults, fault::STALE);
@@ -548,7 +552,8 @@ mod tests {
         let cmd = c.tick(&jump);
         assert_eq!((cmd.mode, cmd.faults, cmd.gimbal_rad), (Mode::Degraded, fault::TIME_JUMP, held.gimbal_rad));
         // The next frame is one gap after the last on the timeline: flown (the gap reported).
-        assert_eq!(c.tick(&frame(32)).faults, fault::SEQUENCE_GAP);
+        let after = c.tick(&frame(32));
+        assert_eq!((after.mode, after.faults), (Mode::Nominal, fault::SEQUENCE_GAP));
         assert_eq!(c.tick(&frame(33)).faults, 0);
         assert_eq!(c.telemetry().segment, 0);
         // Half a period off is still on time; more is a jump.

@@ -44,10 +44,10 @@ fn a_frame_a_thousand_seconds_ahead_is_refused_and_the_flight_goes_on() {
     assert_eq!(jumped[k].faults, fault::TIME_JUMP);
     assert_eq!(jumped[k].mode, Mode::Degraded);
     assert_eq!(jumped[k].gimbal_rad, jumped[k - 1].gimbal_rad, "the command is held");
-    // The frame after it is one gap after the timeline: flown, reported.
-    assert_eq!(jumped[k + 1].faults, fault::SEQUENCE_GAP);
-    // From then on nominal, and within 0.02 deg of the undisturbed flight on every engine and
-    // axis (measured 0.0044: the estimator missed two updates), where the unguarded controller
+    // The frame after it is one gap after the timeline: flown, the gap reported.
+    assert_eq!((jumped[k + 1].mode, jumped[k + 1].faults), (Mode::Nominal, fault::SEQUENCE_GAP));
+    // From then on nominal, and within 0.01 deg of the undisturbed flight on every engine and
+    // axis (measured 0.0022: the estimator missed one update), where the unguarded controller
     // went 7 deg away, to the gimbal limit.
     let worst_deg = (k + 2..jumped.len())
         .map(|i| {
@@ -56,6 +56,6 @@ fn a_frame_a_thousand_seconds_ahead_is_refused_and_the_flight_goes_on() {
             a.iter().zip(b).map(|(x, y)| (x - y).abs().to_degrees()).fold(0.0f32, f32::max)
         })
         .fold(0.0f32, f32::max);
-    assert!(worst_deg < 0.02, "{worst_deg} deg from the undisturbed flight");
+    assert!(worst_deg < 0.01, "{worst_deg} deg from the undisturbed flight");
     std::fs::remove_dir_all(&dir).unwrap();
 }
