@@ -267,11 +267,12 @@ impl IpcPort {
             }
         }
         let held = ActuatorCommand { sequence: frame.sequence, time_us: frame.time_us, ..self.held };
-        if self.timing.realtime_deadline.is_some() && peer(&self.config, super::CONTROLLER_NODE) == Peer::Alive {
-            self.report.late_ticks += 1;
-            return Ok(held);
-        }
+        // A live controller that missed: a slip in real time, a lost frame in lockstep.
         match peer(&self.config, super::CONTROLLER_NODE) {
+            Peer::Alive if self.timing.realtime_deadline.is_some() => {
+                self.report.late_ticks += 1;
+                Ok(held)
+            }
             Peer::Alive => {
                 self.report.lost_frames += 1;
                 Ok(held)
