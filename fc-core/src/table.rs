@@ -13,6 +13,7 @@
 
 use crate::filter::Coefficients;
 use crate::frame::crc32;
+use crate::msg::MAX_ENGINES;
 use crate::view::{Layout, PointView};
 use serde::{Deserialize, Serialize};
 
@@ -78,9 +79,28 @@ pub enum TableError {
     NotIncreasing,
     /// The output buffer is too small (writing).
     BufferTooSmall,
-    /// A gimbal or gimbal-rate limit is not positive.
+    /// A gimbal or gimbal-rate limit is not positive, or beyond any gimballed engine's
+    /// (`MAX_GIMBAL_RAD`, `MAX_GIMBAL_RATE_RAD_S`).
     BadLimits,
+    /// The engine mask commands no engine, or one beyond `MAX_ENGINES`.
+    BadEngines,
+    /// The controller rate lies outside 1 Hz to 10 kHz.
+    BadRate,
+    /// A filter section has a pole on or outside the unit circle.
+    UnstableFilter,
 }
+
+/// Largest gimbal limit a table may carry, rad (28.6 deg: beyond any gimballed engine).
+pub const MAX_GIMBAL_RAD: f32 = 0.5;
+/// Largest gimbal-rate limit, rad/s (172 deg/s).
+pub const MAX_GIMBAL_RATE_RAD_S: f32 = 3.0;
+/// The engine bits a table may set: one per engine a command carries (evaluated at compile time,
+/// where an overflow is a build error).
+#[allow(clippy::arithmetic_side_effects)]
+const ENGINE_BITS: u8 = ((1u16 << MAX_ENGINES) - 1) as u8;
+
+/// The controller rates a table may run at, Hz.
+pub const RATE_RANGE_HZ: (f32, f32) = (1.0, 10_000.0);
 
 impl TableError {
     pub const fn code(self) -> u8 {
@@ -96,6 +116,9 @@ impl TableError {
             Self::NotIncreasing => 9,
             Self::BufferTooSmall => 10,
             Self::BadLimits => 11,
+            Self::BadEngines => 12,
+            Self::BadRate => 13,
+            Self::UnstableFilter => 14,
         }
     }
 }
@@ -181,7 +204,13 @@ impl PlaneGains {
         let sections = self.filters.iter().flatten().flat_map(|q| q.b.iter().chain(&q.a));
         let all = self.a.iter().chain(&self.b).chain(&self.c).chain(&self.d).chain(&self.k).chain(&self.l);
         let mut values = all.chain(sections).chain(&self.y_ref).chain(core::iter::once(&self.u_ref));
-        if values.all(|v| v.is_finite()) { Ok(()) } else { Err(TableError::NotFinite) }
+        if !values.all(|v| v.is_finite()) {
+            return Err(TableError::NotFinite);
+        }
+        // Inside the stability triangle of 1 + a1 z^-1 + a2 z^-2: |a2| < 1, |a1| < 1 + a2. The
+        // triangle is convex, so the tick's interpolation between two stable points is stable.
+        let stable = |c: &Coefficients| c.a[1].abs() < 1.0 && c.a[0].abs() < 1.0 + c.a[1];
+        if self.filters.iter().flatten().all(stable) { Ok(()) } else { Err(TableError::UnstableFilter) }
     }
 }
 
@@ -232,8 +261,11 @@ impl<'a> Table<'a> {
         if n == 0 || n > MAX_STATES || s > MAX_SECTIONS || p == 0 || p > MAX_POINTS || m == 0 || m > MAX_PROGRAM {
             return Err(TableError::OverCapacity);
         }
-        if !(header.rate_hz.is_finite() && header.rate_hz > 0.0) {
+        if !header.rate_hz.is_finite() {
             return Err(TableError::NotFinite);
+        }
+        if !(RATE_RANGE_HZ.0..=RATE_RANGE_HZ.1).contains(&header.rate_hz) {
+            return Err(TableError::BadRate);
         }
         let payload_len = usize::try_from(header.payload_len).map_err(|_| TableError::OverCapacity)?;
         let payload_at = header_len.saturating_add(2);
@@ -245,8 +277,12 @@ impl<'a> Table<'a> {
         if !(limits.gimbal_rad.is_finite() && limits.gimbal_rate_rad_s.is_finite()) {
             return Err(TableError::NotFinite);
         }
-        if !(limits.gimbal_rad > 0.0 && limits.gimbal_rate_rad_s > 0.0) {
+        let in_range = |x: f32, max: f32| x > 0.0 && x <= max;
+        if !(in_range(limits.gimbal_rad, MAX_GIMBAL_RAD) && in_range(limits.gimbal_rate_rad_s, MAX_GIMBAL_RATE_RAD_S)) {
             return Err(TableError::BadLimits);
+        }
+        if limits.engines == 0 || limits.engines & !ENGINE_BITS != 0 {
+            return Err(TableError::BadEngines);
         }
         let mut table = Self {
             header,
@@ -448,7 +484,8 @@ mod tests {
     #[test]
     fn views_read_what_the_decoder_reads() {
         for (n, s) in [(3, 1), (13, 2), (MAX_STATES, MAX_SECTIONS)] {
-            let section = |k: f32| Coefficients { b: [k, k + 0.1, k + 0.2], a: [k + 0.3, k + 0.4] };
+            // Distinct per section, and stable (the loader refuses poles outside the unit circle).
+            let section = |k: f32| Coefficients { b: [k, k + 0.1, k + 0.2], a: [0.1 * k + 0.03, 0.01 * k + 0.04] };
             let mut g = gains(n, 0.5);
             g.filters = [(0..s).map(|q| section(q as f32)).collect(), (0..s).map(|q| section(-(q as f32))).collect()];
             let pts: Vec<Point> = (0..3)
@@ -541,9 +578,30 @@ mod tests {
         for limits in [
             Limits { gimbal_rad: 0.0, gimbal_rate_rad_s: 0.3, engines: 1 },
             Limits { gimbal_rad: 0.1, gimbal_rate_rad_s: -0.3, engines: 1 },
+            Limits { gimbal_rad: MAX_GIMBAL_RAD * 1.01, gimbal_rate_rad_s: 0.3, engines: 1 },
+            Limits { gimbal_rad: 0.1, gimbal_rate_rad_s: MAX_GIMBAL_RATE_RAD_S * 1.01, engines: 1 },
         ] {
             let n = write("v", 100.0, &limits, &program, &pts[..1], &mut out).unwrap();
             assert_eq!(Table::load(&out[..n]).unwrap_err(), TableError::BadLimits);
+        }
+        // No engine commanded, or one beyond MAX_ENGINES (2: bits 0 and 1).
+        for engines in [0, 0b100] {
+            let limits = Limits { gimbal_rad: 0.1, gimbal_rate_rad_s: 0.3, engines };
+            let n = write("v", 100.0, &limits, &program, &pts[..1], &mut out).unwrap();
+            assert_eq!(Table::load(&out[..n]).unwrap_err(), TableError::BadEngines, "engines {engines:#b}");
+        }
+        let limits = Limits { gimbal_rad: 0.1, gimbal_rate_rad_s: 0.3, engines: 0b11 };
+        for rate_hz in [0.5, 20_000.0, 0.0, -100.0] {
+            let n = write("v", rate_hz, &limits, &program, &pts[..1], &mut out).unwrap();
+            assert_eq!(Table::load(&out[..n]).unwrap_err(), TableError::BadRate, "{rate_hz} Hz");
+        }
+        // A pole on or outside the unit circle: a2 = 1 (on it), and a1 past the triangle's side.
+        for a in [[0.0, 1.0], [1.6, 0.5], [-1.6, 0.5]] {
+            let mut g = gains(3, 0.0);
+            g.filters[1] = vec![Coefficients { b: [1.0, 0.0, 0.0], a }].into_iter().collect();
+            let point = [Point { time_s: 0.0, planes: [gains(3, 0.0), g] }];
+            let n = write("v", 100.0, &limits, &program, &point, &mut out).unwrap();
+            assert_eq!(Table::load(&out[..n]).unwrap_err(), TableError::UnstableFilter, "a = {a:?}");
         }
         let codes: Vec<u8> = [
             TableError::Truncated,
@@ -557,12 +615,14 @@ mod tests {
             TableError::NotIncreasing,
             TableError::BufferTooSmall,
             TableError::BadLimits,
+            TableError::BadEngines,
+            TableError::BadRate,
+            TableError::UnstableFilter,
         ]
         .iter()
         .map(|e| e.code())
         .collect();
-        let mut unique = codes.clone();
-        unique.dedup();
-        assert_eq!(unique.len(), codes.len());
+        // The codes are 1, 2, ... in order: distinct, and none skipped.
+        assert_eq!(codes, (1..=codes.len() as u8).collect::<Vec<u8>>());
     }
 }
