@@ -153,6 +153,21 @@ else
   echo "FAIL: the flight processor behind the bridge: digest ${bridged:-none}, in process $sil" | tee -a "$report"
   status=1
 fi
+# A firmware whose tables its loader refuses says so over the link, and the bridge says it in
+# one line, exit 1 (tables cut short: Truncated, code 1).
+echo "== cross: a firmware with refused tables"
+head -c 100 "$out/design/tables.bin" >"$out/cut-tables.bin"
+(cd fc-core/firmware && env FC_TABLES="$out/cut-tables.bin" CARGO_TARGET_DIR="$root/target/cross/refused" \
+  $(linker_env thumbv7em-none-eabihf) $(cross_cargo thumbv7em-none-eabihf) --release --quiet --bin serve)
+refused=$(./target/release/hil-bridge target --firmware "$root/target/cross/refused/thumbv7em-none-eabihf/release/serve" \
+  --run-id "refused-$$" 2>&1 >/dev/null) && refused_status=0 || refused_status=$?
+if [ "$refused_status" -eq 1 ] && [ "$(echo "$refused" | wc -l)" -eq 1 ] &&
+  echo "$refused" | grep -q "refuses its tables: Truncated (code 1)"; then
+  echo "ok: a firmware with refused tables says so: $refused" | tee -a "$report"
+else
+  echo "FAIL: a firmware with refused tables: exit $refused_status, said: $refused" | tee -a "$report"
+  status=1
+fi
 echo "== cross: the flight processor on a serial port (QEMU's UART as a pseudo-terminal), 5 s"
 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic -monitor none -icount shift=0 \
   -serial pty -kernel "$serve_elf" >"$out/qemu-pty.log" 2>&1 &

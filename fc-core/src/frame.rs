@@ -93,7 +93,8 @@ pub fn encode<T: Serialize>(seq: u32, msg: &T, out: &mut [u8]) -> Result<usize, 
     let end = payload_len.saturating_add(4);
     let crc_end = end.saturating_add(4);
     let crc = crc32(body.get(..end).ok_or(FrameError::BufferTooSmall)?);
-    body.get_mut(end..crc_end).ok_or(FrameError::BufferTooSmall)?.copy_from_slice(&crc.to_le_bytes());
+    // A fixed-size slot: no length to mismatch, so no panic path for the firmware's link to find.
+    *body.get_mut(end..).and_then(<[u8]>::first_chunk_mut::<4>).ok_or(FrameError::BufferTooSmall)? = crc.to_le_bytes();
     let n = cobs_encode(body.get(..crc_end).ok_or(FrameError::BufferTooSmall)?, out)?;
     *out.get_mut(n).ok_or(FrameError::BufferTooSmall)? = 0;
     Ok(n.saturating_add(1))

@@ -105,4 +105,7 @@ pub enum Control {
     /// Sent by an idle controller side while it waits, so the plant can tell a slow controller
     /// from a dead one; `ticks` answered so far.
     Heartbeat { ticks: u32 },
+    /// The answer to hello of a controller whose tables its loader refused: the error's code
+    /// (`table::TableError::code`). It flies nothing.
+    Refused { code: u8 },
 }

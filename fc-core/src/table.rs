@@ -103,6 +103,29 @@ const ENGINE_BITS: u8 = ((1u16 << MAX_ENGINES) - 1) as u8;
 pub const RATE_RANGE_HZ: (f32, f32) = (1.0, 10_000.0);
 
 impl TableError {
+    /// Every error, in the order of their codes.
+    pub const ALL: [Self; 14] = [
+        Self::Truncated,
+        Self::BadMagic,
+        Self::BadVersion,
+        Self::BadSchema,
+        Self::OverCapacity,
+        Self::BadCrc,
+        Self::Malformed,
+        Self::NotFinite,
+        Self::NotIncreasing,
+        Self::BufferTooSmall,
+        Self::BadLimits,
+        Self::BadEngines,
+        Self::BadRate,
+        Self::UnstableFilter,
+    ];
+
+    /// The error with this code (what a flight processor reports over its link).
+    pub fn from_code(code: u8) -> Option<Self> {
+        Self::ALL.iter().copied().find(|e| e.code() == code)
+    }
+
     pub const fn code(self) -> u8 {
         match self {
             Self::Truncated => 1,
@@ -603,26 +626,10 @@ mod tests {
             let n = write("v", 100.0, &limits, &program, &point, &mut out).unwrap();
             assert_eq!(Table::load(&out[..n]).unwrap_err(), TableError::UnstableFilter, "a = {a:?}");
         }
-        let codes: Vec<u8> = [
-            TableError::Truncated,
-            TableError::BadMagic,
-            TableError::BadVersion,
-            TableError::BadSchema,
-            TableError::OverCapacity,
-            TableError::BadCrc,
-            TableError::Malformed,
-            TableError::NotFinite,
-            TableError::NotIncreasing,
-            TableError::BufferTooSmall,
-            TableError::BadLimits,
-            TableError::BadEngines,
-            TableError::BadRate,
-            TableError::UnstableFilter,
-        ]
-        .iter()
-        .map(|e| e.code())
-        .collect();
+        let codes: Vec<u8> = TableError::ALL.iter().map(|e| e.code()).collect();
         // The codes are 1, 2, ... in order: distinct, and none skipped.
         assert_eq!(codes, (1..=codes.len() as u8).collect::<Vec<u8>>());
+        assert!(TableError::ALL.iter().all(|&e| TableError::from_code(e.code()) == Some(e)));
+        assert_eq!(TableError::from_code(0), None);
     }
 }

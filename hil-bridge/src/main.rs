@@ -115,9 +115,14 @@ fn run(cli: Cli) -> Result<String, String> {
                 format_version: fc_core::TABLE_FORMAT_VERSION,
                 process_id: std::process::id(),
             };
-            let hello = link.hello(&ask).map_err(|e| {
-                format!("the flight processor did not say which tables it flies ({e}); are its tables refused?")
-            })?;
+            let hello = link
+                .hello(&ask)
+                .map_err(|e| format!("the flight processor did not say which tables it flies ({e})"))?;
+            if let Control::Refused { code } = hello {
+                let name = fc_core::table::TableError::from_code(code)
+                    .map_or_else(|| "an unknown error".to_owned(), |e| format!("{e:?}"));
+                return Err(format!("the flight processor refuses its tables: {name} (code {code})"));
+            }
             let mut port = UartPort::new(link);
             let report = serve_port(&common, &mut port, hello);
             let failure = port.failure().map(|f| f.to_string());

@@ -104,9 +104,10 @@ impl UartLink {
         self.request(frame.sequence, frame, |c: &ActuatorCommand| c.sequence == frame.sequence)
     }
 
-    /// Asks the flight processor which tables it flies: its `Control::Hello`.
+    /// Asks the flight processor which tables it flies: its `Control::Hello`, or
+    /// `Control::Refused` with the code of the error its loader found in them.
     pub fn hello(&mut self, ours: &Control) -> Result<Control, LinkError> {
-        self.request(0, ours, |c: &Control| matches!(c, Control::Hello { .. }))
+        self.request(0, ours, |c: &Control| matches!(c, Control::Hello { .. } | Control::Refused { .. }))
     }
 
     /// Sends `msg` as frame `sequence` and reads until an answer of type `A` that `wanted` takes.

@@ -6,7 +6,7 @@
 //! version of the tables it embeds, which the plant compares with the tables it was given.
 //! Frames that fail their CRC or do not decode are dropped; the controller sees the gap in the
 //! next frame's sequence number and reports it. If the embedded tables are refused the firmware
-//! answers nothing, not even hello, so the plant side times out and reports it.
+//! flies nothing and answers each hello with `Control::Refused` and the loader's error code.
 #![no_std]
 #![no_main]
 
@@ -17,19 +17,34 @@ use fc_core::table::Table;
 use fc_core::tick::Controller;
 use fc_firmware::{TABLES, uart};
 
-fn halt() -> ! {
+/// With refused tables: answers every hello with the loader's error code, flies nothing.
+fn refuse(code: u8) -> ! {
+    let mut decoder = Decoder::new();
+    let mut out = [0u8; MAX_FRAME];
     loop {
-        cortex_m::asm::wfi();
+        let Some(b) = uart::try_read() else { continue };
+        if let Some(Ok(frame)) = decoder.push(b)
+            && let Ok(Control::Hello { .. }) = frame.message::<Control>()
+            && let Ok(n) = encode(0, &Control::Refused { code }, &mut out)
+        {
+            uart::write_all(out.get(..n).unwrap_or_default());
+        }
     }
 }
 
 #[entry]
 fn main() -> ! {
     uart::init();
-    let Ok(table) = Table::load(TABLES) else { halt() };
+    let table = match Table::load(TABLES) {
+        Ok(table) => table,
+        Err(e) => refuse(e.code()),
+    };
     let hello =
         Control::Hello { tables_crc: table.header.payload_crc, format_version: table.header.version, process_id: 0 };
-    let Ok(mut controller) = Controller::new(table) else { halt() };
+    let mut controller = match Controller::new(table) {
+        Ok(controller) => controller,
+        Err(e) => refuse(e.code()),
+    };
     let mut decoder = Decoder::new();
     let mut out = [0u8; MAX_FRAME];
     loop {
