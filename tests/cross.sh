@@ -90,13 +90,15 @@ for board in "${boards[@]}"; do
     echo "ok: $machine commands bit-identical to the host" | tee -a "$report"
   fi
   # The budgets, deterministic under -icount: flash 128 KiB and a tick's stack 8 KiB on every
-  # board, 20,000 instructions per tick on the M4F, and SysTick's 40 instructions per count.
+  # board, 20,000 instructions per tick on the M4F, SysTick's 40 instructions per count, and the
+  # IEEE floating-point mode set and read back at boot.
   field() { echo "$line" | sed -n "s/.* $1 \([0-9]*\).*/\1/p"; }
   flash=$(arm-none-eabi-size "$elf_dir/serve" | awk 'NR==2 { print $1 + $2 }')
   over=()
   [ "$flash" -le 131072 ] || over+=("flash $flash B > 131072")
   [ "$(field stack-max)" -le 8192 ] || over+=("stack $(field stack-max) B > 8192")
   [ "$(field calibration)" = 100 ] || over+=("calibration $(field calibration), not 100")
+  echo "$line" | grep -q " fp-mode ieee " || over+=("the floating-point mode is not IEEE")
   if [ "$machine" = mps2-an386 ] && [ "$(field instructions-max)" -gt 20000 ]; then
     over+=("instructions-max $(field instructions-max) > 20000")
   fi

@@ -105,7 +105,8 @@ pub enum Control {
     /// Sent by an idle controller side while it waits, so the plant can tell a slow controller
     /// from a dead one; `ticks` answered so far.
     Heartbeat { ticks: u32 },
-    /// The answer to hello of a controller whose tables its loader refused: the error's code
-    /// (`table::TableError::code`). It flies nothing.
+    /// The answer to hello of a controller that flies nothing: the code of the error its table
+    /// loader found (`table::TableError::code`), or 0 when the processor's floating-point mode
+    /// could not be set.
     Refused { code: u8 },
 }

@@ -119,9 +119,11 @@ fn run(cli: Cli) -> Result<String, String> {
                 .hello(&ask)
                 .map_err(|e| format!("the flight processor did not say which tables it flies ({e})"))?;
             if let Control::Refused { code } = hello {
-                let name = fc_core::table::TableError::from_code(code)
-                    .map_or_else(|| "an unknown error".to_owned(), |e| format!("{e:?}"));
-                return Err(format!("the flight processor refuses its tables: {name} (code {code})"));
+                return Err(match fc_core::table::TableError::from_code(code) {
+                    Some(e) => format!("the flight processor refuses its tables: {e:?} (code {code})"),
+                    None if code == 0 => "the flight processor could not set its floating-point mode".to_owned(),
+                    None => format!("the flight processor refuses to fly: unknown code {code}"),
+                });
             }
             let mut port = UartPort::new(link);
             let report = serve_port(&common, &mut port, hello);

@@ -4,7 +4,7 @@
 //! Reads `frames.bin` (the framed stream `plant-sim run --record-frames` writes) from QEMU's
 //! working directory, ticks the controller on every frame, and prints one line:
 //! `self-test ticks N bad-frames B digest D instructions-mean M instructions-max X stack-max S
-//! calibration C frame-receive-mean R command-frame-mean F` (R and F: instructions per tick to
+//! calibration C fp-mode M frame-receive-mean R command-frame-mean F` (R and F: instructions per tick to
 //! receive a frame, COBS, CRC and postcard, and to frame the command). Exits 1 if the tables are refused or the file cannot be read.
 #![no_std]
 #![no_main]
@@ -17,7 +17,7 @@ use fc_core::msg::{ActuatorCommand, SensorFrame};
 use fc_core::table::Table;
 use fc_core::tick::Controller;
 use fc_firmware::text::Line;
-use fc_firmware::{TABLES, clock, host, stack};
+use fc_firmware::{TABLES, clock, fpu, host, stack};
 
 const FRAMES_FILE: &[u8] = b"frames.bin\0";
 
@@ -74,6 +74,7 @@ fn fail(what: &str, code: u64) -> ! {
 
 #[entry]
 fn main() -> ! {
+    let ieee = fpu::set_ieee_mode();
     let table = Table::load(TABLES).unwrap_or_else(|e| fail("embedded tables refused, code", u64::from(e.code())));
     let mut controller = Controller::new(table).unwrap_or_else(|e| fail("tables refused, code", u64::from(e.code())));
     // SAFETY: the only user of the core peripherals; nothing else runs.
@@ -121,6 +122,8 @@ fn main() -> ! {
         .dec(u64::from(run.stack_max))
         .str(" calibration ")
         .dec(u64::from(calibration))
+        .str(" fp-mode ")
+        .str(if ieee { "ieee" } else { "WRONG" })
         .str(" frame-receive-mean ")
         .dec(per_tick(run.decode_counts))
         .str(" command-frame-mean ")

@@ -15,7 +15,7 @@ use fc_core::frame::{Decoder, MAX_FRAME, encode};
 use fc_core::msg::{Control, SensorFrame};
 use fc_core::table::Table;
 use fc_core::tick::Controller;
-use fc_firmware::{TABLES, uart};
+use fc_firmware::{TABLES, fpu, uart};
 
 /// With refused tables: answers every hello with the loader's error code, flies nothing.
 fn refuse(code: u8) -> ! {
@@ -35,6 +35,10 @@ fn refuse(code: u8) -> ! {
 #[entry]
 fn main() -> ! {
     uart::init();
+    // The tick's bits are the host's only in the IEEE mode: without it, fly nothing (code 0).
+    if !fpu::set_ieee_mode() {
+        refuse(0);
+    }
     let table = match Table::load(TABLES) {
         Ok(table) => table,
         Err(e) => refuse(e.code()),
