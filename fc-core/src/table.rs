@@ -237,6 +237,14 @@ impl PlaneGains {
     }
 }
 
+impl Header {
+    /// The hello of a controller flying these tables (`msg::Control::Hello`): their CRC and
+    /// format version, and the process that says it (0 on a flight processor).
+    pub fn hello(&self, process_id: u32) -> crate::msg::Control {
+        crate::msg::Control::Hello { tables_crc: self.payload_crc, format_version: self.version, process_id }
+    }
+}
+
 /// A loaded, fully validated table over its bytes.
 #[derive(Debug, Clone)]
 pub struct Table<'a> {

@@ -90,7 +90,7 @@ fn run(cli: Cli) -> Result<String, String> {
             let bytes = std::fs::read(&tables).map_err(|e| format!("cannot read {}: {e}", tables.display()))?;
             let table = fc_core::table::Table::load(&bytes)
                 .map_err(|e| format!("{}: the tables are refused: {e:?} (code {})", tables.display(), e.code()))?;
-            let hello = hello_of(&table.header);
+            let hello = table.header.hello(std::process::id());
             let mut controller = fc_core::tick::Controller::new(table)
                 .map_err(|e| format!("{}: {e:?} (code {})", tables.display(), e.code()))?;
             serve_port(&common, &mut controller, hello)
@@ -135,11 +135,6 @@ fn run(cli: Cli) -> Result<String, String> {
             }
         }
     }
-}
-
-/// The hello of this process flying tables with `header`.
-fn hello_of(header: &fc_core::table::Header) -> Control {
-    Control::Hello { tables_crc: header.payload_crc, format_version: header.version, process_id: std::process::id() }
 }
 
 fn serve_port(common: &Common, port: &mut dyn ControllerPort, hello: Control) -> Result<String, String> {

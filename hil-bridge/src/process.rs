@@ -28,26 +28,18 @@ impl ChildGuard {
         Ok(Self { child, what: what.to_owned(), own_group })
     }
 
-    pub fn id(&self) -> u32 {
-        self.child.id()
-    }
-
     /// Whether the child has exited, and how.
     pub fn exited(&mut self) -> Option<std::process::ExitStatus> {
         self.child.try_wait().ok().flatten()
     }
 
-    /// Waits up to `grace` for the child to exit by itself, then ends its group.
-    pub fn finish(mut self, grace: Duration) -> Option<std::process::ExitStatus> {
+    /// Waits up to `grace` for the child to exit by itself; dropping the guard then ends its
+    /// group (and the child, if it is still running).
+    pub fn finish(mut self, grace: Duration) {
         let until = Instant::now() + grace;
-        while Instant::now() < until {
-            if let Some(status) = self.exited() {
-                self.kill_group();
-                return Some(status);
-            }
+        while Instant::now() < until && self.exited().is_none() {
             std::thread::sleep(Duration::from_millis(5));
         }
-        None
     }
 
     fn kill_group(&mut self) {

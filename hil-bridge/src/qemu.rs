@@ -9,8 +9,8 @@ use std::time::{Duration, Instant};
 /// A running emulator and the socket of its UART.
 pub struct Emulator {
     pub socket: PathBuf,
-    /// Ended (with its process group) when dropped.
-    qemu: ChildGuard,
+    /// Ended when dropped.
+    _qemu: ChildGuard,
     dir: PathBuf,
 }
 
@@ -44,11 +44,7 @@ impl Emulator {
             }
             std::thread::sleep(Duration::from_millis(10));
         }
-        Ok(Self { socket, qemu: guard, dir })
-    }
-
-    pub fn process_id(&self) -> u32 {
-        self.qemu.id()
+        Ok(Self { socket, _qemu: guard, dir })
     }
 }
 

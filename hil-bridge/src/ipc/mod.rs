@@ -5,9 +5,9 @@
 //! be gone) by that prefix. Four publish-subscribe services carry fc-core's messages, each framed
 //! by `fc_core::frame` (sequence number, postcard, CRC-32) inside a fixed `Wire` slot: the frames
 //! (plant to controller), the commands (back), and a control channel each way (`Control`: hello
-//! with the tables' CRC, query, stop, heartbeat). The CRC is what detects a corrupted message;
-//! the message types stay defined once, in `fc_core::msg`. Two event services wake the side that
-//! waits, after a short spin (`wait`), so a lockstep tick costs a few microseconds on an idle
+//! with the tables' CRC, stop, heartbeat). The CRC is what detects a corrupted message; the
+//! message types stay defined once, in `fc_core::msg`. Two event services wake the side that
+//! waits, after a short spin (`Endpoint::receive_raw`), so a lockstep tick costs a few microseconds on an idle
 //! machine and no busy core when the peer is slow.
 //!
 //! `plant` is the plant's side (a `ControllerPort`), `serve` the controller's side (the loop of
@@ -168,7 +168,8 @@ pub enum Side {
 
 /// One side's ports on the run's services.
 pub struct Endpoint {
-    pub node: Node<ipc::Service>,
+    /// The node the ports belong to (kept for their lifetime).
+    _node: Node<ipc::Service>,
     /// Frames (plant side) or commands (controller side) out, and the other in.
     data_out: Publisher<ipc::Service, Wire, ()>,
     data_in: Subscriber<ipc::Service, Wire, ()>,
@@ -176,14 +177,15 @@ pub struct Endpoint {
     control_in: Subscriber<ipc::Service, Wire, ()>,
     wake_peer: Notifier<ipc::Service>,
     woken: Listener<ipc::Service>,
-    /// How long a wait spins before it blocks on the listener.
-    pub spin: Duration,
 }
+
+/// How long a wait spins before it blocks on the listener: an idle peer answers within it.
+const SPIN: Duration = Duration::from_micros(50);
 
 /// What a wait found.
 #[derive(Debug)]
 pub enum Received<T> {
-    Data(u32, T),
+    Data(T),
     Control(fc_core::msg::Control),
     /// A message whose CRC or payload failed: counted, dropped.
     Corrupt,
@@ -240,8 +242,7 @@ impl Endpoint {
             control_in: control_in.subscriber_builder().buffer_size(8).create().map_err(ice("subscriber"))?,
             wake_peer: notify.notifier_builder().create().map_err(ice("notifier"))?,
             woken: listen.listener_builder().create().map_err(ice("listener"))?,
-            node,
-            spin: Duration::from_micros(50),
+            _node: node,
         })
     }
 
@@ -254,12 +255,11 @@ impl Endpoint {
 
     /// Sends already framed bytes as a data message (the fault injector's path).
     pub fn send_data_bytes(&self, framed: &[u8]) -> Result<(), IpcError> {
-        let mut sample = self.data_out.loan().map_err(ice("loan"))?;
-        let wire = sample.payload_mut();
-        let n = framed.len().min(MAX_FRAME);
-        wire.bytes[..n].copy_from_slice(&framed[..n]);
-        wire.len = n as u32;
-        sample.send().map_err(ice("send"))?;
+        send_with(&self.data_out, |slot| {
+            let n = framed.len().min(MAX_FRAME);
+            slot[..n].copy_from_slice(&framed[..n]);
+            Ok(n)
+        })?;
         self.wake()
     }
 
@@ -276,16 +276,16 @@ impl Endpoint {
     /// Waits until `deadline` for the next message: a control message first, then data, as
     /// its framed bytes (the fault injector works on those).
     pub fn receive_raw(&self, deadline: Instant) -> Result<Received<Vec<u8>>, IpcError> {
-        let spin_until = Instant::now() + self.spin;
+        let spin_until = Instant::now() + SPIN;
         loop {
             if let Some(sample) = self.control_in.receive().map_err(ice("receive"))? {
                 return Ok(match decode::<fc_core::msg::Control>(sample.payload().framed()) {
-                    Ok((_, control)) => Received::Control(control),
+                    Ok(control) => Received::Control(control),
                     Err(_) => Received::Corrupt,
                 });
             }
             if let Some(sample) = self.data_in.receive().map_err(ice("receive"))? {
-                return Ok(Received::Data(0, sample.payload().framed().to_vec()));
+                return Ok(Received::Data(sample.payload().framed().to_vec()));
             }
             let now = Instant::now();
             if now >= deadline {
@@ -304,8 +304,8 @@ impl Endpoint {
     /// Waits until `deadline` for the next message, data decoded as `T`.
     pub fn receive<T: DeserializeOwned>(&self, deadline: Instant) -> Result<Received<T>, IpcError> {
         Ok(match self.receive_raw(deadline)? {
-            Received::Data(_, bytes) => match decode::<T>(&bytes) {
-                Ok((seq, msg)) => Received::Data(seq, msg),
+            Received::Data(bytes) => match decode::<T>(&bytes) {
+                Ok(msg) => Received::Data(msg),
                 Err(_) => Received::Corrupt,
             },
             Received::Control(c) => Received::Control(c),
@@ -325,23 +325,30 @@ impl Endpoint {
     }
 }
 
-/// Frames `msg` into a loaned slot of `publisher` and sends it.
+/// Frames `msg` straight into a loaned slot of `publisher` and sends it.
 fn send<T: Serialize>(publisher: &Publisher<ipc::Service, Wire, ()>, seq: u32, msg: &T) -> Result<(), IpcError> {
+    send_with(publisher, |slot| encode(seq, msg, slot).map_err(IpcError::Frame))
+}
+
+/// Loans a slot of `publisher`, lets `fill` write its bytes (returning their length), sends it.
+fn send_with(
+    publisher: &Publisher<ipc::Service, Wire, ()>,
+    fill: impl FnOnce(&mut [u8; MAX_FRAME]) -> Result<usize, IpcError>,
+) -> Result<(), IpcError> {
     let mut sample = publisher.loan().map_err(ice("loan"))?;
     let wire = sample.payload_mut();
-    let n = encode(seq, msg, &mut wire.bytes).map_err(IpcError::Frame)?;
-    wire.len = n as u32;
+    wire.len = fill(&mut wire.bytes)? as u32;
     sample.send().map_err(ice("send"))?;
     Ok(())
 }
 
-/// Decodes one framed message.
-pub fn decode<T: DeserializeOwned>(framed: &[u8]) -> Result<(u32, T), FrameError> {
+/// Decodes one framed message (frames and commands carry their own sequence number inside).
+pub fn decode<T: DeserializeOwned>(framed: &[u8]) -> Result<T, FrameError> {
     let mut decoder = Decoder::new();
     for &b in framed {
         if let Some(frame) = decoder.push(b) {
             let frame = frame?;
-            return Ok((frame.seq, frame.message()?));
+            return frame.message();
         }
     }
     Err(FrameError::TooShort)

@@ -255,12 +255,12 @@ impl IpcPort {
         let deadline = sent + wait;
         loop {
             match self.ports()?.receive::<ActuatorCommand>(deadline)? {
-                Received::Data(_, command) if command.sequence == frame.sequence => {
+                Received::Data(command) if command.sequence == frame.sequence => {
                     self.latencies.push(sent.elapsed().as_nanos() as u64);
                     self.held = command;
                     return Ok(command);
                 }
-                Received::Data(..) => self.report.stale += 1,
+                Received::Data(_) => self.report.stale += 1,
                 Received::Corrupt => self.report.corrupt += 1,
                 Received::Control(_) => {}
                 Received::Timeout => break,

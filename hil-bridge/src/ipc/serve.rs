@@ -77,9 +77,9 @@ pub fn serve(
             }
             Received::Control(_) => {}
             Received::Corrupt => report.corrupt_frames += 1,
-            Received::Data(_, bytes) => {
+            Received::Data(bytes) => {
                 for bytes in inbound.pass(bytes) {
-                    let Ok((_, frame)) = decode::<SensorFrame>(&bytes) else {
+                    let Ok(frame) = decode::<SensorFrame>(&bytes) else {
                         report.corrupt_frames += 1;
                         continue;
                     };

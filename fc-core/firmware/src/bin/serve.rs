@@ -43,8 +43,7 @@ fn main() -> ! {
         Ok(table) => table,
         Err(e) => refuse(e.code()),
     };
-    let hello =
-        Control::Hello { tables_crc: table.header.payload_crc, format_version: table.header.version, process_id: 0 };
+    let hello = table.header.hello(0);
     let mut controller = match Controller::new(table) {
         Ok(controller) => controller,
         Err(e) => refuse(e.code()),

@@ -167,15 +167,6 @@ fn bridge_program() -> Result<PathBuf> {
     )
 }
 
-/// The hello of a plant that was given `table`.
-pub fn hello_of(table: &fc_core::table::Table) -> Control {
-    Control::Hello {
-        tables_crc: table.header.payload_crc,
-        format_version: table.header.version,
-        process_id: std::process::id(),
-    }
-}
-
 /// A flag that Ctrl-C (or SIGTERM) sets while a bridge runs: the run then ends through the port
 /// and every child is ended. Only then: a run without a bridge keeps the default (it just ends).
 fn interrupt_flag() -> Result<Arc<AtomicBool>> {

@@ -148,7 +148,7 @@ fn run(cli: Cli) -> Result<String> {
                     local = Some(Box::new(hil_bridge::uart::UartPort::new(link)));
                 }
                 (Some(t), Some(path), None) if place != Where::InProcess => {
-                    let hello = controllers::hello_of(t);
+                    let hello = t.header.hello(std::process::id());
                     remote = Some(Bridge::start(place, path, hello, &bridge, period_s)?);
                 }
                 (Some(t), Some(path), None) => {

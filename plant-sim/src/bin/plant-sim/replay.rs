@@ -3,7 +3,7 @@
 //! The controller may run in this process, in another over iceoryx2, or on the emulated flight
 //! processor: a replay is also a determinism test of a transport.
 
-use crate::controllers::{Bridge, BridgeOptions, Where, hello_of};
+use crate::controllers::{Bridge, BridgeOptions, Where};
 use anyhow::{Context, Result, anyhow, bail};
 use fc_core::digest::CommandDigest;
 use fc_core::msg::ActuatorCommand;
@@ -84,7 +84,13 @@ impl Replay {
                     .map_err(|e| anyhow!("{}: {e:?} (code {})", self.tables.display(), e.code()))?,
             );
         } else {
-            bridge = Some(Bridge::start(self.controller, &self.tables, hello_of(&table), &self.bridge, period_s)?);
+            bridge = Some(Bridge::start(
+                self.controller,
+                &self.tables,
+                table.header.hello(std::process::id()),
+                &self.bridge,
+                period_s,
+            )?);
         }
         let port: &mut dyn ControllerPort = match (bridge.as_mut(), local.as_mut()) {
             (Some(b), _) => &mut b.port,
