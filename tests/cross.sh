@@ -53,6 +53,11 @@ cargo build --release --quiet -p gen -p plant-sim
   --record-frames "$out/frames.bin" --json >"$out/host.json"
 host_digest=$(digest_of <"$out/host.json")
 echo "host: command digest $host_digest"
+# The fault drill on the same frames on the host (fc_core::drill): digest and ticks per path, which
+# every emulated processor must reproduce.
+host_drill=$(cargo run --release --quiet -p fc-core --features drills --example drill -- \
+  "$out/design/tables.bin" "$out/frames.bin")
+echo "host: $host_drill"
 
 echo "== cross: fc-core for ${library_targets[*]}"
 for t in "${library_targets[@]}"; do
@@ -73,12 +78,14 @@ for board in "${boards[@]}"; do
   (cd fc-core/firmware && env FC_TABLES="$out/design/tables.bin" $(linker_env "$target") $cmd --release --quiet)
   elf_dir=fc-core/firmware/target/$target/release
   size=$(arm-none-eabi-size "$elf_dir/serve" | awk 'NR==2 { print "flash " $1 + $2 " B, RAM " $2 + $3 " B (static)" }')
-  line=$(cd "$out" && timeout 600 qemu-system-arm -machine "$machine" -cpu "$cpu" -nographic -monitor none \
+  lines=$(cd "$out" && timeout 600 qemu-system-arm -machine "$machine" -cpu "$cpu" -nographic -monitor none \
     -serial none -semihosting-config enable=on,target=native -icount shift=0 -kernel "$root/$elf_dir/self_test")
+  line=$(echo "$lines" | grep '^self-test ')
+  drill=$(echo "$lines" | grep '^drill ')
   digest=$(echo "$line" | sed -n 's/.* digest \([0-9a-f]*\) .*/\1/p')
   {
     echo "$target on $machine: serve firmware $size"
-    echo "$target on $machine: $line"
+    echo "$lines" | sed "s/^/$target on $machine: /"
   } | tee -a "$report"
   if [ "$digest" != "$host_digest" ]; then
     echo "FAIL: $machine commanded digest $digest, the host $host_digest" | tee -a "$report"
@@ -102,8 +109,28 @@ for board in "${boards[@]}"; do
   if [ "$machine" = mps2-an386 ] && [ "$(field instructions-max)" -gt 20000 ]; then
     over+=("instructions-max $(field instructions-max) > 20000")
   fi
+  # The fault drill: the host's digest and ticks per path (the differential test of the degraded,
+  # safe and diverged paths, subnormal inputs included), every path taken, and on the M4F each
+  # path's worst tick within the budget.
+  drill_field() { echo "$drill" | awk -v p="$1" -v k="$2" '{ for (i = 6; i < NF - 1; i += 3) if ($i == p) print $(i + k) }'; }
+  counts_only=$(echo "$drill" | awk '{ s = $1 " " $2 " " $3 " " $4 " " $5; for (i = 6; i < NF - 1; i += 3) s = s " " $i " " $(i + 1); print s }')
+  if [ "$counts_only" = "$host_drill" ]; then
+    echo "ok: $machine flies the fault drill bit for bit as the host ($host_drill)" | tee -a "$report"
+  else
+    echo "FAIL: $machine fault drill: $counts_only; the host: $host_drill" | tee -a "$report"
+    status=1
+  fi
+  for path in nominal search predict safe diverge; do
+    [ "$(drill_field "$path" 1)" -ge 1 ] || over+=("the drill never took the $path path")
+    if [ "$machine" = mps2-an386 ] && [ "$(drill_field "$path" 2)" -gt 20000 ]; then
+      over+=("$path tick $(drill_field "$path" 2) instructions > 20000")
+    fi
+  done
+  [ "$(echo "$drill" | sed -n 's/.* stack-max \([0-9]*\)$/\1/p')" -le 8192 ] || over+=("drill stack over 8192 B")
+  echo "$lines" | grep -q '^watchdog fired-after-instructions' || over+=("the watchdog did not fire")
+  echo "$lines" | grep -q '^hard-fault pc ' || over+=("the HardFault handler did not report")
   if [ ${#over[@]} -eq 0 ]; then
-    echo "ok: $machine within its budgets" | tee -a "$report"
+    echo "ok: $machine within its budgets; watchdog and HardFault reported" | tee -a "$report"
   else
     echo "FAIL: $machine over budget: ${over[*]}" | tee -a "$report"
     status=1
@@ -153,6 +180,16 @@ if [ -n "$bridged" ] && [ "$bridged" = "$sil" ]; then
   echo "ok: the flight processor behind the bridge commands bit for bit what fc-core in process does" | tee -a "$report"
 else
   echo "FAIL: the flight processor behind the bridge: digest ${bridged:-none}, in process $sil" | tee -a "$report"
+  status=1
+fi
+# Loss of input: the plant falls silent after 20 s of frames; the processor's own deadline makes it
+# tick without frames, on the prediction and then the safe command, rate-limited.
+echo "== cross: loss of input on the emulated M4F (hil-bridge drill)"
+if silence=$(./target/release/hil-bridge drill --firmware "$serve_elf" --tables "$out/design/tables.bin" \
+  --frames "$out/frames.bin" --frames-before-silence 2000 --ticks 60 2>&1); then
+  echo "ok: $silence" | tee -a "$report"
+else
+  echo "FAIL: $silence" | tee -a "$report"
   status=1
 fi
 # A firmware whose tables its loader refuses says so over the link, and the bridge says it in

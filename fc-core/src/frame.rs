@@ -123,9 +123,13 @@ pub struct Frame<'a> {
 }
 
 impl Frame<'_> {
-    /// The payload as message `T`.
+    /// The payload as message `T`: all of it (a frame carries exactly one message, so a longer
+    /// message never reads as a shorter one with bytes left over).
     pub fn message<T: DeserializeOwned>(&self) -> Result<T, FrameError> {
-        postcard::from_bytes(self.payload).map_err(|_| FrameError::BadPayload)
+        match postcard::take_from_bytes(self.payload) {
+            Ok((message, [])) => Ok(message),
+            _ => Err(FrameError::BadPayload),
+        }
     }
 }
 

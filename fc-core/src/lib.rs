@@ -8,12 +8,17 @@
 //!
 //! This crate is the foundation layer of the workspace: it depends on nothing that needs `std`
 //! (serde, postcard, heapless, libm, nalgebra without its defaults, crc, cobs).
-//! `msg` defines the messages every transport carries and `frame` how they travel on a byte
-//! stream (COBS, CRC-32, sequence numbers), `filter` the biquad cascades of the sensor channels,
-//! `table` the gain-schedule format with its validating loader, `view` its points read in place, `tick` the control tick that
-//! runs it, `digest` the fingerprint of a command sequence that host and target compare,
-//! `math` the few transcendental functions it needs, and `port` the trait through which the plant
-//! sees a controller wherever it runs (in process, another process, the flight processor).
+//! `msg` defines the messages every transport carries (with the fault bits) and `frame` how they
+//! travel on a byte stream (COBS, CRC-32, sequence numbers), `filter` the biquad cascades of the
+//! sensor channels, `table` the gain-schedule format with its validating loader, `view` its
+//! points read in place. The tick (`tick`) is a fixed sequence over four components: `health`
+//! (the timeline, the INS, the gyros' vote), `schedule` (where a flight time lies in the tables),
+//! `mode` (the mode state machine: which law flies) and `law` (one plane's filters, regulator
+//! and estimator). `digest` is the fingerprint of a command sequence that host and target
+//! compare, `math` the few transcendental functions it needs, and `port` the trait through which
+//! the plant sees a controller wherever it runs (in process, another process, the flight
+//! processor). With the `drills` feature, `drill` injects faults into a recorded flight so that
+//! host and flight processor run every degraded path alike.
 #![no_std]
 #![forbid(unsafe_code)]
 // The tests compute their references with std's float functions, which `clippy.toml` keeps out of
@@ -33,14 +38,20 @@
 )]
 
 pub mod digest;
+#[cfg(feature = "drills")]
+pub mod drill;
 pub mod filter;
 pub mod frame;
+pub mod health;
+pub mod law;
 pub mod math;
+pub mod mode;
 pub mod msg;
 pub mod port;
+pub mod schedule;
 pub mod table;
 pub mod tick;
 pub mod view;
 
 /// Version of the controller table format this build reads; `gen` writes the same number.
-pub const TABLE_FORMAT_VERSION: u16 = 1;
+pub const TABLE_FORMAT_VERSION: u16 = 2;

@@ -39,15 +39,52 @@ pub struct SensorFrame {
     pub valid: u32,
 }
 
+/// Fault bits of `ActuatorCommand::faults` and `Telemetry::faults`: what the controller found
+/// in this tick's frame and in its own state (`tick` documents what each one makes it do).
+pub mod fault {
+    /// A judged value in the frame (the INS or a gyro the tables use) is NaN or infinite.
+    pub const NOT_FINITE: u32 = 1;
+    /// The INS is flagged invalid, or no gyro the tables use is usable.
+    pub const SENSOR_MISSING: u32 = 1 << 1;
+    /// The sequence number skipped: frames were lost before this one. Reported, not refused: a
+    /// frame on the timeline after a gap is flown, so a gap costs only the frames lost.
+    pub const SEQUENCE_GAP: u32 = 1 << 2;
+    /// The frame's time does not advance.
+    pub const STALE: u32 = 1 << 3;
+    /// The INS quaternion is far from unit length, or a gyro's rate beyond `tick::MAX_RATE_RAD_S`.
+    pub const OUT_OF_RANGE: u32 = 1 << 4;
+    /// A plane's estimate became non-finite, left its bounds or its innovations stayed beyond
+    /// their gate: its estimator and filters were reset and the safe command flown until it
+    /// recovers.
+    pub const DIVERGED: u32 = 1 << 5;
+    /// The frame's time is not where its sequence number puts it on the timeline (one controller
+    /// period a frame, within half a period), or the sequence jumped more than `MAX_GAP_FRAMES`.
+    pub const TIME_JUMP: u32 = 1 << 6;
+    /// The flight time lies outside the tables' valid times (`table::Header::valid_s`).
+    pub const OUT_OF_SCHEDULE: u32 = 1 << 7;
+    /// No frame came within the tick's deadline (the flight processor's timer).
+    pub const NO_FRAME: u32 = 1 << 8;
+    /// A gyro the tables use has been declared failed (invalid, stuck, or outvoted for too long):
+    /// control goes on with the others.
+    pub const GYRO_FAILED: u32 = 1 << 9;
+    /// A measurement's innovation was beyond its gate: the estimator predicted without it.
+    pub const INNOVATION: u32 = 1 << 10;
+    /// The estimate diverged `tick::RESETS_TO_LATCH` times within `tick::RESET_WINDOW_S`: the
+    /// tables do not describe this vehicle, and the safe command stays for the rest of the flight.
+    pub const LATCHED: u32 = 1 << 11;
+}
+
 /// Controller mode reported with each command.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum Mode {
-    /// Normal closed-loop control.
+    /// Normal closed-loop control on every sensor the tables use.
     #[default]
     Nominal,
-    /// Running on held estimates after a sensor fault.
+    /// Closed loop on less than the nominal: on the estimator's prediction alone for a bounded
+    /// time (no usable frame), or with a failed gyro.
     Degraded,
-    /// Gimbals commanded to their safe position.
+    /// No trusted feedback: the command ramps at the rate limit to the reference flight's command
+    /// until the loop recovers.
     Safe,
 }
 
@@ -60,7 +97,7 @@ pub struct ActuatorCommand {
     /// Gimbal angle commands per engine: [pitch, yaw], rad.
     pub gimbal_rad: [[f32; 2]; MAX_ENGINES],
     pub mode: Mode,
-    /// Fault bits (`tick::fault`).
+    /// Fault bits ([`fault`]).
     pub faults: u32,
 }
 
@@ -70,8 +107,12 @@ pub struct Health {
     pub ticks: u32,
     /// Frames refused by validation.
     pub bad_frames: u32,
-    /// Estimator resets after a non-finite estimate.
+    /// Estimator resets after a divergence.
     pub resets: u32,
+    /// Ticks with no frame within the deadline.
+    pub missed: u32,
+    /// Bit i: gyro i of the frame has been declared failed.
+    pub gyros_failed: u8,
 }
 
 /// The controller's record of one tick. Plane index 0 is pitch, 1 yaw; channel 0 is the attitude
@@ -89,6 +130,12 @@ pub struct Telemetry {
     pub measured: [[f32; 2]; 2],
     /// Per plane, the command applied, rad.
     pub command_rad: [f32; 2],
+    /// Per plane and channel, the estimator's innovation (measured minus predicted).
+    pub innovation: [[f32; 2]; 2],
+    /// The frame's gyro the tick measured with (`u8::MAX`: none).
+    pub gyro: u8,
+    /// The identity of the tables flown (`table::Table::crc`).
+    pub tables_crc: u32,
     pub health: Health,
 }
 
@@ -97,7 +144,7 @@ pub struct Telemetry {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Control {
     /// Sent by each side when it is ready, and answered with the other's: the CRC and format
-    /// version of the tables it flies (the table header's `payload_crc` and `version`). The
+    /// version of the tables it flies (`table::Table::crc` and the header's `version`). The
     /// plant refuses a controller whose tables are not the ones it was given.
     Hello { tables_crc: u32, format_version: u16, process_id: u32 },
     /// The plant has finished: the controller side exits.
@@ -109,4 +156,22 @@ pub enum Control {
     /// loader found (`table::TableError::code`), or 0 when the processor's floating-point mode
     /// could not be set.
     Refused { code: u8 },
+    /// From the plant: how long the controller waits for a frame before it ticks without one
+    /// (`tick::Controller::missed`), us after its last tick; 0 suspends the deadline, for a
+    /// lockstep run in which the plant holds the clock. Answered with the deadline now in force.
+    /// A flight processor's deadline is on from boot (`DEFAULT_DEADLINE_PERIODS` periods), armed
+    /// by the first frame.
+    Deadline { us: u32 },
+    /// From a flight processor that took a fault (`FAULT_HARD`, `FAULT_WATCHDOG`) at program
+    /// counter `pc`: it resets after sending this, and says hello again.
+    Fault { kind: u8, pc: u32 },
 }
+
+/// `Control::Fault::kind` of a HardFault (a bus, memory or usage fault escalated).
+pub const FAULT_HARD: u8 = 1;
+/// `Control::Fault::kind` of the watchdog: the main loop stopped running.
+pub const FAULT_WATCHDOG: u8 = 2;
+
+/// A flight processor's deadline, in controller periods after its last tick: a frame due at the
+/// next period may be half a period late.
+pub const DEFAULT_DEADLINE_PERIODS: f32 = 1.5;

@@ -1,20 +1,24 @@
 //! The controller tables: the gain schedule `gen design` writes and the tick runs, and their
 //! loader.
 //!
-//! A table file is `[header length: u16 LE][header][payload]`, both parts postcard. The header
-//! carries the magic, the format version, a hash of the schema below, the vehicle name, the
-//! dimensions and the payload's length and CRC-32. The payload holds, in order, the limits, the
-//! attitude program and the schedule points. The loader checks everything before anything is
-//! used: magic, version, schema hash, dimensions against this build's capacities, length, CRC,
-//! then decodes every record once and checks that every number is finite and the times increase.
-//! It keeps only the header, the limits and the byte offset of each record; points are decoded
-//! on demand from the bytes (which stay in flash on the target), so no table-sized structure is
-//! ever built in RAM.
+//! A table file is `[header length: u16 LE][header][payload][CRC-32 LE]`, header and payload
+//! postcard. The CRC covers every byte before it, header included (the controller rate in the
+//! header sets the tick's period and rate limits), and is the tables' identity: what a controller
+//! reports in its hello and its telemetry. The header carries the magic, the format version, a
+//! hash of the schema below, the vehicle name, the dimensions, the flight times the tables are
+//! valid for, the rate gyros the controller uses and the payload's length. The payload holds, in
+//! order, the limits, the attitude program and the schedule points, each a fixed-size record.
+//! The loader checks everything before anything is used: length, CRC, magic, version, schema
+//! hash, dimensions against this build's capacities, ranges, then decodes every record once and
+//! checks that every number is finite, the times increase and the program covers the valid
+//! times. It keeps only the header, the limits and where the records start; program entries and
+//! points are read in place from the bytes (which stay in flash on the target), so no
+//! table-sized structure is ever built in RAM.
 
 use crate::filter::Coefficients;
 use crate::frame::crc32;
 use crate::msg::MAX_ENGINES;
-use crate::view::{Layout, PointView};
+use crate::view::{Layout, PointView, floats};
 use serde::{Deserialize, Serialize};
 
 /// The first four bytes of the header.
@@ -37,9 +41,9 @@ pub const MAX_NAME: usize = 32;
 /// The layout every field of this module follows; its hash is in the header, so that a table
 /// written for another layout is refused even when its version number was not bumped.
 pub const SCHEMA: &str = "header{magic[4],version:u16,schema_hash:u32,vehicle:str32,points:u16,states:u8,\
-sections:u8,program:u16,rate_hz:f32,payload_len:u32,payload_crc:u32};limits{gimbal_rad:f32,gimbal_rate_rad_s:f32,engines:u8};\
-program[]{time_s:f32,elevation_rad:f32};point[]{time_s:f32,plane[2]{a[n*n],b[n],c[2n],d[2],k[n],l[2n],\
-filters[2][]{b[3],a[2]},y_ref[2],u_ref}}";
+sections:u8,program:u16,rate_hz:f32,valid_s[2]:f32,gyros:u8,payload_len:u32};limits{gimbal_rad:f32,\
+gimbal_rate_rad_s:f32,engines:u8};program[]{time_s:f32,elevation_rad:f32};point[]{time_s:f32,plane[2]{a[n*n],\
+b[n],c[2n],d[2],k[n],l[2n],filters[2][]{b[3],a[2]},y_ref[2],u_ref}};crc32";
 
 /// FNV-1a, 32 bit. Evaluated at compile time only: an index out of range is a build error.
 #[allow(clippy::indexing_slicing)]
@@ -88,6 +92,12 @@ pub enum TableError {
     BadRate,
     /// A filter section has a pole on or outside the unit circle.
     UnstableFilter,
+    /// The valid flight times are not an increasing pair.
+    BadRange,
+    /// The attitude program does not cover the valid flight times.
+    ProgramShort,
+    /// The gyro mask names no gyro, or one beyond `msg::MAX_GYROS`.
+    BadGyros,
 }
 
 /// Largest gimbal limit a table may carry, rad (28.6 deg: beyond any gimballed engine).
@@ -104,7 +114,7 @@ pub const RATE_RANGE_HZ: (f32, f32) = (1.0, 10_000.0);
 
 impl TableError {
     /// Every error, in the order of their codes.
-    pub const ALL: [Self; 14] = [
+    pub const ALL: [Self; 17] = [
         Self::Truncated,
         Self::BadMagic,
         Self::BadVersion,
@@ -119,6 +129,9 @@ impl TableError {
         Self::BadEngines,
         Self::BadRate,
         Self::UnstableFilter,
+        Self::BadRange,
+        Self::ProgramShort,
+        Self::BadGyros,
     ];
 
     /// The error with this code (what a flight processor reports over its link).
@@ -142,6 +155,9 @@ impl TableError {
             Self::BadEngines => 12,
             Self::BadRate => 13,
             Self::UnstableFilter => 14,
+            Self::BadRange => 15,
+            Self::ProgramShort => 16,
+            Self::BadGyros => 17,
         }
     }
 }
@@ -160,8 +176,13 @@ pub struct Header {
     pub sections: u8,
     pub program: u16,
     pub rate_hz: f32,
+    /// The flight times the tables are valid for, s (what their designer verified): outside,
+    /// the controller reports `OUT_OF_SCHEDULE` and flies its safe command.
+    pub valid_s: [f32; 2],
+    /// The rate gyros of the sensor frame the controller uses: bit i is the frame's gyro i, in
+    /// order of preference (the lowest is the one the design model measures with).
+    pub gyros: u8,
     pub payload_len: u32,
-    pub payload_crc: u32,
 }
 
 /// Actuator limits, the same for every engine commanded.
@@ -237,23 +258,33 @@ impl PlaneGains {
     }
 }
 
-impl Header {
-    /// The hello of a controller flying these tables (`msg::Control::Hello`): their CRC and
-    /// format version, and the process that says it (0 on a flight processor).
-    pub fn hello(&self, process_id: u32) -> crate::msg::Control {
-        crate::msg::Control::Hello { tables_crc: self.payload_crc, format_version: self.version, process_id }
-    }
-}
-
 /// A loaded, fully validated table over its bytes.
 #[derive(Debug, Clone)]
 pub struct Table<'a> {
     pub header: Header,
     pub limits: Limits,
+    /// The CRC-32 of the whole file: the tables' identity.
+    pub crc: u32,
     payload: &'a [u8],
     layout: Layout,
-    program_at: heapless::Vec<u32, MAX_PROGRAM>,
-    point_at: heapless::Vec<u32, MAX_POINTS>,
+    /// Where the program's records and the points' records start in the payload.
+    program_at: usize,
+    points_at: usize,
+}
+
+/// Bytes of a program record (two `f32`).
+const PROGRAM_BYTES: usize = 8;
+
+/// What a table file holds, for `write`.
+#[derive(Debug, Clone, Copy)]
+pub struct Contents<'r> {
+    pub vehicle: &'r str,
+    pub rate_hz: f32,
+    pub valid_s: [f32; 2],
+    pub gyros: u8,
+    pub limits: Limits,
+    pub program: &'r [ProgramPoint],
+    pub points: &'r [Point],
 }
 
 /// Decodes one record at `offset`; returns it and the next offset.
@@ -267,6 +298,14 @@ fn offset(o: usize) -> Result<u32, TableError> {
     u32::try_from(o).map_err(|_| TableError::OverCapacity)
 }
 
+/// The CRC stored in the last four bytes of `bytes`, and the bytes it covers.
+fn split_crc(bytes: &[u8]) -> Result<(&[u8], u32), TableError> {
+    let body = bytes.len().checked_sub(4).ok_or(TableError::Truncated)?;
+    let (covered, stored) = bytes.split_at_checked(body).ok_or(TableError::Truncated)?;
+    let stored: [u8; 4] = stored.try_into().map_err(|_| TableError::Truncated)?;
+    Ok((covered, u32::from_le_bytes(stored)))
+}
+
 impl<'a> Table<'a> {
     /// Validates `bytes` completely; a table that fails any check is not returned.
     pub fn load(bytes: &'a [u8]) -> Result<Self, TableError> {
@@ -274,6 +313,13 @@ impl<'a> Table<'a> {
         let header_len = usize::from(u16::from_le_bytes(len_bytes));
         let header_bytes = bytes.get(2..2 + header_len).ok_or(TableError::Truncated)?;
         let header: Header = postcard::from_bytes(header_bytes).map_err(|_| TableError::Malformed)?;
+        let payload_len = usize::try_from(header.payload_len).map_err(|_| TableError::OverCapacity)?;
+        let payload_at = header_len.saturating_add(2);
+        let file_len = payload_at.saturating_add(payload_len).saturating_add(4);
+        let (covered, crc) = split_crc(bytes.get(..file_len).ok_or(TableError::Truncated)?)?;
+        if crc32(covered) != crc {
+            return Err(TableError::BadCrc);
+        }
         if header.magic != MAGIC {
             return Err(TableError::BadMagic);
         }
@@ -298,12 +344,17 @@ impl<'a> Table<'a> {
         if !(RATE_RANGE_HZ.0..=RATE_RANGE_HZ.1).contains(&header.rate_hz) {
             return Err(TableError::BadRate);
         }
-        let payload_len = usize::try_from(header.payload_len).map_err(|_| TableError::OverCapacity)?;
-        let payload_at = header_len.saturating_add(2);
-        let payload = bytes.get(payload_at..payload_at.saturating_add(payload_len)).ok_or(TableError::Truncated)?;
-        if crc32(payload) != header.payload_crc {
-            return Err(TableError::BadCrc);
+        if !header.valid_s.iter().all(|t| t.is_finite()) {
+            return Err(TableError::NotFinite);
         }
+        let [valid_from, valid_to] = header.valid_s;
+        if valid_from >= valid_to {
+            return Err(TableError::BadRange);
+        }
+        if header.gyros == 0 || u32::from(header.gyros) >> crate::msg::MAX_GYROS != 0 {
+            return Err(TableError::BadGyros);
+        }
+        let payload = covered.get(payload_at..).ok_or(TableError::Truncated)?;
         let (limits, mut at): (Limits, usize) = take(payload, 0)?;
         if !(limits.gimbal_rad.is_finite() && limits.gimbal_rate_rad_s.is_finite()) {
             return Err(TableError::NotFinite);
@@ -315,30 +366,31 @@ impl<'a> Table<'a> {
         if limits.engines == 0 || limits.engines & !ENGINE_BITS != 0 {
             return Err(TableError::BadEngines);
         }
-        let mut table = Self {
-            header,
-            limits,
-            payload,
-            layout: Layout::new(n, s),
-            program_at: heapless::Vec::new(),
-            point_at: heapless::Vec::new(),
-        };
+        let program_at = at;
         let mut last = f32::NEG_INFINITY;
         for _ in 0..m {
-            table.program_at.push(offset(at)?).map_err(|_| TableError::OverCapacity)?;
             let (q, next): (ProgramPoint, usize) = take(payload, at)?;
+            if next.saturating_sub(at) != PROGRAM_BYTES {
+                return Err(TableError::Malformed);
+            }
             if !(q.time_s.is_finite() && q.elevation_rad.is_finite()) {
                 return Err(TableError::NotFinite);
             }
             if q.time_s <= last {
                 return Err(TableError::NotIncreasing);
             }
+            if last == f32::NEG_INFINITY && q.time_s > valid_from {
+                return Err(TableError::ProgramShort);
+            }
             last = q.time_s;
             at = next;
         }
+        if last < valid_to {
+            return Err(TableError::ProgramShort);
+        }
+        let table = Self { header, limits, crc, payload, layout: Layout::new(n, s), program_at, points_at: at };
         last = f32::NEG_INFINITY;
         for _ in 0..p {
-            table.point_at.push(offset(at)?).map_err(|_| TableError::OverCapacity)?;
             let (point, next): (Point, usize) = take(payload, at)?;
             if !point.time_s.is_finite() {
                 return Err(TableError::NotFinite);
@@ -363,44 +415,57 @@ impl<'a> Table<'a> {
         Ok(table)
     }
 
+    /// The record of `size` bytes at index i of `count` records starting at `start`.
+    fn record(&self, start: usize, size: usize, i: usize, count: u16) -> Result<&'a [u8], TableError> {
+        if i >= usize::from(count) {
+            return Err(TableError::OverCapacity);
+        }
+        let at = start.saturating_add(i.saturating_mul(size));
+        self.payload.get(at..at.saturating_add(size)).ok_or(TableError::Truncated)
+    }
+
     /// Schedule point i (decoded from the validated bytes).
     pub fn point(&self, i: usize) -> Result<Point, TableError> {
-        let at = *self.point_at.get(i).ok_or(TableError::OverCapacity)? as usize;
-        take(self.payload, at).map(|(p, _)| p)
+        let bytes = self.record(self.points_at, self.layout.point_bytes(), i, self.header.points)?;
+        postcard::from_bytes(bytes).map_err(|_| TableError::Malformed)
     }
 
     /// Schedule point i, read in place.
     pub(crate) fn point_view(&self, i: usize) -> Result<PointView<'a>, TableError> {
-        let at = *self.point_at.get(i).ok_or(TableError::OverCapacity)? as usize;
-        let bytes = self.payload.get(at..at.saturating_add(self.layout.point_bytes())).ok_or(TableError::Truncated)?;
+        let bytes = self.record(self.points_at, self.layout.point_bytes(), i, self.header.points)?;
         Ok(PointView::new(bytes, self.layout))
     }
 
-    /// Attitude program entry i.
+    /// Attitude program entry i, read in place.
     pub fn program(&self, i: usize) -> Result<ProgramPoint, TableError> {
-        let at = *self.program_at.get(i).ok_or(TableError::OverCapacity)? as usize;
-        take(self.payload, at).map(|(p, _)| p)
+        let bytes = self.record(self.program_at, PROGRAM_BYTES, i, self.header.program)?;
+        let mut values = floats(bytes);
+        let (Some(time_s), Some(elevation_rad)) = (values.next(), values.next()) else {
+            return Err(TableError::Truncated);
+        };
+        Ok(ProgramPoint { time_s, elevation_rad })
     }
 
     pub fn points(&self) -> usize {
-        self.point_at.len()
+        usize::from(self.header.points)
     }
 
     pub fn program_len(&self) -> usize {
-        self.program_at.len()
+        usize::from(self.header.program)
+    }
+
+    /// The hello of a controller flying these tables (`msg::Control::Hello`): their identity
+    /// (the file's CRC) and format version, and the process that says it (0 on a flight
+    /// processor).
+    pub fn hello(&self, process_id: u32) -> crate::msg::Control {
+        crate::msg::Control::Hello { tables_crc: self.crc, format_version: self.header.version, process_id }
     }
 }
 
-/// Writes a table into `out`; returns its length. The header's dimensions, lengths and CRC are
-/// filled in here from the records.
-pub fn write(
-    vehicle: &str,
-    rate_hz: f32,
-    limits: &Limits,
-    program: &[ProgramPoint],
-    points: &[Point],
-    out: &mut [u8],
-) -> Result<usize, TableError> {
+/// Writes a table into `out`; returns its length. The header's dimensions and lengths and the
+/// file's CRC are filled in here from the records.
+pub fn write(contents: &Contents, out: &mut [u8]) -> Result<usize, TableError> {
+    let Contents { vehicle, rate_hz, valid_s, gyros, limits, program, points } = *contents;
     let first = points.first().ok_or(TableError::OverCapacity)?;
     let mut name = heapless::String::new();
     for ch in vehicle.chars() {
@@ -418,13 +483,14 @@ pub fn write(
         sections: u8::try_from(first.planes[0].filters[0].len()).map_err(|_| TableError::OverCapacity)?,
         program: u16::try_from(program.len()).map_err(|_| TableError::OverCapacity)?,
         rate_hz,
+        valid_s,
+        gyros,
         payload_len: 0,
-        payload_crc: 0,
     };
     // The payload goes after the largest possible header, then moves up behind the real one.
-    const HEADER_ROOM: usize = 96;
+    const HEADER_ROOM: usize = 112;
     let body = out.get_mut(HEADER_ROOM..).ok_or(TableError::BufferTooSmall)?;
-    let mut len = postcard::to_slice(limits, body).map_err(|_| TableError::BufferTooSmall)?.len();
+    let mut len = postcard::to_slice(&limits, body).map_err(|_| TableError::BufferTooSmall)?.len();
     for q in program {
         let rest = body.get_mut(len..).ok_or(TableError::BufferTooSmall)?;
         len = len.saturating_add(postcard::to_slice(q, rest).map_err(|_| TableError::BufferTooSmall)?.len());
@@ -434,14 +500,14 @@ pub fn write(
         len = len.saturating_add(postcard::to_slice(p, rest).map_err(|_| TableError::BufferTooSmall)?.len());
     }
     header.payload_len = offset(len)?;
-    header.payload_crc = crc32(body.get(..len).ok_or(TableError::BufferTooSmall)?);
     let mut head = [0u8; HEADER_ROOM];
     let header_len = postcard::to_slice(&header, &mut head).map_err(|_| TableError::BufferTooSmall)?.len();
     // The payload moves down behind the header; both ranges lie inside `out` (the payload was
     // written there, and the header is shorter than its room), checked so copy_within cannot panic.
     let payload_at = header_len.saturating_add(2);
     let payload_end = HEADER_ROOM.saturating_add(len);
-    if payload_at > HEADER_ROOM || payload_end > out.len() {
+    let file_len = payload_at.saturating_add(len).saturating_add(4);
+    if payload_at > HEADER_ROOM || payload_end > out.len() || file_len > out.len() {
         return Err(TableError::BufferTooSmall);
     }
     out.copy_within(HEADER_ROOM..payload_end, payload_at);
@@ -449,7 +515,10 @@ pub fn write(
     out.get_mut(..2).ok_or(TableError::BufferTooSmall)?.copy_from_slice(&prefix);
     let head = head.get(..header_len).ok_or(TableError::BufferTooSmall)?;
     out.get_mut(2..payload_at).ok_or(TableError::BufferTooSmall)?.copy_from_slice(head);
-    Ok(payload_at.saturating_add(len))
+    let crc_at = file_len.saturating_sub(4);
+    let crc = crc32(out.get(..crc_at).ok_or(TableError::BufferTooSmall)?);
+    out.get_mut(crc_at..file_len).ok_or(TableError::BufferTooSmall)?.copy_from_slice(&crc.to_le_bytes());
+    Ok(file_len)
 }
 
 #[cfg(test)]
@@ -459,6 +528,22 @@ mod tests {
     use crate::view::floats;
     use std::vec;
     use std::vec::Vec;
+
+    /// Writes a table valid over its program's times, measuring with gyro 0.
+    fn put(
+        rate_hz: f32,
+        limits: &Limits,
+        program: &[ProgramPoint],
+        points: &[Point],
+        out: &mut [u8],
+    ) -> Result<usize, TableError> {
+        let valid_s = [program[0].time_s, program[program.len() - 1].time_s];
+        write(&Contents { vehicle: "test vehicle", rate_hz, valid_s, gyros: 1, limits: *limits, program, points }, out)
+    }
+
+    /// A two-entry program from 0 to 1 s.
+    const PROGRAM: [ProgramPoint; 2] =
+        [ProgramPoint { time_s: 0.0, elevation_rad: 1.0 }, ProgramPoint { time_s: 1.0, elevation_rad: 1.0 }];
 
     fn fill<const N: usize>(len: usize, seed: f32, k: f32) -> heapless::Vec<f32, N> {
         (0..len).map(|i| seed + k * i as f32).collect()
@@ -488,9 +573,10 @@ mod tests {
             .collect();
         let program =
             [ProgramPoint { time_s: 0.0, elevation_rad: 1.57 }, ProgramPoint { time_s: 1.0, elevation_rad: 1.5 }];
+        assert_eq!(program[1].time_s, PROGRAM[1].time_s);
         let limits = Limits { gimbal_rad: 0.1, gimbal_rate_rad_s: 0.3, engines: 1 };
         let mut out = vec![0u8; 16 * 1024];
-        let n = write("test vehicle", 100.0, &limits, &program, &pts, &mut out).unwrap();
+        let n = put(100.0, &limits, &program, &pts, &mut out).unwrap();
         out.truncate(n);
         out
     }
@@ -526,10 +612,10 @@ mod tests {
                     Point { time_s: i as f32, planes: [g.clone(), h] }
                 })
                 .collect();
-            let program = [ProgramPoint { time_s: 0.0, elevation_rad: 1.0 }];
+            let program = PROGRAM;
             let limits = Limits { gimbal_rad: 0.1, gimbal_rate_rad_s: 0.3, engines: 1 };
             let mut out = vec![0u8; 64 * 1024];
-            let len = write("v", 100.0, &limits, &program, &pts, &mut out).unwrap();
+            let len = put(100.0, &limits, &program, &pts, &mut out).unwrap();
             let t = Table::load(&out[..len]).unwrap();
             for i in 0..t.points() {
                 let (p, v) = (t.point(i).unwrap(), t.point_view(i).unwrap());
@@ -558,7 +644,7 @@ mod tests {
         }
     }
 
-    /// Rewrites the header through `edit` (CRC kept), payload unchanged.
+    /// Rewrites the header through `edit`, payload unchanged, the file's CRC made to match.
     fn with_header(bytes: &[u8], edit: impl Fn(&mut Header)) -> Vec<u8> {
         let hl = usize::from(u16::from_le_bytes([bytes[0], bytes[1]]));
         let mut h: Header = postcard::from_bytes(&bytes[2..2 + hl]).unwrap();
@@ -566,7 +652,9 @@ mod tests {
         let head = postcard::to_allocvec(&h).unwrap();
         let mut out = (head.len() as u16).to_le_bytes().to_vec();
         out.extend_from_slice(&head);
-        out.extend_from_slice(&bytes[2 + hl..]);
+        out.extend_from_slice(&bytes[2 + hl..bytes.len() - 4]);
+        let crc = crc32(&out);
+        out.extend_from_slice(&crc.to_le_bytes());
         out
     }
 
@@ -575,10 +663,14 @@ mod tests {
         let good = sample(3);
         assert_eq!(Table::load(&good[..good.len() - 1]).unwrap_err(), TableError::Truncated);
         assert_eq!(Table::load(&good[..1]).unwrap_err(), TableError::Truncated);
-        let mut flipped = good.clone();
-        let last = flipped.len() - 3;
-        flipped[last] ^= 0x40;
-        assert_eq!(Table::load(&flipped).unwrap_err(), TableError::BadCrc);
+        // The CRC covers the payload and the header: a flipped bit in the controller rate is
+        // refused like one in a gain.
+        for at in [good.len() - 7, 2 + 4 + 2 + 4 + 13 + 2 + 1 + 1 + 2] {
+            let mut flipped = good.clone();
+            flipped[at] ^= 0x40;
+            assert_eq!(Table::load(&flipped).unwrap_err(), TableError::BadCrc, "byte {at}");
+        }
+        assert_eq!(Table::load(&good).unwrap().crc, crc32(&good[..good.len() - 4]));
         assert_eq!(Table::load(&with_header(&good, |h| h.magic = *b"XXXX")).unwrap_err(), TableError::BadMagic);
         assert_eq!(Table::load(&with_header(&good, |h| h.version += 1)).unwrap_err(), TableError::BadVersion);
         assert_eq!(Table::load(&with_header(&good, |h| h.schema_hash ^= 1)).unwrap_err(), TableError::BadSchema);
@@ -597,33 +689,32 @@ mod tests {
                 Point { time_s: i as f32, planes: [g.clone(), g] }
             })
             .collect();
-        let program = [ProgramPoint { time_s: 0.0, elevation_rad: 1.0 }];
+        let program = PROGRAM;
         let limits = Limits { gimbal_rad: 0.1, gimbal_rate_rad_s: 0.3, engines: 1 };
         let mut out = vec![0u8; 8192];
-        let n = write("v", 100.0, &limits, &program, &pts, &mut out).unwrap();
+        let n = put(100.0, &limits, &program, &pts, &mut out).unwrap();
         assert_eq!(Table::load(&out[..n]).unwrap_err(), TableError::NotFinite);
         let same_time = [0, 1].map(|_| Point { time_s: 0.0, planes: [gains(3, 0.0), gains(3, 0.0)] });
-        let n = write("v", 100.0, &limits, &program, &same_time, &mut out).unwrap();
+        let n = put(100.0, &limits, &program, &same_time, &mut out).unwrap();
         assert_eq!(Table::load(&out[..n]).unwrap_err(), TableError::NotIncreasing);
-        let program = [ProgramPoint { time_s: 0.0, elevation_rad: 1.0 }];
         for limits in [
             Limits { gimbal_rad: 0.0, gimbal_rate_rad_s: 0.3, engines: 1 },
             Limits { gimbal_rad: 0.1, gimbal_rate_rad_s: -0.3, engines: 1 },
             Limits { gimbal_rad: MAX_GIMBAL_RAD * 1.01, gimbal_rate_rad_s: 0.3, engines: 1 },
             Limits { gimbal_rad: 0.1, gimbal_rate_rad_s: MAX_GIMBAL_RATE_RAD_S * 1.01, engines: 1 },
         ] {
-            let n = write("v", 100.0, &limits, &program, &pts[..1], &mut out).unwrap();
+            let n = put(100.0, &limits, &program, &pts[..1], &mut out).unwrap();
             assert_eq!(Table::load(&out[..n]).unwrap_err(), TableError::BadLimits);
         }
         // No engine commanded, or one beyond MAX_ENGINES (2: bits 0 and 1).
         for engines in [0, 0b100] {
             let limits = Limits { gimbal_rad: 0.1, gimbal_rate_rad_s: 0.3, engines };
-            let n = write("v", 100.0, &limits, &program, &pts[..1], &mut out).unwrap();
+            let n = put(100.0, &limits, &program, &pts[..1], &mut out).unwrap();
             assert_eq!(Table::load(&out[..n]).unwrap_err(), TableError::BadEngines, "engines {engines:#b}");
         }
         let limits = Limits { gimbal_rad: 0.1, gimbal_rate_rad_s: 0.3, engines: 0b11 };
         for rate_hz in [0.5, 20_000.0, 0.0, -100.0] {
-            let n = write("v", rate_hz, &limits, &program, &pts[..1], &mut out).unwrap();
+            let n = put(rate_hz, &limits, &program, &pts[..1], &mut out).unwrap();
             assert_eq!(Table::load(&out[..n]).unwrap_err(), TableError::BadRate, "{rate_hz} Hz");
         }
         // A pole on or outside the unit circle: a2 = 1 (on it), and a1 past the triangle's side.
@@ -631,9 +722,18 @@ mod tests {
             let mut g = gains(3, 0.0);
             g.filters[1] = vec![Coefficients { b: [1.0, 0.0, 0.0], a }].into_iter().collect();
             let point = [Point { time_s: 0.0, planes: [gains(3, 0.0), g] }];
-            let n = write("v", 100.0, &limits, &program, &point, &mut out).unwrap();
+            let n = put(100.0, &limits, &program, &point, &mut out).unwrap();
             assert_eq!(Table::load(&out[..n]).unwrap_err(), TableError::UnstableFilter, "a = {a:?}");
         }
+        // Valid times that do not increase; a program that starts after them or ends before them;
+        // no gyro, or one beyond the frame's.
+        let table_with = |edit: &dyn Fn(&mut Header)| Table::load(&with_header(&good, edit)).map(|_| ()).unwrap_err();
+        assert_eq!(table_with(&|h| h.valid_s = [0.5, 0.5]), TableError::BadRange);
+        assert_eq!(table_with(&|h| h.valid_s = [0.0, f32::NAN]), TableError::NotFinite);
+        assert_eq!(table_with(&|h| h.valid_s = [-0.5, 1.0]), TableError::ProgramShort);
+        assert_eq!(table_with(&|h| h.valid_s = [0.0, 1.5]), TableError::ProgramShort);
+        assert_eq!(table_with(&|h| h.gyros = 0), TableError::BadGyros);
+        assert_eq!(table_with(&|h| h.gyros = 1 << crate::msg::MAX_GYROS), TableError::BadGyros);
         let codes: Vec<u8> = TableError::ALL.iter().map(|e| e.code()).collect();
         // The codes are 1, 2, ... in order: distinct, and none skipped.
         assert_eq!(codes, (1..=codes.len() as u8).collect::<Vec<u8>>());

@@ -1,137 +1,68 @@
-//! The control tick: from a sensor frame to a gimbal command, with the loaded tables.
+//! The control tick: from a sensor frame (or its absence) to a gimbal command, with the loaded
+//! tables, as a fixed sequence over the components that each own one concern:
 //!
-//! In a fixed order: validate the frame (stale or repeated time, sequence gap, NaN or infinite
-//! values, out of range, missing INS or first rate gyro) -> scheduling variable (flight time) -> the two
-//! bracketing schedule points (decoded from the table when the segment changes) and the
-//! interpolation fraction -> per plane: attitude error against the program and rate, minus the
-//! reference flight's values, through the biquad cascades (coefficients interpolated, state
-//! kept) -> LQR command on the predicted state plus the reference command -> position and rate
-//! limits -> Kalman predictor update with the applied command (its anti-windup) -> command.
+//! 1. `health::Monitor::timeline`: is the frame on the timeline (else the tick runs on the
+//!    controller's own clock, one period after the last tick)?
+//! 2. `schedule::Schedule::at`: the bracketing points, the interpolation fraction, the program's
+//!    elevation, and whether the time is one the tables are valid for (`OUT_OF_SCHEDULE`).
+//! 3. `health::Monitor::sensors`: the INS judged, the gyros voted against each other and the
+//!    estimator's predicted rate; which gyro to measure with.
+//! 4. `mode::Modes::next`: which law flies (closed loop, prediction only, safe).
+//! 5. per plane, `law::Between`: attitude error against the program and rate, minus the reference
+//!    flight's, through the biquad cascades; the LQR command on the predicted state; the position
+//!    and rate limits (in every mode); the innovation gate; the predictor update with the command
+//!    applied (its anti-windup).
+//! 6. divergence (a non-finite or out-of-bounds estimate, a command that is not finite, or
+//!    `GATE_TICKS` gated ticks in a row) resets the plane and tells the mode machine, which
+//!    escalates repeated divergence.
 //!
-//! Degraded modes are explicit: a bad frame holds the last command (`Mode::Degraded`, the fault
-//! bits say why); after `SAFE_AFTER_BAD_TICKS` bad frames in a row the gimbals go to zero
-//! (`Mode::Safe`) until a good frame arrives. An estimate that becomes non-finite is reset and
-//! its command held (`fault::DIVERGED`), so no command is ever NaN. Matrices are interpolated elementwise inside the
-//! products, so no interpolated copy is stored; the work scales with the table's dimensions.
+//! The command is never NaN and never moves faster than the rate limit; what the tick applied is
+//! what the estimator and the telemetry record.
 
-use crate::filter::{Coefficients, State};
+use crate::health::{Monitor, Sensing};
+use crate::law::{Between, PlaneState, limit};
 use crate::math;
-use crate::msg::{ActuatorCommand, MAX_ENGINES, Mode, SensorFrame, Telemetry, valid};
-use crate::table::{MAX_SECTIONS, MAX_STATES, MEASUREMENTS, PLANES, ProgramPoint, Table, TableError};
-use crate::view::{PlaneView, PointView, floats};
+use crate::mode::{Law, Modes};
+use crate::msg::{ActuatorCommand, Mode, SensorFrame, Telemetry, fault};
+use crate::schedule::{Place, Schedule};
+use crate::table::{MAX_STATES, MEASUREMENTS, PLANES, Table, TableError};
 
-/// Fault bits of `ActuatorCommand::faults`.
-pub mod fault {
-    /// A value in the frame is NaN or infinite.
-    pub const NOT_FINITE: u32 = 1;
-    /// The INS or the first rate gyro is flagged invalid.
-    pub const SENSOR_MISSING: u32 = 1 << 1;
-    /// The sequence number skipped: frames were lost before this one. Reported, not refused: a
-    /// frame on the timeline after a gap is flown, so a gap costs only the frames lost.
-    pub const SEQUENCE_GAP: u32 = 1 << 2;
-    /// The frame's time does not advance.
-    pub const STALE: u32 = 1 << 3;
-    /// The INS quaternion is far from unit length, or a body rate beyond `MAX_RATE_RAD_S`.
-    pub const OUT_OF_RANGE: u32 = 1 << 4;
-    /// A plane's estimate became non-finite: its estimator and filters were reset, the command
-    /// held.
-    pub const DIVERGED: u32 = 1 << 5;
-    /// The frame's time is not where its sequence number puts it on the timeline (one controller
-    /// period a frame, within half a period), or the sequence jumped more than `MAX_GAP_FRAMES`.
-    pub const TIME_JUMP: u32 = 1 << 6;
-}
+pub use crate::health::{MAX_GAP_FRAMES, MAX_RATE_RAD_S, RESYNC_AFTER_FRAMES};
+pub use crate::mode::{RESET_WINDOW_S, RESETS_TO_LATCH};
 
-/// The longest run of lost frames after which the timeline still continues (1 s at 100 Hz);
-/// beyond it a frame is a time jump until the timeline is re-established.
-pub const MAX_GAP_FRAMES: u32 = 100;
+/// The innovation gate per channel (attitude error, rad; rate, rad/s): a measurement whose
+/// innovation exceeds it is not used that tick (`INNOVATION`). Set far above the innovations of
+/// the example's design-wind and dispersed flights (docs/firmware.md gives the measured margin).
+pub const INNOVATION_GATE: [f32; MEASUREMENTS] = [0.05, 0.1];
 
-/// Frames in a row, each one period after the one before, that establish a new timeline after
-/// a time jump (a restarted plant, a clock step): the frames until then are refused, the next
-/// one is flown.
-pub const RESYNC_AFTER_FRAMES: u32 = 10;
+/// Gated ticks in a row that count as a divergence.
+pub const GATE_TICKS: u32 = 10;
 
-/// The largest body rate a frame may report, rad/s (570 deg/s: a rate gyro's full scale, far
-/// beyond any launcher's motion).
-pub const MAX_RATE_RAD_S: f32 = 10.0;
-
-/// The INS quaternion's squared norm must lie in this range (norm 0.9 to 1.1).
-const QUATERNION_NORM_SQ: (f32, f32) = (0.81, 1.21);
-
-/// Consecutive bad frames after which the gimbals go to their safe (zero) position.
-pub const SAFE_AFTER_BAD_TICKS: u32 = 10;
-
-/// One plane's controller state.
-#[derive(Debug, Clone, Copy, Default)]
-struct PlaneState {
-    /// Predicted design-model state.
-    x: [f32; MAX_STATES],
-    filters: [[State; MAX_SECTIONS]; MEASUREMENTS],
-    /// Last applied command (absolute), rad.
-    u: f32,
-}
+/// The largest magnitude an estimate's component may reach before it counts as diverged.
+pub const ESTIMATE_BOUND: f32 = 1.0e4;
 
 /// The controller running a table.
 #[derive(Debug, Clone)]
 pub struct Controller<'a> {
     table: Table<'a>,
-    /// Index i of the bracketing points [i, i + 1] held in `lo`, `hi`.
-    segment: usize,
-    lo: PointView<'a>,
-    hi: PointView<'a>,
-    program_segment: usize,
-    program: [ProgramPoint; 2],
+    schedule: Schedule<'a>,
+    monitor: Monitor,
+    modes: Modes,
     planes: [PlaneState; PLANES],
-    /// The last frame on the timeline (sequence, time): the one later frames are judged against.
-    last: Option<(u32, u64)>,
-    /// Frames off the timeline that agree among themselves: the last one and how many in a row.
-    candidate: Option<(u32, u64, u32)>,
-    /// The controller period, us.
+    /// Gated ticks in a row, per plane.
+    gated: [u32; PLANES],
+    /// The time of the last tick, us (none before the first).
+    clock_us: Option<u64>,
+    /// The controller period, us, and in seconds.
     period_us: u64,
-    bad_ticks: u32,
+    dt: f32,
+    ticks: u64,
     command: ActuatorCommand,
     telemetry: Telemetry,
 }
 
 // The telemetry record's arrays are per plane and per channel.
 const _: () = assert!(PLANES == 2 && MEASUREMENTS == 2);
-
-/// `a + f (b - a)`.
-fn mix(a: f32, b: f32, f: f32) -> f32 {
-    a + f * (b - a)
-}
-
-/// `x` limited to `[lo, hi]` as `f32::clamp` does, without its panic when `lo > hi` (then `hi`).
-fn limit(x: f32, lo: f32, hi: f32) -> f32 {
-    let x = if x < lo { lo } else { x };
-    if x > hi { hi } else { x }
-}
-
-/// Whether segment `i` of `n` points, from `t_lo` to `t_hi`, holds `t` (the first and last
-/// segments reach out to hold the times before and after the schedule).
-fn holds(i: usize, n: usize, t_lo: f32, t_hi: f32, t: f32) -> bool {
-    (i == 0 || t > t_lo) && (i.saturating_add(2) >= n || t <= t_hi)
-}
-
-/// The segment [i, i + 1] of a schedule of `n` ascending times that holds `t`: the first whose
-/// end is not before `t`, clamped to the first and last segments. By bisection, so a jump
-/// either way costs log2(n) reads, never a walk.
-fn bracket(n: usize, t: f32, time_of: impl Fn(usize) -> Result<f32, TableError>) -> Result<usize, TableError> {
-    let (mut lo, mut hi) = (0usize, n.saturating_sub(2));
-    while lo < hi {
-        let mid = lo.saturating_add(hi.saturating_sub(lo) / 2);
-        if t <= time_of(mid.saturating_add(1))? {
-            hi = mid;
-        } else {
-            lo = mid.saturating_add(1);
-        }
-    }
-    Ok(lo)
-}
-
-/// The interpolated values of two rows read in place.
-fn mixed<'r>(lo: &'r [u8], hi: &'r [u8], f: f32) -> impl Iterator<Item = f32> + 'r {
-    floats(lo).zip(floats(hi)).map(move |(a, b)| mix(a, b, f))
-}
 
 /// Rotation-vector components (body axes) of `conj(r) * q`, both unit quaternions (w, x, y, z),
 /// with nalgebra's no_std `UnitQuaternion` (its angle is `2 atan2(|v|, |w|)`, the shorter
@@ -146,128 +77,39 @@ fn attitude_error(r: [f32; 4], q: [f32; 4]) -> [f32; 3] {
     [e.x, e.y, e.z]
 }
 
+/// Whether every innovation lies inside its channel's gate.
+fn inside_gate(r: &[f32; MEASUREMENTS]) -> bool {
+    r.iter().zip(INNOVATION_GATE).all(|(r, g)| r.abs() <= g)
+}
+
+/// Whether every component of an estimate is finite and within `ESTIMATE_BOUND`.
+fn bounded(x: &[f32; MAX_STATES]) -> bool {
+    x.iter().all(|v| v.abs() <= ESTIMATE_BOUND)
+}
+
 impl<'a> Controller<'a> {
     /// A controller over a validated table, at its first schedule segment.
     pub fn new(table: Table<'a>) -> Result<Self, TableError> {
-        let lo = table.point_view(0)?;
-        let hi = if table.points() > 1 { table.point_view(1)? } else { lo };
-        let program = [table.program(0)?, if table.program_len() > 1 { table.program(1)? } else { table.program(0)? }];
-        // The loader refuses a rate that is not positive and finite; rounded to the microsecond,
-        // through u32 (one VCVT on the M4F; LLVM's f32 -> u64 sequence broke the Thumb assembler:
-        // "out of range pc-relative fixup value").
-        let period_us = u64::from(((1e6 / table.header.rate_hz + 0.5) as u32).max(1));
+        let rate_hz = table.header.rate_hz;
+        // The loader refuses a rate outside 1 Hz to 10 kHz; rounded to the microsecond, through
+        // u32 (one VCVT on the M4F; LLVM's f32 -> u64 sequence broke the Thumb assembler: "out of
+        // range pc-relative fixup value").
+        let period_us = u64::from(((1e6 / rate_hz + 0.5) as u32).max(1));
+        let telemetry = Telemetry { tables_crc: table.crc, gyro: u8::MAX, ..Telemetry::default() };
         Ok(Self {
-            table,
-            segment: 0,
-            lo,
-            hi,
-            program_segment: 0,
-            program,
+            schedule: Schedule::new(&table)?,
+            monitor: Monitor::new(period_us, table.header.gyros),
+            modes: Modes::new(rate_hz),
             planes: [PlaneState::default(); PLANES],
-            last: None,
-            candidate: None,
+            gated: [0; PLANES],
+            clock_us: None,
             period_us,
-            bad_ticks: 0,
+            dt: 1.0 / rate_hz,
+            ticks: 0,
             command: ActuatorCommand::default(),
-            telemetry: Telemetry::default(),
+            telemetry,
+            table,
         })
-    }
-
-    /// Moves the bracketing points to the segment that contains t (clamped at the ends), either
-    /// way in time.
-    fn schedule(&mut self, t: f32) -> Result<f32, TableError> {
-        let (t_lo, t_hi) = (self.lo.time_s(), self.hi.time_s());
-        let table = &self.table;
-        let n = table.points();
-        if !holds(self.segment, n, t_lo, t_hi, t) {
-            self.segment = bracket(n, t, |i| Ok(table.point_view(i)?.time_s()))?;
-            self.lo = table.point_view(self.segment)?;
-            self.hi = table.point_view(self.segment.saturating_add(1).min(n.saturating_sub(1)))?;
-        }
-        let (t_lo, t_hi) = (self.lo.time_s(), self.hi.time_s());
-        let span = t_hi - t_lo;
-        Ok(if span > 0.0 { ((t - t_lo) / span).clamp(0.0, 1.0) } else { 0.0 })
-    }
-
-    /// The program's elevation at t (linear between entries, held at the ends).
-    fn elevation(&mut self, t: f32) -> Result<f32, TableError> {
-        let table = &self.table;
-        let n = table.program_len();
-        if !holds(self.program_segment, n, self.program[0].time_s, self.program[1].time_s, t) {
-            let segment = bracket(n, t, |i| Ok(table.program(i)?.time_s))?;
-            self.program_segment = segment;
-            self.program =
-                [table.program(segment)?, table.program(segment.saturating_add(1).min(n.saturating_sub(1)))?];
-        }
-        let [a, b] = self.program;
-        let span = b.time_s - a.time_s;
-        let f = if span > 0.0 { ((t - a.time_s) / span).clamp(0.0, 1.0) } else { 0.0 };
-        Ok(mix(a.elevation_rad, b.elevation_rad, f))
-    }
-
-    /// Why the frame cannot be used (fault bits; 0 when it can).
-    fn check(&self, frame: &SensorFrame) -> u32 {
-        let mut faults = 0;
-        let finite = frame.attitude.iter().chain(frame.gyro_rad_s[0].iter()).all(|v| v.is_finite());
-        if !finite {
-            faults |= fault::NOT_FINITE;
-        }
-        if frame.valid & valid::INS == 0 || frame.valid & valid::GYRO0 == 0 {
-            faults |= fault::SENSOR_MISSING;
-        }
-        // Only the channels flagged valid are judged.
-        let norm_sq: f32 = frame.attitude.iter().map(|v| v * v).sum();
-        let bad_attitude =
-            frame.valid & valid::INS != 0 && !(QUATERNION_NORM_SQ.0..=QUATERNION_NORM_SQ.1).contains(&norm_sq);
-        let too_fast = frame.valid & valid::GYRO0 != 0 && frame.gyro_rad_s[0].iter().any(|w| w.abs() > MAX_RATE_RAD_S);
-        if finite && (bad_attitude || too_fast) {
-            faults |= fault::OUT_OF_RANGE;
-        }
-        if let Some((seq, time)) = self.last {
-            let steps = frame.sequence.wrapping_sub(seq);
-            if steps == 0 || frame.time_us <= time {
-                faults |= fault::STALE;
-            } else {
-                if steps != 1 {
-                    faults |= fault::SEQUENCE_GAP;
-                }
-                if steps > MAX_GAP_FRAMES || !self.on_time(frame.time_us, time, steps) {
-                    faults |= fault::TIME_JUMP;
-                }
-            }
-        }
-        faults
-    }
-
-    /// Whether `time_us` lies `steps` periods after `since_us`, within half a period.
-    fn on_time(&self, time_us: u64, since_us: u64, steps: u32) -> bool {
-        let expected = since_us.saturating_add(u64::from(steps).saturating_mul(self.period_us));
-        time_us.abs_diff(expected) <= self.period_us / 2
-    }
-
-    /// Keeps the timeline: a frame on it moves it on; frames off it (stale, or a time jump)
-    /// leave it, unless `RESYNC_AFTER_FRAMES` of them in a row agree on a new one.
-    fn follow_timeline(&mut self, frame: &SensorFrame, faults: u32) {
-        if faults & (fault::STALE | fault::TIME_JUMP) == 0 {
-            self.last = Some((frame.sequence, frame.time_us));
-            self.candidate = None;
-            return;
-        }
-        let run = match self.candidate {
-            Some((seq, time, run))
-                if frame.sequence == seq.wrapping_add(1)
-                    && frame.time_us > time
-                    && self.on_time(frame.time_us, time, 1) =>
-            {
-                run.saturating_add(1)
-            }
-            _ => 1,
-        };
-        self.candidate = Some((frame.sequence, frame.time_us, run));
-        if run >= RESYNC_AFTER_FRAMES {
-            self.last = Some((frame.sequence, frame.time_us));
-            self.candidate = None;
-        }
     }
 
     /// The record of the last tick.
@@ -275,204 +117,255 @@ impl<'a> Controller<'a> {
         &self.telemetry
     }
 
-    /// One tick.
+    /// The time one period after the last tick (0 before the first).
+    fn next_time_us(&self) -> u64 {
+        self.clock_us.map_or(0, |t| t.saturating_add(self.period_us))
+    }
+
+    /// One tick on a frame.
     pub fn tick(&mut self, frame: &SensorFrame) -> ActuatorCommand {
-        let out = self.command_for(frame);
+        let timing = self.monitor.timeline(frame);
+        let time_us = if timing.on_timeline { frame.time_us } else { self.next_time_us() };
+        let mut out = self.run(timing.on_timeline.then_some(frame), timing.faults, time_us);
+        // The command answers its frame.
+        out.sequence = frame.sequence;
+        out.time_us = frame.time_us;
+        self.telemetry.sequence = frame.sequence;
+        self.count_frame(out.faults);
+        self.command = out;
+        out
+    }
+
+    /// One tick with no frame: none came within the deadline (`NO_FRAME`). The tick runs on the
+    /// controller's own clock, one period after the last.
+    pub fn missed(&mut self) -> ActuatorCommand {
+        self.telemetry.health.missed = self.telemetry.health.missed.wrapping_add(1);
+        let mut out = self.run(None, fault::NO_FRAME, self.next_time_us());
+        out.sequence = self.command.sequence.wrapping_add(1);
+        self.telemetry.sequence = out.sequence;
+        self.command = out;
+        out
+    }
+
+    /// Counts a frame that was not measured with.
+    fn count_frame(&mut self, faults: u32) {
+        if self.telemetry.gyro == u8::MAX || faults & (fault::STALE | fault::TIME_JUMP) != 0 {
+            self.telemetry.health.bad_frames = self.telemetry.health.bad_frames.wrapping_add(1);
+        }
+    }
+
+    /// The tick's sequence for `frame` (none: refused by the timeline, or missing) at `time_us`.
+    fn run(&mut self, frame: Option<&SensorFrame>, faults: u32, time_us: u64) -> ActuatorCommand {
+        self.clock_us = Some(time_us);
+        self.ticks = self.ticks.wrapping_add(1);
+        let t = time_us as f32 * 1e-6;
+        self.telemetry.gyro = u8::MAX;
+        let mut out = ActuatorCommand { time_us, faults, ..self.command };
+        let applied = match self.schedule.at(&self.table, t) {
+            Ok(place) => self.control(frame, &place, &mut out.faults),
+            // A validated table's records are always there; if one were not, hold.
+            Err(_) => {
+                out.faults |= fault::OUT_OF_SCHEDULE;
+                self.planes.map(|p| p.u)
+            }
+        };
+        out.mode = match self.modes.mode() {
+            Mode::Nominal if self.monitor.failed != 0 => Mode::Degraded,
+            mode => mode,
+        };
+        let mask = self.table.limits.engines;
+        for (e, g) in out.gimbal_rad.iter_mut().enumerate() {
+            *g = if mask & (1 << e) != 0 { applied } else { [0.0; 2] };
+        }
+        self.record(&out);
+        out
+    }
+
+    /// The laws of both planes at `place`; returns the commands applied.
+    fn control(&mut self, frame: Option<&SensorFrame>, place: &Place, faults: &mut u32) -> [f32; PLANES] {
+        let (n, sections) = (usize::from(self.table.header.states), usize::from(self.table.header.sections));
+        let (lo, hi) = (self.schedule.lo, self.schedule.hi);
+        let between = |p: usize| Between { lo: lo.plane(p), hi: hi.plane(p), f: place.fraction, n, sections };
+        // The estimator's rates, for the vote when two gyros disagree (computed only then).
+        let planes = &self.planes;
+        let predicted = || {
+            let mut rates = [0.0; PLANES];
+            for (p, (slot, state)) in rates.iter_mut().zip(planes.iter()).enumerate() {
+                let b = between(p);
+                let rate = |y: [f32; MEASUREMENTS]| y.get(1).copied().unwrap_or(0.0);
+                *slot = rate(b.y_ref()) + rate(b.predict(&state.x, state.u - b.u_ref()));
+            }
+            rates
+        };
+        let sensing = frame.map_or(Sensing { faults: 0, gyro: None }, |f| self.monitor.sensors(f, predicted));
+        *faults |= sensing.faults;
+        let measured = match (frame, sensing.gyro) {
+            (Some(f), Some(g)) => {
+                let half = 0.5 * (place.elevation_rad - core::f32::consts::FRAC_PI_2);
+                let error = attitude_error([math::cos(half), 0.0, math::sin(half), 0.0], f.attitude);
+                let rate = f.gyro_rad_s.get(g).copied().unwrap_or_default();
+                Some([[error[1], rate[1]], [error[2], rate[2]]])
+            }
+            _ => None,
+        };
+        if measured.is_some() {
+            self.telemetry.gyro = sensing.gyro.and_then(|g| u8::try_from(g).ok()).unwrap_or(u8::MAX);
+        }
+        self.telemetry.fraction = place.fraction;
+        if !place.valid {
+            *faults |= fault::OUT_OF_SCHEDULE;
+        }
+        let law = self.modes.next(measured.is_some(), place.valid);
+        let limits = self.table.limits;
+        let step_max = limits.gimbal_rate_rad_s * self.dt;
+        let mut applied = [0.0; PLANES];
+        let mut diverged = false;
+        let mut doubtful = false;
+        for (p, ((state, gated), u_p)) in
+            self.planes.iter_mut().zip(self.gated.iter_mut()).zip(applied.iter_mut()).enumerate()
+        {
+            let b = between(p);
+            let u_ref = b.u_ref();
+            let previous = state.u;
+            // Every mode's command moves at most the rate limit a tick, within the position limit.
+            let limited = |target: f32| {
+                limit(limit(target, previous - step_max, previous + step_max), -limits.gimbal_rad, limits.gimbal_rad)
+            };
+            let plane_measured = measured.and_then(|m| m.get(p).copied());
+            let x = state.x;
+            let (u, y, innovation) = match (law, plane_measured) {
+                (Law::Closed, Some(m)) => {
+                    let y = b.filter(state, m);
+                    let u = limited(b.regulate(&x));
+                    let predicted = b.predict(&x, u - u_ref);
+                    let r = [y[0] - predicted[0], y[1] - predicted[1]];
+                    let pass = inside_gate(&r);
+                    *gated = if pass { 0 } else { gated.saturating_add(1) };
+                    if !pass {
+                        *faults |= fault::INNOVATION;
+                    }
+                    b.update(state, pass.then_some(r), u - u_ref);
+                    (u, y, r)
+                }
+                (Law::Closed | Law::Predict, _) => {
+                    let u = limited(b.regulate(&x));
+                    b.update(state, None, u - u_ref);
+                    (u, [0.0; MEASUREMENTS], [0.0; MEASUREMENTS])
+                }
+                (Law::Safe { measure: true }, Some(m)) => {
+                    // The estimator converges on every measurement; one beyond the gate delays
+                    // the recovery.
+                    let u = limited(u_ref);
+                    let y = b.filter(state, m);
+                    let predicted = b.predict(&x, u - u_ref);
+                    let r = [y[0] - predicted[0], y[1] - predicted[1]];
+                    if !inside_gate(&r) {
+                        *faults |= fault::INNOVATION;
+                        doubtful = true;
+                    }
+                    b.update(state, Some(r), u - u_ref);
+                    (u, y, r)
+                }
+                (Law::Safe { .. }, _) => {
+                    state.reset();
+                    (limited(u_ref), [0.0; MEASUREMENTS], [0.0; MEASUREMENTS])
+                }
+            };
+            if let (Some(y_slot), Some(r_slot)) =
+                (self.telemetry.measured.get_mut(p), self.telemetry.innovation.get_mut(p))
+            {
+                *y_slot = y;
+                *r_slot = innovation;
+            }
+            if u.is_finite() && bounded(&state.x) && *gated < GATE_TICKS {
+                state.u = u;
+            } else {
+                state.reset();
+                *gated = 0;
+                diverged = true;
+            }
+            *u_p = state.u;
+        }
+        if doubtful {
+            self.modes.doubt();
+        }
+        if diverged {
+            *faults |= fault::DIVERGED;
+            self.telemetry.health.resets = self.telemetry.health.resets.wrapping_add(1);
+            self.modes.diverged(self.ticks);
+        }
+        if self.modes.latched() {
+            *faults |= fault::LATCHED;
+        }
+        applied
+    }
+
+    /// The telemetry of the tick that commanded `out`.
+    fn record(&mut self, out: &ActuatorCommand) {
         let t = &mut self.telemetry;
         t.sequence = out.sequence;
         t.time_us = out.time_us;
         t.mode = out.mode;
         t.faults = out.faults;
-        t.segment = u16::try_from(self.segment).unwrap_or(u16::MAX);
+        t.segment = u16::try_from(self.schedule.segment()).unwrap_or(u16::MAX);
         t.health.ticks = t.health.ticks.wrapping_add(1);
-        if out.faults & !(fault::DIVERGED | fault::SEQUENCE_GAP) != 0 {
-            t.health.bad_frames = t.health.bad_frames.wrapping_add(1);
-        }
-        if out.faults & fault::DIVERGED != 0 {
-            t.health.resets = t.health.resets.wrapping_add(1);
-        }
+        t.health.gyros_failed = self.monitor.failed;
         for (c, p) in t.command_rad.iter_mut().zip(self.planes.iter()) {
             *c = p.u;
         }
-        out
     }
-
-    fn command_for(&mut self, frame: &SensorFrame) -> ActuatorCommand {
-        let faults = self.check(frame);
-        self.follow_timeline(frame, faults);
-        let mut out = ActuatorCommand { sequence: frame.sequence, time_us: frame.time_us, ..self.command };
-        out.faults = faults;
-        // A gap alone is reported and the frame flown; every other fault refuses it.
-        if faults & !fault::SEQUENCE_GAP != 0 {
-            self.bad_ticks = self.bad_ticks.saturating_add(1);
-            if self.bad_ticks >= SAFE_AFTER_BAD_TICKS {
-                out.mode = Mode::Safe;
-                out.gimbal_rad = [[0.0; 2]; MAX_ENGINES];
-            } else {
-                out.mode = Mode::Degraded;
-            }
-            self.command = out;
-            return out;
-        }
-        self.bad_ticks = 0;
-        match self.control(frame) {
-            Ok((u, diverged)) => {
-                out.mode = if diverged { Mode::Degraded } else { Mode::Nominal };
-                if diverged {
-                    out.faults |= fault::DIVERGED;
-                }
-                let mask = self.table.limits.engines;
-                for (e, g) in out.gimbal_rad.iter_mut().enumerate() {
-                    *g = if mask & (1 << e) != 0 { u } else { [0.0; 2] };
-                }
-            }
-            Err(_) => out.mode = Mode::Safe,
-        }
-        self.command = out;
-        out
-    }
-
-    /// The commands of both planes for a valid frame, and whether a plane diverged (its state is
-    /// then reset and its last command held).
-    fn control(&mut self, frame: &SensorFrame) -> Result<([f32; PLANES], bool), TableError> {
-        let t = frame.time_us as f32 * 1e-6;
-        let f = self.schedule(t)?;
-        self.telemetry.fraction = f;
-        let half = 0.5 * (self.elevation(t)? - core::f32::consts::FRAC_PI_2);
-        let reference = [math::cos(half), 0.0, math::sin(half), 0.0];
-        let error = attitude_error(reference, frame.attitude);
-        let dt = 1.0 / self.table.header.rate_hz;
-        let n = usize::from(self.table.header.states);
-        let sections = usize::from(self.table.header.sections);
-        let limits = self.table.limits;
-        let mut u = [0.0; PLANES];
-        let mut diverged = false;
-        for (p, u_p) in u.iter_mut().enumerate() {
-            let axis = p.saturating_add(1);
-            let (lo, hi) = (self.lo.plane(p), self.hi.plane(p));
-            let Some(state) = self.planes.get_mut(p) else { continue };
-            let measured =
-                [error.get(axis).copied().unwrap_or(0.0), frame.gyro_rad_s[0].get(axis).copied().unwrap_or(0.0)];
-            let previous = state.u;
-            let y = filtered(&lo, &hi, f, sections, state, measured);
-            if let Some(slot) = self.telemetry.measured.get_mut(p) {
-                *slot = y;
-            }
-            let command = step(&lo, &hi, f, n, state, y, dt, limits.gimbal_rad, limits.gimbal_rate_rad_s);
-            if command.is_finite() && state.x.iter().all(|v| v.is_finite()) {
-                *u_p = command;
-            } else {
-                *state = PlaneState { u: previous, ..PlaneState::default() };
-                *u_p = previous;
-                diverged = true;
-            }
-        }
-        Ok((u, diverged))
-    }
-}
-
-/// Deviations from the reference flight through each channel's cascade.
-fn filtered(
-    lo: &PlaneView,
-    hi: &PlaneView,
-    f: f32,
-    sections: usize,
-    state: &mut PlaneState,
-    measured: [f32; MEASUREMENTS],
-) -> [f32; MEASUREMENTS] {
-    let mut y = [0.0; MEASUREMENTS];
-    let references = mixed(lo.y_ref(), hi.y_ref(), f).zip(measured.iter());
-    for (c, (y_c, (r, m))) in y.iter_mut().zip(references).enumerate() {
-        let mut v = m - r;
-        let Some(states) = state.filters.get_mut(c) else { continue };
-        for (q, s) in states.iter_mut().enumerate().take(sections) {
-            let (a, b) = (lo.section(c, q), hi.section(c, q));
-            let q = Coefficients {
-                b: [mix(a.b[0], b.b[0], f), mix(a.b[1], b.b[1], f), mix(a.b[2], b.b[2], f)],
-                a: [mix(a.a[0], b.a[0], f), mix(a.a[1], b.a[1], f)],
-            };
-            v = s.step(&q, v);
-        }
-        *y_c = v;
-    }
-    y
-}
-
-/// The LQR command on the predicted state, limited, then the predictor update with it.
-#[allow(clippy::too_many_arguments)]
-fn step(
-    lo: &PlaneView,
-    hi: &PlaneView,
-    f: f32,
-    n: usize,
-    state: &mut PlaneState,
-    y: [f32; MEASUREMENTS],
-    dt: f32,
-    gimbal_rad: f32,
-    rate_rad_s: f32,
-) -> f32 {
-    let x = state.x;
-    let mut du = 0.0;
-    for (k_j, xj) in mixed(lo.k(), hi.k(), f).zip(x.iter()) {
-        du -= k_j * xj;
-    }
-    let u_ref = mix(lo.u_ref(), hi.u_ref(), f);
-    let step_max = rate_rad_s * dt;
-    let u = limit(limit(u_ref + du, state.u - step_max, state.u + step_max), -gimbal_rad, gimbal_rad);
-    state.u = u;
-    let du = u - u_ref;
-    // Innovation y - C x - D du.
-    let mut innovation = [0.0; MEASUREMENTS];
-    let feedthrough = mixed(lo.d(), hi.d(), f).zip(y.iter());
-    for (c, (r, (d_c, y_c))) in innovation.iter_mut().zip(feedthrough).enumerate() {
-        let mut v = y_c - d_c * du;
-        for (c_j, xj) in mixed(lo.c_row(c), hi.c_row(c), f).zip(x.iter()) {
-            v -= c_j * xj;
-        }
-        *r = v;
-    }
-    let b = mixed(lo.b(), hi.b(), f);
-    for ((i, slot), b_i) in state.x.iter_mut().enumerate().take(n).zip(b) {
-        let mut v = b_i * du;
-        for (a_ij, xj) in mixed(lo.a_row(i), hi.a_row(i), f).zip(x.iter()) {
-            v += a_ij * xj;
-        }
-        for (l_ic, r) in mixed(lo.l_row(i), hi.l_row(i), f).zip(innovation.iter()) {
-            v += l_ic * r;
-        }
-        *slot = v;
-    }
-    u
 }
 
 #[cfg(test)]
 mod tests {
     extern crate std;
     use super::*;
-    use crate::table::{Limits, PlaneGains, Point, write};
+    use crate::filter::Coefficients;
+    use crate::msg::valid;
+    use crate::table::{Contents, Limits, PlaneGains, Point, ProgramPoint, write};
     use std::vec;
     use std::vec::Vec;
 
-    /// A one-state table whose command is its reference `u_ref` (K x = 0 with x = 0 forever).
-    fn constant_table(u_ref: f32) -> Vec<u8> {
+    const LIMITS: Limits = Limits { gimbal_rad: 0.1, gimbal_rate_rad_s: 0.3, engines: 1 };
+    /// The rate limit a tick at 100 Hz, with room for rounding.
+    const STEP: f32 = 0.003 + 1e-6;
+
+    /// A one-state table valid from 0 to 100 s: `x+ = a x + l (y_rate - x)`, command
+    /// `u_ref - k x`. With l = 0 the command is `u_ref` (x = 0 forever).
+    fn table(u_ref: f32, a: f32, l: f32, k: f32, gyros: u8) -> Vec<u8> {
         let g = PlaneGains {
-            a: [0.5].into_iter().collect(),
+            a: [a].into_iter().collect(),
             b: [0.0].into_iter().collect(),
-            c: [0.0, 0.0].into_iter().collect(),
+            c: [0.0, 1.0].into_iter().collect(),
             d: [0.0, 0.0],
-            k: [1.0].into_iter().collect(),
-            l: [0.0, 0.0].into_iter().collect(),
+            k: [k].into_iter().collect(),
+            l: [0.0, l].into_iter().collect(),
             filters: [[Coefficients::IDENTITY].into_iter().collect(), [Coefficients::IDENTITY].into_iter().collect()],
             y_ref: [0.0, 0.0],
             u_ref,
         };
         let points = [0.0f32, 100.0].map(|t| Point { time_s: t, planes: [g.clone(), g.clone()] });
-        let program = [ProgramPoint { time_s: 0.0, elevation_rad: core::f32::consts::FRAC_PI_2 }];
-        let limits = Limits { gimbal_rad: 0.1, gimbal_rate_rad_s: 0.3, engines: 1 };
+        let program = [
+            ProgramPoint { time_s: 0.0, elevation_rad: core::f32::consts::FRAC_PI_2 },
+            ProgramPoint { time_s: 100.0, elevation_rad: core::f32::consts::FRAC_PI_2 },
+        ];
+        let contents = Contents {
+            vehicle: "t",
+            rate_hz: 100.0,
+            valid_s: [0.0, 100.0],
+            gyros,
+            limits: LIMITS,
+            program: &program,
+            points: &points,
+        };
         let mut out = vec![0u8; 8192];
-        let n = write("t", 100.0, &limits, &program, &points, &mut out).unwrap();
+        let n = write(&contents, &mut out).unwrap();
         out.truncate(n);
         out
+    }
+
+    fn constant_table(u_ref: f32) -> Vec<u8> {
+        table(u_ref, 0.5, 0.0, 1.0, 1)
     }
 
     fn frame(k: u32) -> SensorFrame {
@@ -482,6 +375,17 @@ mod tests {
             attitude: [1.0, 0.0, 0.0, 0.0],
             valid: valid::INS | valid::GYRO0,
             ..SensorFrame::default()
+        }
+    }
+
+    /// The commands of a run never move faster than the rate limit, never leave the position
+    /// limit and are never NaN.
+    fn assert_continuous(commands: &[ActuatorCommand]) {
+        for w in commands.windows(2) {
+            for (a, b) in w[0].gimbal_rad.iter().flatten().zip(w[1].gimbal_rad.iter().flatten()) {
+                assert!(b.is_finite() && b.abs() <= LIMITS.gimbal_rad + 1e-7, "{b}");
+                assert!((b - a).abs() <= STEP, "{a} -> {b} at frame {}", w[1].sequence);
+            }
         }
     }
 
@@ -498,18 +402,18 @@ mod tests {
             k += 1;
             assert_eq!((cmd.mode, cmd.faults), (Mode::Nominal, 0));
             let u = cmd.gimbal_rad[0][0];
-            assert!(u - last <= 0.003 + 1e-6 && u <= 0.1, "{u}");
+            assert!(u - last <= STEP && u <= 0.1, "{u}");
             assert_eq!(cmd.gimbal_rad[0][1], u);
             assert_eq!(cmd.gimbal_rad[1], [0.0, 0.0]);
             last = u;
         }
         assert!((last - 0.1).abs() < 1e-6);
-        // A NaN holds the last command, degraded, with its fault bit.
+        // A NaN in the only gyro: not measured with, flown on the prediction (degraded).
         let mut bad = frame(k);
         bad.gyro_rad_s[0][1] = f32::NAN;
         let cmd = c.tick(&bad);
         k += 1;
-        assert_eq!((cmd.mode, cmd.faults, cmd.gimbal_rad[0][0]), (Mode::Degraded, fault::NOT_FINITE, last));
+        assert_eq!((cmd.mode, cmd.faults), (Mode::Degraded, fault::NOT_FINITE | fault::SENSOR_MISSING));
         // A missing INS, a skipped sequence number, a repeated time: each its own bit.
         let mut missing = frame(k);
         missing.valid = valid::GYRO0;
@@ -521,24 +425,69 @@ mod tests {
         let mut stale = frame(k + 2);
         stale.time_us = frame(k + 1).time_us;
         assert_eq!(c.tick(&stale).faults, fault::STALE);
-        k += 3;
-        // Ten bad frames in a row: safe position.
-        let mut cmd = c.tick(&frame(k));
-        for _ in 0..SAFE_AFTER_BAD_TICKS {
-            k += 1;
-            let mut bad = frame(k);
-            bad.gyro_rad_s[0][1] = f32::NAN;
-            cmd = c.tick(&bad);
-        }
-        assert_eq!((cmd.mode, cmd.gimbal_rad), (Mode::Safe, [[0.0; 2]; MAX_ENGINES]));
-        // A good frame brings it back.
-        assert_eq!(c.tick(&frame(k + 1)).mode, Mode::Nominal);
+        assert_eq!(c.telemetry().health.bad_frames, 3);
     }
 
-    /// One frame 1000 s ahead is a time jump: refused with its bit, the command held, and the
-    /// next frame on the timeline flies on the same segment. A new timeline (a plant restarted
-    /// at another time) is taken after `RESYNC_AFTER_FRAMES` frames that agree on it, and the
-    /// schedule follows it back in time.
+    /// Frames stop: the prediction flies for COAST_S, then the command ramps at the rate limit
+    /// to the reference flight's; when frames return, 25 good ones in a row close the loop, and
+    /// one bad frame among them restarts the count.
+    #[test]
+    fn an_outage_coasts_then_ramps_to_the_reference_and_recovers_with_hysteresis() {
+        // x tracks the rate deviation: with 0.08 rad/s measured, x = 0.08 / 1.5 and the command
+        // u_ref - 1.2 x = 0.02 - 0.064 = -0.044.
+        let bytes = table(0.02, 0.5, 1.0, 1.2, 1);
+        let mut c = Controller::new(Table::load(&bytes).unwrap()).unwrap();
+        let with_rate = |k: u32| {
+            let mut f = frame(k);
+            f.gyro_rad_s[0] = [0.0, 0.08, 0.08];
+            f
+        };
+        let mut commands: Vec<ActuatorCommand> = (0..60).map(|k| c.tick(&with_rate(k))).collect();
+        let held = commands.last().unwrap().gimbal_rad[0][0];
+        assert!((held + 0.044).abs() < 1e-5, "{held}");
+        for i in 0..25 {
+            let cmd = c.missed();
+            assert_eq!((cmd.mode, cmd.faults, cmd.sequence), (Mode::Degraded, fault::NO_FRAME, 60 + i));
+            commands.push(cmd);
+        }
+        // Prediction alone: x decays by a = 0.5 a tick, the command returns toward u_ref.
+        assert!(commands.last().unwrap().gimbal_rad[0][0] > held);
+        for _ in 0..30 {
+            let cmd = c.missed();
+            assert_eq!(cmd.mode, Mode::Safe);
+            commands.push(cmd);
+        }
+        assert!((commands.last().unwrap().gimbal_rad[0][0] - 0.02).abs() < 1e-6, "ramped to u_ref");
+        assert_eq!(c.telemetry().health.missed, 55);
+        // Frames return (the sequence and time carry on from the clock).
+        let mut k = 115;
+        for _ in 0..10 {
+            commands.push(c.tick(&with_rate(k)));
+            k += 1;
+        }
+        assert!(commands.last().unwrap().mode == Mode::Safe);
+        let mut bad = with_rate(k);
+        bad.valid = 0;
+        commands.push(c.tick(&bad));
+        k += 1;
+        for i in 0..25 {
+            let cmd = c.tick(&with_rate(k));
+            k += 1;
+            assert_eq!(cmd.mode, if i < 24 { Mode::Safe } else { Mode::Nominal }, "good frame {i}");
+            commands.push(cmd);
+        }
+        for _ in 0..30 {
+            commands.push(c.tick(&with_rate(k)));
+            k += 1;
+        }
+        assert!((commands.last().unwrap().gimbal_rad[0][0] + 0.044).abs() < 1e-5);
+        assert_continuous(&commands);
+    }
+
+    /// One frame 1000 s ahead is a time jump: refused with its bit, flown on the prediction, and
+    /// the next frame on the timeline flies on the same segment. A new timeline (a plant
+    /// restarted at another time) is taken after `RESYNC_AFTER_FRAMES` frames that agree on it,
+    /// and the schedule follows it back in time.
     #[test]
     fn a_time_jump_is_refused_and_a_new_timeline_taken_after_agreeing_frames() {
         let bytes = constant_table(0.05);
@@ -551,6 +500,7 @@ mod tests {
         jump.time_us += 1_000_000_000;
         let cmd = c.tick(&jump);
         assert_eq!((cmd.mode, cmd.faults, cmd.gimbal_rad), (Mode::Degraded, fault::TIME_JUMP, held.gimbal_rad));
+        assert_eq!(c.telemetry().time_us, 310_000, "the tick ran on the controller's clock");
         // The next frame is one gap after the last on the timeline: flown (the gap reported).
         let after = c.tick(&frame(32));
         assert_eq!((after.mode, after.faults), (Mode::Nominal, fault::SEQUENCE_GAP));
@@ -574,28 +524,105 @@ mod tests {
         assert!((c.telemetry().fraction - 0.0015).abs() < 1e-6, "{}", c.telemetry().fraction);
     }
 
-    /// The bracketing segment of a schedule for times before, inside and after it.
+    /// Outside the tables' valid times (0 to 100 s) the controller says so and flies the safe
+    /// command; back inside, it recovers.
     #[test]
-    fn bracket_finds_the_segment_that_holds_a_time() {
-        let times = [1.0f32, 2.0, 4.0, 8.0, 16.0];
-        let at = |i: usize| Ok(times[i]);
-        for (t, segment) in [(0.5, 0), (1.0, 0), (2.0, 0), (2.5, 1), (8.0, 2), (9.0, 3), (1e9, 3)] {
-            assert_eq!(bracket(5, t, at).unwrap(), segment, "t = {t}");
-            assert!(holds(segment, 5, times[segment], times[segment + 1], t), "t = {t}");
-            assert!(!holds((segment + 1) % 4, 5, times[(segment + 1) % 4], times[(segment + 1) % 4 + 1], t));
+    fn outside_the_valid_times_is_out_of_schedule() {
+        let bytes = table(0.02, 0.5, 1.0, 1.2, 1);
+        let mut c = Controller::new(Table::load(&bytes).unwrap()).unwrap();
+        let at = |k: u32, t0: u64| SensorFrame { time_us: t0 + u64::from(k) * 10_000, ..frame(k) };
+        let beyond = 100_500_000;
+        let commands: Vec<ActuatorCommand> = (0..20).map(|k| c.tick(&at(k, beyond))).collect();
+        assert!(commands.iter().all(|c| c.mode == Mode::Safe && c.faults == fault::OUT_OF_SCHEDULE));
+        assert!((commands[19].gimbal_rad[0][0] - 0.02).abs() < 1e-6, "the reference command, ramped");
+        assert_continuous(&commands);
+        let inside = 99_000_000;
+        let back: Vec<ActuatorCommand> = (20..70).map(|k| c.tick(&at(k - 20 + 30, inside))).collect();
+        assert!(back.iter().any(|c| c.mode == Mode::Nominal));
+    }
+
+    /// An estimator that grows without bound (A = 1e20) is reset before it overflows and the safe
+    /// command flies; the third divergence within 10 s latches Safe.
+    #[test]
+    fn repeated_divergence_resets_then_latches() {
+        let bytes = table(0.05, 1e20, 1.0, 0.0, 1);
+        let mut c = Controller::new(Table::load(&bytes).unwrap()).unwrap();
+        let with_rate = |k: u32| {
+            let mut f = frame(k);
+            f.gyro_rad_s[0] = [0.0, 0.01, 0.01];
+            f
+        };
+        let commands: Vec<ActuatorCommand> = (0..200).map(|k| c.tick(&with_rate(k))).collect();
+        assert_continuous(&commands);
+        let diverged: Vec<usize> =
+            commands.iter().enumerate().filter(|(_, c)| c.faults & fault::DIVERGED != 0).map(|(i, _)| i).collect();
+        // The estimate leaves its bounds on the second tick after each reset, while the safe law
+        // lets it converge too; the third time latches Safe, which runs no estimator.
+        assert_eq!(diverged, [1, 3, 5]);
+        let last = commands.last().unwrap();
+        assert_eq!((last.mode, last.faults & fault::LATCHED), (Mode::Safe, fault::LATCHED));
+        assert_eq!(c.telemetry().health.resets, RESETS_TO_LATCH as u32);
+    }
+
+    /// A rate far from what the estimator predicts is gated (not measured with); gated ticks in
+    /// a row are a divergence.
+    #[test]
+    fn the_innovation_gate_refuses_outliers_and_persistent_ones_diverge() {
+        let bytes = table(0.0, 0.5, 1.0, 0.0, 1);
+        let mut c = Controller::new(Table::load(&bytes).unwrap()).unwrap();
+        for k in 0..10 {
+            assert_eq!(c.tick(&frame(k)).faults, 0);
         }
-        assert_eq!(bracket(1, 3.0, |_| Ok(1.0)).unwrap(), 0);
+        let spike = |k: u32| {
+            let mut f = frame(k);
+            f.gyro_rad_s[0][1] = 2.0 * INNOVATION_GATE[1];
+            f
+        };
+        assert_eq!(c.tick(&spike(10)).faults, fault::INNOVATION);
+        assert_eq!(c.tick(&frame(11)).faults, 0, "one outlier costs one measurement");
+        let faults: Vec<u32> = (12..12 + GATE_TICKS).map(|k| c.tick(&spike(k)).faults).collect();
+        assert!(faults[..GATE_TICKS as usize - 1].iter().all(|&f| f == fault::INNOVATION), "{faults:?}");
+        assert_eq!(faults[GATE_TICKS as usize - 1], fault::INNOVATION | fault::DIVERGED);
+    }
+
+    /// Gyro 0 reads NaN from frame 20: the tick measures with gyro 1 at once (reporting the
+    /// NaN), fails gyro 0 after FAIL_SCORE frames and flies on, degraded, tracking gyro 1.
+    #[test]
+    fn a_failed_gyro_degrades_and_control_continues_on_the_other() {
+        let bytes = table(0.0, 0.5, 1.0, 1.0, 0b11);
+        let mut c = Controller::new(Table::load(&bytes).unwrap()).unwrap();
+        let two = |k: u32| {
+            let mut f = frame(k);
+            f.valid |= valid::GYRO0 << 1;
+            f.gyro_rad_s[0] = [0.0, 0.03, 0.03];
+            f.gyro_rad_s[1] = [0.0, 0.03, 0.03];
+            if k >= 20 {
+                f.gyro_rad_s[0][1] = f32::NAN;
+            }
+            f
+        };
+        let commands: Vec<ActuatorCommand> = (0..100).map(|k| c.tick(&two(k))).collect();
+        assert_eq!((commands[19].mode, commands[19].faults, c.telemetry().gyro), (Mode::Nominal, 0, 1));
+        assert_eq!((commands[20].mode, commands[20].faults), (Mode::Nominal, fault::NOT_FINITE));
+        let failed = 20 + crate::health::FAIL_SCORE as usize - 1;
+        assert_eq!(commands[failed].faults & fault::GYRO_FAILED, fault::GYRO_FAILED);
+        assert_eq!((commands[99].mode, c.telemetry().health.gyros_failed), (Mode::Degraded, 0b01));
+        assert!((commands[99].gimbal_rad[0][0] + 0.02).abs() < 1e-5, "{}", commands[99].gimbal_rad[0][0]);
+        assert_continuous(&commands);
     }
 
     #[test]
     fn telemetry_reports_each_tick() {
         let bytes = constant_table(0.05);
-        let mut c = Controller::new(Table::load(&bytes).unwrap()).unwrap();
+        let table = Table::load(&bytes).unwrap();
+        let crc = table.crc;
+        let mut c = Controller::new(table).unwrap();
         for k in 0..5 {
             let cmd = c.tick(&frame(k));
             let t = *c.telemetry();
             assert_eq!((t.sequence, t.time_us, t.mode, t.faults), (k, cmd.time_us, Mode::Nominal, 0));
             assert_eq!(t.command_rad, [cmd.gimbal_rad[0][0], cmd.gimbal_rad[0][1]]);
+            assert_eq!((t.tables_crc, t.gyro), (crc, 0));
             // Points at 0 and 100 s: the fraction is the time over 100 s.
             assert_eq!(t.segment, 0);
             assert!((t.fraction - k as f32 * 0.01 / 100.0).abs() < 1e-7, "{}", t.fraction);
@@ -604,8 +631,9 @@ mod tests {
         let mut bad = frame(5);
         bad.valid = 0;
         c.tick(&bad);
+        c.missed();
         let health = c.telemetry().health;
-        assert_eq!((health.ticks, health.bad_frames, health.resets), (6, 1, 0));
+        assert_eq!((health.ticks, health.bad_frames, health.resets, health.missed), (7, 1, 0, 1));
         let mut buf = [0u8; crate::frame::MAX_PAYLOAD];
         assert!(postcard::to_slice(c.telemetry(), &mut buf).is_ok(), "a record fits a frame");
     }
@@ -619,37 +647,10 @@ mod tests {
         assert_eq!(c.tick(&f).faults, fault::OUT_OF_RANGE);
         let mut f = frame(1);
         f.gyro_rad_s[0][2] = -1.01 * MAX_RATE_RAD_S;
-        assert_eq!(c.tick(&f).faults, fault::OUT_OF_RANGE);
+        assert_eq!(c.tick(&f).faults, fault::OUT_OF_RANGE | fault::SENSOR_MISSING);
         let mut f = frame(2);
-        f.gyro_rad_s[0][2] = 0.99 * MAX_RATE_RAD_S;
+        f.gyro_rad_s[0][2] = 0.09;
         assert_eq!(c.tick(&f).faults, 0);
-    }
-
-    /// An estimator that overflows (A = 1e20) is reset and its command held, never NaN.
-    #[test]
-    fn a_diverging_estimate_is_reset_and_the_command_held() {
-        let mut bytes = constant_table(0.5);
-        let mut table = Table::load(&bytes).unwrap();
-        let mut points = [table.point(0).unwrap(), table.point(1).unwrap()];
-        for p in points.iter_mut() {
-            for g in p.planes.iter_mut() {
-                g.a[0] = 1e20;
-                g.b[0] = 1.0;
-                g.k[0] = 0.0;
-            }
-        }
-        let program = [table.program(0).unwrap()];
-        let limits = table.limits;
-        bytes = vec![0u8; 8192];
-        let n = write("t", 100.0, &limits, &program, &points, &mut bytes).unwrap();
-        table = Table::load(&bytes[..n]).unwrap();
-        let mut c = Controller::new(table).unwrap();
-        let commands: Vec<ActuatorCommand> = (0..8).map(|k| c.tick(&frame(k))).collect();
-        assert!(commands.iter().all(|c| c.gimbal_rad.iter().flatten().all(|g| g.is_finite() && g.abs() <= 0.1)));
-        let diverged = commands.iter().position(|c| c.faults == fault::DIVERGED).expect("the estimate overflows");
-        let held = &commands[diverged];
-        assert_eq!((held.mode, held.gimbal_rad), (Mode::Degraded, commands[diverged - 1].gimbal_rad));
-        assert!(c.telemetry().health.resets >= 1);
     }
 
     #[test]

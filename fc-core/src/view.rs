@@ -74,6 +74,16 @@ pub fn floats(bytes: &[u8]) -> impl Iterator<Item = f32> + '_ {
     bytes.chunks_exact(F32).map(|c| f32::from_le_bytes(c.try_into().unwrap_or([0; F32])))
 }
 
+/// `a + f (b - a)`: the value a fraction `f` of the way from `a` to `b`.
+pub(crate) fn mix(a: f32, b: f32, f: f32) -> f32 {
+    a + f * (b - a)
+}
+
+/// The values a fraction `f` of the way between two rows read in place.
+pub(crate) fn mixed<'r>(lo: &'r [u8], hi: &'r [u8], f: f32) -> impl Iterator<Item = f32> + 'r {
+    floats(lo).zip(floats(hi)).map(move |(a, b)| mix(a, b, f))
+}
+
 /// One schedule point of a loaded table, in place.
 ///
 /// The accessors compute offsets with wrapping arithmetic (plain adds and multiplies on the

@@ -14,9 +14,11 @@ use crate::synth::schedule::{self, PlaneSchedule};
 use crate::synth::sensitivity::{self, Sensitivity};
 use crate::synth::verify::{LoopMargins, Targets};
 use fc_core::filter::Coefficients;
+use fc_core::msg::MAX_GYROS;
 use fc_core::table::{self, Limits, PlaneGains, Point, ProgramPoint};
 use plant_sim::Model;
 use plant_sim::linearize::Plane;
+use plant_sim::vehicle::spec::SensorKind;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -304,8 +306,20 @@ fn tables(
     };
     let name = if v.spec.vehicle.name.is_empty() { v.file.as_str() } else { v.spec.vehicle.name.as_str() };
     let mut buf = vec![0u8; 4096 + points.len() * 8192 + program.len() * 16];
-    let n = table::write(name, v.spec.design.controller_rate_hz as f32, &limits, &program, &points, &mut buf)
-        .map_err(|e| format!("cannot write the tables: {e:?}"))?;
+    // Every rate gyro the frame carries, in the vehicle file's order: the first is the one the
+    // design model measures with, the others its backups.
+    let gyros = v.spec.sensors.iter().filter(|s| s.kind == SensorKind::RateGyro).count().min(MAX_GYROS);
+    let contents = table::Contents {
+        vehicle: name,
+        rate_hz: v.spec.design.controller_rate_hz as f32,
+        // What the verification flights fly: lift-off to the end of the first-stage burn.
+        valid_s: [0.0, v.first_stage_end_s() as f32],
+        gyros: ((1u16 << gyros) - 1) as u8,
+        limits,
+        program: &program,
+        points: &points,
+    };
+    let n = table::write(&contents, &mut buf).map_err(|e| format!("cannot write the tables: {e:?}"))?;
     buf.truncate(n);
     let t = table::Table::load(&buf).map_err(|e| format!("the tables just written do not load back: {e:?}"))?;
     let mirror = TablesMirror {

@@ -231,10 +231,12 @@ fn the_tick_matches_an_f64_reimplementation_of_the_tables() {
             sequence: k,
             time_us: t_us,
             attitude: [q.w as f32, q.i as f32, q.j as f32, q.k as f32],
-            valid: fc_core::msg::valid::INS | fc_core::msg::valid::GYRO0,
+            // Both of the example's gyros, reading alike (the tables use both).
+            valid: fc_core::msg::valid::INS | fc_core::msg::valid::GYRO0 | fc_core::msg::valid::GYRO0 << 1,
             ..Default::default()
         };
         frame.gyro_rad_s[0] = gyro.map(|g| g as f32);
+        frame.gyro_rad_s[1] = frame.gyro_rad_s[0];
         let got = tick.tick(&frame);
         assert_eq!(got.mode, fc_core::msg::Mode::Nominal);
         // The f64 reference: frame values as the tick sees them (f32), arithmetic in f64.

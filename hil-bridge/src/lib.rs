@@ -6,9 +6,11 @@
 //! host processes (`ipc::plant` the plant's port, `ipc::serve` the controller's loop); `uart` the
 //! flight processor's byte stream (QEMU's UART socket or a serial port); `qemu` starts the
 //! emulated flight processor; `inject` the test faults on a link; `process` the child processes
-//! a run starts and always ends. The `hil-bridge` program serves fc-core's tick on the host
-//! (`controller`) or forwards to the flight processor (`target`).
+//! a run starts and always ends; `drill` the loss-of-input drill on a flight processor. The
+//! `hil-bridge` program serves fc-core's tick on the host (`controller`), forwards to the flight
+//! processor (`target`), or runs the drill on it (`drill`).
 
+pub mod drill;
 pub mod inject;
 pub mod ipc;
 pub mod process;

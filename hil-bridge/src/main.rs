@@ -44,8 +44,40 @@ enum Role {
         /// Longest wait for the processor's answer to one frame, ms.
         #[arg(long, default_value_t = 2000)]
         uart_timeout_ms: u64,
+        /// Leave the processor's own deadline on (real-time runs): a frame late by more than it
+        /// is flown without. By default the bridge suspends it, since in lockstep the plant
+        /// holds the clock.
+        #[arg(long)]
+        processor_clock: bool,
         #[command(flatten)]
         common: Common,
+    },
+    /// The loss-of-input drill on the flight processor: frames of a recording in lockstep under
+    /// the processor's own deadline, then silence. Checks that the processor ticks on its own
+    /// from one deadline after the last frame, once a period, on the prediction and then the safe
+    /// command, every step within the rate limit; prints what it saw, exit 1 naming a violation.
+    Drill {
+        /// The `serve` firmware (ELF) to run on QEMU's mps2-an386 (Cortex-M4F).
+        #[arg(long, conflicts_with = "serial", required_unless_present = "serial")]
+        firmware: Option<PathBuf>,
+        /// A serial port with the flight processor on it.
+        #[arg(long)]
+        serial: Option<PathBuf>,
+        /// The tables the processor flies (for their rate and limits).
+        #[arg(long)]
+        tables: PathBuf,
+        /// The recorded frames (`plant-sim run --record-frames`).
+        #[arg(long)]
+        frames: PathBuf,
+        /// Frames sent before the silence.
+        #[arg(long, default_value_t = 2000)]
+        frames_before_silence: usize,
+        /// Commands the processor must send on its own during the silence.
+        #[arg(long, default_value_t = 60)]
+        ticks: usize,
+        /// Print the report as JSON.
+        #[arg(long)]
+        json: bool,
     },
 }
 
@@ -90,40 +122,18 @@ fn run(cli: Cli) -> Result<String, String> {
             let bytes = std::fs::read(&tables).map_err(|e| format!("cannot read {}: {e}", tables.display()))?;
             let table = fc_core::table::Table::load(&bytes)
                 .map_err(|e| format!("{}: the tables are refused: {e:?} (code {})", tables.display(), e.code()))?;
-            let hello = table.header.hello(std::process::id());
+            let hello = table.hello(std::process::id());
             let mut controller = fc_core::tick::Controller::new(table)
                 .map_err(|e| format!("{}: {e:?} (code {})", tables.display(), e.code()))?;
             serve_port(&common, &mut controller, hello)
         }
-        Role::Target { firmware, serial, uart_timeout_ms, common } => {
+        Role::Target { firmware, serial, uart_timeout_ms, processor_clock, common } => {
             let timeout = Duration::from_millis(uart_timeout_ms);
             // Kept alive for the run; ends the emulator when dropped.
-            let mut emulator = None;
-            let mut link = match (&firmware, &serial) {
-                (Some(elf), _) => {
-                    let qemu =
-                        hil_bridge::qemu::Emulator::start(elf, "mps2-an386", "cortex-m4", Duration::from_secs(10))?;
-                    let link = UartLink::connect(&qemu.socket, timeout).map_err(|e| e.to_string())?;
-                    emulator = Some(qemu);
-                    link
-                }
-                (None, Some(device)) => UartLink::open_serial(device, timeout).map_err(|e| e.to_string())?,
-                (None, None) => return Err("give --firmware ELF or --serial DEVICE".into()),
-            };
-            let ask = Control::Hello {
-                tables_crc: 0,
-                format_version: fc_core::TABLE_FORMAT_VERSION,
-                process_id: std::process::id(),
-            };
-            let hello = link
-                .hello(&ask)
-                .map_err(|e| format!("the flight processor did not say which tables it flies ({e})"))?;
-            if let Control::Refused { code } = hello {
-                return Err(match fc_core::table::TableError::from_code(code) {
-                    Some(e) => format!("the flight processor refuses its tables: {e:?} (code {code})"),
-                    None if code == 0 => "the flight processor could not set its floating-point mode".to_owned(),
-                    None => format!("the flight processor refuses to fly: unknown code {code}"),
-                });
+            let (emulator, mut link) = connect(firmware.as_deref(), serial.as_deref(), timeout)?;
+            let hello = greet(&mut link)?;
+            if !processor_clock {
+                link.set_deadline(0).map_err(|e| format!("the flight processor did not suspend its deadline ({e})"))?;
             }
             let mut port = UartPort::new(link);
             let report = serve_port(&common, &mut port, hello);
@@ -134,7 +144,70 @@ fn run(cli: Cli) -> Result<String, String> {
                 None => report,
             }
         }
+        Role::Drill { firmware, serial, tables, frames, frames_before_silence, ticks, json } => {
+            let bytes = std::fs::read(&tables).map_err(|e| format!("cannot read {}: {e}", tables.display()))?;
+            let table = fc_core::table::Table::load(&bytes)
+                .map_err(|e| format!("{}: the tables are refused: {e:?} (code {})", tables.display(), e.code()))?;
+            let recording = std::fs::read(&frames).map_err(|e| format!("cannot read {}: {e}", frames.display()))?;
+            let frames = hil_bridge::drill::read_frames(&recording);
+            let (emulator, mut link) = connect(firmware.as_deref(), serial.as_deref(), Duration::from_secs(5))?;
+            greet(&mut link)?;
+            let report = hil_bridge::drill::run(&mut link, &table, &frames, frames_before_silence, ticks)?;
+            drop(emulator);
+            let text = if json {
+                serde_json::to_string(&report).map_err(|e| e.to_string())? + "\n"
+            } else {
+                format!(
+                    "drill: {} frames, then {} ticks without: {} on the prediction, safe from tick {}, largest step {:.6} rad (limit {:.6}), first unasked command {:.1} ms after the last answer\n",
+                    report.frames_sent,
+                    report.silent_ticks,
+                    report.predicted_ticks,
+                    report.first_safe_tick.map_or("-".to_owned(), |t| t.to_string()),
+                    report.max_step_rad,
+                    report.limit_step_rad,
+                    report.first_silent_after_ms
+                )
+            };
+            match report.violations.first() {
+                None => Ok(text),
+                Some(v) => Err(format!("{text}drill failed: {v}")),
+            }
+        }
     }
+}
+
+/// The link to the processor: the firmware started on QEMU (the emulator, kept alive while the
+/// link is used), or a serial port.
+fn connect(
+    firmware: Option<&std::path::Path>,
+    serial: Option<&std::path::Path>,
+    timeout: Duration,
+) -> Result<(Option<hil_bridge::qemu::Emulator>, UartLink), String> {
+    match (firmware, serial) {
+        (Some(elf), _) => {
+            let qemu = hil_bridge::qemu::Emulator::start(elf, "mps2-an386", "cortex-m4", Duration::from_secs(10))?;
+            let link = UartLink::connect(&qemu.socket, timeout).map_err(|e| e.to_string())?;
+            Ok((Some(qemu), link))
+        }
+        (None, Some(device)) => Ok((None, UartLink::open_serial(device, timeout).map_err(|e| e.to_string())?)),
+        (None, None) => Err("give --firmware ELF or --serial DEVICE".into()),
+    }
+}
+
+/// Asks the processor which tables it flies; its hello, or why it flies nothing.
+fn greet(link: &mut UartLink) -> Result<Control, String> {
+    let ask =
+        Control::Hello { tables_crc: 0, format_version: fc_core::TABLE_FORMAT_VERSION, process_id: std::process::id() };
+    let hello =
+        link.hello(&ask).map_err(|e| format!("the flight processor did not say which tables it flies ({e})"))?;
+    if let Control::Refused { code } = hello {
+        return Err(match fc_core::table::TableError::from_code(code) {
+            Some(e) => format!("the flight processor refuses its tables: {e:?} (code {code})"),
+            None if code == 0 => "the flight processor could not set its floating-point mode".to_owned(),
+            None => format!("the flight processor refuses to fly: unknown code {code}"),
+        });
+    }
+    Ok(hello)
 }
 
 fn serve_port(common: &Common, port: &mut dyn ControllerPort, hello: Control) -> Result<String, String> {

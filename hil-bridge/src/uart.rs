@@ -7,7 +7,9 @@
 //! reads until a framed `ActuatorCommand` with the same sequence number arrives; frames that fail
 //! their CRC or answer another sequence number are skipped (the stream resynchronises at the next
 //! delimiter), and silence longer than the timeout is an error. `hello` asks the firmware which
-//! tables it flies (`Control::Hello`).
+//! tables it flies (`Control::Hello`), `set_deadline` sets the processor's own deadline
+//! (`Control::Deadline`), and `next_command` reads a command the processor sends unasked (a tick
+//! without a frame). A processor that reports a fault (`Control::Fault`) fails the exchange.
 
 use fc_core::frame::{Decoder, MAX_FRAME, encode};
 use fc_core::msg::{ActuatorCommand, Control, SensorFrame};
@@ -34,6 +36,8 @@ pub enum LinkError {
     Encode { sequence: u32 },
     #[error("cannot set up the serial port {path}: {detail}")]
     Serial { path: String, detail: String },
+    #[error("the flight processor reported a {what} (pc {pc:#010x}) and resets")]
+    Fault { what: &'static str, pc: u32 },
 }
 
 /// A byte stream with a read timeout (a read that times out is an error, never `Ok(0)`).
@@ -110,6 +114,19 @@ impl UartLink {
         self.request(0, ours, |c: &Control| matches!(c, Control::Hello { .. } | Control::Refused { .. }))
     }
 
+    /// Sets the processor's deadline (us after its last tick; 0 suspends it) and waits for the
+    /// processor to confirm it.
+    pub fn set_deadline(&mut self, us: u32) -> Result<(), LinkError> {
+        self.request(0, &Control::Deadline { us }, |c: &Control| *c == Control::Deadline { us }).map(|_| ())
+    }
+
+    /// The next command the processor sends, asked for or not, for a tick after `after` (a late
+    /// answer to an earlier frame is skipped).
+    pub fn next_command(&mut self, after: u32) -> Result<ActuatorCommand, LinkError> {
+        let sequence = after.wrapping_add(1);
+        self.receive(sequence, |c: &ActuatorCommand| (c.sequence.wrapping_sub(after) as i32) > 0)
+    }
+
     /// Sends `msg` as frame `sequence` and reads until an answer of type `A` that `wanted` takes.
     fn request<M: Serialize, A: DeserializeOwned>(
         &mut self,
@@ -120,23 +137,34 @@ impl UartLink {
         let mut out = [0u8; MAX_FRAME];
         let n = encode(sequence, msg, &mut out).map_err(|_| LinkError::Encode { sequence })?;
         self.stream.write_all(out.get(..n).unwrap_or_default())?;
+        self.receive(sequence, wanted)
+    }
+
+    /// Reads until an answer of type `A` that `wanted` takes (`sequence` names what is awaited
+    /// in errors); a fault report ends the wait with its error.
+    fn receive<A: DeserializeOwned>(&mut self, sequence: u32, wanted: impl Fn(&A) -> bool) -> Result<A, LinkError> {
         let mut buf = [0u8; 256];
         loop {
             let mut used = 0;
             let mut answer = None;
             for &b in &self.pending {
                 used += 1;
-                if let Some(Ok(f)) = self.decoder.push(b)
-                    && let Ok(a) = f.message::<A>()
+                let Some(Ok(f)) = self.decoder.push(b) else { continue };
+                if let Ok(a) = f.message::<A>()
                     && wanted(&a)
                 {
-                    answer = Some(a);
+                    answer = Some(Ok(a));
+                    break;
+                }
+                if let Ok(Control::Fault { kind, pc }) = f.message::<Control>() {
+                    let what = if kind == fc_core::msg::FAULT_WATCHDOG { "watchdog timeout" } else { "HardFault" };
+                    answer = Some(Err(LinkError::Fault { what, pc }));
                     break;
                 }
             }
             self.pending.drain(..used);
             if let Some(a) = answer {
-                return Ok(a);
+                return a;
             }
             match self.stream.read(&mut buf) {
                 Ok(0) => return Err(LinkError::Closed { sequence }),

@@ -3,6 +3,7 @@
 
 use crate::dynamics::Environment;
 use crate::model::Model;
+use crate::sensor::SensorFault;
 use crate::wind::Wind;
 
 /// The conditions of one run.
@@ -13,6 +14,8 @@ pub struct Scenario {
     pub wind: Wind,
     pub environment: Environment,
     pub sensor_noise: bool,
+    /// Sensors that fail during the run.
+    pub sensor_faults: Vec<SensorFault>,
     pub plant_step_us: u64,
     pub controller_period_us: u64,
     /// Log every this many microseconds (a multiple of the controller period); 0 logs every tick.
@@ -29,6 +32,7 @@ impl Scenario {
             wind: Wind::default(),
             environment: Environment::default(),
             sensor_noise: true,
+            sensor_faults: Vec::new(),
             plant_step_us: 1000,
             controller_period_us: ((1e6 / rate).round() as u64).max(1000),
             log_period_us: 0,

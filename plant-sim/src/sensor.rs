@@ -7,6 +7,11 @@
 //! sensor's bandwidth (INS excepted), advanced at the sensor's sample rate, is sampled, scaled,
 //! biased, given white noise drawn from the run's seeded stream at that step boundary, quantized,
 //! and reported `delay_s` later (sample-and-hold).
+//!
+//! A run can fail a sensor from a flight time on (`SensorFault`), to test the controller's
+//! redundancy management: invalid (no reading, its valid bit clear), stuck (its last reading
+//! before the time, held), or noisy (white noise of a given standard deviation added, from its
+//! own seeded stream so the other sensors' noise is unchanged).
 
 use crate::vehicle::spec::{Sensor, SensorKind};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -35,6 +40,49 @@ struct Channel {
     latest: Option<(Reading, UnitQuaternion<f64>)>,
 }
 
+/// How a failed sensor reads.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FaultKind {
+    /// No reading.
+    Invalid,
+    /// Its last reading before the fault, forever.
+    Stuck,
+    /// White noise of this standard deviation added (the sensor's unit).
+    Noise { std: f64 },
+}
+
+/// Sensor `sensor` (index in the vehicle's `[[sensors]]`) fails at `from_us`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorFault {
+    pub sensor: usize,
+    pub kind: FaultKind,
+    pub from_us: u64,
+}
+
+impl SensorFault {
+    /// Parses `NAME:invalid|stuck|noise=STD@T_S` against the vehicle's sensors.
+    pub fn parse(text: &str, sensors: &[Sensor]) -> Result<Self, String> {
+        let bad = |why: &str| format!("--sensor-fault {text:?}: {why} (NAME:invalid|stuck|noise=STD@SECONDS)");
+        let (name, rest) = text.rsplit_once(':').ok_or_else(|| bad("no ':' after the sensor's name"))?;
+        let (kind, time) = rest.split_once('@').ok_or_else(|| bad("no '@' before the time"))?;
+        let sensor = sensors.iter().position(|s| s.name == name).ok_or_else(|| bad("no sensor of that name"))?;
+        let kind = match kind.split_once('=') {
+            None if kind == "invalid" => FaultKind::Invalid,
+            None if kind == "stuck" => FaultKind::Stuck,
+            Some(("noise", std)) => match std.parse::<f64>() {
+                Ok(std) if std.is_finite() && std > 0.0 => FaultKind::Noise { std },
+                _ => return Err(bad("the noise's standard deviation is not a positive number")),
+            },
+            _ => return Err(bad("unknown kind")),
+        };
+        let from_s: f64 = time.parse().map_err(|_| bad("the time is not a number"))?;
+        if !(from_s.is_finite() && from_s >= 0.0) {
+            return Err(bad("the time is not a flight time (s, >= 0)"));
+        }
+        Ok(Self { sensor, kind, from_us: (from_s * 1e6).round() as u64 })
+    }
+}
+
 /// All sensors of a run.
 #[derive(Debug, Clone)]
 pub struct Sensors {
@@ -42,6 +90,9 @@ pub struct Sensors {
     channels: Vec<Channel>,
     rng: ChaCha8Rng,
     noise: bool,
+    faults: Vec<SensorFault>,
+    /// The failed sensors' own noise stream.
+    fault_rng: ChaCha8Rng,
 }
 
 /// Sample period in microseconds.
@@ -50,14 +101,16 @@ fn period_us(s: &Sensor) -> u64 {
 }
 
 impl Sensors {
-    pub fn new(specs: &[Sensor], seed: u64, noise: bool) -> Self {
+    pub fn new(specs: &[Sensor], seed: u64, noise: bool, faults: &[SensorFault]) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         rng.set_stream(2);
+        let mut fault_rng = ChaCha8Rng::seed_from_u64(seed);
+        fault_rng.set_stream(3);
         let channels = specs
             .iter()
             .map(|_| Channel { filtered: [0.0; 3], started: false, pending: VecDeque::new(), latest: None })
             .collect();
-        Self { specs: specs.to_vec(), channels, rng, noise }
+        Self { specs: specs.to_vec(), channels, rng, noise, faults: faults.to_vec(), fault_rng }
     }
 
     /// Whether any sensor samples at `t_us` (the caller then computes the truth).
@@ -110,13 +163,31 @@ impl Sensors {
         }
     }
 
-    /// Delivers every queued reading whose delay has elapsed at `t_us`.
+    /// Delivers every queued reading whose delay has elapsed at `t_us`, as a failed sensor
+    /// reads from its fault's time on.
     pub fn deliver(&mut self, t_us: u64) {
-        for ch in &mut self.channels {
+        for (i, ch) in self.channels.iter_mut().enumerate() {
+            let fault = self.faults.iter().find(|f| f.sensor == i && f.from_us <= t_us).map(|f| f.kind);
             while ch.pending.front().is_some_and(|p| p.0 <= t_us) {
-                if let Some((_, r, q)) = ch.pending.pop_front() {
-                    ch.latest = Some((r, q));
+                let Some((_, mut r, mut q)) = ch.pending.pop_front() else { break };
+                match fault {
+                    None => {}
+                    Some(FaultKind::Stuck) => continue,
+                    Some(FaultKind::Invalid) => {
+                        ch.latest = None;
+                        continue;
+                    }
+                    Some(FaultKind::Noise { std }) => {
+                        let mut n = [0.0; 3];
+                        for (v, n) in r.iter_mut().zip(&mut n) {
+                            let z: f64 = StandardNormal.sample(&mut self.fault_rng);
+                            *n = std * z;
+                            *v += *n;
+                        }
+                        q *= UnitQuaternion::from_scaled_axis(Vector3::new(n[0], n[1], n[2]));
+                    }
                 }
+                ch.latest = Some((r, q));
             }
         }
     }

@@ -127,7 +127,7 @@ impl<'a> Simulation<'a> {
             aero: sample.aero[0].clone(),
             on_pad: true,
         };
-        let sensors = Sensors::new(&v.spec.sensors, scenario.seed, scenario.sensor_noise);
+        let sensors = Sensors::new(&v.spec.sensors, scenario.seed, scenario.sensor_noise, &scenario.sensor_faults);
         let turbulence = TurbulenceState::new(scenario.seed, scenario.wind.turbulence.as_ref());
         let rk = Rk4::new(layout.size());
         Self {

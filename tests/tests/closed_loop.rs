@@ -304,15 +304,17 @@ fn retabled(edit: impl Fn(&mut fc_core::table::Limits)) -> Vec<u8> {
     let program: Vec<_> = (0..table.program_len()).map(|i| table.program(i).unwrap()).collect();
     let points: Vec<_> = (0..table.points()).map(|i| table.point(i).unwrap()).collect();
     let mut out = vec![0u8; bytes.len() + 1024];
-    let n = fc_core::table::write(
-        table.header.vehicle.as_str(),
-        table.header.rate_hz,
-        &limits,
-        &program,
-        &points,
-        &mut out,
-    )
-    .unwrap();
+    let h = &table.header;
+    let contents = fc_core::table::Contents {
+        vehicle: h.vehicle.as_str(),
+        rate_hz: h.rate_hz,
+        valid_s: h.valid_s,
+        gyros: h.gyros,
+        limits,
+        program: &program,
+        points: &points,
+    };
+    let n = fc_core::table::write(&contents, &mut out).unwrap();
     out.truncate(n);
     out
 }

@@ -5,9 +5,9 @@
 //! tables and a logged flight through the design wind: the jump is refused with its fault bit,
 //! and the flight after it stays with the undisturbed one.
 
-use fc_core::msg::Mode;
+use fc_core::msg::{Mode, fault};
 use fc_core::table::Table;
-use fc_core::tick::{Controller, fault};
+use fc_core::tick::Controller;
 use plant_sim::log::LogFile;
 use tests::{example_flight, example_tables, run};
 
@@ -43,19 +43,25 @@ fn a_frame_a_thousand_seconds_ahead_is_refused_and_the_flight_goes_on() {
     let jumped = fly(Some(k));
     assert_eq!(jumped[k].faults, fault::TIME_JUMP);
     assert_eq!(jumped[k].mode, Mode::Degraded);
-    assert_eq!(jumped[k].gimbal_rad, jumped[k - 1].gimbal_rad, "the command is held");
+    // Flown on the estimator's prediction: within one tick's rate limit of the last command.
+    let step_rad = Table::load(&bytes).unwrap().limits.gimbal_rate_rad_s * 0.01;
+    let (now, before) = (jumped[k].gimbal_rad.as_flattened(), jumped[k - 1].gimbal_rad.as_flattened());
+    assert!(now.iter().zip(before).all(|(a, b)| (a - b).abs() <= step_rad * 1.0001), "{now:?} after {before:?}");
     // The frame after it is one gap after the timeline: flown, the gap reported.
     assert_eq!((jumped[k + 1].mode, jumped[k + 1].faults), (Mode::Nominal, fault::SEQUENCE_GAP));
-    // From then on nominal, and within 0.01 deg of the undisturbed flight on every engine and
-    // axis (measured 0.0022: the estimator missed one update), where the unguarded controller
-    // went 7 deg away, to the gimbal limit.
-    let worst_deg = (k + 2..jumped.len())
+    // From then on nominal, within 0.05 deg of the undisturbed flight on every engine and axis
+    // (measured 0.025: the estimator predicted one tick without its measurement while the filters
+    // skipped a sample), where the unguarded controller went 7 deg away, to the gimbal limit; and
+    // the difference dies out: below 0.001 deg over the last 10 s of the log (measured 3e-5).
+    let deviation_deg: Vec<f32> = (k + 2..jumped.len())
         .map(|i| {
             assert_eq!((jumped[i].mode, jumped[i].faults), (Mode::Nominal, 0), "tick {i}");
             let (a, b) = (jumped[i].gimbal_rad.as_flattened(), calm[i].gimbal_rad.as_flattened());
             a.iter().zip(b).map(|(x, y)| (x - y).abs().to_degrees()).fold(0.0f32, f32::max)
         })
-        .fold(0.0f32, f32::max);
-    assert!(worst_deg < 0.01, "{worst_deg} deg from the undisturbed flight");
+        .collect();
+    let worst_deg = deviation_deg.iter().copied().fold(0.0f32, f32::max);
+    let late_deg = deviation_deg[deviation_deg.len() - 1000..].iter().copied().fold(0.0f32, f32::max);
+    assert!(worst_deg < 0.05 && late_deg < 0.001, "{worst_deg} deg from the undisturbed flight, {late_deg} late");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -39,3 +39,34 @@ pub fn calibrate() -> u32 {
     unsafe { core::arch::asm!(".rept 4000", "nop", ".endr", options(nomem, nostack, preserves_flags)) };
     counts_between(t0, now())
 }
+
+/// SysTick extended to 64 bits: counts since `new`, exact as long as it is read at least once
+/// every wrap (0.67 s), which the main loop does on every pass.
+#[derive(Debug, Clone, Copy)]
+pub struct Monotonic {
+    last: u32,
+    counts: u64,
+}
+
+impl Monotonic {
+    pub fn new() -> Self {
+        Self { last: now(), counts: 0 }
+    }
+
+    /// Counts since `new`.
+    pub fn read(&mut self) -> u64 {
+        let t = now();
+        self.counts = self.counts.wrapping_add(u64::from(counts_between(self.last, t)));
+        self.last = t;
+        self.counts
+    }
+}
+
+impl Default for Monotonic {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// SysTick counts per microsecond (25 MHz).
+pub const COUNTS_PER_US: u64 = 25;

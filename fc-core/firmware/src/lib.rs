@@ -3,9 +3,10 @@
 //! The two programs in `src/bin` share these pieces: `host` talks to the debugger through ARM
 //! semihosting (text out, files in, exit status), `uart` drives the CMSDK APB UART that carries
 //! frames on the mps2 boards, `clock` reads SysTick as an instruction counter under QEMU's
-//! `-icount`, `stack` measures a tick's stack by painting, `fpu` sets and checks the floating-point mode,
-//! and `text` formats numbers without `core::fmt` (which would pull formatting and its panics
-//! into the image).
+//! `-icount` (and as the monotonic time of the serve loop's deadline), `stack` measures a tick's
+//! stack by painting, `fpu` sets and checks the floating-point mode, `watchdog` drives the CMSDK
+//! watchdog, `fault` holds the HardFault and watchdog (NMI) handlers, and `text` formats numbers
+//! without `core::fmt` (which would pull formatting and its panics into the image).
 //!
 //! The panic handler calls a function that does not exist: if any panic path is left in the
 //! optimized image (fc-core's, postcard's, or ours), the link fails with
@@ -14,11 +15,13 @@
 #![no_std]
 
 pub mod clock;
+pub mod fault;
 pub mod fpu;
 pub mod host;
 pub mod stack;
 pub mod text;
 pub mod uart;
+pub mod watchdog;
 
 /// The tables `gen design` wrote, embedded at build time (`FC_TABLES`).
 pub static TABLES: &[u8] = include_bytes!(env!("FC_TABLES"));

@@ -92,6 +92,11 @@ impl Bridge {
             Where::InProcess => bail!("the in-process controller needs no bridge"),
         };
         args.extend(["--run-id".into(), run_id.clone()]);
+        if place == Where::Pil && options.realtime {
+            // In real time the processor keeps its own deadline; in lockstep the plant holds the
+            // clock and the bridge suspends it.
+            args.push("--processor-clock".into());
+        }
         if let Some(spec) = &options.inject {
             args.extend(["--inject".into(), spec.clone(), "--inject-seed".into(), options.inject_seed.to_string()]);
         }

@@ -65,6 +65,10 @@ enum Command {
         /// Turn sensor noise off.
         #[arg(long)]
         no_noise: bool,
+        /// Fail a sensor from a flight time on: `NAME:invalid|stuck|noise=STD@SECONDS` (NAME as
+        /// in the vehicle's [[sensors]]); repeatable.
+        #[arg(long, value_name = "FAULT")]
+        sensor_fault: Vec<String>,
         /// Gravity with the J2 term instead of inverse-square.
         #[arg(long)]
         j2: bool,
@@ -105,6 +109,7 @@ fn run(cli: Cli) -> Result<String> {
             log,
             record_frames,
             no_noise,
+            sensor_fault,
             j2,
             rotating_earth,
             json,
@@ -126,6 +131,11 @@ fn run(cli: Cli) -> Result<String> {
             scenario.seed = seed;
             scenario.wind = wind;
             scenario.sensor_noise = !no_noise;
+            scenario.sensor_faults = sensor_fault
+                .iter()
+                .map(|f| plant_sim::sensor::SensorFault::parse(f, &v.spec.sensors))
+                .collect::<std::result::Result<_, _>>()
+                .map_err(|e| anyhow::anyhow!("{}: {e}", vehicle.display()))?;
             scenario.environment.rotating_earth = rotating_earth;
             if j2 {
                 scenario.environment.gravity = plant_sim::dynamics::Gravity::J2;
@@ -144,11 +154,15 @@ fn run(cli: Cli) -> Result<String> {
             let mut local: Option<Box<dyn ControllerPort>> = None;
             match (&table, &tables, &pil) {
                 (_, _, Some(socket)) => {
-                    let link = hil_bridge::uart::UartLink::connect(socket, std::time::Duration::from_secs(10))?;
+                    let mut link = hil_bridge::uart::UartLink::connect(socket, std::time::Duration::from_secs(10))?;
+                    // Lockstep: the plant holds the clock, so the processor's own deadline is off.
+                    link.set_deadline(0).map_err(|e| {
+                        anyhow::anyhow!("{}: the flight processor did not suspend its deadline: {e}", socket.display())
+                    })?;
                     local = Some(Box::new(hil_bridge::uart::UartPort::new(link)));
                 }
                 (Some(t), Some(path), None) if place != Where::InProcess => {
-                    let hello = t.header.hello(std::process::id());
+                    let hello = t.hello(std::process::id());
                     remote = Some(Bridge::start(place, path, hello, &bridge, period_s)?);
                 }
                 (Some(t), Some(path), None) => {

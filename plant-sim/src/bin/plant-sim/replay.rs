@@ -87,7 +87,7 @@ impl Replay {
             bridge = Some(Bridge::start(
                 self.controller,
                 &self.tables,
-                table.header.hello(std::process::id()),
+                table.hello(std::process::id()),
                 &self.bridge,
                 period_s,
             )?);
