@@ -12,7 +12,8 @@ use crate::synth::lqg::{Noise, PlaneController, Tuning};
 use crate::synth::plane::{PlaneLoop, controller_sensors, plane_name};
 use crate::synth::schedule::{self, PlaneSchedule};
 use crate::synth::sensitivity::{self, Sensitivity};
-use crate::synth::verify::{LoopMargins, Targets};
+use crate::synth::notch::Biquad;
+use crate::synth::verify::{self, LoopMargins, Targets};
 use fc_core::filter::Coefficients;
 use fc_core::msg::MAX_GYROS;
 use fc_core::table::{self, Limits, PlaneGains, Point, ProgramPoint};
@@ -65,6 +66,21 @@ pub struct MarginsReport {
     pub meets_targets: bool,
     /// One-at-a-time parameter changes at every point and plane, worst first.
     pub sensitivity: Vec<Sensitivity>,
+    /// The margins of the tables that fly: the f32 numbers of `tables.bin`, decoded by fc-core's
+    /// loader, verified again at every point and plane.
+    pub f32_tables: F32Check,
+}
+
+/// The f32 tables verified against the f64 design.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct F32Check {
+    /// (point, plane) pairs verified.
+    pub loops: usize,
+    /// The largest change of the worst normalized slack from the f64 design's (a fraction of
+    /// the target: 0.01 is 1 % of a margin target).
+    pub worst_slack_change: f64,
+    /// What the f32 tables miss that the f64 design met, as the violations are worded.
+    pub violations: Vec<String>,
 }
 
 /// Everything `gen design` writes.
@@ -117,6 +133,7 @@ pub fn run(model: &Model, progress: Progress) -> Result<Outcome, String> {
     let at = |t: f64| models.iter().find(|m| m.time_s == t).ok_or_else(|| format!("no linear model at {t} s"));
     let mut schedules = Vec::new();
     let mut sensitivities = Vec::new();
+    let mut point_loops = Vec::new();
     for plane in [Plane::Pitch, Plane::Yaw] {
         let loops_at = |ts: &[f64]| -> Result<Vec<PlaneLoop>, String> {
             ts.iter().map(|&t| PlaneLoop::new(v, &at(t)?.system, plane, &model.burn.burning_at(t), t)).collect()
@@ -139,13 +156,78 @@ pub fn run(model: &Model, progress: Progress) -> Result<Outcome, String> {
             .map_err(|e| format!("{}, {} plane: sensitivity: {e}", v.file, plane_name(plane)))?;
         sensitivities.extend(cases.into_iter().flatten());
         schedules.push(schedule);
+        point_loops.push(loops);
     }
     progress("aerodynamic sensitivity: the vehicle flown again with changed normal force");
     sensitivities.extend(aero_sensitivity(model, &times, &schedules, dt, &targets)?);
     sensitivities.sort_by(|a, b| a.worst_slack.total_cmp(&b.worst_slack));
-    let report = margins_report(model, &targets, &schedules, sensitivities);
     let (tables_bin, tables_json) = tables(model, &schedules, &program_times_s, &program_elevation_rad)?;
+    progress("the f32 tables verified again");
+    let f32_tables = verify_tables(&tables_bin, &schedules, &point_loops, dt, &targets)?;
+    let mut report = margins_report(model, &targets, &schedules, sensitivities);
+    report.violations.extend(f32_tables.violations.iter().cloned());
+    report.meets_targets = report.violations.is_empty();
+    report.f32_tables = f32_tables;
     Ok(Outcome { report, tables_bin, tables_json })
+}
+
+/// A plane's controller as the tables carry it (f32, row-major), back in f64 for verification.
+fn controller_of(g: &PlaneGains, design: &PlaneController) -> PlaneController {
+    let n = design.a.nrows();
+    let matrix = |rows: usize, cols: usize, v: &[f32]| {
+        nalgebra::DMatrix::from_row_iterator(rows, cols, v.iter().map(|&x| f64::from(x)))
+    };
+    let filters = |k: usize| -> Vec<Biquad> {
+        g.filters[k].iter().map(|q| Biquad { b: q.b.map(f64::from), a: q.a.map(f64::from) }).collect()
+    };
+    PlaneController {
+        a: matrix(n, n, &g.a),
+        b: matrix(n, 1, &g.b),
+        c: matrix(2, n, &g.c),
+        d: matrix(2, 1, &g.d),
+        k: matrix(1, n, &g.k),
+        l: matrix(n, 2, &g.l),
+        filters: [filters(0), filters(1)],
+        y_ref: g.y_ref.map(f64::from),
+        u_ref: f64::from(g.u_ref),
+        states: design.states.clone(),
+    }
+}
+
+/// Verifies the f32 tables that fly at every point and plane on the full-order loops, against
+/// the f64 design's margins.
+fn verify_tables(
+    bytes: &[u8],
+    schedules: &[PlaneSchedule],
+    loops: &[Vec<PlaneLoop>],
+    dt: f64,
+    targets: &Targets,
+) -> Result<F32Check, String> {
+    let table = table::Table::load(bytes).map_err(|e| format!("the tables just written do not load back: {e:?}"))?;
+    let cases: Vec<(usize, usize)> = (0..schedules.len()).flat_map(|p| (0..table.points()).map(move |i| (p, i))).collect();
+    let checked: Vec<(f64, Vec<String>)> = cases
+        .par_iter()
+        .map(|&(p, i)| {
+            let design = &schedules[p].points[i];
+            let point = table.point(i).map_err(|e| format!("{e:?}"))?;
+            let flown = controller_of(&point.planes[p], &design.controller);
+            let lti = flown.lti(dt).map_err(|e| e.to_string())?;
+            let margins = verify::verify(&loops[p][i], &lti, dt, targets).map_err(|e| e.to_string())?;
+            let change = (margins.worst_slack(targets) - design.margins.worst_slack(targets)).abs();
+            let missed = margins
+                .violations
+                .iter()
+                .filter(|v| !design.margins.violations.contains(v))
+                .map(|v| format!("t = {:.2} s (point, f32 tables), {}: {v}", design.time_s, plane_name([Plane::Pitch, Plane::Yaw][p])))
+                .collect();
+            Ok((change, missed))
+        })
+        .collect::<Result<_, String>>()?;
+    Ok(F32Check {
+        loops: checked.len(),
+        worst_slack_change: checked.iter().map(|c| c.0).fold(0.0, f64::max),
+        violations: checked.into_iter().flat_map(|c| c.1).collect(),
+    })
 }
 
 /// The aerodynamic cases of the sensitivity study: per case the vehicle is flown and linearized
@@ -226,6 +308,7 @@ fn margins_report(
         times,
         violations,
         sensitivity,
+        f32_tables: F32Check::default(),
     }
 }
 
@@ -381,6 +464,13 @@ impl MarginsReport {
                 c.time_s, c.plane, c.parameter, c.factor, c.worst_slack, c.worst
             );
         }
+        let f = &self.f32_tables;
+        s += &format!(
+            "the f32 tables that fly, verified again at {} points and planes: worst slack within {:.2e} of the design's{}\n",
+            f.loops,
+            f.worst_slack_change,
+            if f.violations.is_empty() { "" } else { "; they miss targets the design met" }
+        );
         if self.violations.is_empty() {
             s += &format!("every point and midpoint meets its targets ({} times, both planes)\n", self.times.len());
         } else {

@@ -106,6 +106,31 @@ pub struct Evaluator {
     scale: f64,
     work: Vec<Complex<f64>>,
     rhs: Vec<Complex<f64>>,
+    /// Parts in series (then the fields above are unused), and the gain on their product.
+    chain: Vec<Evaluator>,
+    gain: f64,
+}
+
+/// How far the modal form may differ from the Hessenberg form at a probe, relative to the
+/// largest |G| of the probes.
+pub const MODAL_AGREEMENT: f64 = 1e-7;
+/// Frequencies at which the modal form is checked.
+const PROBES: usize = 5;
+
+/// The probe frequencies: log-spaced over the model's band (poles' magnitudes, a discrete
+/// model's Nyquist frequency), off any grid a caller is likely to use.
+fn probes(poles: &[Complex<f64>], dt: Option<f64>) -> Vec<f64> {
+    let to_s = |p: Complex<f64>| match dt {
+        None => p,
+        Some(dt) => p.ln() / dt,
+    };
+    let mags: Vec<f64> = poles.iter().map(|&p| to_s(p).norm()).filter(|m| *m > 1e-9 && m.is_finite()).collect();
+    let lo = mags.iter().copied().fold(f64::INFINITY, f64::min).min(1.0) * 0.1;
+    let hi = match dt {
+        Some(dt) => 0.97 * std::f64::consts::PI / dt,
+        None => mags.iter().copied().fold(0.0, f64::max).max(1.0) * 3.0,
+    };
+    (0..PROBES).map(|i| lo * (hi / lo).powf((i as f64 + 0.37) / PROBES as f64)).collect()
 }
 
 impl Evaluator {
@@ -124,7 +149,6 @@ impl Evaluator {
         let scale = h.iter().fold(0.0_f64, |m, v| m.max(v.abs())).max(1.0);
         let m = sys.b.ncols();
         Self {
-            modal: None,
             h,
             bq,
             cq,
@@ -133,15 +157,42 @@ impl Evaluator {
             scale,
             work: vec![Complex::new(0.0, 0.0); n * n],
             rhs: vec![Complex::new(0.0, 0.0); n * m],
+            ..Self::empty_chain()
         }
     }
 
     /// The modal form when it is well conditioned, else the Hessenberg form.
+    ///
+    /// The condition estimate can miss a nearly defective eigenvector basis, so the modal form is
+    /// also checked against the Hessenberg form at `PROBES` frequencies across the model's band
+    /// and kept only if the two agree to `MODAL_AGREEMENT` of the response's size there.
     pub fn new(sys: &Lti) -> Self {
-        match Modal::new(sys) {
-            Some(modal) => Self { modal: Some(modal), ..Self::empty(sys) },
-            None => Self::hessenberg(sys),
-        }
+        let hessenberg = Self::hessenberg(sys);
+        let Some(modal) = Modal::new(sys) else { return hessenberg };
+        let mut checked = hessenberg.clone();
+        // Errors relative to the response's size over the band (at a notch's zero |G| is tiny
+        // in both forms); a probe on a pole proves nothing either way.
+        let pairs: Vec<(f64, f64)> = probes(&modal.poles, sys.dt)
+            .into_iter()
+            .filter_map(|w| {
+                let s = checked.point(w);
+                let (m, h) = (modal.at(s).ok()?, checked.at(s).ok()?);
+                Some(((m - &h).norm(), h.norm()))
+            })
+            .collect();
+        let size = pairs.iter().map(|p| p.1).fold(f64::MIN_POSITIVE, f64::max);
+        let agrees = pairs.iter().all(|(error, _)| *error <= MODAL_AGREEMENT * size);
+        if agrees { Self { modal: Some(modal), ..Self::empty(sys) } } else { hessenberg }
+    }
+
+    /// The response of parts in series, `parts[0]` first (`G = G_k ... G_1`), times `gain`: each
+    /// part evaluated in its own form. A series connection's state matrix is block triangular
+    /// with every part's poles; where parts share poles (a plant and its estimator's copy of it)
+    /// its eigenvector basis is nearly defective, and the product of the parts keeps the digits
+    /// that the whole's modal form loses (and is as fast).
+    pub fn series(parts: Vec<Evaluator>, gain: f64) -> Self {
+        let dt = parts.first().and_then(|p| p.dt);
+        Self { chain: parts, gain, dt, ..Self::empty_chain() }
     }
 
     /// Whether the modal form is in use.
@@ -151,15 +202,27 @@ impl Evaluator {
 
     fn empty(sys: &Lti) -> Self {
         Self {
-            modal: None,
-            h: DMatrix::zeros(0, 0),
             bq: DMatrix::zeros(0, sys.b.ncols()),
             cq: DMatrix::zeros(sys.c.nrows(), 0),
             d: sys.d.clone(),
             dt: sys.dt,
+            ..Self::empty_chain()
+        }
+    }
+
+    fn empty_chain() -> Self {
+        Self {
+            modal: None,
+            h: DMatrix::zeros(0, 0),
+            bq: DMatrix::zeros(0, 0),
+            cq: DMatrix::zeros(0, 0),
+            d: DMatrix::zeros(0, 0),
+            dt: None,
             scale: 1.0,
             work: Vec::new(),
             rhs: Vec::new(),
+            chain: Vec::new(),
+            gain: 1.0,
         }
     }
 
@@ -175,6 +238,13 @@ impl Evaluator {
     pub fn at(&mut self, s: Complex<f64>) -> Result<DMatrix<Complex<f64>>, LtiError> {
         if let Some(modal) = &self.modal {
             return modal.at(s);
+        }
+        if let Some((first, rest)) = self.chain.split_first_mut() {
+            let mut g = first.at(s)?;
+            for part in rest {
+                g = part.at(s)? * g;
+            }
+            return Ok(g * Complex::new(self.gain, 0.0));
         }
         let n = self.h.nrows();
         let m = self.bq.ncols();
@@ -193,10 +263,11 @@ impl Evaluator {
                 r[i * m + k] = Complex::new(self.bq[(i, k)], 0.0);
             }
         }
-        let tiny = 1e-14 * (self.scale + s.norm());
+        // Squared magnitudes throughout: no square root (hypot) per element.
+        let tiny = (1e-14 * (self.scale + s.norm())).powi(2);
         // Eliminate the subdiagonal: rows k and k+1 only.
         for k in 0..n.saturating_sub(1) {
-            if w[(k + 1) * n + k].norm() > w[k * n + k].norm() {
+            if w[(k + 1) * n + k].norm_sqr() > w[k * n + k].norm_sqr() {
                 for j in k..n {
                     w.swap(k * n + j, (k + 1) * n + j);
                 }
@@ -205,7 +276,7 @@ impl Evaluator {
                 }
             }
             let pivot = w[k * n + k];
-            if pivot.norm() <= tiny {
+            if pivot.norm_sqr() <= tiny {
                 return Err(LtiError::OnPole(format!("s = {s}")));
             }
             let f = w[(k + 1) * n + k] / pivot;
@@ -220,7 +291,7 @@ impl Evaluator {
                 }
             }
         }
-        if n > 0 && w[(n - 1) * n + n - 1].norm() <= tiny {
+        if n > 0 && w[(n - 1) * n + n - 1].norm_sqr() <= tiny {
             return Err(LtiError::OnPole(format!("s = {s}")));
         }
         // Back substitution.

@@ -110,6 +110,12 @@ fn wrap_deg(mut d: f64) -> f64 {
 
 /// All margins of the SISO loop `sys`.
 pub fn margins(sys: &Lti) -> Result<Margins, LtiError> {
+    margins_with(sys, Evaluator::new(sys))
+}
+
+/// All margins of the SISO loop `sys`, its response evaluated by `eval` (a series connection's
+/// parts: `Evaluator::series`).
+pub fn margins_with(sys: &Lti, mut eval: Evaluator) -> Result<Margins, LtiError> {
     if !sys.is_siso() {
         return Err(LtiError::Unsupported(format!(
             "margins need a SISO loop; this one has {} inputs and {} outputs",
@@ -124,7 +130,6 @@ pub fn margins(sys: &Lti) -> Result<Margins, LtiError> {
     let a_cl = &sys.a - &sys.b * (&sys.c / (1.0 + d));
     let cl = sorted_eigenvalues(&a_cl);
     let stable = Lti::is_stable(&cl, sys.dt);
-    let mut eval = Evaluator::new(sys);
     let mut l = |w: f64| -> Result<Complex<f64>, LtiError> {
         let s = eval.point(w);
         Ok(eval.at(s)?[(0, 0)])

@@ -117,22 +117,36 @@ impl LoopMargins {
 }
 
 /// The discrete loop `-K(z) P(z)` at the controller period, broken at the gimbal command;
-/// `controller` maps the two measurements to the command (deviations), sampled at dt.
-pub fn open_loop(plane: &PlaneLoop, controller: &Lti, dt: f64) -> Result<Lti, LtiError> {
+/// The plane's plant sampled at dt, from the command to the two measurements.
+fn sampled_plant(plane: &PlaneLoop, dt: f64) -> Result<Lti, LtiError> {
     let mut plant = c2d(&plane.plant, dt, 0)?;
     plant.b = plant.b.columns(0, 1).into_owned();
     plant.d = plant.d.columns(0, 1).into_owned();
     plant.inputs.truncate(1);
-    let mut l = series(&plant, controller)?;
+    Ok(plant)
+}
+
+/// The open loop for negative feedback, `L = -K P`, from the sampled plant.
+fn loop_of(plant: &Lti, controller: &Lti) -> Result<Lti, LtiError> {
+    let mut l = series(plant, controller)?;
     l.c = -l.c;
     l.d = -l.d;
     Ok(l)
 }
 
-/// Verifies a controller on the plane's full-order loop.
+/// `controller` maps the two measurements to the command (deviations), sampled at dt.
+pub fn open_loop(plane: &PlaneLoop, controller: &Lti, dt: f64) -> Result<Lti, LtiError> {
+    loop_of(&sampled_plant(plane, dt)?, controller)
+}
+
+/// Verifies a controller on the plane's full-order loop. The loop's response is the product of
+/// the plant's and the controller's (`Evaluator::series`): the controller carries a copy of the
+/// plant's poles, and the connected model's modal form is then nearly defective.
 pub fn verify(plane: &PlaneLoop, controller: &Lti, dt: f64, targets: &Targets) -> Result<LoopMargins, LtiError> {
-    let l = open_loop(plane, controller, dt)?;
-    let m = margins::margins(&l)?;
+    let plant = sampled_plant(plane, dt)?;
+    let l = loop_of(&plant, controller)?;
+    let response = Evaluator::series(vec![Evaluator::new(&plant), Evaluator::new(controller)], -1.0);
+    let m = margins::margins_with(&l, response.clone())?;
     let owner = |w: f64| -> Option<usize> {
         plane
             .modes
@@ -152,7 +166,7 @@ pub fn verify(plane: &PlaneLoop, controller: &Lti, dt: f64, targets: &Targets) -
         .iter()
         .filter(|c| owner(c.omega_rad_s).is_none())
         .min_by(|a, b| a.phase_margin_deg.abs().total_cmp(&b.phase_margin_deg.abs()));
-    let mut eval = Evaluator::new(&l);
+    let mut eval = response;
     let mut modes = Vec::new();
     let floor = 10f64.powf(-targets.flex_attenuation_db / 20.0);
     for (k, mode) in plane.modes.iter().enumerate() {
