@@ -25,7 +25,10 @@ fn points() -> Vec<Point> {
         y_ref: [0.01 * s, -0.002 * s],
         u_ref: 0.003 * s,
     };
-    vec![Point { time_s: 1.0, planes: [plane(1.0), plane(-1.5)] }, Point { time_s: 2.0, planes: [plane(2.0), plane(0.5)] }]
+    vec![
+        Point { time_s: 1.0, planes: [plane(1.0), plane(-1.5)] },
+        Point { time_s: 2.0, planes: [plane(2.0), plane(0.5)] },
+    ]
 }
 
 const PROGRAM: [ProgramPoint; 3] = [
@@ -59,7 +62,10 @@ fn the_golden_tables_decode_to_their_values_and_the_writer_reproduces_them() {
     let golden = std::fs::read(GOLDEN).unwrap();
     let t = Table::load(&golden).unwrap();
     assert_eq!(t.header.version, fc_core::TABLE_FORMAT_VERSION);
-    assert_eq!((t.header.vehicle.as_str(), t.header.rate_hz, t.header.valid_s, t.header.gyros), ("golden", 50.0, [0.0, 3.0], 0b101));
+    assert_eq!(
+        (t.header.vehicle.as_str(), t.header.rate_hz, t.header.valid_s, t.header.gyros),
+        ("golden", 50.0, [0.0, 3.0], 0b101)
+    );
     assert_eq!(t.limits, Limits { gimbal_rad: 0.1, gimbal_rate_rad_s: 0.35, engines: 0b10 });
     assert_eq!((0..3).map(|i| t.program(i).unwrap()).collect::<Vec<_>>(), PROGRAM.to_vec());
     assert_eq!((0..2).map(|i| t.point(i).unwrap()).collect::<Vec<_>>(), points());

@@ -9,10 +9,10 @@
 use crate::linearize::{Linearization, Reference, along_reference};
 use crate::synth::classical::Pd;
 use crate::synth::lqg::{Noise, PlaneController, Tuning};
+use crate::synth::notch::Biquad;
 use crate::synth::plane::{PlaneLoop, controller_sensors, plane_name};
 use crate::synth::schedule::{self, PlaneSchedule};
 use crate::synth::sensitivity::{self, Sensitivity};
-use crate::synth::notch::Biquad;
 use crate::synth::verify::{self, LoopMargins, Targets};
 use fc_core::filter::Coefficients;
 use fc_core::msg::MAX_GYROS;
@@ -204,7 +204,8 @@ fn verify_tables(
     targets: &Targets,
 ) -> Result<F32Check, String> {
     let table = table::Table::load(bytes).map_err(|e| format!("the tables just written do not load back: {e:?}"))?;
-    let cases: Vec<(usize, usize)> = (0..schedules.len()).flat_map(|p| (0..table.points()).map(move |i| (p, i))).collect();
+    let cases: Vec<(usize, usize)> =
+        (0..schedules.len()).flat_map(|p| (0..table.points()).map(move |i| (p, i))).collect();
     let checked: Vec<(f64, Vec<String>)> = cases
         .par_iter()
         .map(|&(p, i)| {
@@ -218,7 +219,13 @@ fn verify_tables(
                 .violations
                 .iter()
                 .filter(|v| !design.margins.violations.contains(v))
-                .map(|v| format!("t = {:.2} s (point, f32 tables), {}: {v}", design.time_s, plane_name([Plane::Pitch, Plane::Yaw][p])))
+                .map(|v| {
+                    format!(
+                        "t = {:.2} s (point, f32 tables), {}: {v}",
+                        design.time_s,
+                        plane_name([Plane::Pitch, Plane::Yaw][p])
+                    )
+                })
                 .collect();
             Ok((change, missed))
         })
