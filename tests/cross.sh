@@ -74,8 +74,11 @@ for board in "${boards[@]}"; do
   echo "== cross: firmware for $target ($machine)"
   cmd=$(cross_cargo "$target")
   # The panic handler calls a function that does not exist: this link fails if any panic path
-  # is left in the image.
-  (cd fc-core/firmware && env FC_TABLES="$out/design/tables.bin" $(linker_env "$target") $cmd --release --quiet)
+  # is left in the image. LLVM records every function's frame (-Z emit-stack-sizes, a section
+  # that is not loaded) for the stack bound below; RUSTFLAGS replaces the config's, so the linker
+  # script is named again.
+  (cd fc-core/firmware && env FC_TABLES="$out/design/tables.bin" $(linker_env "$target") RUSTC_BOOTSTRAP=1 \
+    RUSTFLAGS="-C link-arg=-Tlink.x -Z emit-stack-sizes" $cmd --release --quiet)
   elf_dir=fc-core/firmware/target/$target/release
   size=$(arm-none-eabi-size "$elf_dir/serve" | awk 'NR==2 { print "flash " $1 + $2 " B, RAM " $2 + $3 " B (static)" }')
   lines=$(cd "$out" && timeout 600 qemu-system-arm -machine "$machine" -cpu "$cpu" -nographic -monitor none \
@@ -127,6 +130,18 @@ for board in "${boards[@]}"; do
     fi
   done
   [ "$(echo "$drill" | sed -n 's/.* stack-max \([0-9]*\)$/\1/p')" -le 8192 ] || over+=("drill stack over 8192 B")
+  # The stack from analysis (tests/stack_bound.py): the tick's deepest call chain, and the whole
+  # serve program's (boot, table check, loop, tick), each with the fault and watchdog handlers
+  # nested on top; both within 8 KiB.
+  handlers=(+NonMaskableInt +fc_firmware::fault::__cortex_m_rt_HardFault)
+  for root in "self_test self_test::tick" "serve serve::__cortex_m_rt_main"; do
+    read -r program function <<<"$root"
+    bound=$(python3 tests/stack_bound.py "$elf_dir/$program" "$function" "${handlers[@]}") ||
+      { over+=("no stack bound for $function: $bound"); continue; }
+    total=$(echo "$bound" | sed -n 's/^stack-bound total \([0-9]*\)$/\1/p')
+    echo "$target on $machine: $(echo "$bound" | sed 's/ via .*//' | tr '\n' ';' | sed 's/;$//')" | tee -a "$report"
+    [ "${total:-99999}" -le 8192 ] || over+=("the stack bound of $function ${total:-unknown} B > 8192")
+  done
   echo "$lines" | grep -q '^watchdog fired-after-instructions' || over+=("the watchdog did not fire")
   echo "$lines" | grep -q '^hard-fault pc ' || over+=("the HardFault handler did not report")
   if [ ${#over[@]} -eq 0 ]; then

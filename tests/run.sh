@@ -11,6 +11,7 @@ echo "== toolchain: $(cargo --version)"
 need=()
 command -v arm-none-eabi-ld >/dev/null || need+=(gcc-arm-none-eabi binutils-arm-none-eabi)
 command -v qemu-system-arm >/dev/null || need+=(qemu-system-arm)
+command -v python3 >/dev/null || need+=(python3)
 if ! rustup target list --installed 2>/dev/null | grep -q thumbv7em-none-eabihf && [ ! -d /usr/lib/rustlib/src/rust/library ]; then
   need+=(rustc-web cargo-web rust-web-src)
 fi

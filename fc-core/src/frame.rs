@@ -1,7 +1,9 @@
-//! Framing of messages on a byte stream (UART, pipe): sequence number, postcard payload, CRC,
-//! COBS, zero delimiter.
+//! Framing of messages on a byte stream (UART, pipe): postcard payload, CRC, COBS, zero
+//! delimiter.
 //!
-//! A frame is `COBS(seq_le32 || payload || crc32_le(seq || payload)) || 0x00`. COBS (Cheshire &
+//! A frame is `COBS(payload || crc32_le(payload)) || 0x00`. Every message carries its own
+//! sequence number where it needs one (`SensorFrame::sequence`, `ActuatorCommand::sequence`),
+//! so the frame has none of its own (an earlier version had one that no receiver read). COBS (Cheshire &
 //! Baker, IEEE/ACM Trans. Networking 7, 1999) removes every zero byte from the body, so the zero
 //! delimiter marks frame ends unambiguously and a receiver that starts mid-stream, or after
 //! garbage, resynchronises at the next zero. The CRC is CRC-32/ISO-HDLC (the IEEE 802.3
@@ -27,7 +29,7 @@ pub enum FrameError {
     Overflow,
     /// The COBS code bytes are inconsistent.
     BadCobs,
-    /// Too short to hold a sequence number and a CRC.
+    /// Too short to hold a payload byte and a CRC.
     TooShort,
     /// The CRC does not match.
     BadCrc,
@@ -45,8 +47,8 @@ pub fn crc32(data: &[u8]) -> u32 {
 
 /// Largest message payload a frame carries.
 pub const MAX_PAYLOAD: usize = 192;
-/// Largest body before COBS: sequence, payload, CRC.
-const MAX_BODY: usize = 4 + MAX_PAYLOAD + 4;
+/// Largest body before COBS: payload, CRC.
+const MAX_BODY: usize = MAX_PAYLOAD + 4;
 /// Largest encoded frame: COBS adds one byte per 254, plus the first code and the delimiter.
 pub const MAX_FRAME: usize = MAX_BODY + MAX_BODY / 254 + 2;
 
@@ -82,15 +84,11 @@ fn cobs_decode_in_place(buf: &mut [u8], len: usize) -> Result<usize, FrameError>
     Ok(write)
 }
 
-/// Encodes message `msg` with sequence number `seq` into `out`, delimiter included; returns the
-/// number of bytes to send.
-pub fn encode<T: Serialize>(seq: u32, msg: &T, out: &mut [u8]) -> Result<usize, FrameError> {
+/// Encodes message `msg` into `out`, delimiter included; returns the number of bytes to send.
+pub fn encode<T: Serialize>(msg: &T, out: &mut [u8]) -> Result<usize, FrameError> {
     let mut body = [0u8; MAX_BODY];
-    let (head, rest) = body.split_at_mut(4);
-    head.copy_from_slice(&seq.to_le_bytes());
-    let room = rest.get_mut(..MAX_PAYLOAD).ok_or(FrameError::BufferTooSmall)?;
-    let payload_len = postcard::to_slice(msg, room).map_err(|_| FrameError::BufferTooSmall)?.len();
-    let end = payload_len.saturating_add(4);
+    let room = body.get_mut(..MAX_PAYLOAD).ok_or(FrameError::BufferTooSmall)?;
+    let end = postcard::to_slice(msg, room).map_err(|_| FrameError::BufferTooSmall)?.len();
     let crc_end = end.saturating_add(4);
     let crc = crc32(body.get(..end).ok_or(FrameError::BufferTooSmall)?);
     // A fixed-size slot: no length to mismatch, so no panic path for the firmware's link to find.
@@ -115,10 +113,9 @@ impl Default for Decoder {
     }
 }
 
-/// A decoded frame: sequence number and payload bytes.
+/// A decoded frame: its payload bytes.
 #[derive(Debug, PartialEq, Eq)]
 pub struct Frame<'a> {
-    pub seq: u32,
     pub payload: &'a [u8],
 }
 
@@ -165,7 +162,7 @@ impl Decoder {
 
     fn finish(&mut self, len: usize) -> Result<Frame<'_>, FrameError> {
         let n = cobs_decode_in_place(&mut self.buf, len)?;
-        if n < 8 {
+        if n < 5 {
             return Err(FrameError::TooShort);
         }
         let body = self.buf.get(..n).ok_or(FrameError::TooShort)?;
@@ -174,9 +171,7 @@ impl Decoder {
         if crc32(data) != crc {
             return Err(FrameError::BadCrc);
         }
-        let (seq_bytes, payload) = data.split_at(4);
-        let seq = u32::from_le_bytes(seq_bytes.try_into().map_err(|_| FrameError::TooShort)?);
-        Ok(Frame { seq, payload })
+        Ok(Frame { payload: data })
     }
 }
 
@@ -209,10 +204,15 @@ mod tests {
         assert_eq!(&enc[..m], &input[..]);
     }
 
-    fn frame_bytes(seq: u32, msg: &SensorFrame) -> ([u8; MAX_FRAME], usize) {
+    fn frame_bytes(msg: &SensorFrame) -> ([u8; MAX_FRAME], usize) {
         let mut out = [0u8; MAX_FRAME];
-        let n = encode(seq, msg, &mut out).unwrap();
+        let n = encode(msg, &mut out).unwrap();
         (out, n)
+    }
+
+    /// The sensor frame's own sequence number, of a decoded frame.
+    fn sequence(f: Frame) -> u32 {
+        f.message::<SensorFrame>().unwrap().sequence
     }
 
     fn sample() -> SensorFrame {
@@ -228,16 +228,25 @@ mod tests {
 
     #[test]
     fn messages_survive_the_stream() {
-        let (bytes, n) = frame_bytes(42, &sample());
+        let (bytes, n) = frame_bytes(&sample());
         let mut d = Decoder::new();
         let mut got = None;
         for &b in &bytes[..n] {
             if let Some(r) = d.push(b) {
-                let f = r.unwrap();
-                got = Some((f.seq, f.message::<SensorFrame>().unwrap()));
+                got = Some(r.unwrap().message::<SensorFrame>().unwrap());
             }
         }
-        assert_eq!(got, Some((42, sample())));
+        assert_eq!(got, Some(sample()));
+        // Exactly one message: a command's bytes do not read as a shorter message.
+        let (cmd_bytes, m) = {
+            let mut out = [0u8; MAX_FRAME];
+            let m = encode(&ActuatorCommand { sequence: 5, ..ActuatorCommand::default() }, &mut out).unwrap();
+            (out, m)
+        };
+        let mut d = Decoder::new();
+        let as_control =
+            cmd_bytes[..m].iter().find_map(|&b| d.push(b).map(|r| r.unwrap().message::<crate::msg::Control>()));
+        assert_eq!(as_control, Some(Err(FrameError::BadPayload)));
         // A command too.
         let cmd = ActuatorCommand {
             sequence: 9,
@@ -246,7 +255,7 @@ mod tests {
             ..ActuatorCommand::default()
         };
         let mut out = [0u8; MAX_FRAME];
-        let n = encode(3, &cmd, &mut out).unwrap();
+        let n = encode(&cmd, &mut out).unwrap();
         let mut d = Decoder::new();
         let decoded = out[..n].iter().find_map(|&b| d.push(b).map(|r| r.map(|f| f.message::<ActuatorCommand>())));
         assert_eq!(decoded, Some(Ok(Ok(cmd))));
@@ -254,7 +263,7 @@ mod tests {
 
     #[test]
     fn corruption_is_caught_and_the_stream_resynchronises() {
-        let (bytes, n) = frame_bytes(5, &sample());
+        let (bytes, n) = frame_bytes(&sample());
         let mut d = Decoder::new();
         // Garbage without a delimiter, then a corrupted frame, then a good one.
         let mut results: Vec<Result<u32, FrameError>> = Vec::new();
@@ -265,14 +274,14 @@ mod tests {
         corrupted[10] ^= 0x40;
         for &b in corrupted[..n].iter().chain(&bytes[..n]) {
             if let Some(r) = d.push(b) {
-                results.push(r.map(|f| f.seq));
+                results.push(r.map(sequence));
             }
         }
         // The garbage merged with the corrupted frame (no delimiter between): one rejection,
         // then the good frame.
         assert_eq!(results.len(), 2);
         assert!(results[0].is_err());
-        assert_eq!(results[1], Ok(5));
+        assert_eq!(results[1], Ok(7));
     }
 
     #[test]
@@ -281,15 +290,15 @@ mod tests {
         for _ in 0..MAX_FRAME + 10 {
             assert!(d.push(0x11).is_none());
         }
-        assert_eq!(d.push(0).map(|r| r.map(|f| f.seq)), Some(Err(FrameError::Overflow)));
+        assert_eq!(d.push(0).map(|r| r.map(sequence)), Some(Err(FrameError::Overflow)));
         // Recovered: a tiny frame is too short, an empty gap is nothing.
         for b in [0x03u8, 0x01, 0x02] {
             assert!(d.push(b).is_none());
         }
-        assert_eq!(d.push(0).map(|r| r.map(|f| f.seq)), Some(Err(FrameError::TooShort)));
+        assert_eq!(d.push(0).map(|r| r.map(sequence)), Some(Err(FrameError::TooShort)));
         assert!(d.push(0).is_none());
-        let (bytes, n) = frame_bytes(77, &sample());
-        let seq = bytes[..n].iter().find_map(|&b| d.push(b).map(|r| r.map(|f| f.seq)));
-        assert_eq!(seq, Some(Ok(77)));
+        let (bytes, n) = frame_bytes(&sample());
+        let seq = bytes[..n].iter().find_map(|&b| d.push(b).map(|r| r.map(sequence)));
+        assert_eq!(seq, Some(Ok(7)));
     }
 }

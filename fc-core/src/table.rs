@@ -230,34 +230,6 @@ pub struct Point {
     pub planes: [PlaneGains; PLANES],
 }
 
-impl PlaneGains {
-    /// Whether the dimensions agree with n states and s sections, and every number is finite.
-    fn check(&self, n: usize, s: usize) -> Result<(), TableError> {
-        let shapes = [
-            (self.a.len(), n.saturating_mul(n)),
-            (self.b.len(), n),
-            (self.c.len(), n.saturating_mul(MEASUREMENTS)),
-            (self.k.len(), n),
-            (self.l.len(), n.saturating_mul(MEASUREMENTS)),
-            (self.filters[0].len(), s),
-            (self.filters[1].len(), s),
-        ];
-        if shapes.iter().any(|(got, want)| got != want) {
-            return Err(TableError::Malformed);
-        }
-        let sections = self.filters.iter().flatten().flat_map(|q| q.b.iter().chain(&q.a));
-        let all = self.a.iter().chain(&self.b).chain(&self.c).chain(&self.d).chain(&self.k).chain(&self.l);
-        let mut values = all.chain(sections).chain(&self.y_ref).chain(core::iter::once(&self.u_ref));
-        if !values.all(|v| v.is_finite()) {
-            return Err(TableError::NotFinite);
-        }
-        // Inside the stability triangle of 1 + a1 z^-1 + a2 z^-2: |a2| < 1, |a1| < 1 + a2. The
-        // triangle is convex, so the tick's interpolation between two stable points is stable.
-        let stable = |c: &Coefficients| c.a[1].abs() < 1.0 && c.a[0].abs() < 1.0 + c.a[1];
-        if self.filters.iter().flatten().all(stable) { Ok(()) } else { Err(TableError::UnstableFilter) }
-    }
-}
-
 /// A loaded, fully validated table over its bytes.
 #[derive(Debug, Clone)]
 pub struct Table<'a> {
@@ -390,27 +362,18 @@ impl<'a> Table<'a> {
         }
         let table = Self { header, limits, crc, payload, layout: Layout::new(n, s), program_at, points_at: at };
         last = f32::NEG_INFINITY;
-        for _ in 0..p {
-            let (point, next): (Point, usize) = take(payload, at)?;
-            if !point.time_s.is_finite() {
-                return Err(TableError::NotFinite);
-            }
-            if point.time_s <= last {
+        // The points are checked in place, as the tick reads them (`view::PointView::check`).
+        let end = at.saturating_add(p.saturating_mul(table.layout.point_bytes()));
+        if end != payload.len() {
+            return Err(if end > payload.len() { TableError::Truncated } else { TableError::Malformed });
+        }
+        for i in 0..p {
+            let point = table.point_view(i)?;
+            point.check()?;
+            if point.time_s() <= last {
                 return Err(TableError::NotIncreasing);
             }
-            last = point.time_s;
-            for g in &point.planes {
-                g.check(n, s)?;
-            }
-            // The tick reads the numbers in place (`view`): the record must be where its layout
-            // says.
-            if next.saturating_sub(at) != table.layout.point_bytes() {
-                return Err(TableError::Malformed);
-            }
-            at = next;
-        }
-        if at != payload.len() {
-            return Err(TableError::Malformed);
+            last = point.time_s();
         }
         Ok(table)
     }

@@ -8,10 +8,12 @@
 //! the tick reads the numbers where they lie. Without it the tick would hold decoded copies of the
 //! two bracketing points (6 KB of RAM, most of a tick's stack while a copy is being made) and
 //! decode a point at each segment change (about 80,000 instructions on a Cortex-M4F, 7 times a
-//! whole tick).
+//! whole tick). The loader checks each record the same way (`PointView::check`: its length
+//! prefixes, that every number is finite, that every filter section is stable): decoding a
+//! point into a `Point` put 6.5 KiB on the stack, nested, and made the boot's stack bound 17 KiB.
 
 use crate::filter::Coefficients;
-use crate::table::{MEASUREMENTS, PLANES};
+use crate::table::{MEASUREMENTS, PLANES, TableError};
 
 /// Bytes of the varint that postcard writes for a length.
 const fn varint_len(mut v: usize) -> usize {
@@ -67,6 +69,61 @@ impl Layout {
     pub const fn point_bytes(&self) -> usize {
         self.plane_bytes.saturating_mul(PLANES).saturating_add(F32)
     }
+
+    /// Each variable-length field of a plane's record: where its elements start, and how many.
+    const fn vectors(&self) -> [(usize, usize); 7] {
+        let (n, s) = (self.n, self.sections());
+        let two_n = n.saturating_mul(MEASUREMENTS);
+        [
+            (self.a, n.saturating_mul(n)),
+            (self.b, n),
+            (self.c, two_n),
+            (self.k, n),
+            (self.l, two_n),
+            (self.filters[0], s),
+            (self.filters[1], s),
+        ]
+    }
+
+    /// Biquads per channel (from the two cascades' offsets).
+    const fn sections(&self) -> usize {
+        (self.y_ref.saturating_sub(self.filters[1])) / SECTION
+    }
+
+    /// Every run of floats of a plane's record: where it starts, and how many.
+    fn floats(&self) -> [(usize, usize); 10] {
+        let [a, b, c, k, l, f0, f1] = self.vectors();
+        let section_floats = |(at, count): (usize, usize)| (at, count.saturating_mul(5));
+        [
+            a,
+            b,
+            c,
+            (self.d, MEASUREMENTS),
+            k,
+            l,
+            section_floats(f0),
+            section_floats(f1),
+            (self.y_ref, MEASUREMENTS),
+            (self.u_ref, 1),
+        ]
+    }
+}
+
+/// Whether `bytes` begin with the varint postcard writes for `value`.
+fn varint_is(bytes: &[u8], mut value: usize) -> bool {
+    let mut i = 0usize;
+    loop {
+        let low = (value & 0x7F) as u8;
+        value >>= 7;
+        let byte = if value == 0 { low } else { low | 0x80 };
+        if bytes.get(i) != Some(&byte) {
+            return false;
+        }
+        if value == 0 {
+            return true;
+        }
+        i = i.saturating_add(1);
+    }
 }
 
 /// The little-endian `f32`s of `bytes`, in order.
@@ -107,6 +164,40 @@ impl<'a> PointView<'a> {
     /// The point whose record is `bytes` (the loader checked its length against `layout`).
     pub(crate) fn new(bytes: &'a [u8], layout: Layout) -> Self {
         Self { bytes, layout }
+    }
+
+    /// Checks the record in place: its length, every vector's length prefix, every number finite,
+    /// every filter section stable.
+    pub(crate) fn check(&self) -> Result<(), TableError> {
+        if self.bytes.len() != self.layout.point_bytes() {
+            return Err(TableError::Truncated);
+        }
+        if !self.time_s().is_finite() {
+            return Err(TableError::NotFinite);
+        }
+        for p in 0..PLANES {
+            let plane = self.plane(p);
+            for (at, count) in self.layout.vectors() {
+                let prefix = at.saturating_sub(varint_len(count));
+                if !varint_is(plane.bytes.get(prefix..).unwrap_or_default(), count) {
+                    return Err(TableError::Malformed);
+                }
+            }
+            for (at, count) in self.layout.floats() {
+                if !floats(plane.slice(at, count)).all(f32::is_finite) {
+                    return Err(TableError::NotFinite);
+                }
+            }
+            // Inside the stability triangle of 1 + a1 z^-1 + a2 z^-2: |a2| < 1, |a1| < 1 + a2.
+            // The triangle is convex, so the tick's interpolation between two stable points is
+            // stable.
+            let stable = |c: Coefficients| c.a[1].abs() < 1.0 && c.a[0].abs() < 1.0 + c.a[1];
+            let sections = self.layout.sections();
+            if !(0..MEASUREMENTS).all(|c| (0..sections).all(|q| stable(plane.section(c, q)))) {
+                return Err(TableError::UnstableFilter);
+            }
+        }
+        Ok(())
     }
 
     pub(crate) fn time_s(&self) -> f32 {

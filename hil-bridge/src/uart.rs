@@ -135,15 +135,18 @@ impl UartLink {
         wanted: impl Fn(&A) -> bool,
     ) -> Result<A, LinkError> {
         let mut out = [0u8; MAX_FRAME];
-        let n = encode(sequence, msg, &mut out).map_err(|_| LinkError::Encode { sequence })?;
+        let n = encode(msg, &mut out).map_err(|_| LinkError::Encode { sequence })?;
         self.stream.write_all(out.get(..n).unwrap_or_default())?;
         self.receive(sequence, wanted)
     }
 
     /// Reads until an answer of type `A` that `wanted` takes (`sequence` names what is awaited
-    /// in errors); a fault report ends the wait with its error.
+    /// in errors); a fault report ends the wait with its error. The timeout bounds the whole
+    /// wait, not each read: a processor that trickles bytes that never make the answer times out
+    /// too (a read may block one more timeout at most).
     fn receive<A: DeserializeOwned>(&mut self, sequence: u32, wanted: impl Fn(&A) -> bool) -> Result<A, LinkError> {
         let mut buf = [0u8; 256];
+        let deadline = std::time::Instant::now() + self.timeout;
         loop {
             let mut used = 0;
             let mut answer = None;
@@ -165,6 +168,9 @@ impl UartLink {
             self.pending.drain(..used);
             if let Some(a) = answer {
                 return a;
+            }
+            if std::time::Instant::now() >= deadline {
+                return Err(LinkError::Timeout { sequence, timeout_ms: self.timeout.as_millis() });
             }
             match self.stream.read(&mut buf) {
                 Ok(0) => return Err(LinkError::Closed { sequence }),
@@ -213,36 +219,49 @@ mod tests {
     use super::*;
     use std::os::unix::net::UnixListener;
 
-    /// A stand-in processor on the other end: garbage first, then a command for another frame,
-    /// then the answer; the link skips to the answer.
-    #[test]
-    fn the_link_finds_its_answer_in_a_noisy_stream() {
-        let dir = std::env::temp_dir().join(format!("hil-bridge-test-{}", std::process::id()));
+    /// A stand-in processor on a Unix socket in a fresh folder: `serve` gets the connection.
+    fn stand_in(
+        name: &str,
+        serve: impl FnOnce(UnixStream) + Send + 'static,
+    ) -> (std::path::PathBuf, std::thread::JoinHandle<()>) {
+        let dir = std::env::temp_dir().join(format!("hil-bridge-test-{name}-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("uart.sock");
         let _ = std::fs::remove_file(&path);
         let listener = UnixListener::bind(&path).unwrap();
-        let server = std::thread::spawn(move || {
-            let (mut s, _) = listener.accept().unwrap();
-            let mut d = Decoder::new();
-            let mut byte = [0u8; 1];
-            let frame = loop {
-                s.read_exact(&mut byte).unwrap();
-                if let Some(Ok(f)) = d.push(byte[0]) {
-                    break f.message::<SensorFrame>().unwrap();
-                }
-            };
+        let server = std::thread::spawn(move || serve(listener.accept().unwrap().0));
+        (dir, server)
+    }
+
+    /// Reads one sensor frame from the stand-in's end.
+    fn read_frame(s: &mut UnixStream) -> SensorFrame {
+        let mut d = Decoder::new();
+        let mut byte = [0u8; 1];
+        loop {
+            s.read_exact(&mut byte).unwrap();
+            if let Some(Ok(f)) = d.push(byte[0]) {
+                return f.message::<SensorFrame>().unwrap();
+            }
+        }
+    }
+
+    /// Garbage first, then a command for another frame, then the answer: the link skips to the
+    /// answer.
+    #[test]
+    fn the_link_finds_its_answer_in_a_noisy_stream() {
+        let (dir, server) = stand_in("noisy", |mut s| {
+            let frame = read_frame(&mut s);
             let mut out = [0u8; MAX_FRAME];
             s.write_all(&[0x42, 0x17, 0x00]).unwrap();
             let other = ActuatorCommand { sequence: frame.sequence + 5, ..ActuatorCommand::default() };
-            let n = encode(other.sequence, &other, &mut out).unwrap();
+            let n = encode(&other, &mut out).unwrap();
             s.write_all(&out[..n]).unwrap();
             let answer =
                 ActuatorCommand { sequence: frame.sequence, time_us: frame.time_us, ..ActuatorCommand::default() };
-            let n = encode(answer.sequence, &answer, &mut out).unwrap();
+            let n = encode(&answer, &mut out).unwrap();
             s.write_all(&out[..n]).unwrap();
         });
-        let mut link = UartLink::connect(&path, Duration::from_secs(5)).unwrap();
+        let mut link = UartLink::connect(&dir.join("uart.sock"), Duration::from_secs(5)).unwrap();
         let frame = SensorFrame { sequence: 7, time_us: 70_000, ..SensorFrame::default() };
         let command = link.exchange(&frame).unwrap();
         assert_eq!((command.sequence, command.time_us), (7, 70_000));
@@ -250,6 +269,45 @@ mod tests {
         // The other end has gone: the next exchange says so.
         let err = link.exchange(&frame).unwrap_err();
         assert!(matches!(err, LinkError::Closed { .. } | LinkError::Io(_)), "{err}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A processor that trickles a garbage byte every 20 ms never answers: the exchange times out
+    /// after its timeout (300 ms) plus at most one read's, not never.
+    #[test]
+    fn the_timeout_bounds_the_exchange_not_each_read() {
+        let (dir, server) = stand_in("trickle", |mut s| {
+            read_frame(&mut s);
+            for _ in 0..100 {
+                if s.write_all(&[0x42]).is_err() {
+                    return;
+                }
+                std::thread::sleep(Duration::from_millis(20));
+            }
+        });
+        let mut link = UartLink::connect(&dir.join("uart.sock"), Duration::from_millis(300)).unwrap();
+        let started = std::time::Instant::now();
+        let err = link.exchange(&SensorFrame::default()).unwrap_err();
+        assert!(matches!(err, LinkError::Timeout { .. }), "{err}");
+        assert!(started.elapsed() < Duration::from_millis(1500), "{:?}", started.elapsed());
+        drop(link);
+        server.join().unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A processor that reports a HardFault fails the exchange with it.
+    #[test]
+    fn a_fault_report_fails_the_exchange() {
+        let (dir, server) = stand_in("fault", |mut s| {
+            read_frame(&mut s);
+            let mut out = [0u8; MAX_FRAME];
+            let n = encode(&Control::Fault { kind: fc_core::msg::FAULT_HARD, pc: 0x515c }, &mut out).unwrap();
+            s.write_all(&out[..n]).unwrap();
+        });
+        let mut link = UartLink::connect(&dir.join("uart.sock"), Duration::from_secs(5)).unwrap();
+        let err = link.exchange(&SensorFrame::default()).unwrap_err();
+        assert_eq!(err.to_string(), "the flight processor reported a HardFault (pc 0x0000515c) and resets");
+        server.join().unwrap();
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

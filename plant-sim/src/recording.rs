@@ -23,7 +23,7 @@ impl ControllerPort for Recorded<'_> {
         if let Some(stream) = self.stream.as_mut() {
             let mut buf = [0u8; fc_core::frame::MAX_FRAME];
             // A sensor frame always fits a frame buffer (its size is fixed by its fields).
-            if let Ok(n) = fc_core::frame::encode(frame.sequence, frame, &mut buf) {
+            if let Ok(n) = fc_core::frame::encode(frame, &mut buf) {
                 stream.extend_from_slice(buf.get(..n).unwrap_or_default());
             }
         }

@@ -1,11 +1,12 @@
 //! Arbitrary frames into the controller running a real table (the example's, when
-//! `FC_FUZZ_TABLES` names one at build time, else a small built-in one): no panic, and every
-//! command finite and inside the gimbal limit, whatever the frames hold.
+//! `FC_FUZZ_TABLES` names one at build time, else a small built-in one), and ticks without a
+//! frame where the fuzzer says: no panic, and every command finite, inside the gimbal limit and
+//! within one rate-limit step of the one before, whatever the frames hold.
 #![no_main]
 
 use fc_core::filter::Coefficients;
 use fc_core::msg::SensorFrame;
-use fc_core::table::{Limits, PlaneGains, Point, ProgramPoint, Table, write};
+use fc_core::table::{Contents, Limits, PlaneGains, Point, ProgramPoint, Table, write};
 use fc_core::tick::Controller;
 use libfuzzer_sys::fuzz_target;
 use std::sync::OnceLock;
@@ -38,7 +39,16 @@ fn table_bytes() -> &'static [u8] {
             [ProgramPoint { time_s: 0.0, elevation_rad: 1.57 }, ProgramPoint { time_s: 100.0, elevation_rad: 0.5 }];
         let limits = Limits { gimbal_rad: 0.1, gimbal_rate_rad_s: 0.3, engines: 3 };
         let mut out = vec![0u8; 16 * 1024];
-        let n = write("fuzz", 100.0, &limits, &program, &points, &mut out).expect("the built-in table fits");
+        let contents = Contents {
+            vehicle: "fuzz",
+            rate_hz: 100.0,
+            valid_s: [0.0, 100.0],
+            gyros: 0b11,
+            limits,
+            program: &program,
+            points: &points,
+        };
+        let n = write(&contents, &mut out).expect("the built-in table fits");
         out.truncate(n);
         out
     })
@@ -46,7 +56,7 @@ fn table_bytes() -> &'static [u8] {
 
 /// Frame k of the run from its bytes. When the lowest bit of the first byte is clear, sequence
 /// and time follow on from the previous frame (10 ms), so that the fuzzer reaches the control
-/// path and not only the validation.
+/// path and not only the validation. When the second-lowest bit is set the tick has no frame.
 fn frame(k: u32, bytes: &[u8]) -> SensorFrame {
     let word = |i: usize| u32::from_le_bytes(bytes[i..i + 4].try_into().unwrap());
     let float = |i: usize| f32::from_bits(word(i));
@@ -79,11 +89,15 @@ fn frame(k: u32, bytes: &[u8]) -> SensorFrame {
 fuzz_target!(|data: &[u8]| {
     let table = Table::load(table_bytes()).expect("the fuzzed table loads");
     let limit = table.limits.gimbal_rad;
+    let step = table.limits.gimbal_rate_rad_s / table.header.rate_hz * 1.0001;
     let mut controller = Controller::new(table).expect("the fuzzed table runs");
+    let mut last = [[0.0f32; 2]; fc_core::msg::MAX_ENGINES];
     for (k, chunk) in (0u32..).zip(data.chunks_exact(FRAME_BYTES)) {
-        let command = controller.tick(&frame(k, chunk));
-        for g in command.gimbal_rad.iter().flatten() {
+        let command = if chunk[0] & 2 != 0 { controller.missed() } else { controller.tick(&frame(k, chunk)) };
+        for (g, before) in command.gimbal_rad.iter().flatten().zip(last.iter().flatten()) {
             assert!(g.is_finite() && g.abs() <= limit, "command {g} rad (limit {limit})");
+            assert!((g - before).abs() <= step, "command {before} -> {g} rad, more than a rate-limit step");
         }
+        last = command.gimbal_rad;
     }
 });

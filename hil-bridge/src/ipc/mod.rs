@@ -246,10 +246,10 @@ impl Endpoint {
         })
     }
 
-    /// Sends a data message (a frame or a command) with sequence number `seq`, framed straight
-    /// into the loaned shared-memory slot, and wakes the peer.
-    pub fn send_data<T: Serialize>(&self, seq: u32, msg: &T) -> Result<(), IpcError> {
-        send(&self.data_out, seq, msg)?;
+    /// Sends a data message (a frame or a command), framed straight into the loaned
+    /// shared-memory slot, and wakes the peer.
+    pub fn send_data<T: Serialize>(&self, msg: &T) -> Result<(), IpcError> {
+        send(&self.data_out, msg)?;
         self.wake()
     }
 
@@ -265,7 +265,7 @@ impl Endpoint {
 
     /// Sends a control message and wakes the peer.
     pub fn send_control(&self, msg: &fc_core::msg::Control) -> Result<(), IpcError> {
-        send(&self.control_out, 0, msg)?;
+        send(&self.control_out, msg)?;
         self.wake()
     }
 
@@ -326,8 +326,8 @@ impl Endpoint {
 }
 
 /// Frames `msg` straight into a loaned slot of `publisher` and sends it.
-fn send<T: Serialize>(publisher: &Publisher<ipc::Service, Wire, ()>, seq: u32, msg: &T) -> Result<(), IpcError> {
-    send_with(publisher, |slot| encode(seq, msg, slot).map_err(IpcError::Frame))
+fn send<T: Serialize>(publisher: &Publisher<ipc::Service, Wire, ()>, msg: &T) -> Result<(), IpcError> {
+    send_with(publisher, |slot| encode(msg, slot).map_err(IpcError::Frame))
 }
 
 /// Loans a slot of `publisher`, lets `fill` write its bytes (returning their length), sends it.

@@ -249,7 +249,7 @@ impl IpcPort {
     /// The command for `frame` from the controller, or what to apply without one.
     fn exchange(&mut self, frame: &SensorFrame) -> Result<ActuatorCommand, IpcError> {
         let sent = Instant::now();
-        self.ports()?.send_data(frame.sequence, frame)?;
+        self.ports()?.send_data(frame)?;
         self.report.ticks += 1;
         let wait = self.timing.realtime_deadline.unwrap_or(self.timing.timeout);
         let deadline = sent + wait;

@@ -96,7 +96,7 @@ pub fn serve(
                     if !options.delay.is_zero() {
                         std::thread::sleep(options.delay);
                     }
-                    let n = encode(command.sequence, &command, &mut out).map_err(|e| format!("{e:?}"))?;
+                    let n = encode(&command, &mut out).map_err(|e| format!("{e:?}"))?;
                     for framed in outbound.pass(out.get(..n).unwrap_or_default().to_vec()) {
                         endpoint.send_data_bytes(&framed).map_err(err)?;
                     }

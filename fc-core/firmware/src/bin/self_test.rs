@@ -96,7 +96,7 @@ impl Run {
         // Framing the command as `serve` does, counted apart from the tick.
         let mut out = [0u8; MAX_FRAME];
         let t0 = clock::now();
-        let framed = black_box(encode(command.sequence, black_box(&command), &mut out));
+        let framed = black_box(encode(black_box(&command), &mut out));
         self.encode_counts += u64::from(clock::counts_between(t0, clock::now()));
         let _ = black_box(framed);
         command

@@ -34,10 +34,10 @@ use serde::Serialize;
 /// a tick about 12).
 const WATCHDOG_MS: u32 = 50;
 
-/// Frames `msg` with `sequence` and sends it.
-fn send<M: Serialize>(sequence: u32, msg: &M) {
+/// Frames `msg` and sends it.
+fn send<M: Serialize>(msg: &M) {
     let mut out = [0u8; MAX_FRAME];
-    if let Ok(n) = encode(sequence, msg, &mut out) {
+    if let Ok(n) = encode(msg, &mut out) {
         uart::write_all(out.get(..n).unwrap_or_default());
     }
 }
@@ -45,7 +45,7 @@ fn send<M: Serialize>(sequence: u32, msg: &M) {
 /// Reports a fault to the plant and resets.
 #[unsafe(no_mangle)]
 fn report_fault(fault: Fault) {
-    send(0, &Control::Fault { kind: fault.kind, pc: fault.pc });
+    send(&Control::Fault { kind: fault.kind, pc: fault.pc });
     cortex_m::peripheral::SCB::sys_reset()
 }
 
@@ -57,7 +57,7 @@ fn refuse(code: u8) -> ! {
         if let Some(Ok(frame)) = decoder.push(b)
             && let Ok(Control::Hello { .. }) = frame.message::<Control>()
         {
-            send(0, &Control::Refused { code });
+            send(&Control::Refused { code });
         }
     }
 }
@@ -99,16 +99,16 @@ fn main() -> ! {
             // each other.
             if let Ok(sensor) = frame.message::<SensorFrame>() {
                 let command = controller.tick(&sensor);
-                send(command.sequence, &command);
+                send(&command);
                 next_missed = Some(now.saturating_add(u64::from(deadline_us).saturating_mul(COUNTS_PER_US)));
             } else if let Ok(control) = frame.message::<Control>() {
                 match control {
-                    Control::Hello { .. } => send(0, &hello),
+                    Control::Hello { .. } => send(&hello),
                     Control::Deadline { us } => {
                         deadline_us = us;
                         next_missed =
                             next_missed.map(|_| now.saturating_add(u64::from(us).saturating_mul(COUNTS_PER_US)));
-                        send(0, &Control::Deadline { us });
+                        send(&Control::Deadline { us });
                     }
                     _ => {}
                 }
@@ -122,7 +122,7 @@ fn main() -> ! {
             && now >= at
         {
             let command = controller.missed();
-            send(command.sequence, &command);
+            send(&command);
             next_missed = Some(at.saturating_add(u64::from(period_us).saturating_mul(COUNTS_PER_US)));
         }
         idle();
