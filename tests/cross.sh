@@ -134,8 +134,8 @@ for board in "${boards[@]}"; do
   # serve program's (boot, table check, loop, tick), each with the fault and watchdog handlers
   # nested on top; both within 8 KiB.
   handlers=(+NonMaskableInt +fc_firmware::fault::__cortex_m_rt_HardFault)
-  for root in "self_test self_test::tick" "serve serve::__cortex_m_rt_main"; do
-    read -r program function <<<"$root"
+  for entry in "self_test self_test::tick" "serve serve::__cortex_m_rt_main"; do
+    read -r program function <<<"$entry"
     bound=$(python3 tests/stack_bound.py "$elf_dir/$program" "$function" "${handlers[@]}") ||
       { over+=("no stack bound for $function: $bound"); continue; }
     total=$(echo "$bound" | sed -n 's/^stack-bound total \([0-9]*\)$/\1/p')

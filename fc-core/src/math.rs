@@ -6,8 +6,19 @@
 //! card names, trades accuracy for size: measured on the ranges the tick uses (the test below),
 //! its `sin`/`cos` are off by 1.1e-3 rad and its `atan2` by 2.8e-3 rad on attitude errors up to
 //! 0.2 rad, against 3e-8 and 7e-9 for libm; the controller acts on errors of a few milliradians,
-//! so micromath is used nowhere. The tick calls `sin` and `cos` here; the attitude error's
-//! `sqrt` and `atan2` are nalgebra's, which its `libm` feature routes through the same libm.
+//! so micromath is used nowhere. The tick calls `sin`, `cos`, `sqrt` and `atan2` here, never
+//! nalgebra's own: which implementation those are follows nalgebra's features, and Cargo
+//! unifies features across a workspace, so in the host build (where the plant asks for std) they
+//! were the platform's and on the flight processor libm's, and a full flight's commands differed
+//! in the last bit (found by `tests/cross.sh`; `clippy.toml` now refuses them).
+
+pub fn sqrt(x: f32) -> f32 {
+    libm::sqrtf(x)
+}
+
+pub fn atan2(y: f32, x: f32) -> f32 {
+    libm::atan2f(y, x)
+}
 
 pub fn sin(x: f32) -> f32 {
     libm::sinf(x)

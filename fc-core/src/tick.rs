@@ -64,17 +64,24 @@ pub struct Controller<'a> {
 // The telemetry record's arrays are per plane and per channel.
 const _: () = assert!(PLANES == 2 && MEASUREMENTS == 2);
 
-/// Rotation-vector components (body axes) of `conj(r) * q`, both unit quaternions (w, x, y, z),
-/// with nalgebra's no_std `UnitQuaternion` (its angle is `2 atan2(|v|, |w|)`, the shorter
-/// rotation, accurate at the milliradian errors the tick acts on). Measured on the M4F: 120
-/// instructions a tick more than the hand-written product (1.1 %), 96 B of flash.
+/// Rotation-vector components (body axes) of `conj(r) * q`, both unit quaternions (w, x, y, z):
+/// the product with nalgebra's no_std `UnitQuaternion` (arithmetic only), the angle
+/// `2 atan2(|v|, w)` of the shorter rotation (w made non-negative) with `fc_core::math`'s libm,
+/// accurate at the milliradian errors the tick acts on.
 fn attitude_error(r: [f32; 4], q: [f32; 4]) -> [f32; 3] {
     use nalgebra::{Quaternion, UnitQuaternion};
     let unit = |a: [f32; 4]| UnitQuaternion::new_unchecked(Quaternion::new(a[0], a[1], a[2], a[3]));
     // A product of f32 quaternions: floating point, it neither overflows nor panics.
     #[allow(clippy::arithmetic_side_effects)]
-    let e = (unit(r).inverse() * unit(q)).scaled_axis();
-    [e.x, e.y, e.z]
+    let e = unit(r).inverse() * unit(q);
+    let sign = if e.w < 0.0 { -1.0 } else { 1.0 };
+    let (w, v) = (sign * e.w, [sign * e.i, sign * e.j, sign * e.k]);
+    let norm = math::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    if norm == 0.0 {
+        return [0.0; 3];
+    }
+    let scale = 2.0 * math::atan2(norm, w) / norm;
+    [v[0] * scale, v[1] * scale, v[2] * scale]
 }
 
 /// Whether every innovation lies inside its channel's gate.
