@@ -2,8 +2,10 @@
 //!
 //! The tests live in `tests/tests/`: the shipped examples loaded through the public model API
 //! with the physical checks of the model issue (`vehicle_model`), and the closed loop across
-//! processes, its determinism, faults and timing (`closed_loop`), which drive the release
-//! programs as a user does. Command-line tests of one program sit next to it (`gen/tests/`).
+//! processes, its determinism, faults and timing (`closed_loop`), the controller's redundancy
+//! management with a gyro failed in flight (`redundancy`), the review's time jump replayed
+//! (`time_integrity`), and one fc-core dependency tree across the lockfiles
+//! (`flight_dependencies`), which drive the release programs as a user does. Command-line tests of one program sit next to it (`gen/tests/`).
 //! This library holds what the tests share: where the examples and the programs are, and the
 //! example's tables, designed once per test binary.
 
