@@ -531,6 +531,32 @@ mod tests {
         assert!((c.telemetry().fraction - 0.0015).abs() < 1e-6, "{}", c.telemetry().fraction);
     }
 
+    /// A long gap (200 frames lost, beyond MAX_GAP_FRAMES) is a time jump: the frames after it
+    /// are refused and flown on the prediction, then the safe command, until RESYNC_AFTER_FRAMES
+    /// agree on the timeline; then the loop closes again after the recovery, the command
+    /// continuous throughout.
+    #[test]
+    fn a_long_gap_is_a_time_jump_until_the_timeline_is_taken_again() {
+        let bytes = table(0.02, 0.5, 1.0, 1.2, 1);
+        let mut c = Controller::new(Table::load(&bytes).unwrap()).unwrap();
+        let mut commands: Vec<ActuatorCommand> = (0..50).map(|k| c.tick(&frame(k))).collect();
+        for k in 250..250 + RESYNC_AFTER_FRAMES {
+            let cmd = c.tick(&frame(k));
+            assert_eq!(
+                cmd.faults & (fault::TIME_JUMP | fault::SEQUENCE_GAP),
+                fault::TIME_JUMP | fault::SEQUENCE_GAP,
+                "frame {k}"
+            );
+            assert_eq!(cmd.mode, Mode::Degraded, "frame {k}: on the prediction");
+            commands.push(cmd);
+        }
+        let after: Vec<ActuatorCommand> = (260..300).map(|k| c.tick(&frame(k))).collect();
+        assert_eq!(after[0].faults, 0, "the timeline is taken again");
+        assert_eq!(after[0].mode, Mode::Nominal, "the prediction lasted less than COAST_S: the loop closes at once");
+        commands.extend(after);
+        assert_continuous(&commands);
+    }
+
     /// Outside the tables' valid times (0 to 100 s) the controller says so and flies the safe
     /// command; back inside, it recovers.
     #[test]
