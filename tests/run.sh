@@ -22,20 +22,20 @@ if [ ${#need[@]} -gt 0 ]; then
     { apt-get update -qq && apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null; }
 fi
 
-if cargo fmt --version >/dev/null 2>&1; then
-  echo "== cargo fmt --check"
-  cargo fmt --all --check
-  (cd fc-core/firmware && cargo fmt --check)
-else
-  echo "== rustfmt not installed: formatting check skipped"
-fi
-
-if cargo clippy --version >/dev/null 2>&1; then
-  echo "== cargo clippy (warnings are errors)"
-  cargo clippy --workspace --all-targets --quiet -- -D warnings
-else
-  echo "== clippy not installed: lint check skipped"
-fi
+# Formatting and lints are part of the test: a machine without rustfmt or clippy gets them
+# (rustup), or the run fails.
+for tool in rustfmt clippy; do
+  sub=${tool/rustfmt/fmt}
+  if ! cargo "$sub" --version >/dev/null 2>&1; then
+    echo "== rustup component add $tool"
+    rustup component add "$tool" || { echo "run.sh: cargo $sub is needed and cannot be installed" >&2; exit 1; }
+  fi
+done
+echo "== cargo fmt --check"
+cargo fmt --all --check
+(cd fc-core/firmware && cargo fmt --check)
+echo "== cargo clippy (warnings are errors; every feature, so the fault drill is linted too)"
+cargo clippy --workspace --all-targets --all-features --quiet -- -D warnings
 
 echo "== cargo build --release --bins (the closed-loop tests drive the release programs)"
 cargo build --release --bins --quiet

@@ -4,8 +4,9 @@
 //! with the physical checks of the model issue (`vehicle_model`), and the closed loop across
 //! processes, its determinism, faults and timing (`closed_loop`), the controller's redundancy
 //! management with a gyro failed in flight (`redundancy`), the review's time jump replayed
-//! (`time_integrity`), and one fc-core dependency tree across the lockfiles
-//! (`flight_dependencies`), which drive the release programs as a user does. Command-line tests of one program sit next to it (`gen/tests/`).
+//! (`time_integrity`), one fc-core dependency tree across the lockfiles
+//! (`flight_dependencies`), and the README's figures flown again (`readme`), which drive the
+//! release programs as a user does. Command-line tests of one program sit next to it (`gen/tests/`).
 //! This library holds what the tests share: where the examples and the programs are, and the
 //! example's tables, designed once per test binary.
 
