@@ -54,26 +54,55 @@ mod tests {
     /// gain 0.04 at 8 Hz.
     const NOTCH: Coefficients = Coefficients { b: [0.813_646_5, -1.412_399, 0.798_117], a: [-1.412_399, 0.611_763_5] };
 
-    /// Steady-state amplitude of a sine through the cascade.
-    fn gain(c: &[Coefficients], f_hz: f32) -> f32 {
-        let mut s = [State::default(); 2];
-        let dt = 0.01_f32;
-        let mut peak = 0.0_f32;
-        for k in 0..4000 {
-            let x = (core::f32::consts::TAU * f_hz * dt * k as f32).sin();
-            let y = cascade(c, &mut s, x);
-            if k > 3000 {
-                peak = peak.max(y.abs());
-            }
-        }
-        peak
+    /// The exact frequency response magnitude of a cascade at `f_hz` (f64, from the f32
+    /// coefficients), sampled at 100 Hz.
+    fn response(c: &[Coefficients], f_hz: f64) -> f64 {
+        let w = core::f64::consts::TAU * f_hz * 0.01;
+        let z1 = (w.cos(), -w.sin()); // z^-1
+        let z2 = ((2.0 * w).cos(), -(2.0 * w).sin()); // z^-2
+        c.iter()
+            .map(|q| {
+                let [b0, b1, b2] = q.b.map(f64::from);
+                let [a1, a2] = q.a.map(f64::from);
+                let num = (b0 + b1 * z1.0 + b2 * z2.0, b1 * z1.1 + b2 * z2.1);
+                let den = (1.0 + a1 * z1.0 + a2 * z2.0, a1 * z1.1 + a2 * z2.1);
+                num.0.hypot(num.1) / den.0.hypot(den.1)
+            })
+            .product()
     }
 
+    /// The amplitude of the cascade's steady-state output for a unit sine at `f_hz` (the f32
+    /// implementation), by a least-squares fit of a sine and a cosine over the last 1000 of 4000
+    /// samples: exact for a sampled sinusoid, unlike the largest sample.
+    fn amplitude(c: &[Coefficients], f_hz: f32) -> f64 {
+        let mut s = [State::default(); 2];
+        let w = f64::from(core::f32::consts::TAU * f_hz * 0.01);
+        let (mut ss, mut sc, mut cc, mut ys, mut yc) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for k in 0..4000 {
+            let x = (w * k as f64).sin();
+            let y = f64::from(cascade(c, &mut s, x as f32));
+            if k >= 3000 {
+                let (sk, ck) = ((w * k as f64).sin(), (w * k as f64).cos());
+                (ss, sc, cc, ys, yc) = (ss + sk * sk, sc + sk * ck, cc + ck * ck, ys + y * sk, yc + y * ck);
+            }
+        }
+        let det = ss * cc - sc * sc;
+        let (alpha, beta) = ((ys * cc - yc * sc) / det, (yc * ss - ys * sc) / det);
+        alpha.hypot(beta)
+    }
+
+    /// The notch's exact response: 0.04 deep at 8 Hz (zz / zp, which prewarping keeps exact; the
+    /// f32 coefficients move it by 2e-6) and unit gain at DC; and the f32 recursion follows the
+    /// exact response to 1e-5 (f32 rounding), an identity section changing nothing.
     #[test]
     fn notch_depth_and_passband() {
-        assert!((gain(&[NOTCH], 8.0) - 0.04).abs() < 2e-3, "{}", gain(&[NOTCH], 8.0));
-        assert!((gain(&[NOTCH], 0.5) - 1.0).abs() < 1e-2);
-        assert!((gain(&[Coefficients::IDENTITY, NOTCH], 8.0) - gain(&[NOTCH], 8.0)).abs() < 1e-6);
+        assert!((response(&[NOTCH], 8.0) - 0.04).abs() < 1e-5, "{}", response(&[NOTCH], 8.0));
+        assert!((response(&[NOTCH], 0.0) - 1.0).abs() < 1e-6, "{}", response(&[NOTCH], 0.0));
+        for f in [0.5f32, 4.0, 8.0, 12.0, 30.0] {
+            let (got, want) = (amplitude(&[NOTCH], f), response(&[NOTCH], f64::from(f)));
+            assert!((got - want).abs() < 1e-5, "{f} Hz: {got} against {want}");
+        }
+        assert_eq!(amplitude(&[Coefficients::IDENTITY, NOTCH], 8.0), amplitude(&[NOTCH], 8.0));
     }
 
     #[test]

@@ -182,9 +182,12 @@ mod tests {
         let a = DMatrix::from_row_slice(3, 3, &[3.0, 1.0, 1.0, 1.0, 3.0, 0.0, 0.0, 0.0, 3.0]);
         let c = DMatrix::from_row_slice(3, 3, &[25.0, 24.0, 15.0, 24.0, 32.0, 8.0, 15.0, 8.0, 40.0]);
         assert!(matches!(discrete(&a.transpose(), &(-&c)), Err(LyapunovError::Unstable(..))));
-        // The published X does solve the equation.
-        let x = DMatrix::from_row_slice(3, 3, &[2.0, 1.0, 1.0, 1.0, 3.0, 0.0, 1.0, 0.0, 4.0]);
-        assert!((a.transpose() * &x * &a - &x - c).norm() < 1e-12);
+        // The same equation in A^-1 (eigenvalues 1/3, inside the unit circle):
+        // A^-T X A^-1 - X = -A^-T C A^-1, which the solver takes; it must give the published X.
+        let inv = a.clone().try_inverse().unwrap();
+        let x = discrete(&inv.transpose(), &(inv.transpose() * &c * &inv)).unwrap();
+        let want = DMatrix::from_row_slice(3, 3, &[2.0, 1.0, 1.0, 1.0, 3.0, 0.0, 1.0, 0.0, 4.0]);
+        assert!((&x - want).abs().max() < 1e-12, "{x}");
     }
 
     #[test]
