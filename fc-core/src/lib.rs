@@ -9,7 +9,7 @@
 //! This crate is the foundation layer of the workspace: it depends on nothing that needs `std`
 //! (serde, postcard, heapless, libm, nalgebra without its defaults, crc, cobs).
 //! `msg` defines the messages every transport carries (with the fault bits) and `frame` how they
-//! travel on a byte stream (COBS, CRC-32, sequence numbers), `filter` the biquad cascades of the
+//! travel on a byte stream (COBS, CRC-32), `filter` the biquad cascades of the
 //! sensor channels, `table` the gain-schedule format with its validating loader, `view` its
 //! points read in place. The tick (`tick`) is a fixed sequence over four components: `health`
 //! (the timeline, the INS, the gyros' vote), `schedule` (where a flight time lies in the tables),

@@ -5,7 +5,7 @@ use fc_core::msg::{ActuatorCommand, SensorFrame};
 use fc_core::port::ControllerPort;
 
 /// A port that records every frame it passes on as the byte stream a transport carries
-/// (`fc_core::frame`: COBS, CRC, the frame's sequence number), for replay on another target;
+/// (`fc_core::frame`: COBS and CRC), for replay on another target;
 /// `stream` is `None` when nothing is to be recorded.
 pub struct Recorded<'c> {
     pub inner: &'c mut dyn ControllerPort,
