@@ -158,7 +158,10 @@ pil_seconds=${PIL_SECONDS:-20}
 echo "== cross: processor in the loop, ${pil_seconds} s of flight over mps2-an386's UART"
 socket=$out/uart.sock
 rm -f "$socket"
-qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic -monitor none \
+# -icount: the emulated clock counts instructions. Without it it follows the host's clock, and a
+# host that stalls QEMU for 50 ms (two busy cores) looks to the firmware's watchdog like a
+# stopped loop: it reports a watchdog timeout and resets.
+qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic -monitor none -icount shift=0 \
   -chardev "socket,id=s0,path=$socket,server=on,wait=off" -serial chardev:s0 \
   -kernel fc-core/firmware/target/thumbv7em-none-eabihf/release/serve >"$out/qemu-serve.log" 2>&1 &
 qemu=$!
