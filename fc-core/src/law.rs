@@ -103,6 +103,12 @@ impl Between<'_> {
         y
     }
 
+    /// The innovation of the filtered measurements `y`: `y - (C x + D du)`.
+    pub fn innovation(&self, x: &[f32; MAX_STATES], y: [f32; MEASUREMENTS], du: f32) -> [f32; MEASUREMENTS] {
+        let predicted = self.predict(x, du);
+        [y[0] - predicted[0], y[1] - predicted[1]]
+    }
+
     /// The predictor's step with the applied command's deviation `du`: `x = A x + B du + L r`
     /// with the innovation `r`, or without it (prediction only) when there is no measurement.
     pub fn update(&self, state: &mut PlaneState, innovation: Option<[f32; MEASUREMENTS]>, du: f32) {

@@ -244,8 +244,7 @@ impl<'a> Controller<'a> {
                 (Law::Closed, Some(m)) => {
                     let y = b.filter(state, m);
                     let u = limited(b.regulate(&x));
-                    let predicted = b.predict(&x, u - u_ref);
-                    let r = [y[0] - predicted[0], y[1] - predicted[1]];
+                    let r = b.innovation(&x, y, u - u_ref);
                     let pass = inside_gate(&r);
                     *gated = if pass { 0 } else { gated.saturating_add(1) };
                     if !pass {
@@ -264,8 +263,7 @@ impl<'a> Controller<'a> {
                     // the recovery.
                     let u = limited(u_ref);
                     let y = b.filter(state, m);
-                    let predicted = b.predict(&x, u - u_ref);
-                    let r = [y[0] - predicted[0], y[1] - predicted[1]];
+                    let r = b.innovation(&x, y, u - u_ref);
                     if !inside_gate(&r) {
                         *faults |= fault::INNOVATION;
                         doubtful = true;
@@ -385,6 +383,13 @@ mod tests {
         }
     }
 
+    /// Frame k with gyro 0 reading `rate_rad_s` in pitch and yaw.
+    fn frame_with_rate(k: u32, rate_rad_s: f32) -> SensorFrame {
+        let mut f = frame(k);
+        f.gyro_rad_s[0] = [0.0, rate_rad_s, rate_rad_s];
+        f
+    }
+
     /// The commands of a run never move faster than the rate limit, never leave the position
     /// limit and are never NaN.
     fn assert_continuous(commands: &[ActuatorCommand]) {
@@ -444,11 +449,7 @@ mod tests {
         // u_ref - 1.2 x = 0.02 - 0.064 = -0.044.
         let bytes = table(0.02, 0.5, 1.0, 1.2, 1);
         let mut c = Controller::new(Table::load(&bytes).unwrap()).unwrap();
-        let with_rate = |k: u32| {
-            let mut f = frame(k);
-            f.gyro_rad_s[0] = [0.0, 0.08, 0.08];
-            f
-        };
+        let with_rate = |k: u32| frame_with_rate(k, 0.08);
         let mut commands: Vec<ActuatorCommand> = (0..60).map(|k| c.tick(&with_rate(k))).collect();
         let held = commands.last().unwrap().gimbal_rad[0][0];
         assert!((held + 0.044).abs() < 1e-5, "{held}");
@@ -580,11 +581,7 @@ mod tests {
     fn repeated_divergence_resets_then_latches() {
         let bytes = table(0.05, 1e20, 1.0, 0.0, 1);
         let mut c = Controller::new(Table::load(&bytes).unwrap()).unwrap();
-        let with_rate = |k: u32| {
-            let mut f = frame(k);
-            f.gyro_rad_s[0] = [0.0, 0.01, 0.01];
-            f
-        };
+        let with_rate = |k: u32| frame_with_rate(k, 0.01);
         let commands: Vec<ActuatorCommand> = (0..200).map(|k| c.tick(&with_rate(k))).collect();
         assert_continuous(&commands);
         let diverged: Vec<usize> =
