@@ -19,6 +19,37 @@ fn design(dir: &Path, extra: &[&str]) -> Output {
         .unwrap()
 }
 
+/// A copy of the example's folder in a temporary directory, its vehicle file edited by `edit`
+/// (which must change it).
+fn variant(edit: impl Fn(&str) -> String) -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    for entry in std::fs::read_dir(examples()).unwrap() {
+        let path = entry.unwrap().path();
+        let mut text = std::fs::read_to_string(&path).unwrap();
+        if path.file_name().unwrap() == "kestrel2.toml" {
+            let edited = edit(&text);
+            assert_ne!(edited, text, "the edit changed nothing");
+            text = edited;
+        }
+        std::fs::write(dir.path().join(path.file_name().unwrap()), text).unwrap();
+    }
+    dir
+}
+
+/// `gen design kestrel2.toml -o out` in a variant's folder.
+fn design_variant(dir: &Path, extra: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_gen"))
+        .current_dir(dir)
+        .args(["design", "kestrel2.toml", "-o", "out"])
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+fn json(path: &Path) -> Value {
+    serde_json::from_slice(&std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))).unwrap()
+}
+
 /// One run of the whole design, shared by the checks below (it is the slow part).
 fn run_once() -> &'static (tempfile::TempDir, Output) {
     static RUN: std::sync::OnceLock<(tempfile::TempDir, Output)> = std::sync::OnceLock::new();
@@ -32,7 +63,7 @@ fn run_once() -> &'static (tempfile::TempDir, Output) {
 
 fn margins() -> Value {
     let (dir, _) = run_once();
-    serde_json::from_slice(&std::fs::read(dir.path().join("margins.json")).unwrap()).unwrap()
+    json(&dir.path().join("margins.json"))
 }
 
 #[test]
@@ -53,7 +84,7 @@ fn writes_tables_that_fc_core_loads() {
     assert!((table.limits.gimbal_rad - 6f32.to_radians()).abs() < 1e-7);
     assert!((table.limits.gimbal_rate_rad_s - 20f32.to_radians()).abs() < 1e-7);
     // The JSON mirror is the binary decoded.
-    let mirror: Value = serde_json::from_slice(&std::fs::read(dir.path().join("tables.json")).unwrap()).unwrap();
+    let mirror: Value = json(&dir.path().join("tables.json"));
     assert_eq!(mirror["points"].as_array().unwrap().len(), 31);
     assert_eq!(mirror["states"].as_array().unwrap().len(), 13);
     let k0 = mirror["points"][0]["planes"][0]["k"][0].as_f64().unwrap();
@@ -64,7 +95,7 @@ fn writes_tables_that_fc_core_loads() {
 #[test]
 fn the_design_closes_with_two_passing_flights_of_the_tables() {
     let (dir, out) = run_once();
-    let flights: Value = serde_json::from_slice(&std::fs::read(dir.path().join("flights.json")).unwrap()).unwrap();
+    let flights: Value = json(&dir.path().join("flights.json"));
     let f = flights.as_array().unwrap();
     assert_eq!(f.len(), 2);
     assert_eq!((f[0]["case"].as_str(), f[1]["case"].as_str()), (Some("calm"), Some("design-wind.toml")));
@@ -138,24 +169,62 @@ fn the_example_meets_its_targets_at_every_point_and_midpoint() {
     assert!(m["meets_targets"].as_bool().unwrap(), "{:#?}", m["violations"]);
 }
 
+/// The branch the example never takes: a vehicle whose targets no tuning meets (a 20 dB rigid
+/// gain margin) and whose calm flight must exceed its limits (q-alpha 100 Pa rad; the calm
+/// flight reaches more than 100) exits 1, names both counts, and still writes every output
+/// with the misses listed.
+#[test]
+fn a_design_that_misses_its_targets_and_a_flight_that_fails_exit_1() {
+    let dir = variant(|text| {
+        text.replacen("rigid_gain_margin_db = 6.0", "rigid_gain_margin_db = 20.0", 1).replacen(
+            "q_alpha_pa_rad = 4000.0",
+            "q_alpha_pa_rad = 100.0",
+            1,
+        )
+    });
+    let out = design_variant(dir.path(), &[]);
+    assert_eq!(out.status.code(), Some(1));
+    let margins = json(&dir.path().join("out/margins.json"));
+    let flights = json(&dir.path().join("out/flights.json"));
+    let violations = margins["violations"].as_array().unwrap();
+    assert!(!violations.is_empty() && margins["meets_targets"] == false);
+    assert!(violations.iter().any(|v| v.to_string().contains("gain margin")), "{violations:?}");
+    let calm = &flights[0];
+    assert_eq!((calm["case"].as_str(), calm["pass"].as_bool()), (Some("calm"), Some(false)));
+    assert!(calm["summary"]["max_q_alpha_pa_rad"].as_f64().unwrap() > 100.0);
+    let exceeded = calm["exceeded"].as_array().unwrap();
+    assert!(exceeded.len() == 1 && exceeded[0].as_str().unwrap().starts_with("q-alpha"), "{exceeded:?}");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let last = stderr.lines().last().unwrap();
+    let counts = format!("{} targets missed, 1 verification flights failed", violations.len());
+    assert!(
+        last.starts_with("error: kestrel2.toml: ") && last.contains(&counts) && last.contains("--allow-violations"),
+        "{last}"
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("targets missed:") && stdout.contains("FAIL") && stdout.contains("exceeded: q-alpha"),
+        "{stdout}"
+    );
+}
+
+/// `--allow-violations` accepts a design whose flight fails a limit (exit 0), and the failure
+/// stays on record.
+#[test]
+fn allow_violations_accepts_a_failed_flight_on_record() {
+    let dir = variant(|text| text.replacen("q_alpha_pa_rad = 4000.0", "q_alpha_pa_rad = 100.0", 1));
+    let out = design_variant(dir.path(), &["--allow-violations"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let flights = json(&dir.path().join("out/flights.json"));
+    assert_eq!(flights[0]["pass"], false);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("FAIL"));
+}
+
 #[test]
 fn a_vehicle_without_an_attitude_sensor_is_refused_before_any_output() {
-    let dir = tempfile::tempdir().unwrap();
-    for entry in std::fs::read_dir(examples()).unwrap() {
-        let path = entry.unwrap().path();
-        let mut text = std::fs::read_to_string(&path).unwrap();
-        if path.file_name().unwrap() == "kestrel2.toml" {
-            assert!(text.contains("kind = \"ins\""));
-            text = text.replacen("kind = \"ins\"", "kind = \"rate_gyro\"", 1);
-        }
-        std::fs::write(dir.path().join(path.file_name().unwrap()), text).unwrap();
-    }
+    let dir = variant(|text| text.replacen("kind = \"ins\"", "kind = \"rate_gyro\"", 1));
     let out_dir = dir.path().join("out");
-    let out = Command::new(env!("CARGO_BIN_EXE_gen"))
-        .current_dir(dir.path())
-        .args(["design", "kestrel2.toml", "-o", out_dir.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let out = design_variant(dir.path(), &[]);
     assert_eq!(out.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(stderr.lines().count(), 1, "{stderr}");
@@ -175,17 +244,37 @@ fn fc_core_flies_the_tables_through_the_design_wind_deterministically() {
     let (s, digest) = run(1);
     assert!(s.finite && s.duration_s > 150.0, "{s:?}");
     // Through the 60 m/s shear and the gust at max q: well inside the 6 deg gimbal limit, and
-    // the loads below those of the baseline PD loop on the same wind (q-alpha 3591 Pa rad,
-    // gimbal 1.72 deg; docs/PERFORMANCE.md and README).
-    assert!(s.max_gimbal_deg < 3.0, "{}", s.max_gimbal_deg);
-    assert!(s.max_q_alpha_pa_rad < 3591.0, "{}", s.max_q_alpha_pa_rad);
+    // the loads below those of the baseline PD loop flown through the same wind and seed (the
+    // README's claim).
+    let baseline = {
+        let mut scenario = plant_sim::scenario::Scenario::nominal(&model, v.first_stage_end_s());
+        scenario.seed = 1;
+        scenario.wind = wind.clone();
+        let mut pd =
+            plant_sim::baseline::Baseline::new(&model, &coefficients, scenario.controller_period_us as f64 * 1e-6);
+        plant_sim::sim::Simulation::new(&model, &coefficients, scenario).run(&mut pd, None)
+    };
+    assert!(baseline.finite && baseline.duration_s == s.duration_s, "{baseline:?}");
+    assert!(
+        s.max_gimbal_deg < 3.0 && s.max_gimbal_deg < baseline.max_gimbal_deg,
+        "{} {}",
+        s.max_gimbal_deg,
+        baseline.max_gimbal_deg
+    );
+    assert!(
+        s.max_q_alpha_pa_rad < baseline.max_q_alpha_pa_rad,
+        "{} {}",
+        s.max_q_alpha_pa_rad,
+        baseline.max_q_alpha_pa_rad
+    );
+    assert!(s.max_bending_eta < baseline.max_bending_eta && s.max_slosh_m < baseline.max_slosh_m, "{s:?} {baseline:?}");
     assert!(s.max_alpha_deg < 10.0, "{}", s.max_alpha_deg);
     // Within every limit of the vehicle file, and no faulted command.
     assert_eq!(s.exceeded(&v.spec.limits, 6.0), Vec::<String>::new());
     assert!(v.spec.limits.q_alpha_pa_rad.is_some() && s.max_attitude_error_deg > 0.0);
     // The same seed gives the same command stream, and the same one as `gen design`'s own
     // verification flight through this wind; another seed (turbulence, noise) another.
-    let flights: Value = serde_json::from_slice(&std::fs::read(dir.path().join("flights.json")).unwrap()).unwrap();
+    let flights: Value = json(&dir.path().join("flights.json"));
     assert_eq!(flights[1]["command_digest"].as_str().unwrap(), format!("{digest:016x}"));
     assert_eq!(run(1).1, digest);
     assert_ne!(run(2).1, digest);
@@ -193,7 +282,8 @@ fn fc_core_flies_the_tables_through_the_design_wind_deterministically() {
 
 /// fc-core's tick (f32) against an independent f64 implementation of the same controller
 /// equations on the written tables: program, attitude error, reference subtraction, interpolated
-/// filters, LQR, limits and predictor, over half a second between two schedule points.
+/// filters, LQR, limits and predictor, over five seconds that cross a schedule point (60.6 s)
+/// with an attitude wobble large enough to drive the command into its rate and gimbal limits.
 #[test]
 fn the_tick_matches_an_f64_reimplementation_of_the_tables() {
     use nalgebra::{DMatrix, UnitQuaternion, Vector3};
@@ -216,17 +306,23 @@ fn the_tick_matches_an_f64_reimplementation_of_the_tables() {
     let mut hist = [[[[0.0f64; 4]; 2]; 2]; 2]; // plane, channel, section: x1 x2 y1 y2
     let mut worst = 0.0f64;
     let mut u_prev = [0.0f64; 2];
+    let (mut rate_limited, mut gimbal_limited, mut segments) = (0, 0, std::collections::BTreeSet::new());
     // The commanded engine: the S1 cluster, the second in the vehicle file.
     let engine = (0..8).find(|e| table.limits.engines & (1 << e) != 0).unwrap();
     assert_eq!(engine, 1);
-    for k in 0..50u32 {
-        let t_us = 60_000_000 + u64::from(k) * 10_000;
+    let attitude =
+        |t: f64| UnitQuaternion::from_scaled_axis(Vector3::new(0.0, elevation(t) - std::f64::consts::FRAC_PI_2, 0.0));
+    for k in 0..500u32 {
+        let t_us = 58_000_000 + u64::from(k) * 10_000;
         let t = t_us as f64 * 1e-6;
-        let reference =
-            UnitQuaternion::from_scaled_axis(Vector3::new(0.0, elevation(t) - std::f64::consts::FRAC_PI_2, 0.0));
-        let wobble = Vector3::new(0.0, 2e-3 * (3.0 * t).sin(), 1e-3 * (5.0 * t).cos());
-        let q = reference * UnitQuaternion::from_scaled_axis(wobble);
-        let gyro = [0.0, 1e-3 * (4.0 * t).cos(), -2e-3 * (2.0 * t).sin()];
+        // A wobble growing over the first second to 0.1 rad at 2 rad/s in pitch (commands
+        // past the 0.105 rad gimbal limit) and 0.02 rad at 7 rad/s in yaw (past the 0.35 rad/s
+        // rate limit), the gyros reading its rate.
+        let grow = (t - 58.0).min(1.0);
+        let (pitch, yaw) = ((0.1 * grow, 2.0), (0.02 * grow, 7.0));
+        let wobble = Vector3::new(0.0, pitch.0 * (pitch.1 * t).sin(), yaw.0 * (yaw.1 * t).cos());
+        let q = attitude(t) * UnitQuaternion::from_scaled_axis(wobble);
+        let gyro = [0.0, pitch.0 * pitch.1 * (pitch.1 * t).cos(), -yaw.0 * yaw.1 * (yaw.1 * t).sin()];
         let mut frame = fc_core::msg::SensorFrame {
             sequence: k,
             time_us: t_us,
@@ -241,7 +337,9 @@ fn the_tick_matches_an_f64_reimplementation_of_the_tables() {
         assert_eq!(got.mode, fc_core::msg::Mode::Nominal);
         // The f64 reference: frame values as the tick sees them (f32), arithmetic in f64.
         let tf = f64::from(t_us as f32 * 1e-6);
+        let reference = attitude(tf);
         let i = points.iter().rposition(|p| f64::from(p.time_s) <= tf).unwrap();
+        segments.insert(i);
         let (lo, hi) = (&points[i], &points[i + 1]);
         let f = (tf - f64::from(lo.time_s)) / f64::from(hi.time_s - lo.time_s);
         let [qw, qx, qy, qz] = frame.attitude.map(f64::from);
@@ -277,7 +375,11 @@ fn the_tick_matches_an_f64_reimplementation_of_the_tables() {
             let u_ref = lerp(f64::from(a.u_ref), f64::from(b.u_ref), f);
             let step = f64::from(table.limits.gimbal_rate_rad_s) / f64::from(table.header.rate_hz);
             let limit = f64::from(table.limits.gimbal_rad);
-            let u = (u_ref - (&km * &x[p])[(0, 0)]).clamp(u_prev[p] - step, u_prev[p] + step).clamp(-limit, limit);
+            let wanted = u_ref - (&km * &x[p])[(0, 0)];
+            let rated = wanted.clamp(u_prev[p] - step, u_prev[p] + step);
+            let u = rated.clamp(-limit, limit);
+            rate_limited += usize::from(rated != wanted);
+            gimbal_limited += usize::from(u != rated);
             u_prev[p] = u;
             let du = u - u_ref;
             let innovation = DMatrix::from_row_slice(2, 1, &y) - &cm * &x[p] - &dm * du;
@@ -286,7 +388,12 @@ fn the_tick_matches_an_f64_reimplementation_of_the_tables() {
             worst = worst.max(diff);
         }
     }
-    // f32 against f64 through 50 ticks of a 13-state predictor (2e-8 rad here, commands of
-    // about 5e-4 rad): agreement to f32 rounding.
-    assert!(worst < 2e-7, "largest command difference {worst:e} rad");
+    assert!(
+        segments.len() == 2 && rate_limited > 50 && gimbal_limited > 50,
+        "{segments:?} {rate_limited} {gimbal_limited}"
+    );
+    // f32 against f64 through 500 ticks of a 13-state predictor, commands of 0.1 rad: measured
+    // 1.7e-7 rad (a relative 1.7e-6, some 14 f32 roundings); 3 times that is the bound, so a
+    // missed term or a wrong interpolation (1e-4 and more) fails.
+    assert!(worst < 5e-7, "largest command difference {worst:e} rad");
 }
