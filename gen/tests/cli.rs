@@ -110,14 +110,22 @@ fn trajectory_writes_csv_binary_and_summary() {
     let launcher = example("launcher/kestrel2.toml");
     let v = json(&["trajectory", launcher.to_str().unwrap(), "-o", csv.to_str().unwrap(), "--json"]);
     let s = &v["summary"];
-    let q = s["max_dynamic_pressure_pa"].as_f64().unwrap();
-    assert!((20e3..50e3).contains(&q), "{q}");
-    assert!((0.9..2.0).contains(&s["max_q_mach"].as_f64().unwrap()));
     assert_eq!(s["staging_times_s"][0], 151.0);
     assert_eq!(v["burnouts"].as_array().unwrap().len(), 2);
     let text = std::fs::read_to_string(&csv).unwrap();
-    assert!(text.starts_with("t_s,altitude_m,"));
+    assert!(text.starts_with("t_s,altitude_m,airspeed_m_s,dynamic_pressure_pa,"));
     assert_eq!(text.lines().count() as u64, 1 + v["rows"].as_u64().unwrap());
+    // The summary's max q (every 1 ms step) is the CSV's (every 0.1 s) at its peak: within
+    // 0.1 s and, q being flat there, 1e-4; its Mach number is the row's airspeed over the
+    // standard atmosphere's speed of sound.
+    let rows: Vec<Vec<f64>> =
+        text.lines().skip(1).map(|l| l.split(',').take(4).map(|x| x.parse().unwrap()).collect()).collect();
+    let peak = rows.iter().max_by(|a, b| a[3].total_cmp(&b[3])).unwrap();
+    let q = s["max_dynamic_pressure_pa"].as_f64().unwrap();
+    assert!(peak[3] <= q && peak[3] > q * (1.0 - 1e-4), "{} vs {q}", peak[3]);
+    assert!((peak[0] - s["max_q_time_s"].as_f64().unwrap()).abs() <= 0.1);
+    let mach = peak[2] / plant_sim::atmosphere::at_altitude(peak[1]).speed_of_sound_m_s;
+    assert!((mach - s["max_q_mach"].as_f64().unwrap()).abs() < 1e-3, "{mach} vs {}", s["max_q_mach"]);
     let binary = plant_sim::log::LogFile::from_bytes(&std::fs::read(dir.path().join("ref.bin")).unwrap()).unwrap();
     assert_eq!(binary.rows.len() as u64, v["rows"].as_u64().unwrap());
 }

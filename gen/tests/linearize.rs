@@ -134,18 +134,42 @@ fn numeric_linearization_matches_the_analytic_pitch_plane_model() {
     }
 }
 
+/// The unstable real pole of the linearized model at max q against an independent rigid-body
+/// model of the pitch plane written here from the model's aerodynamic strips: angle of attack,
+/// pitch rate and flight-path angle, with the strips' normal force and pitch damping, thrust
+/// and drag turning the path, and gravity's turning of a steep path. Measured: 0.7548 against
+/// 0.7478 rad/s (0.9 %; the full model's slosh pendulums and bending modes are what the rigid
+/// model omits), bound 2 %. The static estimate sqrt(M_alpha / I) (0.794 rad/s, what `gen
+/// model` reports) must lie above both: damping and path turning only slow the divergence.
 #[test]
 fn linearized_rigid_root_is_the_divergence_of_the_model() {
-    // The unstable real pole of the model at max q is near sqrt(M_alpha / I) (gen model's
-    // divergence root), reduced by pitch damping and path turning.
     let v = Vehicle::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher/kestrel2.toml")).unwrap();
     let model = Model::new(&v);
-    let lin = &along_reference(&model, &[60.0], &[Plane::Pitch], 4).unwrap().models[0];
+    let t_s = 60.0;
+    let lin = &along_reference(&model, &[t_s], &[Plane::Pitch], 4).unwrap().models[0];
     let unstable: Vec<f64> =
         lin.system.poles().iter().filter(|p| p.re > 0.1 && p.im.abs() < 1e-9).map(|p| p.re).collect();
     assert_eq!(unstable.len(), 1, "{:?}", lin.system.poles());
-    let divergence = model.aero(60.0).unwrap().divergence_rad_s;
-    assert!((unstable[0] / divergence - 1.0).abs() < 0.1, "{} vs {divergence}", unstable[0]);
+    let aero = model.aero(t_s).unwrap();
+    let flight = model.flight(t_s);
+    let mass = model.mass(t_s);
+    let (qs, speed) = (flight.dynamic_pressure_pa * aero.reference_area_m2, flight.speed_m_s);
+    // Arm of each strip forward of the centre of mass; a strip's angle of attack is
+    // alpha - arm q / V.
+    let arm = |s: &plant_sim::aero::Strip| mass.cg_station_m - s.x_center_m;
+    let n_alpha: f64 = aero.strips.iter().map(|s| qs * s.cn_alpha_dx).sum();
+    let m_alpha: f64 = aero.strips.iter().map(|s| qs * s.cn_alpha_dx * arm(s)).sum();
+    let m_q: f64 = aero.strips.iter().map(|s| -qs * s.cn_alpha_dx * arm(s).powi(2) / speed).sum();
+    let g = 9.80665 * (6.371e6 / (6.371e6 + flight.altitude_m)).powi(2);
+    let inertia = mass.pitch_inertia_kg_m2;
+    // alpha' = q - gamma', q' = (M_alpha alpha + M_q q) / I,
+    // gamma' = ((N_alpha + T - D) alpha + m g sin(gamma) gamma) / (m V).
+    let turn = (n_alpha + flight.thrust_n - flight.drag_n) / (flight.mass_kg * speed);
+    let gravity = g * flight.flight_path_deg.to_radians().sin() / speed;
+    let rigid = nalgebra::Matrix3::new(-turn, 1.0, -gravity, m_alpha / inertia, m_q / inertia, 0.0, turn, 0.0, gravity);
+    let root = rigid.complex_eigenvalues().iter().map(|p| p.re).fold(f64::MIN, f64::max);
+    assert!((unstable[0] / root - 1.0).abs() < 0.02, "{} vs the rigid model's {root}", unstable[0]);
+    assert!(root < aero.divergence_rad_s && unstable[0] < aero.divergence_rad_s, "{root} {}", aero.divergence_rad_s);
 }
 
 #[test]

@@ -161,10 +161,10 @@ mod tests {
         },
     ];
 
-    /// Agreement to the digits the reference states: half a unit in its last decimal.
-    fn close(got: f64, want: f64, what: &str) {
-        let decimals = format!("{want}").split_once('.').map_or(0, |(_, d)| d.len());
-        let tol = 0.5 * 10f64.powi(-(decimals as i32));
+    /// Agreement to the decimals the reference states (4, damping ratios 6): half a unit in
+    /// the last.
+    fn close(got: f64, want: f64, decimals: i32, what: &str) {
+        let tol = 0.5 * 10f64.powi(-decimals);
         assert!((got - want).abs() <= tol * (1.0 + 1e-9), "{what}: {got} vs {want} (tolerance {tol:e})");
     }
 
@@ -184,14 +184,14 @@ mod tests {
             };
             let a = analog("t", &input);
             let p = &a.pendulums[0];
-            close(p.omega_rad_s, c.omega_1, "omega_1");
-            close(p.freq_hz, c.f_1_hz, "f_1");
-            close(p.mass_kg / m, c.m1_over_m, "m1/m");
-            close(p.length_m, c.l_1, "L_1");
-            close(10.0 - p.hinge_station_m, c.hinge_above_cg, "hinge");
-            close(10.0 - p.bob_station_m, c.bob_above_cg, "bob");
-            close(p.damping, c.zeta_1, "zeta_1");
-            close(a.pendulums[1].mass_kg / m, c.m2_over_m, "m2/m");
+            close(p.omega_rad_s, c.omega_1, 4, "omega_1");
+            close(p.freq_hz, c.f_1_hz, 4, "f_1");
+            close(p.mass_kg / m, c.m1_over_m, 4, "m1/m");
+            close(p.length_m, c.l_1, 4, "L_1");
+            close(10.0 - p.hinge_station_m, c.hinge_above_cg, 4, "hinge");
+            close(10.0 - p.bob_station_m, c.bob_above_cg, 4, "bob");
+            close(p.damping, c.zeta_1, 6, "zeta_1");
+            close(a.pendulums[1].mass_kg / m, c.m2_over_m, 4, "m2/m");
             // The analog keeps the liquid's mass and centre.
             let total = a.fixed_mass_kg + a.pendulums.iter().map(|p| p.mass_kg).sum::<f64>();
             let moment = a.fixed_mass_kg * a.fixed_mass_station_m
@@ -221,6 +221,6 @@ mod tests {
             harmonics: 2,
             damping: None,
         };
-        close(analog("t", &input).pendulums[1].omega_rad_s, 7.2306, "omega_2");
+        close(analog("t", &input).pendulums[1].omega_rad_s, 7.2306, 4, "omega_2");
     }
 }

@@ -209,18 +209,36 @@ mod tests {
         assert_eq!(wind.steady_en_m_s(1101.0), (0.0, 0.0));
     }
 
+    /// The turbulence is the first-order Gauss-Markov process of its definition: variance
+    /// sigma^2 on each component, autocorrelation exp(-V tau / L), the components uncorrelated.
+    /// 2,000,000 steps of 3 m against L = 500 m are some 6000 independent correlation lengths,
+    /// so a variance estimate has a standard error of about 2 % and a correlation about 0.013;
+    /// the bounds are three of those.
     #[test]
-    fn turbulence_has_the_stated_variance() {
+    fn turbulence_has_the_stated_variance_and_correlation() {
         let t = Turbulence { sigma_m_s: 2.0, length_m: 500.0 };
+        let (speed_m_s, dt_s, count) = (300.0, 0.01, 2_000_000);
+        let lag = (t.length_m / (speed_m_s * dt_s)).round() as usize; // one correlation length
         let mut s = TurbulenceState::new(7, Some(&t));
-        let (mut sum2, count) = (0.0, 200_000);
+        let mut east = Vec::with_capacity(count);
+        let mut north = Vec::with_capacity(count);
         for _ in 0..count {
-            s.step(Some(&t), 300.0, 0.01);
-            sum2 += s.east_m_s * s.east_m_s;
+            s.step(Some(&t), speed_m_s, dt_s);
+            east.push(s.east_m_s);
+            north.push(s.north_m_s);
         }
-        // Correlated samples: 200000 steps of 3 m against L = 500 m are ~1200 correlation lengths,
-        // so the variance estimate is good to a few per cent.
-        let var = sum2 / f64::from(count);
-        assert!((var / 4.0 - 1.0).abs() < 0.1, "{var}");
+        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>() / a.len() as f64;
+        let variance = t.sigma_m_s.powi(2);
+        for (name, v) in [("east", &east), ("north", &north)] {
+            let var = dot(v, v);
+            assert!((var / variance - 1.0).abs() < 0.06, "{name} variance {var}");
+            let at_lag = dot(&v[lag..], &v[..count - lag]) / var;
+            assert!((at_lag - (-1.0f64).exp()).abs() < 0.04, "{name} autocorrelation at L/V {at_lag}");
+            let one_step = dot(&v[1..], &v[..count - 1]) / var;
+            let want = (-speed_m_s * dt_s / t.length_m).exp();
+            assert!((one_step - want).abs() < 1e-3, "{name} one-step correlation {one_step} vs {want}");
+        }
+        let cross = dot(&east, &north) / variance;
+        assert!(cross.abs() < 0.04, "east-north correlation {cross}");
     }
 }

@@ -1,7 +1,7 @@
-//! The README's figures are the product's, not a copy: the example's flight through the design
-//! wind is flown again and every command digest, the flight summary's figures and the design's
-//! tightest margins that README.md quotes must be what this build gives. A change that moves
-//! them fails here until the README is updated.
+//! The README's figures are the product's, not a copy: the example's flights through the design
+//! wind (the tables and the baseline PD loop) are flown again and every command digest, flight
+//! summary and baseline figure, and the design's tightest margins that README.md quotes must be
+//! what this build gives. A change that moves them fails here until the README is updated.
 
 use serde_json::Value;
 use tests::{example_flight, example_tables, root, run};
@@ -18,29 +18,75 @@ fn words_after<'t>(text: &'t str, after: &str) -> Vec<&'t str> {
         .collect()
 }
 
-#[test]
-fn the_readme_quotes_this_builds_flight() {
-    let args = example_flight("151");
+/// `plant-sim run` of the example through the design wind: with the tables (`tables`) or the
+/// baseline PD loop, as text or (`json`) a JSON summary.
+fn fly(tables: bool, json: bool) -> String {
+    let mut args = example_flight("151");
+    if !tables {
+        let at = args.iter().position(|a| a == "--tables").unwrap();
+        args.drain(at..at + 2);
+    }
+    if !json {
+        args.retain(|a| a != "--json");
+    }
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
     let out = run("plant-sim", &args);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let json: Value = serde_json::from_slice(&out.stdout).unwrap();
+    String::from_utf8(out.stdout).unwrap()
+}
+
+/// The README's code blocks that are a flight's summary (they start with "flew ").
+fn summary_blocks(text: &str) -> Vec<Vec<&str>> {
+    text.split("```")
+        .skip(1)
+        .step_by(2)
+        .map(|block| block.lines().skip(1).filter(|l| !l.is_empty() && *l != "...").collect::<Vec<_>>())
+        .filter(|lines| lines.first().is_some_and(|l| l.starts_with("flew ")))
+        .collect()
+}
+
+/// Every summary the README prints is, line for line, what this build's `plant-sim` prints for
+/// the tables or the baseline; each digest it quotes is the tables' flight.
+#[test]
+fn the_readme_quotes_this_builds_flights() {
     let text = readme();
-    let digest = json["command_digest"].as_str().unwrap();
+    let flown = [fly(true, false), fly(false, false)];
+    let blocks = summary_blocks(&text);
+    assert_eq!(blocks.len(), 2, "the README's flight summaries");
+    let mut matched = [false; 2];
+    for block in &blocks {
+        let Some(k) = flown.iter().position(|out| block.iter().all(|l| out.lines().any(|o| o == *l))) else {
+            panic!(
+                "README.md prints a summary this build does not fly:\n{}\nflown:\n{}\n{}",
+                block.join("\n"),
+                flown[0],
+                flown[1]
+            );
+        };
+        matched[k] = true;
+    }
+    assert_eq!(matched, [true, true], "one summary of each flight");
+    let digest = flown[0].lines().find_map(|l| l.strip_prefix("command digest ")).unwrap();
     let quoted = words_after(&text, "command digest ");
     assert!(quoted.len() >= 3, "the README quotes the digest {} times", quoted.len());
     for q in quoted {
         assert_eq!(q, digest, "README.md quotes command digest {q}; this build flies {digest}");
     }
+}
+
+/// The README's comparison with the baseline PD loop quotes the baseline's flight.
+#[test]
+fn the_readme_quotes_this_builds_baseline() {
+    let json: Value = serde_json::from_str(&fly(false, true)).unwrap();
     let f = |k: &str| json[k].as_f64().unwrap_or_else(|| panic!("no {k}"));
-    for line in [
-        format!("max q-alpha {:.0} Pa rad, max alpha {:.2} deg", f("max_q_alpha_pa_rad"), f("max_alpha_deg")),
-        format!("max gimbal {:.2} deg, max gimbal rate {:.2} deg/s", f("max_gimbal_deg"), f("max_gimbal_rate_deg_s")),
-        format!("max attitude error {:.2} deg", f("max_attitude_error_deg")),
-        format!("final altitude {:.0} m, speed {:.1} m/s", f("final_altitude_m"), f("final_speed_m_s")),
-    ] {
-        assert!(text.contains(&line), "README.md does not say {line:?}");
-    }
+    let claim = format!(
+        "(the baseline PD on the same wind: q-alpha {:.0} Pa rad, gimbal {:.2} deg, modal amplitude {:.2}, slosh {:.3} m)",
+        f("max_q_alpha_pa_rad"),
+        f("max_gimbal_deg"),
+        f("max_bending_eta"),
+        f("max_slosh_m")
+    );
+    assert!(readme().replace('\n', " ").contains(&claim), "README.md does not say {claim:?}");
 }
 
 #[test]

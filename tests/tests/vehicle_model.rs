@@ -95,17 +95,37 @@ fn aerodynamic_integrals_equal_the_distribution_for_any_cg() {
     }
 }
 
+/// The ascent's dynamic pressure and Mach number are those of the standard atmosphere (checked
+/// against the published US76 tables in plant-sim) at its altitude and speed, every 0.1 s, and
+/// max q is where this ascent has always put it (30.6 kPa at 54 s, Mach 1.13; the closed-loop
+/// flights, which steer by the tables, pass it at 29 kPa and Mach 1.05), to 1 %.
 #[test]
-fn flight_condition_is_plausible_through_max_q() {
+fn flight_condition_is_the_atmosphere_at_the_ascent() {
     let v = launcher();
     let model = Model::new(&v);
-    let (t_max, q_max) = (0..1500)
-        .map(|i| f64::from(i) * 0.1)
-        .map(|t| (t, model.flight(t).dynamic_pressure_pa))
-        .fold((0.0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
-    let mach = model.flight(t_max).mach;
-    assert!((20e3..60e3).contains(&q_max), "max q {q_max} Pa at {t_max} s");
-    assert!((0.9..2.0).contains(&mach), "Mach at max q {mach}");
+    let mut max = (0.0, 0.0);
+    for t in (0..1500).map(|i| f64::from(i) * 0.1) {
+        let f = model.flight(t);
+        let air = plant_sim::atmosphere::at_altitude(f.altitude_m);
+        let q = 0.5 * air.density_kg_m3 * f.speed_m_s.powi(2);
+        assert!(
+            (f.dynamic_pressure_pa - q).abs() <= 1e-9 * q.max(1.0),
+            "t = {t} s: q {} vs {q}",
+            f.dynamic_pressure_pa
+        );
+        let mach = f.speed_m_s / air.speed_of_sound_m_s;
+        assert!((f.mach - mach).abs() <= 1e-9 * mach.max(1.0), "t = {t} s: Mach {} vs {mach}", f.mach);
+        if f.dynamic_pressure_pa > max.1 {
+            max = (t, f.dynamic_pressure_pa);
+        }
+    }
+    let mach = model.flight(max.0).mach;
+    assert!(
+        (mach / 1.1306 - 1.0).abs() < 0.01 && (max.1 / 30_592.0 - 1.0).abs() < 0.01,
+        "max q {} Pa at {} s, Mach {mach}",
+        max.1,
+        max.0
+    );
 }
 
 #[test]
