@@ -226,6 +226,20 @@ mod tests {
         }
     }
 
+    /// Every buffer shorter than the frame is refused, none written past; the exact length works.
+    #[test]
+    fn a_short_output_buffer_is_refused() {
+        let (whole, n) = frame_bytes(&sample());
+        for len in 0..n {
+            let mut out = [0u8; MAX_FRAME];
+            assert_eq!(encode(&sample(), &mut out[..len]), Err(FrameError::BufferTooSmall), "{len} bytes");
+            assert!(out[len..].iter().all(|b| *b == 0), "{len} bytes: written past the buffer");
+        }
+        let mut out = [0u8; MAX_FRAME];
+        assert_eq!(encode(&sample(), &mut out[..n]), Ok(n));
+        assert_eq!(out[..n], whole[..n]);
+    }
+
     #[test]
     fn messages_survive_the_stream() {
         let (bytes, n) = frame_bytes(&sample());

@@ -426,7 +426,8 @@ impl<'a> Table<'a> {
 }
 
 /// Writes a table into `out`; returns its length. The header's dimensions and lengths and the
-/// file's CRC are filled in here from the records.
+/// file's CRC are filled in here from the records. `out` needs the file's length plus up to 112
+/// bytes of working room (the payload is written behind the largest header, then moved).
 pub fn write(contents: &Contents, out: &mut [u8]) -> Result<usize, TableError> {
     let Contents { vehicle, rate_hz, valid_s, gyros, limits, program, points } = *contents;
     let first = points.first().ok_or(TableError::OverCapacity)?;
@@ -529,19 +530,40 @@ mod tests {
         }
     }
 
-    /// A valid table of `points` points with n = 3 states.
-    fn sample(points: usize) -> Vec<u8> {
+    /// What `sample` writes: `points` points with n = 3 states, a program and limits.
+    fn sample_contents(points: usize) -> (Vec<Point>, [ProgramPoint; 2], Limits) {
         let pts: Vec<Point> = (0..points)
             .map(|i| Point { time_s: i as f32 * 5.0, planes: [gains(3, i as f32), gains(3, -(i as f32))] })
             .collect();
         let program =
             [ProgramPoint { time_s: 0.0, elevation_rad: 1.57 }, ProgramPoint { time_s: 1.0, elevation_rad: 1.5 }];
         assert_eq!(program[1].time_s, PROGRAM[1].time_s);
-        let limits = Limits { gimbal_rad: 0.1, gimbal_rate_rad_s: 0.3, engines: 1 };
+        (pts, program, Limits { gimbal_rad: 0.1, gimbal_rate_rad_s: 0.3, engines: 1 })
+    }
+
+    /// A valid table of `points` points with n = 3 states.
+    fn sample(points: usize) -> Vec<u8> {
+        let (pts, program, limits) = sample_contents(points);
         let mut out = vec![0u8; 16 * 1024];
         let n = put(100.0, &limits, &program, &pts, &mut out).unwrap();
         out.truncate(n);
         out
+    }
+
+    /// A table that does not fit the output is refused at every shorter length.
+    #[test]
+    fn a_short_output_buffer_is_refused() {
+        let whole = sample(4);
+        let (pts, program, limits) = sample_contents(4);
+        for len in [0, 1, 112, whole.len() / 2, whole.len() - 1] {
+            let mut out = vec![0u8; len];
+            assert_eq!(put(100.0, &limits, &program, &pts, &mut out), Err(TableError::BufferTooSmall), "{len} bytes");
+        }
+        // While writing, the payload sits behind the largest header's room: the file's length
+        // plus 112 bytes always suffice.
+        let mut out = vec![0u8; whole.len() + 112];
+        assert_eq!(put(100.0, &limits, &program, &pts, &mut out), Ok(whole.len()));
+        assert_eq!(out[..whole.len()], whole[..]);
     }
 
     #[test]

@@ -268,4 +268,19 @@ mod tests {
         let e = care(&m(1, 1, &[-1.0]), &m(1, 1, &[1.0]), &m(1, 1, &[-1.0])).unwrap_err();
         assert!(e.to_string().contains("Q is not symmetric positive semidefinite"), "{e}");
     }
+
+    #[test]
+    fn refuses_a_boundary_mode_the_weight_does_not_see() {
+        // An integrator (s = 0; z = 1 sampled) that Q does not weight: no stabilizing solution
+        // exists, whatever the input does.
+        let g = DMatrix::identity(2, 2);
+        let q = m(2, 2, &[0.0, 0.0, 0.0, 1.0]);
+        let e = care(&m(2, 2, &[0.0, 0.0, 0.0, -1.0]), &g, &q).unwrap_err();
+        assert!(matches!(e, RiccatiError::NotDetectable { re, im, .. } if re.abs() < 1e-12 && im == 0.0), "{e}");
+        assert!(e.to_string().contains("on the stability boundary is not detectable"), "{e}");
+        let e = dare(&m(2, 2, &[1.0, 0.0, 0.0, 0.5]), &g, &q).unwrap_err();
+        assert!(matches!(e, RiccatiError::NotDetectable { re, .. } if (re - 1.0).abs() < 1e-12), "{e}");
+        // Weighted, the same integrator is solved.
+        assert!(care(&m(2, 2, &[0.0, 0.0, 0.0, -1.0]), &g, &DMatrix::identity(2, 2)).is_ok());
+    }
 }
