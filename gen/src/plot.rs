@@ -66,9 +66,7 @@ fn line_chart(path: &Path, axes: &Axes, x: Range<f64>, y: Range<f64>, curves: &[
             .draw()?;
         root.present()?;
     }
-    let tmp = path.with_extension("svg.partial");
-    std::fs::write(&tmp, svg).with_context(|| format!("cannot write {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))
+    plant_sim::log::write_atomically(path, svg.as_bytes()).with_context(|| format!("cannot write {}", path.display()))
 }
 
 /// Translation of each mode against station.

@@ -5,10 +5,11 @@
 //! expect from a test table and keeps every lookup continuous.
 
 /// Index `i` of the interval `[xs[i], xs[i+1]]` holding `x` and the fraction within it.
-/// `xs` must be increasing and hold at least one value.
+/// `xs` must be increasing and hold at least one value. A NaN `x` (a state that has turned
+/// non-finite, which the run then reports) takes the first row rather than panicking.
 pub fn locate(xs: &[f64], x: f64) -> (usize, f64) {
     let n = xs.len();
-    if n < 2 || x <= xs[0] {
+    if n < 2 || x.is_nan() || x <= xs[0] {
         return (0, 0.0);
     }
     if x >= xs[n - 1] {
@@ -64,6 +65,10 @@ mod tests {
         assert_eq!(linear(&xs, &ys, 0.5), 1.0);
         assert_eq!(linear(&xs, &ys, 2.0), 4.0);
         assert_eq!(linear(&xs, &ys, 9.0), 6.0);
+        // Non-finite inputs: clamped, never out of bounds.
+        assert_eq!(locate(&xs, f64::NAN), (0, 0.0));
+        assert_eq!(locate(&xs, f64::INFINITY), (1, 1.0));
+        assert_eq!(locate(&xs, f64::NEG_INFINITY), (0, 0.0));
     }
 
     #[test]

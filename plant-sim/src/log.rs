@@ -61,12 +61,17 @@ impl LogFile {
     }
 }
 
-/// Writes bytes to `path` through a temporary file in the same folder.
+/// Writes bytes to `path` through a temporary file in the same folder, renamed over `path`
+/// when complete: a reader sees the old file or the new one, and a failed write (a full disk)
+/// leaves neither a partial file nor a changed one.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(".partial");
-    std::fs::write(&tmp, bytes)?;
-    std::fs::rename(&tmp, path)
+    let written = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
+    if written.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written
 }
 
 #[cfg(test)]

@@ -6,7 +6,8 @@
 //! management with a gyro failed in flight (`redundancy`), the review's time jump replayed
 //! (`time_integrity`), one fc-core dependency tree across the lockfiles
 //! (`flight_dependencies`), the README's figures flown again (`readme`), and `gen design`'s
-//! verification flight against `plant-sim`'s (`verification_flight`), which drive the release
+//! verification flight against `plant-sim`'s (`verification_flight`), the documented error paths
+//! and atomic outputs of the programs (`error_paths`), which drive the release
 //! programs as a user does. Command-line tests of one program sit next to it (`gen/tests/`).
 //! This library holds what the tests share: where the examples and the programs are, and the
 //! example's tables, designed once per test binary.

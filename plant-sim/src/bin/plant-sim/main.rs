@@ -204,7 +204,13 @@ fn run(cli: Cli) -> Result<String> {
                     .with_context(|| format!("cannot write {}", path.display()))?;
             }
             if !summary.finite {
-                anyhow::bail!("{}: the state became non-finite at t = {} s", vehicle.display(), summary.duration_s);
+                let logged =
+                    log.as_ref().map(|p| format!(" (the log up to then: {})", p.display())).unwrap_or_default();
+                anyhow::bail!(
+                    "{}: the state became non-finite at t = {} s{logged}",
+                    vehicle.display(),
+                    summary.duration_s
+                );
             }
             let exceeded = summary.exceeded(&v.spec.limits, model.gimbal_limit_deg(0.0, summary.duration_s));
             if json {
