@@ -43,15 +43,32 @@ linker_env() {
   fi
 }
 
-# The command digest of a `plant-sim run --json` on standard input.
-digest_of() { sed -n 's/.*"command_digest": "\([0-9a-f]*\)".*/\1/p'; }
+# The command digest in the JSON summary file $1 (parsed as JSON, not scraped).
+digest_of() { python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))["command_digest"])' "$1"; }
+# `plant-sim run` with the arguments after $1, its JSON summary into $out/$1.json and its stderr
+# into $out/$1.err; prints the command digest, or reports the exit status and the error line and
+# prints nothing.
+fly() {
+  local name=$1
+  shift
+  if ./target/release/plant-sim run "$@" --json >"$out/$name.json" 2>"$out/$name.err"; then
+    digest_of "$out/$name.json"
+  else
+    echo "plant-sim run ($name) exited $?: $(tail -1 "$out/$name.err")" | tee -a "$report" >&2
+  fi
+}
+# Waits up to 30 s (a loaded 2-core machine starts QEMU slowly) for the test $@ to hold.
+await() {
+  for _ in $(seq 300); do "$@" && return 0; sleep 0.1; done
+  echo "FAIL: waited 30 s for: $*" | tee -a "$report"
+  return 1
+}
 
 echo "== cross: the example's tables and a recorded closed-loop flight (host)"
 cargo build --release --quiet -p gen -p plant-sim
 ./target/release/gen design "$vehicle" -o "$out/design" --allow-violations --wind "$wind" >"$out/design.log"
-./target/release/plant-sim run "$vehicle" --tables "$out/design/tables.bin" --wind "$wind" \
-  --record-frames "$out/frames.bin" --json >"$out/host.json"
-host_digest=$(digest_of <"$out/host.json")
+host_digest=$(fly host "$vehicle" --tables "$out/design/tables.bin" --wind "$wind" --record-frames "$out/frames.bin")
+[ -n "$host_digest" ] || exit 1
 echo "host: command digest $host_digest"
 # The fault drill on the same frames on the host (fc_core::drill): digest and ticks per path, which
 # every emulated processor must reproduce.
@@ -166,12 +183,10 @@ qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic -monitor none -ico
   -kernel fc-core/firmware/target/thumbv7em-none-eabihf/release/serve >"$out/qemu-serve.log" 2>&1 &
 qemu=$!
 trap 'kill $qemu 2>/dev/null || true' EXIT
-for _ in $(seq 50); do [ -S "$socket" ] && break; sleep 0.1; done
-sil=$(./target/release/plant-sim run "$vehicle" --tables "$out/design/tables.bin" --wind "$wind" \
-  --duration "$pil_seconds" --json | digest_of)
+await test -S "$socket" || status=1
+sil=$(fly sil "$vehicle" --tables "$out/design/tables.bin" --wind "$wind" --duration "$pil_seconds")
 start_ns=$(date +%s%N)
-pil=$(./target/release/plant-sim run "$vehicle" --pil "$socket" --wind "$wind" --duration "$pil_seconds" --json |
-  digest_of) || true
+pil=$(fly pil "$vehicle" --pil "$socket" --wind "$wind" --duration "$pil_seconds")
 elapsed_ms=$(( ($(date +%s%N) - start_ns) / 1000000 ))
 kill $qemu 2>/dev/null || true
 echo "processor in the loop: $pil_seconds s of flight in $elapsed_ms ms, digest ${pil:-none} (in process: $sil)" | tee -a "$report"
@@ -190,8 +205,8 @@ serve_elf=$root/fc-core/firmware/target/thumbv7em-none-eabihf/release/serve
 cargo build --release --quiet -p hil-bridge
 echo "== cross: processor in the loop behind the bridge (--controller pil), ${pil_seconds} s"
 start_ns=$(date +%s%N)
-bridged=$(./target/release/plant-sim run "$vehicle" --tables "$out/design/tables.bin" --wind "$wind" \
-  --duration "$pil_seconds" --controller pil --firmware "$serve_elf" --json | digest_of) || true
+bridged=$(fly bridged "$vehicle" --tables "$out/design/tables.bin" --wind "$wind" --duration "$pil_seconds" \
+  --controller pil --firmware "$serve_elf")
 elapsed_ms=$(( ($(date +%s%N) - start_ns) / 1000000 ))
 echo "processor in the loop over the bridge: $pil_seconds s of flight in $elapsed_ms ms, digest ${bridged:-none} (in process: $sil)" | tee -a "$report"
 if [ -n "$bridged" ] && [ "$bridged" = "$sil" ]; then
@@ -229,12 +244,11 @@ echo "== cross: the flight processor on a serial port (QEMU's UART as a pseudo-t
 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic -monitor none -icount shift=0 \
   -serial pty -kernel "$serve_elf" >"$out/qemu-pty.log" 2>&1 &
 qemu=$!
-for _ in $(seq 50); do grep -q '/dev/pts/' "$out/qemu-pty.log" && break; sleep 0.1; done
+await grep -q '/dev/pts/' "$out/qemu-pty.log" || status=1
 pty=$(grep -o '/dev/pts/[0-9]*' "$out/qemu-pty.log" | head -1)
-serial_sil=$(./target/release/plant-sim run "$vehicle" --tables "$out/design/tables.bin" --wind "$wind" \
-  --duration 5 --json | digest_of)
-serial=$(./target/release/plant-sim run "$vehicle" --tables "$out/design/tables.bin" --wind "$wind" \
-  --duration 5 --controller pil --serial "$pty" --json | digest_of) || true
+serial_sil=$(fly serial-sil "$vehicle" --tables "$out/design/tables.bin" --wind "$wind" --duration 5)
+serial=$(fly serial "$vehicle" --tables "$out/design/tables.bin" --wind "$wind" --duration 5 \
+  --controller pil --serial "$pty")
 kill $qemu 2>/dev/null || true
 if [ -n "$serial" ] && [ "$serial" = "$serial_sil" ]; then
   echo "ok: the flight processor on serial port $pty commands bit for bit what fc-core in process does" | tee -a "$report"
@@ -256,7 +270,7 @@ disrupt_qemu() {
 # What the disrupted run reported: the link's events and slips, and any emulator left running.
 lost_of() { grep -c 'the controller process \(died\|is gone\)' "$out/qemu-$1.json" || true; }
 resynced_of() { grep -c 'resynchronised' "$out/qemu-$1.json" || true; }
-late_of() { sed -n 's/.*"late_ticks": \([0-9]*\).*/\1/p' "$out/qemu-$1.json" | head -1; }
+late_of() { python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))["late_ticks"])' "$out/qemu-$1.json" 2>/dev/null || true; }
 emulators_left() { pgrep -f "qemu-system-arm.*$serve_elf" || true; }
 # Reports a disrupted run: $1 the check's status, $2 the run's name, $3 the line if it passed, $4
 # if it failed (then the run's stderr follows).

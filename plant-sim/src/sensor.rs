@@ -197,3 +197,76 @@ impl Sensors {
         self.channels[i].latest
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A rate gyro sampled at 100 Hz with a 5 Hz bandwidth, scale 1.02, bias 0.01, a 0.001
+    /// quantum and a 25 ms delay, no noise.
+    fn gyro() -> Sensor {
+        Sensor {
+            name: "g".into(),
+            kind: SensorKind::RateGyro,
+            station_m: 0.0,
+            noise_std: 0.0,
+            bias: 0.01,
+            scale_factor: 1.02,
+            quantization: 0.001,
+            bandwidth_hz: 5.0,
+            sample_rate_hz: 100.0,
+            delay_s: 0.025,
+        }
+    }
+
+    fn truth(signal: f64) -> Truth {
+        Truth { attitude: UnitQuaternion::identity(), signal: [signal, 0.0, -signal] }
+    }
+
+    /// Runs a unit step (from zero after the first sample) through the sensor every 1 ms for
+    /// 0.2 s; returns the first component of the latest delivered reading at each ms.
+    fn step_response(spec: &Sensor) -> Vec<Option<f64>> {
+        let mut s = Sensors::new(std::slice::from_ref(spec), 1, false, &[]);
+        (0..200u64)
+            .map(|ms| {
+                let t_us = ms * 1000;
+                if s.sampling(0, t_us) {
+                    s.sample(t_us, &[truth(if ms == 0 { 0.0 } else { 1.0 })]);
+                }
+                s.deliver(t_us);
+                s.latest(0).map(|(r, _)| r[0])
+            })
+            .collect()
+    }
+
+    /// The documented chain against its closed form: the first-order low-pass discretized
+    /// exactly at the sample period, y_k = 1 - exp(-2 pi B k T) for a unit step, then scale,
+    /// bias and quantization, reported one delay later and held between samples.
+    #[test]
+    fn a_step_through_filter_scale_bias_quantization_and_delay() {
+        let spec = gyro();
+        let got = step_response(&spec);
+        // Nothing before the first sample's delay has passed.
+        assert!(got[..25].iter().all(Option::is_none), "{:?}", &got[..26]);
+        let period_s = 0.01;
+        for (ms, reading) in got.iter().enumerate().skip(25) {
+            // The sample taken at ms - 25, the last one on the 10 ms grid.
+            let k = (ms - 25) / 10;
+            let filtered = 1.0 - (-std::f64::consts::TAU * spec.bandwidth_hz * period_s * k as f64).exp();
+            let want = ((spec.scale_factor * filtered + spec.bias) / spec.quantization).round() * spec.quantization;
+            assert_eq!(reading.unwrap(), want, "at {ms} ms (sample {k})");
+        }
+        // And the quantum is what it says: every reading a multiple of it.
+        assert!(got.iter().flatten().all(|r| ((r / 0.001) - (r / 0.001).round()).abs() < 1e-9));
+    }
+
+    /// The INS is not filtered: its reading follows the step at the next sample.
+    #[test]
+    fn the_ins_is_not_filtered() {
+        let spec =
+            Sensor { kind: SensorKind::Ins, quantization: 0.0, bias: 0.0, scale_factor: 1.0, delay_s: 0.0, ..gyro() };
+        let got = step_response(&spec);
+        assert_eq!(got[0], Some(0.0));
+        assert!(got[10..].iter().all(|r| *r == Some(1.0)), "{:?}", &got[..12]);
+    }
+}

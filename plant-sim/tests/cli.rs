@@ -160,3 +160,25 @@ fn recorded_frames_replay_and_a_missing_processor_is_named() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.lines().count() == 1 && err.contains("nobody.sock"), "{err}");
 }
+
+/// `--j2` and `--rotating-earth` reach the plant: each changes the flight (its final state),
+/// and by the size its physics gives over 30 s (J2: about 1e-3 of gravity, metres; the
+/// rotating Earth: the launch site's 408 m/s east, so the inertial speed grows by that order).
+#[test]
+fn the_environment_flags_change_the_flight() {
+    let vehicle = examples().join("launcher/kestrel2.toml");
+    let fly = |flag: Option<&str>| {
+        let mut args = vec!["run", vehicle.to_str().unwrap(), "--duration", "30", "--no-noise", "--json"];
+        args.extend(flag);
+        let out = plant_sim(&args);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let s: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        (s["final_altitude_m"].as_f64().unwrap(), s["final_speed_m_s"].as_f64().unwrap())
+    };
+    let (h0, v0) = fly(None);
+    let (h_j2, v_j2) = fly(Some("--j2"));
+    let (_, v_rot) = fly(Some("--rotating-earth"));
+    assert!((h_j2 - h0).abs() > 0.05 && (h_j2 - h0).abs() < 20.0, "J2 moved the altitude {} m", h_j2 - h0);
+    assert!((v_j2 - v0).abs() < 1.0);
+    assert!(v_rot - v0 > 200.0 && v_rot - v0 < 450.0, "the rotating Earth added {} m/s", v_rot - v0);
+}

@@ -392,3 +392,78 @@ fn the_gimbal_limit_is_that_of_the_engines_burning() {
     assert_eq!(model.gimbal_limit_deg(0.0, s1_end - 1.0), 6.0);
     assert_eq!(model.gimbal_limit_deg(0.0, v.end_time_s()), 5.0);
 }
+
+/// J2 gravity is the gradient of the oblate Earth's potential
+/// U = -mu/r (1 - J2 (R/r)^2 (3 sin^2(lat) - 1) / 2), differentiated here numerically (central
+/// differences of 1 m: truncation about 1e-12 of g), at the equator, the pole and between; at
+/// the equator and pole it is the textbook mu/r^2 (1 + 3/2 J2 (R/r)^2) and mu/r^2 (1 - 3 J2 (R/r)^2).
+#[test]
+fn j2_gravity_is_the_gradient_of_the_oblate_potential() {
+    use plant_sim::dynamics::{J2, gravity};
+    use plant_sim::gravity::{MU_EARTH_M3_S2 as MU, R_EARTH_M as RE};
+    let potential = |r: &Vector3<f64>| {
+        let n = r.norm();
+        let s2 = (r.z / n).powi(2);
+        -MU / n * (1.0 - J2 * (RE / n).powi(2) * (3.0 * s2 - 1.0) / 2.0)
+    };
+    for (lat_deg, lon_deg, alt_m) in [(0.0, 0.0, 0.0), (28.5, -80.6, 12_000.0), (-61.0, 140.0, 300e3), (90.0, 0.0, 0.0)]
+    {
+        let (lat, lon): (f64, f64) = (f64::to_radians(lat_deg), f64::to_radians(lon_deg));
+        let r = (RE + alt_m) * Vector3::new(lat.cos() * lon.cos(), lat.cos() * lon.sin(), lat.sin());
+        let h = 1.0;
+        let grad = Vector3::from_fn(|i, _| {
+            let mut e = Vector3::zeros();
+            e[i] = h;
+            (potential(&(r + e)) - potential(&(r - e))) / (2.0 * h)
+        });
+        let g = gravity(Gravity::J2, &r);
+        assert!((g + grad).norm() < 1e-9 * g.norm(), "lat {lat_deg}: {g} vs {}", -grad);
+        // J2 moves gravity by 1e-3 to 3.2e-3 (pole) of itself: what the flag changes.
+        let spherical = gravity(Gravity::InverseSquare, &r);
+        let moved = (g - spherical).norm() / spherical.norm();
+        assert!((1e-3..3.3e-3).contains(&moved), "lat {lat_deg}: {moved:e}");
+    }
+    let k = 1.5 * J2;
+    assert!((gravity(Gravity::J2, &Vector3::new(RE, 0.0, 0.0)).x + MU / RE.powi(2) * (1.0 + k)).abs() < 1e-12);
+    assert!((gravity(Gravity::J2, &Vector3::new(0.0, 0.0, RE)).z + MU / RE.powi(2) * (1.0 - 2.0 * k)).abs() < 1e-12);
+}
+
+/// With `rotating_earth` the vehicle starts with the launch site's velocity (omega (R + h)
+/// cos(lat) eastward, 408 m/s at Kestrel-2's 28.5 deg) and the air moves with the Earth: over
+/// 20 s of flight its motion relative to the rotating Earth is the non-rotating flight's, up to
+/// the Coriolis and centrifugal accelerations (2 omega v and omega^2 R: under 0.05 m/s^2 here,
+/// so within 1 m/s and 10 m), while a plant that left the air at rest in inertial space would
+/// fly through a 408 m/s crosswind.
+#[test]
+fn the_rotating_earth_carries_the_vehicle_and_its_air() {
+    use plant_sim::dynamics::OMEGA_EARTH_RAD_S as OMEGA;
+    let v = launcher();
+    let model = Model::new(&v);
+    let co = Coefficients::new(&model, 2).unwrap();
+    let fly = |rotating: bool, seconds: f64| {
+        let mut sc = Scenario::nominal(&model, seconds);
+        sc.sensor_noise = false;
+        sc.environment.rotating_earth = rotating;
+        let mut controller = Baseline::new(&model, &co, sc.controller_period_us as f64 * 1e-6);
+        let mut sim = Simulation::new(&model, &co, sc);
+        sim.run(&mut controller, None);
+        let s = &sim.state;
+        (Vector3::new(s[0], s[1], s[2]), Vector3::new(s[3], s[4], s[5]))
+    };
+    let fp = v.spec.flight_program.as_ref().unwrap();
+    let site_speed =
+        OMEGA * (plant_sim::gravity::R_EARTH_M + fp.launch_altitude_m) * fp.launch_latitude_deg.to_radians().cos();
+    let (_, v0) = fly(true, 0.0);
+    assert!((v0.norm() - site_speed).abs() < 1e-9 * site_speed && v0.z == 0.0, "{v0} vs {site_speed}");
+    let omega = Vector3::new(0.0, 0.0, OMEGA);
+    let (r_rot, v_rot) = fly(true, 20.0);
+    let (r_fix, v_fix) = fly(false, 20.0);
+    // The rotating run's position and velocity relative to the Earth, brought back to the
+    // launch frame by undoing 20 s of the Earth's turn.
+    let undo = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), -OMEGA * 20.0);
+    let r_rel = undo * r_rot;
+    let v_rel = undo * (v_rot - omega.cross(&r_rot));
+    assert!((r_rel - r_fix).norm() < 10.0, "position {} m apart", (r_rel - r_fix).norm());
+    assert!((v_rel - v_fix).norm() < 1.0, "velocity {} m/s apart", (v_rel - v_fix).norm());
+    assert!(v_fix.norm() > 100.0);
+}
