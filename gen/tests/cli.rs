@@ -286,3 +286,115 @@ fn notch_command_gives_the_reference_biquad() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("Nyquist"));
 }
+
+/// `gen lti zeros | c2d | freqresp | ctrb | obsv` against closed forms on models small enough to
+/// solve by hand.
+#[test]
+fn lti_commands_against_closed_forms() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, text: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_owned()
+    };
+    let close = |v: &Value, want: f64, tol: f64| {
+        let got = v.as_f64().unwrap();
+        assert!((got - want).abs() <= tol, "{got} vs {want}");
+    };
+    // (s + 1)(s + 2) / ((s + 1)(s + 2)(s + 3)): zeros at -1 and -2.
+    let tf = write("tf.json", r#"{"num":[1,3,2],"den":[1,6,11,6]}"#);
+    let zeros = json(&["lti", "zeros", &tf, "--json"]);
+    let mut re: Vec<f64> = zeros.as_array().unwrap().iter().map(|z| z["re"].as_f64().unwrap()).collect();
+    re.sort_by(f64::total_cmp);
+    assert_eq!(re.len(), 2);
+    assert!((re[0] + 2.0).abs() < 1e-12 && (re[1] + 1.0).abs() < 1e-12, "{re:?}");
+    assert!(zeros.as_array().unwrap().iter().all(|z| z["im"] == 0.0));
+    // x' = -2 x + u sampled with a hold at T = 0.1 s: e^(-2T) and (1 - e^(-2T)) / 2; one sample of
+    // input delay appends the held input as a state.
+    let first = write("first.json", r#"{"A":[[-2]],"B":[[1]],"C":[[1]],"D":[[0]]}"#);
+    let d = json(&["lti", "c2d", &first, "--dt", "0.1", "--json"]);
+    let ad = (-0.2f64).exp();
+    close(&d["A"][0][0], ad, 1e-15);
+    close(&d["B"][0][0], (1.0 - ad) / 2.0, 1e-15);
+    close(&d["dt"], 0.1, 0.0);
+    let delayed = json(&["lti", "c2d", &first, "--dt", "0.1", "--delay-samples", "1", "--json"]);
+    assert_eq!(delayed["A"].as_array().unwrap().len(), 2);
+    close(&delayed["A"][0][1], (1.0 - ad) / 2.0, 1e-15);
+    assert_eq!((delayed["A"][1][1].as_f64(), delayed["B"][1][0].as_f64()), (Some(0.0), Some(1.0)));
+    // 1 / (s + 2) at 0.2, 2 and 20 rad/s: magnitude 1 / sqrt(w^2 + 4), phase -atan(w / 2).
+    let f = json(&["lti", "freqresp", &first, "--omega", "0.2:20:3", "--json"]);
+    let r = &f["response"][0];
+    for (k, w) in [0.2f64, 2.0, 20.0].into_iter().enumerate() {
+        close(&f["omega_rad_s"][k], w, 1e-12 * w);
+        close(&r["magnitude_db"][k], -10.0 * (w * w + 4.0).log10(), 1e-12);
+        close(&r["phase_deg"][k], -(w / 2.0).atan().to_degrees(), 1e-12);
+    }
+    // Two decoupled modes, -1 driven and -3 not, -3 seen and -1 not: PBH and Gramian measures.
+    let pair = write(
+        "pair.json",
+        r#"{"A":[[-1,0],[0,-3]],"B":[[1],[0]],"C":[[0,1]],"states":["a","b"],"inputs":["u"],"outputs":["y"]}"#,
+    );
+    let mode =
+        |v: &Value, re: f64| v["modes"].as_array().unwrap().iter().find(|m| m["eigenvalue"][0] == re).unwrap().clone();
+    let c = json(&["lti", "ctrb", &pair, "--json"]);
+    assert_eq!((c["verdict"].as_str(), c["kalman_rank"].as_u64()), (Some("uncontrollable"), Some(1)));
+    assert_eq!(mode(&c, -3.0)["verdict"], "uncontrollable");
+    assert_eq!(mode(&c, -1.0)["verdict"], "controllable");
+    close(&mode(&c, -1.0)["gramian"], 0.5, 1e-12); // integral of e^(-2t)
+    let o = json(&["lti", "obsv", &pair, "--json"]);
+    assert_eq!(o["verdict"], "unobservable");
+    assert_eq!(mode(&o, -1.0)["verdict"], "unobservable");
+    close(&mode(&o, -3.0)["gramian"], 1.0 / 6.0, 1e-12); // integral of e^(-6t)
+}
+
+/// The shipped tip-mass beam (examples/beam/tip-mass-beam.toml: the uniform 10 m beam, with a
+/// tip mass equal to its own, mu = 1) against the exact frequency equation of a free-free beam
+/// with an end mass, 1 - cos(bL) cosh(bL) + mu bL (sin(bL) cosh(bL) - cos(bL) sinh(bL)) = 0
+/// (Euler-Bernoulli; the end's shear balances the mass's inertia), solved here by bisection.
+/// The 40-element model converges as h^4: measured 6.5e-8 to 8.6e-6 over the four modes.
+#[test]
+fn the_tip_mass_beam_has_the_exact_frequencies() {
+    let beam = example("beam/tip-mass-beam.toml");
+    let v = json(&["modes", beam.to_str().unwrap(), "--time", "0", "--json"]);
+    let equation = |b: f64| 1.0 - b.cos() * b.cosh() + b * (b.sin() * b.cosh() - b.cos() * b.sinh());
+    let mut roots = Vec::new();
+    let step = 1e-3;
+    let mut a = 1.0;
+    while roots.len() < 4 {
+        let b = a + step;
+        if equation(a) * equation(b) < 0.0 {
+            let (mut lo, mut hi) = (a, b);
+            for _ in 0..60 {
+                let mid = 0.5 * (lo + hi);
+                if equation(lo) * equation(mid) <= 0.0 { hi = mid } else { lo = mid }
+            }
+            roots.push(0.5 * (lo + hi));
+        }
+        a = b;
+    }
+    // Between the free-free (4.730) and free-pinned (3.927) first roots, as examples/README.md says.
+    assert!(roots[0] > 3.9266 && roots[0] < 4.730, "{roots:?}");
+    let scale = (2.0e7f64 / (150.0 * 1e4)).sqrt() / std::f64::consts::TAU; // sqrt(EI / (m' L^4)) / 2 pi
+    for (k, root) in roots.iter().enumerate() {
+        let exact = root * root * scale;
+        let got = v["modes"][k]["freq_hz"].as_f64().unwrap();
+        assert!((got / exact - 1.0).abs() < 2e-5, "mode {}: {got} Hz vs {exact} Hz", k + 1);
+    }
+}
+
+/// The shipped allmargin example, 25 / (s^3 + 10 s^2 + 10 s + 10) (MATLAB's `allmargin`
+/// documentation: GM 3.6 at 3.162 rad/s, PM 29.11 deg at 1.784 rad/s). The phase crosses -180
+/// deg where 10 w - w^3 = 0, at sqrt(10), with |G| = 25 / 90: the gain margin is 3.6 exactly.
+#[test]
+fn the_allmargin_example_has_matlabs_margins() {
+    let example = example("lti/allmargin-example.json");
+    let m = json(&["lti", "margins", example.to_str().unwrap(), "--json"]);
+    assert!((m["gm"]["omega_rad_s"].as_f64().unwrap() - 10f64.sqrt()).abs() < 1e-12);
+    assert!((m["gm"]["gain_margin"].as_f64().unwrap() - 3.6).abs() < 1e-12);
+    let pm = m["pm"]["phase_margin_deg"].as_f64().unwrap();
+    let w = m["pm"]["omega_rad_s"].as_f64().unwrap();
+    assert!((pm - 29.11).abs() <= 0.005 && (w - 1.784).abs() <= 0.0005, "{pm} deg at {w} rad/s");
+    let delay = m["pm"]["delay_margin_s"].as_f64().unwrap();
+    assert!((delay - pm.to_radians() / w).abs() < 1e-12);
+    assert_eq!(m["closed_loop_stable"], true);
+}
