@@ -10,9 +10,12 @@ fn examples() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher")
 }
 
-fn design(dir: &Path, extra: &[&str]) -> Output {
+/// `gen design` of the example into `dir` on `threads` worker threads (rayon's pool, which
+/// faer's parallel kernels share).
+fn design(dir: &Path, threads: usize, extra: &[&str]) -> Output {
     let vehicle = examples().join("kestrel2.toml");
     Command::new(env!("CARGO_BIN_EXE_gen"))
+        .env("RAYON_NUM_THREADS", threads.to_string())
         .args(["design", vehicle.to_str().unwrap(), "-o", dir.to_str().unwrap()])
         .args(extra)
         .output()
@@ -56,7 +59,7 @@ fn run_once() -> &'static (tempfile::TempDir, Output) {
     RUN.get_or_init(|| {
         let dir = tempfile::tempdir().unwrap();
         let wind = examples().join("../wind/design-wind.toml");
-        let out = design(dir.path(), &["--allow-violations", "--wind", wind.to_str().unwrap()]);
+        let out = design(dir.path(), 2, &["--allow-violations", "--wind", wind.to_str().unwrap()]);
         (dir, out)
     })
 }
@@ -142,15 +145,18 @@ fn margins_cover_every_point_and_midpoint_of_both_planes() {
     assert!(slack.windows(2).all(|w| w[0] <= w[1]));
 }
 
+/// A second run, on one thread where the first had two (the parallel loops over points,
+/// planes and cases, and their reductions, must not depend on the schedule), writes the same
+/// bytes.
 #[test]
-fn a_second_run_is_byte_identical_and_the_exit_status_follows_the_targets() {
+fn a_second_run_on_one_thread_is_byte_identical_and_the_exit_status_follows_the_targets() {
     let (first, _) = run_once();
     let dir = tempfile::tempdir().unwrap();
-    let out = design(dir.path(), &[]);
+    let out = design(dir.path(), 1, &[]);
     for name in ["tables.bin", "tables.json", "margins.json"] {
         assert!(
             std::fs::read(first.path().join(name)).unwrap() == std::fs::read(dir.path().join(name)).unwrap(),
-            "{name} differs between two runs"
+            "{name} differs between a run on two threads and one on one"
         );
     }
     let meets = margins()["meets_targets"].as_bool().unwrap();
