@@ -64,17 +64,20 @@ await() {
   return 1
 }
 
+status=0
+report=$out/report.txt
+: >"$report"
 echo "== cross: the example's tables and a recorded closed-loop flight (host)"
 cargo build --release --quiet -p gen -p plant-sim
 ./target/release/gen design "$vehicle" -o "$out/design" --allow-violations --wind "$wind" >"$out/design.log"
 host_digest=$(fly host "$vehicle" --tables "$out/design/tables.bin" --wind "$wind" --record-frames "$out/frames.bin")
 [ -n "$host_digest" ] || exit 1
-echo "host: command digest $host_digest"
+echo "host: command digest $host_digest" | tee -a "$report"
 # The fault drill on the same frames on the host (fc_core::drill): digest and ticks per path, which
 # every emulated processor must reproduce.
 host_drill=$(cargo run --release --quiet -p fc-core --features drills --example drill -- \
   "$out/design/tables.bin" "$out/frames.bin")
-echo "host: $host_drill"
+echo "host: $host_drill" | tee -a "$report"
 
 echo "== cross: fc-core for ${library_targets[*]}"
 for t in "${library_targets[@]}"; do
@@ -83,9 +86,6 @@ for t in "${library_targets[@]}"; do
   echo "fc-core builds for $t"
 done
 
-status=0
-report=$out/report.txt
-: >"$report"
 for board in "${boards[@]}"; do
   read -r target machine cpu <<<"$board"
   echo "== cross: firmware for $target ($machine)"
@@ -298,4 +298,30 @@ passed=0
 { [ "${late:-0}" -ge 1 ] && [ "$resynced" -ge 1 ] && [ -z "$left" ]; } || passed=1
 verdict $passed hung "QEMU hung mid-flight: $late slips while the bridge waited for the UART, bridge and emulator restarted, no emulator left" \
   "QEMU hung mid-flight: ${late:-no} slips, $resynced resyncs, emulators left: ${left:-none}"
+
+echo "== cross: the README's flight-processor block is this run's report"
+# Each line of README.md's block that starts "host: command digest" must be a line of the report
+# ("..." standing for any text), except the wall-clock figures (" ms") and the pseudo-terminal's
+# number.
+if python3 - "$root/README.md" "$report" <<'EOF'; then
+import re, sys
+readme, report = open(sys.argv[1]).read(), open(sys.argv[2]).read().splitlines()
+block = next(b for b in readme.split("```")[1::2] if b.lstrip("\n").startswith("host: command digest"))
+missing = []
+for line in block.strip("\n").splitlines():
+    if " ms" in line:
+        continue
+    pattern = ".*".join(re.escape(part.strip(" ")) for part in line.split("..."))
+    pattern = pattern.replace(re.escape("/dev/pts/0"), "/dev/pts/[0-9]+")
+    if not any(re.fullmatch(pattern, r.rstrip()) for r in report):
+        missing.append(line)
+for line in missing:
+    print("README.md quotes a line this run did not report: " + line)
+sys.exit(1 if missing else 0)
+EOF
+  echo "ok: README.md quotes this run's flight-processor figures" | tee -a "$report"
+else
+  echo "FAIL: README.md's flight-processor block is not this run's (update it from $report)" | tee -a "$report"
+  status=1
+fi
 exit "$status"

@@ -1,7 +1,8 @@
 //! The README's figures are the product's, not a copy: the example's flights through the design
 //! wind (the tables and the baseline PD loop) are flown again and every command digest, flight
-//! summary and baseline figure, and the design's tightest margins that README.md quotes must be
-//! what this build gives. A change that moves them fails here until the README is updated.
+//! summary and baseline figure, the design's closing summary and tightest margins, and the
+//! model's printout that README.md quotes must be what this build gives (tests/cross.sh checks
+//! the flight-processor block the same way). A change that moves them fails here until the README is updated.
 
 use serde_json::Value;
 use tests::{example_flight, example_tables, root, run};
@@ -35,14 +36,27 @@ fn fly(tables: bool, json: bool) -> String {
     String::from_utf8(out.stdout).unwrap()
 }
 
-/// The README's code blocks that are a flight's summary (they start with "flew ").
-fn summary_blocks(text: &str) -> Vec<Vec<&str>> {
+/// The README's code blocks whose first line starts with `start`, without their elisions
+/// (`...` lines).
+fn blocks<'t>(text: &'t str, start: &str) -> Vec<Vec<&'t str>> {
     text.split("```")
         .skip(1)
         .step_by(2)
-        .map(|block| block.lines().skip(1).filter(|l| !l.is_empty() && *l != "...").collect::<Vec<_>>())
-        .filter(|lines| lines.first().is_some_and(|l| l.starts_with("flew ")))
+        .map(|block| block.lines().skip(1).filter(|l| !l.is_empty() && l.trim() != "...").collect::<Vec<_>>())
+        .filter(|lines| lines.first().is_some_and(|l| l.starts_with(start)))
         .collect()
+}
+
+/// Whether every line of `block` is a line of `output` (trailing blanks aside); a line that
+/// ends in `...` quotes the start of one.
+fn quotes(block: &[&str], output: &str) -> bool {
+    block.iter().all(|line| {
+        let line = line.trim_end();
+        match line.strip_suffix("...") {
+            Some(start) => output.lines().any(|o| o.starts_with(start.trim_end())),
+            None => output.lines().any(|o| o.trim_end() == line),
+        }
+    })
 }
 
 /// Every summary the README prints is, line for line, what this build's `plant-sim` prints for
@@ -51,11 +65,11 @@ fn summary_blocks(text: &str) -> Vec<Vec<&str>> {
 fn the_readme_quotes_this_builds_flights() {
     let text = readme();
     let flown = [fly(true, false), fly(false, false)];
-    let blocks = summary_blocks(&text);
-    assert_eq!(blocks.len(), 2, "the README's flight summaries");
+    let summaries = blocks(&text, "flew ");
+    assert_eq!(summaries.len(), 2, "the README's flight summaries");
     let mut matched = [false; 2];
-    for block in &blocks {
-        let Some(k) = flown.iter().position(|out| block.iter().all(|l| out.lines().any(|o| o == *l))) else {
+    for block in &summaries {
+        let Some(k) = flown.iter().position(|out| quotes(block, out)) else {
             panic!(
                 "README.md prints a summary this build does not fly:\n{}\nflown:\n{}\n{}",
                 block.join("\n"),
@@ -111,4 +125,26 @@ fn the_readme_quotes_this_builds_tightest_margins() {
     let claim =
         format!("rigid phase margin {:.1} deg at {:.1} s and gain margin {:.1} dB at {:.1} s", pm.0, pm.1, gm.0, gm.1);
     assert!(readme().replace('\n', " ").contains(&claim), "README.md does not say {claim:?}");
+}
+
+/// What `gen design` prints on the example with the design wind ("What comes out") and what
+/// `gen model` prints at 60 s are, line for line, this build's.
+#[test]
+fn the_readme_quotes_this_builds_design_and_model() {
+    let text = readme();
+    let vehicle = tests::example("launcher/kestrel2.toml");
+    let wind = tests::example("wind/design-wind.toml");
+    let dir = root().join(format!("target/tests/readme-design-{}", std::process::id()));
+    let (v, w, d) = (vehicle.to_str().unwrap(), wind.to_str().unwrap(), dir.to_str().unwrap());
+    let design = run("gen", &["design", v, "-o", d, "--wind", w]);
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(design.status.success(), "{}", String::from_utf8_lossy(&design.stderr));
+    let model = run("gen", &["model", v, "--time", "60"]);
+    assert!(model.status.success());
+    for (start, out) in [("     t_s      kind", design.stdout), ("Kestrel-2 at t = 60 s", model.stdout)] {
+        let out = String::from_utf8(out).unwrap();
+        let found = blocks(&text, start);
+        assert_eq!(found.len(), 1, "README blocks starting {start:?}");
+        assert!(quotes(&found[0], &out), "README.md quotes\n{}\nthis build prints\n{out}", found[0].join("\n"));
+    }
 }
