@@ -148,3 +148,35 @@ fn the_readme_quotes_this_builds_design_and_model() {
         assert!(quotes(&found[0], &out), "README.md quotes\n{}\nthis build prints\n{out}", found[0].join("\n"));
     }
 }
+
+/// docs/testing.md names the test that holds each claim: every test function it names exists.
+#[test]
+fn docs_testing_names_tests_that_exist() {
+    let table = std::fs::read_to_string(root().join("docs/testing.md")).unwrap();
+    let mut sources = String::new();
+    let mut folders = vec![root()];
+    while let Some(folder) = folders.pop() {
+        for entry in std::fs::read_dir(&folder).unwrap().flatten() {
+            let path = entry.path();
+            let name = entry.file_name().to_string_lossy().into_owned();
+            if path.is_dir() && !name.starts_with('.') && name != "target" {
+                folders.push(path);
+            } else if name.ends_with(".rs") {
+                sources += &std::fs::read_to_string(&path).unwrap_or_default();
+            }
+        }
+    }
+    // Backticked snake_case names of three words or more are test functions.
+    let named: Vec<&str> = table
+        .split('`')
+        .skip(1)
+        .step_by(2)
+        .filter(|w| {
+            w.matches('_').count() >= 2 && w.chars().all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
+        })
+        .collect();
+    assert!(named.len() > 40, "{} test names", named.len());
+    for name in named {
+        assert!(sources.contains(&format!("fn {name}(")), "docs/testing.md names {name}, which is no function");
+    }
+}
