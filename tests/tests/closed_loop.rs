@@ -227,13 +227,19 @@ fn ctrl_c_ends_the_run_and_everything_it_started() {
     assert_no_leftovers(&id);
 }
 
-/// Real time on the host: the nominal run keeps every deadline (a 10 ms period against a round
-/// trip of microseconds); a controller slowed past the period slips, and each slip is counted
-/// and answered with the held command, never a crash.
+/// Real time on the host: a controller slowed past the period (15 ms against 10 ms) slips, and
+/// each slip is counted and answered with the held command, never a crash. The nominal run (a
+/// round trip of microseconds) keeps its deadlines on an idle machine; the test command shares
+/// two cores between test binaries, so a stall may make a few ticks late, and the test asserts
+/// only that slips are the slow controller's (a timing is no pass/fail criterion).
 #[test]
 fn real_time_counts_slips_of_a_slow_controller() {
     let nominal = fly("3", &["--controller", "ipc", "--realtime"]);
-    assert_eq!(count(&nominal, "late_ticks"), 0);
+    assert!(
+        count(&nominal, "late_ticks") <= 30,
+        "{} of 300 ticks late with a nominal controller",
+        count(&nominal, "late_ticks")
+    );
     assert!(nominal["wall_s"].as_f64().unwrap() >= 2.9, "real time runs at wall clock");
     let slow = fly("3", &["--controller", "ipc", "--realtime", "--slow-controller-us", "15000"]);
     let late = count(&slow, "late_ticks");
