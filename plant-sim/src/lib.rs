@@ -6,7 +6,8 @@
 //! modes of a beam finite-element model, tracked over flight time (`beam`, `band`, `eigen`,
 //! `modes`); slosh pendulums (`slosh`); distributed and integral aerodynamics (`aero`) in the
 //! US 1976 atmosphere (`atmosphere`) and inverse-square gravity (`gravity`); the flight
-//! condition along the flight program (`ascent`). `gen` linearizes this very model and the
+//! condition along the flight program (`ascent`); wind, gusts (`wind`) and Dryden or von Kármán
+//! turbulence (`turbulence`). `gen` linearizes this very model and the
 //! closed-loop simulation flies it, so there is one source of truth for the physics.
 //! Units are SI, angles radians; stations x are measured from the nose tip, positive aft.
 
@@ -43,6 +44,7 @@ pub mod summary;
 pub mod table;
 pub mod tank;
 pub mod trajectory;
+pub mod turbulence;
 pub mod vehicle;
 pub mod wind;
 

@@ -25,8 +25,8 @@ use crate::program::AttitudeProgram;
 use crate::scenario::Scenario;
 use crate::sensor::{Sensors, Truth};
 use crate::summary::Summary;
+use crate::turbulence::TurbulenceState;
 use crate::vehicle::spec::SensorKind;
-use crate::wind::TurbulenceState;
 use fc_core::msg::{ActuatorCommand, MAX_ACCELEROMETERS, MAX_ENGINES, MAX_GYROS, SensorFrame, valid};
 use fc_core::port::ControllerPort;
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
@@ -276,11 +276,19 @@ impl<'a> Simulation<'a> {
             let (e, n) = wind.steady_en_m_s(h);
             east * e + north * n
         };
-        let turbulence = east * self.turbulence.east_m_s + north * self.turbulence.north_m_s;
-        if wind.is_calm() {
-            self.inputs.wind_m_s = turbulence;
+        let steady = if wind.is_calm() { Vector3::zeros() } else { at(altitude) };
+        // Turbulence along and across the path through the steady air (vertical on the pad),
+        // its transverse axes kept on the launch's cross-track direction.
+        let earth = if self.scenario.environment.rotating_earth {
+            Vector3::new(0.0, 0.0, OMEGA_EARTH_RAD_S).cross(&r)
         } else {
-            self.inputs.wind_m_s = at(altitude) + turbulence;
+            Vector3::zeros()
+        };
+        let v = Vector3::new(self.state[3], self.state[4], self.state[5]);
+        let along = (v - steady - earth).try_normalize(1.0).unwrap_or(up);
+        let cross_track = self.q_ir * Vector3::y();
+        self.inputs.wind_m_s = steady + self.turbulence.velocity_m_s(&along, &cross_track);
+        if !wind.is_calm() {
             self.inputs.wind_gradient_per_m = (at(altitude + 5.0) - at(altitude - 5.0)) / 10.0;
         }
         if self.on_pad {
@@ -318,7 +326,7 @@ impl<'a> Simulation<'a> {
         let out = first.unwrap_or_default();
         self.last_outputs = out;
         self.t_us += self.scenario.plant_step_us;
-        self.turbulence.step(self.scenario.wind.turbulence.as_ref(), out.airspeed_m_s, h);
+        self.turbulence.step(out.airspeed_m_s, h);
         if self.sensors.samples_at(self.t_us) {
             let truth = self.truth();
             self.sensors.sample(self.t_us, &truth);
@@ -398,6 +406,9 @@ impl<'a> Simulation<'a> {
             .map(|i| {
                 let spec = &self.sensors.specs[i];
                 let (phi, slope) = self.modal(Point::Sensor(i));
+                // The sensor's axes: the body's, turned by the local slope of the bent structure.
+                let local =
+                    UnitQuaternion::from_scaled_axis(Vector3::new(0.0, dot(slope, eta[0]), -dot(slope, eta[1])));
                 let signal = match spec.kind {
                     SensorKind::Ins => [0.0; 3],
                     SensorKind::RateGyro => [w.x, w.y + dot(slope, eta_dot[0]), w.z - dot(slope, eta_dot[1])],
@@ -405,15 +416,18 @@ impl<'a> Simulation<'a> {
                         let xi = x_cg - spec.station_m;
                         let wd = outputs.angular_accel;
                         let f = outputs.specific_force;
-                        [
-                            0.0,
+                        // The point's specific force in body axes (rigid, rotational, elastic),
+                        // read along the turned axes: the lateral axes pick up the axial
+                        // specific force times the local slope.
+                        let point = Vector3::new(
+                            f.x,
                             f.y + wd.z * xi + w.x * w.y * xi + dot(phi, eta_ddot[1]),
                             f.z - wd.y * xi + w.x * w.z * xi + dot(phi, eta_ddot[0]),
-                        ]
+                        );
+                        let read = local.inverse() * point;
+                        [0.0, read.y, read.z]
                     }
                 };
-                let local =
-                    UnitQuaternion::from_scaled_axis(Vector3::new(0.0, dot(slope, eta[0]), -dot(slope, eta[1])));
                 Truth { attitude: attitude * local, signal }
             })
             .collect()

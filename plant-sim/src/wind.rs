@@ -4,19 +4,14 @@
 //! direction_deg` (meteorological: the direction the wind blows from, clockwise from north),
 //! linear in altitude. A gust of amplitude A, centred at altitude h_c over a length L adds
 //! `A/2 (1 + cos(2 pi (h - h_c)/L))` for |h - h_c| <= L/2 (the 1-cosine shape of MIL-F-8785C,
-//! sec. 3.7.4, laid along altitude). Turbulence: each horizontal component is a first-order
-//! Gauss-Markov process with the Dryden longitudinal spectrum of intensity sigma and scale
-//! length L (MIL-F-8785C, sec. 3.7.2), advanced exactly over each step at the current airspeed:
-//! `x' = a x + sigma sqrt(1 - a^2) n`, `a = exp(-V dt / L)`, n standard normal drawn from the
-//! run's seeded stream at the step boundary.
+//! sec. 3.7.4, laid along altitude). Turbulence (Dryden or von Kármán, along and across the
+//! flight path) lives in `turbulence`.
 
 use crate::error::InputError;
 use crate::interp;
 use crate::table::Table;
+pub use crate::turbulence::Turbulence;
 use crate::vehicle::locate::line_of;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
 use serde::Deserialize;
 use std::path::Path;
 
@@ -38,19 +33,6 @@ pub struct Gust {
     pub amplitude_m_s: f64,
     /// Direction the gust blows from (deg clockwise from north).
     pub direction_deg: f64,
-}
-
-/// Dryden turbulence parameters.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Turbulence {
-    pub sigma_m_s: f64,
-    #[serde(default = "dryden_length")]
-    pub length_m: f64,
-}
-
-fn dryden_length() -> f64 {
-    533.0
 }
 
 /// The wind environment of a run.
@@ -109,12 +91,8 @@ impl Wind {
                     format!("{} must be a non-negative number", t.sigma_m_s),
                 ));
             }
-            if !(t.length_m.is_finite() && t.length_m > 0.0) {
-                return Err(InputError::new(
-                    &file,
-                    at("turbulence.length_m"),
-                    format!("{} must be positive", t.length_m),
-                ));
+            if let Some(l) = t.length_m.filter(|l| !(l.is_finite() && *l > 0.0)) {
+                return Err(InputError::new(&file, at("turbulence.length_m"), format!("{l} must be positive")));
             }
         }
         let mut wind = Self { gusts: spec.gusts, turbulence: spec.turbulence, ..Self::default() };
@@ -161,37 +139,6 @@ impl Wind {
     }
 }
 
-/// The turbulence state of one run: two horizontal components and the seeded stream.
-#[derive(Debug, Clone)]
-pub struct TurbulenceState {
-    pub east_m_s: f64,
-    pub north_m_s: f64,
-    rng: ChaCha8Rng,
-}
-
-impl TurbulenceState {
-    /// Starts from a draw of the stationary distribution.
-    pub fn new(seed: u64, turbulence: Option<&Turbulence>) -> Self {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        rng.set_stream(1);
-        let sigma = turbulence.map_or(0.0, |t| t.sigma_m_s);
-        let e: f64 = StandardNormal.sample(&mut rng);
-        let n: f64 = StandardNormal.sample(&mut rng);
-        Self { east_m_s: sigma * e, north_m_s: sigma * n, rng }
-    }
-
-    /// Advances over one step of `dt_s` at airspeed `speed_m_s`.
-    pub fn step(&mut self, turbulence: Option<&Turbulence>, speed_m_s: f64, dt_s: f64) {
-        let Some(t) = turbulence else { return };
-        let a = (-speed_m_s.abs() * dt_s / t.length_m).exp();
-        let b = t.sigma_m_s * (1.0 - a * a).max(0.0).sqrt();
-        let e: f64 = StandardNormal.sample(&mut self.rng);
-        let n: f64 = StandardNormal.sample(&mut self.rng);
-        self.east_m_s = a * self.east_m_s + b * e;
-        self.north_m_s = a * self.north_m_s + b * n;
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -207,38 +154,5 @@ mod tests {
         assert!((e - 10.0).abs() < 1e-12 && n.abs() < 1e-12);
         assert!((wind.steady_en_m_s(1050.0).0 - 5.0).abs() < 1e-12);
         assert_eq!(wind.steady_en_m_s(1101.0), (0.0, 0.0));
-    }
-
-    /// The turbulence is the first-order Gauss-Markov process of its definition: variance
-    /// sigma^2 on each component, autocorrelation exp(-V tau / L), the components uncorrelated.
-    /// 2,000,000 steps of 3 m against L = 500 m are some 6000 independent correlation lengths,
-    /// so a variance estimate has a standard error of about 2 % and a correlation about 0.013;
-    /// the bounds are three of those.
-    #[test]
-    fn turbulence_has_the_stated_variance_and_correlation() {
-        let t = Turbulence { sigma_m_s: 2.0, length_m: 500.0 };
-        let (speed_m_s, dt_s, count) = (300.0, 0.01, 2_000_000);
-        let lag = (t.length_m / (speed_m_s * dt_s)).round() as usize; // one correlation length
-        let mut s = TurbulenceState::new(7, Some(&t));
-        let mut east = Vec::with_capacity(count);
-        let mut north = Vec::with_capacity(count);
-        for _ in 0..count {
-            s.step(Some(&t), speed_m_s, dt_s);
-            east.push(s.east_m_s);
-            north.push(s.north_m_s);
-        }
-        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>() / a.len() as f64;
-        let variance = t.sigma_m_s.powi(2);
-        for (name, v) in [("east", &east), ("north", &north)] {
-            let var = dot(v, v);
-            assert!((var / variance - 1.0).abs() < 0.06, "{name} variance {var}");
-            let at_lag = dot(&v[lag..], &v[..count - lag]) / var;
-            assert!((at_lag - (-1.0f64).exp()).abs() < 0.04, "{name} autocorrelation at L/V {at_lag}");
-            let one_step = dot(&v[1..], &v[..count - 1]) / var;
-            let want = (-speed_m_s * dt_s / t.length_m).exp();
-            assert!((one_step - want).abs() < 1e-3, "{name} one-step correlation {one_step} vs {want}");
-        }
-        let cross = dot(&east, &north) / variance;
-        assert!(cross.abs() < 0.04, "east-north correlation {cross}");
     }
 }
