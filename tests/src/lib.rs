@@ -10,7 +10,7 @@
 //! and atomic outputs of the programs (`error_paths`), which drive the release
 //! programs as a user does. Command-line tests of one program sit next to it (`gen/tests/`).
 //! This library holds what the tests share: where the examples and the programs are, and the
-//! example's tables, designed once per test binary.
+//! example's tables, designed once per build for all the test binaries.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -43,33 +43,53 @@ pub fn run(name: &str, args: &[&str]) -> Output {
     Command::new(program(name)).args(args).output().unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
-/// The example's tables (`gen design` on Kestrel-2), written once per test binary under
-/// `target/tests/design-PID`; the folders of test processes that have ended are removed.
+/// The example's tables (`gen design` on Kestrel-2), designed once for every test binary of a
+/// build: under `target/tests/design-KEY`, KEY a hash of the `gen` program and the example's
+/// files, written into a folder of its own and renamed into place whole (so a test never reads a
+/// half-written design); folders of other keys, and those of test processes that have ended, are
+/// removed.
 pub fn example_tables() -> &'static Path {
     static DESIGN: OnceLock<PathBuf> = OnceLock::new();
     DESIGN.get_or_init(|| {
+        use std::hash::{Hash, Hasher};
         let parent = root().join("target/tests");
+        let mut hasher = std::collections::hash_map::DefaultHasher::new();
+        std::fs::read(program("gen")).unwrap_or_default().hash(&mut hasher);
+        let mut files: Vec<PathBuf> =
+            std::fs::read_dir(example("launcher")).into_iter().flatten().flatten().map(|e| e.path()).collect();
+        files.sort();
+        for file in files {
+            file.file_name().hash(&mut hasher);
+            std::fs::read(&file).unwrap_or_default().hash(&mut hasher);
+        }
+        let key = format!("design-{:016x}", hasher.finish());
         for entry in std::fs::read_dir(&parent).into_iter().flatten().flatten() {
             let name = entry.file_name().to_string_lossy().into_owned();
-            if let Some(pid) = name.strip_prefix("design-")
-                && !Path::new("/proc").join(pid).exists()
-            {
+            let ended = name.rsplit_once('.').is_none_or(|(_, pid)| !Path::new("/proc").join(pid).exists());
+            if name.starts_with("design-") && name != key && ended {
                 let _ = std::fs::remove_dir_all(entry.path());
             }
         }
-        let dir = parent.join(format!("design-{}", std::process::id()));
-        let vehicle = example("launcher/kestrel2.toml");
-        let out = run(
-            "gen",
-            &[
-                "design",
-                vehicle.to_str().unwrap_or_default(),
-                "-o",
-                dir.to_str().unwrap_or_default(),
-                "--allow-violations",
-            ],
-        );
-        assert!(out.status.success(), "gen design: {}", String::from_utf8_lossy(&out.stderr));
+        let dir = parent.join(&key);
+        if !dir.join("tables.bin").is_file() {
+            let fresh = parent.join(format!("{key}.{}", std::process::id()));
+            let vehicle = example("launcher/kestrel2.toml");
+            let out = run(
+                "gen",
+                &[
+                    "design",
+                    vehicle.to_str().unwrap_or_default(),
+                    "-o",
+                    fresh.to_str().unwrap_or_default(),
+                    "--allow-violations",
+                ],
+            );
+            assert!(out.status.success(), "gen design: {}", String::from_utf8_lossy(&out.stderr));
+            // Another test process may have put the same design in place first: keep that one.
+            if std::fs::rename(&fresh, &dir).is_err() {
+                let _ = std::fs::remove_dir_all(&fresh);
+            }
+        }
         dir.join("tables.bin")
     })
 }
