@@ -13,9 +13,8 @@ use tests::{example_flight, example_tables, run};
 
 #[test]
 fn a_frame_a_thousand_seconds_ahead_is_refused_and_the_flight_goes_on() {
-    let dir = tests::root().join(format!("target/tests/time-jump-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let log_path = dir.join("run.log");
+    let dir = tempfile::tempdir().unwrap();
+    let log_path = dir.path().join("run.log");
     let mut args = example_flight("80");
     args.extend(["--log".to_owned(), log_path.to_str().unwrap().to_owned()]);
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
