@@ -12,6 +12,13 @@ fn gen_cmd(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_gen")).args(args).output().unwrap()
 }
 
+/// Writes `text` to `name` in `dir`; returns its path.
+fn write_in(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
 fn json(args: &[&str]) -> Value {
     let out = gen_cmd(args);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
@@ -178,11 +185,7 @@ fn linearize_writes_lti_json_that_the_toolbox_reads() {
 #[test]
 fn lqr_and_kalman_commands_and_their_refusals() {
     let dir = tempfile::tempdir().unwrap();
-    let write = |name: &str, text: &str| {
-        let p = dir.path().join(name);
-        std::fs::write(&p, text).unwrap();
-        p
-    };
+    let write = |name: &str, text: &str| write_in(dir.path(), name, text);
     let ok = write("di.json", r#"{"A":[[0,1],[0,0]],"B":[[0],[1]],"Q":[[1,0],[0,1]],"R":[[1]]}"#);
     let v = json(&["lti", "lqr", ok.to_str().unwrap()]);
     assert!((v["K"][0][1].as_f64().unwrap() - 3f64.sqrt()).abs() < 1e-11);
@@ -292,11 +295,7 @@ fn notch_command_gives_the_reference_biquad() {
 #[test]
 fn lti_commands_against_closed_forms() {
     let dir = tempfile::tempdir().unwrap();
-    let write = |name: &str, text: &str| {
-        let p = dir.path().join(name);
-        std::fs::write(&p, text).unwrap();
-        p.to_str().unwrap().to_owned()
-    };
+    let write = |name: &str, text: &str| write_in(dir.path(), name, text).to_str().unwrap().to_owned();
     let close = |v: &Value, want: f64, tol: f64| {
         let got = v.as_f64().unwrap();
         assert!((got - want).abs() <= tol, "{got} vs {want}");

@@ -134,7 +134,8 @@ impl Shaping {
                 rhs[row] = -intensity * b[i] * b[j];
             }
         }
-        let vec_p = kron.lu().solve(&rhs).unwrap_or_else(|| DMatrix::zeros(n * n, 1));
+        // The filters are fixed and stable, so the system is regular.
+        let vec_p = kron.lu().solve(&rhs).expect("a stable shaping filter has a stationary covariance");
         let p = Matrix3::from_fn(|i, j| if i < n && j < n { 0.5 * (vec_p[i * n + j] + vec_p[j * n + i]) } else { 0.0 });
         let mut shaping = Self {
             order,
