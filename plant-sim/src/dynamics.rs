@@ -70,6 +70,14 @@ impl Default for Environment {
     }
 }
 
+impl Environment {
+    /// Inertial velocity of the still air at `r` (inertial position): the Earth's surface
+    /// velocity when the atmosphere turns with the Earth, else zero.
+    pub fn air_velocity_m_s(&self, r: &Vector3<f64>) -> Vector3<f64> {
+        if self.rotating_earth { Vector3::new(0.0, 0.0, OMEGA_EARTH_RAD_S).cross(r) } else { Vector3::zeros() }
+    }
+}
+
 /// Where each part of the state lives in the flat state vector.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Layout {
@@ -276,13 +284,7 @@ impl Dynamics<'_> {
         }
 
         // Aerodynamics.
-        let v_air_i = v
-            - u.wind_m_s
-            - if self.environment.rotating_earth {
-                Vector3::new(0.0, 0.0, OMEGA_EARTH_RAD_S).cross(&r)
-            } else {
-                Vector3::zeros()
-            };
+        let v_air_i = v - u.wind_m_s - self.environment.air_velocity_m_s(&r);
         let ub = c_bi * v_air_i;
         let airspeed = ub.norm();
         let qbar = 0.5 * u.density_kg_m3 * airspeed * airspeed;

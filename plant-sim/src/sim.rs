@@ -279,11 +279,7 @@ impl<'a> Simulation<'a> {
         let steady = if wind.is_calm() { Vector3::zeros() } else { at(altitude) };
         // Turbulence along and across the path through the steady air (vertical on the pad),
         // its transverse axes kept on the launch's cross-track direction.
-        let earth = if self.scenario.environment.rotating_earth {
-            Vector3::new(0.0, 0.0, OMEGA_EARTH_RAD_S).cross(&r)
-        } else {
-            Vector3::zeros()
-        };
+        let earth = self.scenario.environment.air_velocity_m_s(&r);
         let v = Vector3::new(self.state[3], self.state[4], self.state[5]);
         let along = (v - steady - earth).try_normalize(1.0).unwrap_or(up);
         let cross_track = self.q_ir * Vector3::y();
