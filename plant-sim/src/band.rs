@@ -108,6 +108,17 @@ impl BandCholesky {
                 x[j + d] -= self.l[j * w + d] * xj;
             }
         }
+        self.solve_transposed(x);
+    }
+
+    /// `L[i][j]` (zero above the diagonal and outside the band).
+    pub fn get(&self, i: usize, j: usize) -> f64 {
+        if i < j || i - j > self.kd { 0.0 } else { self.l[j * (self.kd + 1) + (i - j)] }
+    }
+
+    /// Solves `L^T x = b` in place.
+    pub fn solve_transposed(&self, x: &mut [f64]) {
+        let w = self.kd + 1;
         for j in (0..self.n).rev() {
             let mut s = x[j];
             for d in 1..w.min(self.n - j) {

@@ -40,6 +40,7 @@ pub mod scenario;
 pub mod sensor;
 pub mod sim;
 pub mod slosh;
+pub mod slosh_fem;
 pub mod summary;
 pub mod table;
 pub mod tank;

@@ -17,7 +17,9 @@ use crate::mass::{self, MassProperties};
 use crate::modes::{self, ModeSet};
 use crate::provenance::{Origin, Source};
 use crate::slosh::{self, SloshInput, TankSlosh};
+use crate::slosh_fem::{self, FillTable};
 use crate::tank::{self, Liquid};
+use crate::vehicle::spec::{Bottom, SloshModel, Tank};
 use crate::vehicle::{Vehicle, density_kg_m3, kinematic_viscosity_m2_s};
 use serde::Serialize;
 
@@ -39,6 +41,8 @@ pub struct Model<'v> {
     /// sensitivity study, the same vehicle with a different aerodynamic slope or centre of
     /// pressure.
     pub aero_error: AeroError,
+    /// Each tank's slosh modes over fill, solved in its meridian (`None`: closed form).
+    slosh_tables: Vec<Option<FillTable>>,
 }
 
 /// A change of the distributed normal force: every strip's slope times `cn_alpha_factor`, every
@@ -86,7 +90,8 @@ impl<'v> Model<'v> {
     pub fn new(vehicle: &'v Vehicle) -> Self {
         let burn = Burn::new(vehicle);
         let ascent = Ascent::fly(vehicle, &burn, vehicle.end_time_s());
-        Self { vehicle, burn, ascent, aero_error: AeroError::default() }
+        let slosh_tables = vehicle.spec.tanks.iter().map(slosh_table).collect();
+        Self { vehicle, burn, ascent, aero_error: AeroError::default(), slosh_tables }
     }
 
     /// Checks that t lies in the vehicle's life.
@@ -141,16 +146,22 @@ impl<'v> Model<'v> {
                     .filter(|c| c.tank == t.name && c.damping.is_some())
                     .find_map(|c| c.damping)
                     .or(t.slosh_damping);
+                let modes = match &self.slosh_tables[k] {
+                    Some(table) => table.at(liquid.depth_m),
+                    None => slosh::flat_bottom_modes(t.radius_m, liquid.equivalent_depth_m, slosh_harmonics(t)),
+                };
                 let analog = slosh::analog(
                     &t.name,
                     &SloshInput {
+                        modes: &modes,
+                        density_kg_m3: density_kg_m3(t),
+                        surface_station_m: liquid.surface_station_m,
                         radius_m: t.radius_m,
                         depth_m: liquid.equivalent_depth_m,
                         liquid_mass_kg: liquid.mass_kg,
                         liquid_cg_station_m: liquid.cg_station_m,
                         axial_accel_m_s2: g,
                         kinematic_viscosity_m2_s: kinematic_viscosity_m2_s(t),
-                        harmonics: t.slosh_harmonics.unwrap_or(1),
                         damping,
                     },
                 );
@@ -432,11 +443,16 @@ impl<'v> Model<'v> {
                     format!("Mikishev-Dorozhkin correlation, nu = {:e} m^2/s", kinematic_viscosity_m2_s(t)),
                 )),
             }
-            out.push(Source::new(
-                format!("{} slosh pendulums", t.name),
-                Origin::Default,
-                "pendulum analog of a flat-bottom cylinder (NASA SP-106)",
-            ));
+            let pendulums = match (t.bottom, t.slosh_model) {
+                (Bottom::Flat, _) => "pendulum analog of the flat-bottom cylinder, closed form (NASA SP-106)",
+                (Bottom::Dome, SloshModel::Meridian) => {
+                    "pendulum analog from the linear sloshing modes of the domed tank, finite elements over fill"
+                }
+                (Bottom::Dome, SloshModel::EquivalentColumn) => {
+                    "pendulum analog of the flat-bottom column of the same volume (NASA SP-106)"
+                }
+            };
+            out.push(Source::new(format!("{} slosh pendulums", t.name), Origin::Default, pendulums));
             for c in s.corrections.slosh.iter().filter(|c| c.tank == t.name && c.measured_freq_hz.is_some()) {
                 out.push(Source::new(
                     format!("{} slosh harmonic {} frequency", t.name, c.harmonic),
@@ -468,6 +484,25 @@ impl<'v> Model<'v> {
         }
         out
     }
+}
+
+/// Harmonics kept per plane (default 1).
+fn slosh_harmonics(tank: &Tank) -> usize {
+    tank.slosh_harmonics.unwrap_or(1)
+}
+
+/// The fill table of a domed tank whose slosh is solved in its meridian.
+fn slosh_table(t: &Tank) -> Option<FillTable> {
+    (t.bottom == Bottom::Dome && t.slosh_model == SloshModel::Meridian).then(|| {
+        FillTable::new(
+            &|y| tank::wall_radius_m(t, y),
+            tank::length_m(t),
+            t.radius_m,
+            &tank::wall_breaks_m(t),
+            slosh_harmonics(t),
+            slosh_fem::MESH,
+        )
+    })
 }
 
 /// Linear interpolation in time of (time, value) points, constant outside; `None` if empty.

@@ -15,8 +15,12 @@
 //! `zeta = 0.79 sqrt(nu / sqrt(g* R^3)) [1 + 0.318/sinh(1.84 h/R) (1 + (1 - h/R)/cosh(1.84 h/R))]`
 //! (SP-106, eq. 4.11), which is stated for the first mode and applied to every harmonic here.
 //! Without settling acceleration (g* <= 0, coast) the frequencies are zero and the damping is
-//! whatever the vehicle file gives (zero otherwise). A domed tank uses the flat-bottom column of
-//! the same volume (see `tank`).
+//! whatever the vehicle file gives (zero otherwise).
+//!
+//! A tank with domes gets its modes from the numerical solution in its real meridian
+//! (`slosh_fem`, tabulated over fill by `slosh_table`); `slosh_model = "equivalent_column"` in
+//! the vehicle file keeps the flat-bottom column of the same volume instead (see `tank`). The
+//! damping correlation takes the wall radius and the column's depth in both cases.
 
 use serde::Serialize;
 
@@ -49,17 +53,53 @@ pub struct TankSlosh {
     pub fixed_mass_station_m: f64,
 }
 
+/// One lateral mode of a tank's liquid, per unit density and axial acceleration: what the
+/// tank's shape and fill alone fix.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SloshMode {
+    /// `omega^2 / g*`, 1/m; the pendulum length is its inverse.
+    pub lambda_per_m: f64,
+    /// Sloshing mass over density.
+    pub moving_volume_m3: f64,
+    /// Height of the bob above the free surface (negative: below it).
+    pub bob_above_surface_m: f64,
+}
+
+/// The first `count` modes of a flat-bottom cylinder of radius `radius_m` holding liquid
+/// `depth_m` deep, in closed form (module doc).
+pub fn flat_bottom_modes(radius_m: f64, depth_m: f64, count: usize) -> Vec<SloshMode> {
+    let (r, h) = (radius_m, depth_m);
+    if h <= 0.0 {
+        return Vec::new();
+    }
+    J1_PRIME_ROOTS
+        .iter()
+        .take(count)
+        .map(|&xi| {
+            let t = (xi * h / r).tanh();
+            // Bob above the liquid centre: h/2 - (2R/xi) tanh(xi h / 2R), the hinge L_n higher.
+            SloshMode {
+                lambda_per_m: xi / r * t,
+                moving_volume_m3: std::f64::consts::PI * r.powi(3) * 2.0 * t / (xi * (xi * xi - 1.0)),
+                bob_above_surface_m: -2.0 * r / xi * (xi * h / (2.0 * r)).tanh(),
+            }
+        })
+        .collect()
+}
+
 /// Inputs of the analogy for one tank at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SloshInput {
+pub struct SloshInput<'a> {
+    pub modes: &'a [SloshMode],
+    pub density_kg_m3: f64,
+    pub surface_station_m: f64,
+    /// Wall radius and flat-bottom equivalent depth, for the damping correlation.
     pub radius_m: f64,
-    /// Flat-bottom equivalent depth.
     pub depth_m: f64,
     pub liquid_mass_kg: f64,
     pub liquid_cg_station_m: f64,
     pub axial_accel_m_s2: f64,
     pub kinematic_viscosity_m2_s: f64,
-    pub harmonics: usize,
     /// Damping from data; `None` for the correlation.
     pub damping: Option<f64>,
 }
@@ -74,30 +114,29 @@ pub fn mikishev_damping(nu_m2_s: f64, g_m_s2: f64, radius_m: f64, depth_m: f64) 
 
 /// The pendulum analog of one tank (`tank` names it in the output).
 pub fn analog(tank: &str, s: &SloshInput) -> TankSlosh {
-    let (r, h, m) = (s.radius_m, s.depth_m, s.liquid_mass_kg);
+    let m = s.liquid_mass_kg;
     let mut pendulums = Vec::new();
-    if h > 0.0 && m > 0.0 {
-        for (n, &xi) in J1_PRIME_ROOTS.iter().take(s.harmonics).enumerate() {
-            let t = (xi * h / r).tanh();
-            let omega2 = s.axial_accel_m_s2.max(0.0) * xi / r * t;
-            let length = r / (xi * t);
-            let hinge = h / 2.0 - r / xi * ((xi * h / (2.0 * r)).tanh() - 1.0 / (xi * h / r).sinh());
+    if s.depth_m > 0.0 && m > 0.0 {
+        for (n, mode) in s.modes.iter().enumerate() {
+            let omega2 = s.axial_accel_m_s2.max(0.0) * mode.lambda_per_m;
+            let length = 1.0 / mode.lambda_per_m;
             let damping = match s.damping {
                 Some(z) => z,
                 None if s.axial_accel_m_s2 > 0.0 => {
-                    mikishev_damping(s.kinematic_viscosity_m2_s, s.axial_accel_m_s2, r, h)
+                    mikishev_damping(s.kinematic_viscosity_m2_s, s.axial_accel_m_s2, s.radius_m, s.depth_m)
                 }
                 None => 0.0,
             };
-            // Heights are positive up, that is towards the nose: station = centre - height.
+            // Heights are positive up, that is towards the nose: station = surface - height.
+            let bob_station_m = s.surface_station_m - mode.bob_above_surface_m;
             pendulums.push(Pendulum {
                 harmonic: n + 1,
                 freq_hz: omega2.sqrt() / std::f64::consts::TAU,
                 omega_rad_s: omega2.sqrt(),
-                mass_kg: m * 2.0 * t / (xi * (xi * xi - 1.0) * h / r),
+                mass_kg: s.density_kg_m3 * mode.moving_volume_m3,
                 length_m: length,
-                hinge_station_m: s.liquid_cg_station_m - hinge,
-                bob_station_m: s.liquid_cg_station_m - (hinge - length),
+                hinge_station_m: bob_station_m - length,
+                bob_station_m,
                 damping,
             });
         }
@@ -111,7 +150,7 @@ pub fn analog(tank: &str, s: &SloshInput) -> TankSlosh {
         tank: tank.to_owned(),
         liquid_mass_kg: m,
         liquid_cg_station_m: s.liquid_cg_station_m,
-        depth_m: h,
+        depth_m: s.depth_m,
         pendulums,
         fixed_mass_kg,
         fixed_mass_station_m,
@@ -161,6 +200,22 @@ mod tests {
         },
     ];
 
+    /// Water `depth_m` deep in a cylinder of radius 1 m, its centre at station 10 m, at 1 g.
+    fn water_column(depth_m: f64, mass_kg: f64, modes: &[SloshMode]) -> SloshInput<'_> {
+        SloshInput {
+            modes,
+            density_kg_m3: 1000.0,
+            surface_station_m: 10.0 - depth_m / 2.0,
+            radius_m: 1.0,
+            depth_m,
+            liquid_mass_kg: mass_kg,
+            liquid_cg_station_m: 10.0,
+            axial_accel_m_s2: 9.80665,
+            kinematic_viscosity_m2_s: 1e-6,
+            damping: None,
+        }
+    }
+
     /// Agreement to the decimals the reference states (4, damping ratios 6): half a unit in
     /// the last.
     fn close(got: f64, want: f64, decimals: i32, what: &str) {
@@ -172,17 +227,7 @@ mod tests {
     fn reference_cylinders_to_four_digits() {
         for c in CASES {
             let m = 1000.0 * std::f64::consts::PI * c.h;
-            let input = SloshInput {
-                radius_m: 1.0,
-                depth_m: c.h,
-                liquid_mass_kg: m,
-                liquid_cg_station_m: 10.0,
-                axial_accel_m_s2: 9.80665,
-                kinematic_viscosity_m2_s: 1e-6,
-                harmonics: 2,
-                damping: None,
-            };
-            let a = analog("t", &input);
+            let a = analog("t", &water_column(c.h, m, &flat_bottom_modes(1.0, c.h, 2)));
             let p = &a.pendulums[0];
             close(p.omega_rad_s, c.omega_1, 4, "omega_1");
             close(p.freq_hz, c.f_1_hz, 4, "f_1");
@@ -211,16 +256,12 @@ mod tests {
     #[test]
     fn second_harmonic_frequency() {
         // omega_2 for h = R = 1 m: 7.2306 rad/s.
-        let input = SloshInput {
-            radius_m: 1.0,
-            depth_m: 1.0,
-            liquid_mass_kg: 1.0,
-            liquid_cg_station_m: 0.0,
-            axial_accel_m_s2: 9.80665,
-            kinematic_viscosity_m2_s: 1e-6,
-            harmonics: 2,
-            damping: None,
-        };
-        close(analog("t", &input).pendulums[1].omega_rad_s, 7.2306, 4, "omega_2");
+        let modes = flat_bottom_modes(1.0, 1.0, 2);
+        close(
+            analog("t", &water_column(1.0, 1000.0 * std::f64::consts::PI, &modes)).pendulums[1].omega_rad_s,
+            7.2306,
+            4,
+            "omega_2",
+        );
     }
 }

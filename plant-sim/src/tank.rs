@@ -21,6 +21,8 @@ pub struct Liquid {
     pub mass_kg: f64,
     /// Station of the free surface (forward end of the liquid).
     pub surface_station_m: f64,
+    /// Depth of the liquid above the tank's lowest point.
+    pub depth_m: f64,
     /// Station of the liquid centre of mass.
     pub cg_station_m: f64,
     /// Depth of the flat-bottom column of the same volume (slosh analogy).
@@ -44,6 +46,28 @@ pub fn capacity_m3(tank: &Tank) -> f64 {
 /// Full length from the bottom point to the top point.
 pub fn length_m(tank: &Tank) -> f64 {
     tank.cylinder_length_m + 2.0 * dome_m(tank)
+}
+
+/// Radius of the tank's wall at height `y_m` above its lowest point (0 at a dome's apex).
+pub fn wall_radius_m(tank: &Tank, y_m: f64) -> f64 {
+    let a = dome_m(tank);
+    let l = tank.cylinder_length_m;
+    let r = tank.radius_m;
+    // Distance into a dome from its base, as a fraction of the dome height.
+    let into_dome = if y_m < a {
+        (a - y_m) / a
+    } else if y_m > a + l {
+        (y_m - a - l) / a
+    } else {
+        0.0
+    };
+    r * (1.0 - into_dome.min(1.0).powi(2)).max(0.0).sqrt()
+}
+
+/// The heights above the lowest point where the wall's slope jumps (the domes' bases).
+pub fn wall_breaks_m(tank: &Tank) -> Vec<f64> {
+    let a = dome_m(tank);
+    if a > 0.0 { vec![a, a + tank.cylinder_length_m] } else { Vec::new() }
 }
 
 /// Volume and first moment (about the bottom point, positive up) of liquid of depth y.
@@ -89,6 +113,7 @@ pub fn liquid(tank: &Tank, density_kg_m3: f64, mass_kg: f64) -> Liquid {
     Liquid {
         mass_kg,
         surface_station_m: tank.bottom_station_m - depth,
+        depth_m: depth,
         cg_station_m: tank.bottom_station_m - cg_above_bottom,
         equivalent_depth_m: h_eq,
         inertia_kg_m2: mass_kg * (3.0 * r * r + h_eq * h_eq) / 12.0,
@@ -116,6 +141,7 @@ mod tests {
             flow_fraction: 1.0,
             slosh_harmonics: None,
             slosh_damping: None,
+            slosh_model: Default::default(),
         }
     }
 

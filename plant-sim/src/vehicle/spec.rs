@@ -174,6 +174,20 @@ pub struct Tank {
     pub slosh_harmonics: Option<usize>,
     /// Slosh damping ratio; default from the Mikishev-Dorozhkin correlation.
     pub slosh_damping: Option<f64>,
+    /// How a domed tank's slosh modes are found (a flat tank's are exact in closed form).
+    #[serde(default)]
+    pub slosh_model: SloshModel,
+}
+
+/// The slosh model of a domed tank.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SloshModel {
+    /// Numerical solution in the tank's real meridian, tabulated over fill.
+    #[default]
+    Meridian,
+    /// The flat-bottom cylinder of the same liquid volume (the older approximation).
+    EquivalentColumn,
 }
 
 fn one() -> f64 {
