@@ -251,7 +251,7 @@ fn aero_sensitivity(
     let per_case = sensitivity::AERO_CASES
         .par_iter()
         .map(|&(parameter, factor)| {
-            let mut changed = Model::new(v);
+            let mut changed = model.clone();
             changed.aero_error = sensitivity::aero_error(parameter, factor);
             let lin = along_reference(&changed, times, &[Plane::Pitch, Plane::Yaw], v.spec.design.bending_modes)
                 .map_err(|e| e.to_string())?;

@@ -8,6 +8,7 @@ use plant_sim::mass::MassProperties;
 use plant_sim::model::{Aero, ModeHistory};
 use plant_sim::provenance::Source;
 use plant_sim::slosh::TankSlosh;
+use plant_sim::updating::Update;
 use plant_sim::{Model, ModelError};
 use serde::Serialize;
 use std::fmt::Write;
@@ -75,6 +76,8 @@ pub struct ModelReport {
     pub aero: Option<Aero>,
     pub modes: Vec<ModeSummary>,
     pub slosh: Vec<TankSlosh>,
+    /// The structure updated to the vehicle's vibration tests, if it has any.
+    pub structural_update: Option<Update>,
     pub sources: Vec<Source>,
     pub warnings: Vec<String>,
 }
@@ -141,6 +144,7 @@ pub fn model_report(model: &Model, t_s: f64, count: usize) -> Result<ModelReport
             .map(|m| ModeSummary { index: m.index, freq_hz: m.freq_hz, damping: m.damping })
             .collect(),
         slosh: model.slosh(t_s),
+        structural_update: model.structural_update.clone().and_then(Result::ok),
         sources: model.sources(),
         warnings: v.warnings.clone(),
     })
@@ -167,6 +171,38 @@ fn slosh_lines(out: &mut String, tanks: &[TankSlosh]) {
             "  {:<20} fixed {:>10.1} kg at x = {:.3} m (liquid {:.1} kg, depth {:.3} m)",
             t.tank, t.fixed_mass_kg, t.fixed_mass_station_m, t.liquid_mass_kg, t.depth_m
         );
+    }
+}
+
+fn update_lines(out: &mut String, u: &Update) {
+    let _ = writeln!(
+        out,
+        "structure updated to the vibration tests ({} iterations; rms frequency error {:.2} % -> {:.2} %)",
+        u.iterations, u.rms_freq_error_before_pct, u.rms_freq_error_after_pct
+    );
+    let _ = writeln!(
+        out,
+        "  {:>7} {:>5} {:>11} {:>10} {:>9} {:>11} {:>10}",
+        "test_s", "mode", "measured_Hz", "before_Hz", "after_Hz", "MAC_before", "MAC_after"
+    );
+    let mac = |m: Option<f64>| m.map_or("-".to_owned(), |m| format!("{m:.4}"));
+    for m in &u.modes {
+        let _ = writeln!(
+            out,
+            "  {:>7} {:>5} {:>11.3} {:>10.3} {:>9.3} {:>11} {:>10}",
+            m.test_time_s,
+            m.model_mode,
+            m.measured_hz,
+            m.before_hz,
+            m.after_hz,
+            mac(m.mac_before),
+            mac(m.mac_after)
+        );
+    }
+    let _ = writeln!(out, "  {:<20} {:<24} {:>12} {:>12}", "parameter", "kind", "before", "after");
+    for p in &u.parameters {
+        let value = |v: f64| if v.abs() < 1e3 { format!("{v:.4}") } else { format!("{v:.4e}") };
+        let _ = writeln!(out, "  {:<20} {:<24} {:>12} {:>12}", p.name, p.kind, value(p.before), value(p.after));
     }
 }
 
@@ -224,6 +260,9 @@ impl ModelReport {
         if !self.slosh.is_empty() {
             let _ = writeln!(o, "slosh pendulums (each lateral plane)");
             slosh_lines(&mut o, &self.slosh);
+        }
+        if let Some(u) = &self.structural_update {
+            update_lines(&mut o, u);
         }
         let _ = writeln!(o, "sources");
         for s in &self.sources {

@@ -12,6 +12,12 @@
 //! to the element mass). Shear flexibility uses the interdependent-interpolation Timoshenko
 //! stiffness with `phi = 12 EI / (GA h^2)` (Przemieniecki, *Theory of Matrix Structural
 //! Analysis*, sec. 5.6); mass stays Hermite-consistent.
+//!
+//! Stiffness zones multiply EI over a stretch (the Gauss points are split at their ends too). A
+//! joint, a rotational spring of stiffness k in series with the beam, softens the element that
+//! holds its station: under a constant moment that element's end rotations differ by
+//! `M (h/EI + 1/k)`, so its stiffness is scaled by `1 / (1 + EI / (h k))` (exact for the
+//! element's bending flexibility, spread over one element of length h).
 
 use crate::band::SymBand;
 use crate::interp;
@@ -49,6 +55,38 @@ pub struct BeamSpec<'a> {
     pub point_masses: Vec<PointMass>,
     pub line_masses: Vec<LineMass>,
     pub mass_matrix: MassMatrix,
+    pub zones: Vec<ZoneFactor>,
+    pub joints: Vec<JointSpring>,
+}
+
+/// EI times `factor` over `[x0_m, x1_m]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ZoneFactor {
+    pub x0_m: f64,
+    pub x1_m: f64,
+    pub factor: f64,
+}
+
+/// A rotational spring in series with the beam at `x_m`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointSpring {
+    pub x_m: f64,
+    pub stiffness_n_m_per_rad: f64,
+}
+
+impl BeamSpec<'_> {
+    /// Factor of EI at x (1 outside every zone).
+    fn ei_factor(&self, x_m: f64) -> f64 {
+        self.zones.iter().filter(|z| x_m >= z.x0_m && x_m < z.x1_m).map(|z| z.factor).product()
+    }
+
+    /// The zone ends and table stations: where a property may change slope or step.
+    fn breaks_m(&self) -> Vec<f64> {
+        let mut cuts = self.stations_m.to_vec();
+        cuts.extend(self.zones.iter().flat_map(|z| [z.x0_m, z.x1_m]));
+        cuts.sort_by(f64::total_cmp);
+        cuts
+    }
 }
 
 /// Assembled beam: node stations and banded stiffness and mass matrices.
@@ -117,24 +155,28 @@ impl Beam {
         let n = 2 * (ne + 1);
         let mut k = SymBand::zeros(n, HALF_BANDWIDTH);
         let mut m = SymBand::zeros(n, HALF_BANDWIDTH);
+        let breaks = spec.breaks_m();
+        let ei_at = |x: f64| interp::linear(spec.stations_m, spec.ei_n_m2, x) * spec.ei_factor(x);
         for e in 0..ne {
             let x0 = nodes_m[e];
             let x1 = nodes_m[e + 1];
             let mut ke = [[0.0; 4]; 4];
             let mut me = [[0.0; 4]; 4];
+            let stiffness_points = gauss_points(&breaks, x0, x1);
+            let ei_mean = stiffness_points.iter().map(|&(x, w)| w * ei_at(x)).sum::<f64>() / h;
             match spec.ga_n {
-                Some(ga) => timoshenko_stiffness(
-                    &mut ke,
-                    mean(spec.stations_m, spec.ei_n_m2, x0, x1),
-                    mean(spec.stations_m, ga, x0, x1),
-                    h,
-                ),
+                Some(ga) => timoshenko_stiffness(&mut ke, ei_mean, mean(spec.stations_m, ga, x0, x1), h),
                 None => {
-                    for (x, w) in gauss_points(spec.stations_m, x0, x1) {
-                        let ei = interp::linear(spec.stations_m, spec.ei_n_m2, x);
-                        outer_add(&mut ke, &shape_dxx((x - x0) / h, h), w * ei);
+                    for &(x, w) in &stiffness_points {
+                        outer_add(&mut ke, &shape_dxx((x - x0) / h, h), w * ei_at(x));
                     }
                 }
+            }
+            let last = e + 1 == ne;
+            let holds = |x: f64| x >= x0 && (x < x1 || (last && x <= x1 + 1e-9));
+            for j in spec.joints.iter().filter(|j| holds(j.x_m)) {
+                let scale = 1.0 / (1.0 + ei_mean / (h * j.stiffness_n_m_per_rad));
+                ke.iter_mut().flatten().for_each(|v| *v *= scale);
             }
             for (x, w) in gauss_points(spec.stations_m, x0, x1) {
                 let mp = interp::linear(spec.stations_m, spec.mass_per_length_kg_m, x);
@@ -147,10 +189,8 @@ impl Beam {
                     outer_add(&mut me, &shape((a + g * (b - a) - x0) / h, h), w * (b - a) * l.kg_per_m);
                 }
             }
-            let last = e + 1 == ne;
             for p in &spec.point_masses {
-                let inside = p.x_m >= x0 && (p.x_m < x1 || (last && p.x_m <= x1 + 1e-9));
-                if inside {
+                if holds(p.x_m) {
                     let xi = ((p.x_m - x0) / h).clamp(0.0, 1.0);
                     outer_add(&mut me, &shape(xi, h), p.mass_kg);
                     outer_add(&mut me, &shape_dx(xi, h), p.inertia_kg_m2);
@@ -244,6 +284,8 @@ mod tests {
             point_masses: points,
             line_masses: vec![],
             mass_matrix,
+            zones: vec![],
+            joints: vec![],
         })
     }
 
@@ -295,6 +337,8 @@ mod tests {
             point_masses: vec![],
             line_masses: vec![LineMass { x0_m: 0.35, x1_m: 1.1, kg_per_m: 2.0 }],
             mass_matrix: MassMatrix::Consistent,
+            zones: vec![],
+            joints: vec![],
         });
         let [t, r] = beam.rigid_modes(0.0);
         let mut mt = vec![0.0; t.len()];

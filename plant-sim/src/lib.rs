@@ -4,7 +4,8 @@
 //! load) and gives its mathematical model at any flight time (`model`): mass properties from
 //! structure, point masses and draining propellant (`mass`, `burn`, `tank`); free-free bending
 //! modes of a beam finite-element model, tracked over flight time (`beam`, `band`, `eigen`,
-//! `modes`); slosh pendulums (`slosh`); distributed and integral aerodynamics (`aero`) in the
+//! `modes`), updated to ground vibration tests (`updating`); slosh pendulums (`slosh`, in domed
+//! tanks from the modes of the real meridian, `slosh_fem`); distributed and integral aerodynamics (`aero`) in the
 //! US 1976 atmosphere (`atmosphere`) and inverse-square gravity (`gravity`); the flight
 //! condition along the flight program (`ascent`); wind, gusts (`wind`) and Dryden or von Kármán
 //! turbulence (`turbulence`). `gen` linearizes this very model and the
@@ -46,6 +47,7 @@ pub mod table;
 pub mod tank;
 pub mod trajectory;
 pub mod turbulence;
+pub mod updating;
 pub mod vehicle;
 pub mod wind;
 

@@ -9,7 +9,7 @@
 
 use crate::aero::{self, Coefficients, Strip};
 use crate::ascent::{Ascent, FlightCondition};
-use crate::beam::{Beam, BeamSpec, LineMass, PointMass};
+use crate::beam::{Beam, BeamSpec, JointSpring, LineMass, PointMass, ZoneFactor};
 use crate::burn::Burn;
 use crate::error::ModelError;
 use crate::interp;
@@ -19,6 +19,7 @@ use crate::provenance::{Origin, Source};
 use crate::slosh::{self, SloshInput, TankSlosh};
 use crate::slosh_fem::{self, FillTable};
 use crate::tank::{self, Liquid};
+use crate::updating::{self, ModeMatch, Update};
 use crate::vehicle::spec::{Bottom, SloshModel, Tank};
 use crate::vehicle::{Vehicle, density_kg_m3, kinematic_viscosity_m2_s};
 use serde::Serialize;
@@ -43,6 +44,18 @@ pub struct Model<'v> {
     pub aero_error: AeroError,
     /// Each tank's slosh modes over fill, solved in its meridian (`None`: closed form).
     slosh_tables: Vec<Option<FillTable>>,
+    /// The structure's zone factors and joint stiffnesses: the file's, or the vibration tests'.
+    pub stiffness: Stiffness,
+    /// The update to the vibration tests, when the vehicle has tests and free parameters.
+    pub structural_update: Option<Result<Update, ModelError>>,
+}
+
+/// The adjustable stiffness of the structure, in the order of `structure.zones` and
+/// `structure.joints`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Stiffness {
+    pub zone_factors: Vec<f64>,
+    pub joint_stiffness_n_m_per_rad: Vec<f64>,
 }
 
 /// A change of the distributed normal force: every strip's slope times `cn_alpha_factor`, every
@@ -91,7 +104,27 @@ impl<'v> Model<'v> {
         let burn = Burn::new(vehicle);
         let ascent = Ascent::fly(vehicle, &burn, vehicle.end_time_s());
         let slosh_tables = vehicle.spec.tanks.iter().map(slosh_table).collect();
-        Self { vehicle, burn, ascent, aero_error: AeroError::default(), slosh_tables }
+        let st = &vehicle.spec.structure;
+        let stiffness = Stiffness {
+            zone_factors: st.zones.iter().map(|z| z.ei_factor).collect(),
+            joint_stiffness_n_m_per_rad: st.joints.iter().map(|j| j.stiffness_n_m_per_rad).collect(),
+        };
+        let mut model = Self {
+            vehicle,
+            burn,
+            ascent,
+            aero_error: AeroError::default(),
+            slosh_tables,
+            stiffness,
+            structural_update: None,
+        };
+        model.structural_update = updating::update(&model).map(|result| {
+            result.map(|(stiffness, update)| {
+                model.stiffness = stiffness;
+                update
+            })
+        });
+        model
     }
 
     /// Checks that t lies in the vehicle's life.
@@ -200,8 +233,14 @@ impl<'v> Model<'v> {
     /// The beam at time t: structure still attached, point masses, engines, and the
     /// non-sloshing part of each tank's liquid (the sloshing part is the pendulums).
     pub fn beam(&self, t_s: f64) -> Beam {
+        self.beam_with(t_s, &self.stiffness)
+    }
+
+    /// The beam at time t with the given zone factors and joint stiffnesses.
+    pub fn beam_with(&self, t_s: f64, stiffness: &Stiffness) -> Beam {
         let v = self.vehicle;
         let st = &v.structure;
+        let st_spec = &v.spec.structure;
         let mut point_masses: Vec<PointMass> = v
             .spec
             .point_masses
@@ -248,6 +287,18 @@ impl<'v> Model<'v> {
             point_masses,
             line_masses,
             mass_matrix: v.spec.structure.mass_matrix,
+            zones: st_spec
+                .zones
+                .iter()
+                .zip(&stiffness.zone_factors)
+                .map(|(z, &factor)| ZoneFactor { x0_m: z.x_from_m, x1_m: z.x_to_m, factor })
+                .collect(),
+            joints: st_spec
+                .joints
+                .iter()
+                .zip(&stiffness.joint_stiffness_n_m_per_rad)
+                .map(|(j, &k)| JointSpring { x_m: j.station_m, stiffness_n_m_per_rad: k })
+                .collect(),
         })
     }
 
@@ -258,6 +309,9 @@ impl<'v> Model<'v> {
 
     /// The first `count` flexible modes at each of `times_s` (any order), tracked.
     pub fn modes(&self, times_s: &[f64], count: usize) -> Result<ModeHistory, ModelError> {
+        if let Some(Err(e)) = &self.structural_update {
+            return Err(e.clone());
+        }
         let corrections = &self.vehicle.spec.corrections.bending;
         let mut wanted: Vec<f64> = times_s.iter().copied().chain(corrections.iter().map(|c| c.time_s)).collect();
         for &t in &wanted {
@@ -309,6 +363,10 @@ impl<'v> Model<'v> {
                 });
                 mode.omega_rad_s *= interpolate_in_time(ratios.collect(), t).unwrap_or(1.0);
                 let dampings = in_stage().filter_map(|c| Some((c.time_s, c.damping?)));
+                // A vibration test's measured damping, on the model mode it was paired with.
+                let tested =
+                    self.tested_modes().filter(|m| m.model_mode == k + 1 && self.stage_start_s(m.test_time_s) == stage);
+                let dampings = dampings.chain(tested.filter_map(|m| Some((m.test_time_s, m.damping?))));
                 damping.push(interpolate_in_time(dampings.collect(), t).unwrap_or(base_damping));
             }
             out.times_s.push(t);
@@ -317,6 +375,12 @@ impl<'v> Model<'v> {
             out.tracking_mac.push(macs.clone());
         }
         Ok(out)
+    }
+
+    /// The measured modes of the vibration tests, paired with model modes (none without an
+    /// update).
+    fn tested_modes(&self) -> impl Iterator<Item = &ModeMatch> {
+        self.structural_update.iter().flatten().flat_map(|u| u.modes.iter())
     }
 
     fn solve_at(&self, t_s: f64, count: usize) -> Result<ModeSet, ModelError> {
@@ -391,10 +455,32 @@ impl<'v> Model<'v> {
                 format!("{DEFAULT_MODAL_DAMPING} for every mode (typical launch-vehicle structure)"),
             )),
         }
+        match &self.structural_update {
+            Some(Ok(u)) => {
+                let names: Vec<&str> = u.parameters.iter().map(|p| p.name.as_str()).collect();
+                out.push(Source::new(
+                    "bending stiffness",
+                    Origin::Correction,
+                    format!(
+                        "{} updated to {} measured modes (rms frequency error {:.2} % -> {:.2} %)",
+                        names.join(", "),
+                        u.modes.len(),
+                        u.rms_freq_error_before_pct,
+                        u.rms_freq_error_after_pct
+                    ),
+                ));
+            }
+            Some(Err(e)) => {
+                out.push(Source::new("bending stiffness", Origin::Correction, format!("update failed: {e}")))
+            }
+            None => {}
+        }
         for c in &s.corrections.bending {
             let what = match (c.measured_freq_hz, c.damping) {
                 (Some(f), Some(z)) => format!("measured {f} Hz, damping {z}"),
-                (Some(f), None) => format!("measured {f} Hz scales the modal stiffness"),
+                (Some(f), None) => {
+                    format!("measured {f} Hz scales the modal stiffness (one ratio: no structural update)")
+                }
                 (None, Some(z)) => format!("damping {z}"),
                 (None, None) => "no value".into(),
             };

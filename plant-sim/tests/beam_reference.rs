@@ -7,7 +7,7 @@
 //! -15.7186, -21.9905, -28.2744 (derived from the closed form). A free-free beam with a tip mass
 //! tends to the free-pinned beam as the mass grows: beta_n L = 3.92660231, 7.06858275, 10.21017612.
 
-use plant_sim::beam::{Beam, BeamSpec, PointMass};
+use plant_sim::beam::{Beam, BeamSpec, JointSpring, PointMass, ZoneFactor};
 use plant_sim::modes;
 use plant_sim::vehicle::spec::MassMatrix;
 
@@ -34,6 +34,8 @@ fn beam(elements: usize, mass_matrix: MassMatrix, tip_mass_kg: f64) -> Beam {
         point_masses: points,
         line_masses: vec![],
         mass_matrix,
+        zones: vec![],
+        joints: vec![],
     })
 }
 
@@ -145,6 +147,8 @@ fn shear_flexibility_lowers_frequencies_and_vanishes_for_stiff_shear() {
             point_masses: vec![],
             line_masses: vec![],
             mass_matrix: MassMatrix::Consistent,
+            zones: vec![],
+            joints: vec![],
         });
         modes::solve(b, 4, 0.0).unwrap()
     };
@@ -156,4 +160,66 @@ fn shear_flexibility_lowers_frequencies_and_vanishes_for_stiff_shear() {
     let soft = with_ga(100.0 * EI / (L * L));
     let drop = |k: usize| 1.0 - soft.modes[k].omega_rad_s / stiff.modes[k].omega_rad_s;
     assert!(drop(0) > 0.0 && drop(3) > 3.0 * drop(0), "{} {}", drop(0), drop(3));
+}
+
+#[test]
+fn a_zone_over_the_whole_beam_scales_every_frequency_by_the_root_of_its_factor() {
+    let plain = modes::solve(beam(40, MassMatrix::Consistent, 0.0), 4, 0.0).unwrap();
+    let spec_beam = |zones| {
+        let xs = [0.0, L];
+        Beam::assemble(&BeamSpec {
+            x_fore_m: 0.0,
+            x_aft_m: L,
+            elements: 40,
+            stations_m: &xs,
+            mass_per_length_kg_m: &[M_PER_L; 2],
+            ei_n_m2: &[EI; 2],
+            ga_n: None,
+            point_masses: vec![],
+            line_masses: vec![],
+            mass_matrix: MassMatrix::Consistent,
+            zones,
+            joints: vec![],
+        })
+    };
+    let soft = modes::solve(spec_beam(vec![ZoneFactor { x0_m: 0.0, x1_m: L, factor: 0.64 }]), 4, 0.0).unwrap();
+    for (a, b) in plain.modes.iter().zip(&soft.modes) {
+        assert!((b.omega_rad_s / a.omega_rad_s - 0.8).abs() < 1e-10, "{} {}", a.omega_rad_s, b.omega_rad_s);
+    }
+}
+
+#[test]
+fn a_joint_between_two_stiff_bars_is_their_spring() {
+    // Two uniform bars of length l and mass m joined by a rotational spring k, free-free: the
+    // V-shaped mode w = theta (|x| - l/2) has kinetic energy m l^2 theta'^2 / 12 and spring
+    // energy 2 k theta^2, so omega^2 = 24 k / (m l^2). The bars are 10^5 times stiffer than
+    // the joint; the joint's element carries its compliance.
+    let (l, rho, k) = (1.0, 10.0, 1000.0);
+    let xs = [0.0, 2.0 * l];
+    let errors: Vec<f64> = [50, 100, 200]
+        .iter()
+        .map(|&elements| {
+            let beam = Beam::assemble(&BeamSpec {
+                x_fore_m: 0.0,
+                x_aft_m: 2.0 * l,
+                elements,
+                stations_m: &xs,
+                mass_per_length_kg_m: &[rho; 2],
+                ei_n_m2: &[1e5 * k * l; 2],
+                ga_n: None,
+                point_masses: vec![],
+                line_masses: vec![],
+                mass_matrix: MassMatrix::Consistent,
+                zones: vec![],
+                joints: vec![JointSpring { x_m: l, stiffness_n_m_per_rad: k }],
+            });
+            let set = modes::solve(beam, 1, 0.0).unwrap();
+            let exact = (24.0 * k / (rho * l * l * l)).sqrt();
+            set.modes[0].omega_rad_s / exact - 1.0
+        })
+        .collect();
+    // Measured: 9.9e-4, 2.8e-4, 1.1e-4 (the spring is spread over the element of length h
+    // that holds it; the error falls faster than h).
+    assert!(errors[2].abs() < 3e-4, "{errors:?}");
+    assert!(errors[0].abs() / errors[1].abs() > 2.0 && errors[1].abs() / errors[2].abs() > 2.0, "{errors:?}");
 }

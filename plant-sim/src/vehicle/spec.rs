@@ -35,6 +35,8 @@ pub struct VehicleSpec {
     pub limits: FlightLimits,
     #[serde(default)]
     pub corrections: Corrections,
+    #[serde(default)]
+    pub vibration_tests: Vec<VibrationTest>,
 }
 
 /// What a closed-loop flight must stay within (a verification flight fails otherwise). Each limit
@@ -104,6 +106,66 @@ pub struct StructureSpec {
     pub shear: bool,
     /// Modal damping ratio of every bending mode unless corrected (default 0.005).
     pub modal_damping: Option<f64>,
+    /// Stretches of the body whose bending stiffness a vibration test may scale.
+    #[serde(default)]
+    pub zones: Vec<StiffnessZone>,
+    /// Rotational springs in the beam (bolted joints, interstages).
+    #[serde(default)]
+    pub joints: Vec<Joint>,
+}
+
+/// A stretch `[x_from_m, x_to_m]` whose EI is the table's times `ei_factor`; `update` (default
+/// true) lets a vibration test change the factor.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StiffnessZone {
+    pub name: String,
+    pub x_from_m: f64,
+    pub x_to_m: f64,
+    #[serde(default = "one")]
+    pub ei_factor: f64,
+    #[serde(default = "yes")]
+    pub update: bool,
+}
+
+/// A rotational spring at `station_m` in series with the beam: its stiffness is the estimate a
+/// vibration test may update (`update`, default true).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Joint {
+    pub name: String,
+    pub station_m: f64,
+    pub stiffness_n_m_per_rad: f64,
+    #[serde(default = "yes")]
+    pub update: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// A ground vibration test of the vehicle as it is at flight time `time_s` (its mass state),
+/// free-free: the measured modes, and where shapes were measured, the stations.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VibrationTest {
+    pub time_s: f64,
+    #[serde(default)]
+    pub shape_stations_m: Vec<f64>,
+    pub modes: Vec<MeasuredMode>,
+    #[serde(default)]
+    pub note: String,
+}
+
+/// One measured mode: frequency, and optionally damping and the lateral deflection at the
+/// test's `shape_stations_m` (any scale and sign).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeasuredMode {
+    pub freq_hz: f64,
+    pub damping: Option<f64>,
+    #[serde(default)]
+    pub shape: Vec<f64>,
 }
 
 /// A stage: everything aft of `separation_station_m` leaves the vehicle at `separation_time_s`.

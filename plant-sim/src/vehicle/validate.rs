@@ -389,6 +389,53 @@ pub(super) fn check(v: &Vehicle, thrust_tables: &[Option<Table>], text: &str) ->
         }
     }
 
+    let body_extent = (v.fore_station_m(), v.aft_station_m());
+    for (i, z) in s.structure.zones.iter().enumerate() {
+        let p = |f: &str| format!("structure.zones[{i}].{f}");
+        c.inside(&p("x_from_m"), z.x_from_m, body_extent)?;
+        c.inside(&p("x_to_m"), z.x_to_m, body_extent)?;
+        if z.x_to_m <= z.x_from_m {
+            return Err(c.err(&p("x_to_m"), format!("{} m must lie aft of x_from_m ({} m)", z.x_to_m, z.x_from_m)));
+        }
+        c.positive(&p("ei_factor"), z.ei_factor)?;
+        if let Some(other) = s.structure.zones[..i].iter().find(|o| o.x_from_m < z.x_to_m && z.x_from_m < o.x_to_m) {
+            return Err(c.err(&p("x_from_m"), format!("zone `{}` overlaps zone `{}`", z.name, other.name)));
+        }
+    }
+    c.unique("structure.zones", s.structure.zones.iter().map(|z| &z.name))?;
+    for (i, j) in s.structure.joints.iter().enumerate() {
+        let p = |f: &str| format!("structure.joints[{i}].{f}");
+        c.inside(&p("station_m"), j.station_m, body_extent)?;
+        c.positive(&p("stiffness_n_m_per_rad"), j.stiffness_n_m_per_rad)?;
+    }
+    c.unique("structure.joints", s.structure.joints.iter().map(|j| &j.name))?;
+    for (i, t) in s.vibration_tests.iter().enumerate() {
+        let p = |f: &str| format!("vibration_tests[{i}].{f}");
+        c.non_negative(&p("time_s"), t.time_s)?;
+        for (k, &x) in t.shape_stations_m.iter().enumerate() {
+            c.inside(&p(&format!("shape_stations_m[{k}]")), x, body_extent)?;
+        }
+        if t.modes.is_empty() {
+            return Err(c.err(&p("modes"), "a vibration test needs at least one measured mode"));
+        }
+        for (k, m) in t.modes.iter().enumerate() {
+            let q = |f: &str| p(&format!("modes[{k}].{f}"));
+            c.positive(&q("freq_hz"), m.freq_hz)?;
+            if let Some(z) = m.damping {
+                c.fraction(&q("damping"), z)?;
+            }
+            if !m.shape.is_empty() && m.shape.len() != t.shape_stations_m.len() {
+                return Err(c.err(
+                    &q("shape"),
+                    format!("{} values for {} shape stations", m.shape.len(), t.shape_stations_m.len()),
+                ));
+            }
+            if !m.shape.is_empty() && m.shape.iter().all(|&w| w == 0.0) {
+                return Err(c.err(&q("shape"), "a measured shape cannot be all zero"));
+            }
+        }
+    }
+
     for (i, b) in s.corrections.bending.iter().enumerate() {
         let p = |f: &str| format!("corrections.bending[{i}].{f}");
         if b.mode == 0 || b.mode > d.bending_modes.max(10) {
