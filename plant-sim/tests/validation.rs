@@ -112,8 +112,8 @@ fn tank_must_fit_the_body() {
 #[test]
 fn table_correction_overrides_one_value() {
     let v = load_edited(
-        "[[corrections.bending]]",
-        "[[corrections.table]]\nfile = \"cd.csv\"\nline = 9\ncolumn = \"cd\"\nvalue = 0.7\n\n[[corrections.bending]]",
+        "[[corrections.slosh]]",
+        "[[corrections.table]]\nfile = \"cd.csv\"\nline = 9\ncolumn = \"cd\"\nvalue = 0.7\n\n[[corrections.slosh]]",
     )
     .unwrap();
     let table = v.cd_table.as_ref().unwrap();
@@ -123,15 +123,15 @@ fn table_correction_overrides_one_value() {
     assert_eq!(table.column("cd")[row], 0.7);
     assert_err(
         load_edited(
-            "[[corrections.bending]]",
-            "[[corrections.table]]\nfile = \"cdd.csv\"\nline = 9\ncolumn = \"cd\"\nvalue = 0.7\n\n[[corrections.bending]]",
+            "[[corrections.slosh]]",
+            "[[corrections.table]]\nfile = \"cdd.csv\"\nline = 9\ncolumn = \"cd\"\nvalue = 0.7\n\n[[corrections.slosh]]",
         ),
         &["corrections.table[0]", "not a table of this vehicle"],
     );
     assert_err(
         load_edited(
-            "[[corrections.bending]]",
-            "[[corrections.table]]\nfile = \"cd.csv\"\nline = 99\ncolumn = \"cd\"\nvalue = 0.7\n\n[[corrections.bending]]",
+            "[[corrections.slosh]]",
+            "[[corrections.table]]\nfile = \"cd.csv\"\nline = 99\ncolumn = \"cd\"\nvalue = 0.7\n\n[[corrections.slosh]]",
         ),
         &["no data on line 99"],
     );

@@ -160,23 +160,31 @@ fn slosh_frequencies_are_near_one_hertz_in_powered_flight() {
 
 #[test]
 fn corrections_override_the_model_and_say_so() {
-    let v = launcher();
+    // The example's structure is updated to its vibration test; a measured frequency as one
+    // ratio is applied on top of the updated modes when it is given.
+    let text = std::fs::read_to_string(example("launcher/kestrel2.toml")).unwrap();
+    let ratio_text = text.replacen(
+        "[[corrections.slosh]]",
+        "[[corrections.bending]]\nmode = 1\ntime_s = 0.0\nmeasured_freq_hz = 2.5\n\n[[corrections.slosh]]",
+        1,
+    );
+    let v = Vehicle::from_text(&ratio_text, "kestrel2.toml", &example("launcher")).unwrap();
     let model = Model::new(&v);
     let corrected = model.modes(&[0.0, 60.0], 2).unwrap();
-    assert!((corrected.sets[0].modes[0].freq_hz() - 2.3).abs() < 1e-12);
-    // Without the correction the model's own value differs, and the ratio carries to 60 s.
-    let text = std::fs::read_to_string(example("launcher/kestrel2.toml")).unwrap();
-    let plain_text = text.replace("measured_freq_hz = 2.3", "");
-    let plain = Vehicle::from_text(&plain_text, "kestrel2.toml", &example("launcher")).unwrap();
+    assert!((corrected.sets[0].modes[0].freq_hz() - 2.5).abs() < 1e-12);
+    // Without the ratio the model's own (updated) value differs, and the ratio carries to 60 s.
+    let plain = launcher();
     let plain_model = Model::new(&plain);
     let raw = plain_model.modes(&[0.0, 60.0], 2).unwrap();
-    let ratio = 2.3 / raw.sets[0].modes[0].freq_hz();
+    let ratio = 2.5 / raw.sets[0].modes[0].freq_hz();
     assert!((ratio - 1.0).abs() > 1e-3);
     assert!((corrected.sets[1].modes[0].freq_hz() - ratio * raw.sets[1].modes[0].freq_hz()).abs() < 1e-9);
     // Mode 2 is untouched.
     assert!((corrected.sets[1].modes[1].freq_hz() - raw.sets[1].modes[1].freq_hz()).abs() < 1e-12);
     let sources = model.sources();
-    assert!(sources.iter().any(|s| s.origin == Origin::Correction && s.quantity.contains("bending mode 1")));
+    let ratio_source = sources.iter().find(|s| s.quantity.contains("bending mode 1")).unwrap();
+    assert!(ratio_source.origin == Origin::Correction && ratio_source.detail.contains("one ratio"), "{ratio_source:?}");
+    assert!(sources.iter().any(|s| s.origin == Origin::Correction && s.quantity == "bending stiffness"));
     assert!(sources.iter().any(|s| s.origin == Origin::Correction && s.quantity == "S1 LOX slosh damping"));
     assert!(sources.iter().any(|s| s.origin == Origin::Default && s.quantity.contains("c_n")));
     let lox = model.slosh(30.0).into_iter().find(|s| s.tank == "S1 LOX").unwrap();
