@@ -18,6 +18,14 @@
 //! holds its station: under a constant moment that element's end rotations differ by
 //! `M (h/EI + 1/k)`, so its stiffness is scaled by `1 / (1 + EI / (h k))` (exact for the
 //! element's bending flexibility, spread over one element of length h).
+//!
+//! In flight the beam is compressed: a station carries the inertia of everything forward of it
+//! and the drag on it, `N(x) = a m_fwd(x) + D_fwd(x)` (a the axial acceleration), which at the
+//! gimbal is the thrust. The compression enters as the geometric stiffness
+//! `K_G = -int N N'^T N' dx` (Przemieniecki, sec. 15.4), on the same Gauss points, split at the
+//! stations of the concentrated loads where N steps. It lowers the bending frequencies; the
+//! rigid translation stays free (K_G acts on slopes), the rotation does not, and the modes are
+//! solved in the complement of both (`eigen`).
 
 use crate::band::SymBand;
 use crate::interp;
@@ -57,6 +65,29 @@ pub struct BeamSpec<'a> {
     pub mass_matrix: MassMatrix,
     pub zones: Vec<ZoneFactor>,
     pub joints: Vec<JointSpring>,
+    /// The axial compression in flight; `None` on the ground (and in a vibration test).
+    pub axial_load: Option<AxialLoad>,
+}
+
+/// What compresses the beam in flight: the axial acceleration, the structure's line mass, and
+/// concentrated masses and drag forces.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AxialLoad {
+    pub accel_m_s2: f64,
+    /// (station, kg): point masses, engines, each tank's liquid at the tank's bottom.
+    pub masses: Vec<(f64, f64)>,
+    /// (station, N): the drag where it acts.
+    pub drag: Vec<(f64, f64)>,
+}
+
+impl AxialLoad {
+    /// Compression at station x (positive: compressed).
+    fn compression_n(&self, spec: &BeamSpec, x_m: f64) -> f64 {
+        let line = interp::integral(spec.stations_m, spec.mass_per_length_kg_m, spec.x_fore_m, x_m);
+        let masses: f64 = self.masses.iter().filter(|(xm, _)| *xm < x_m).map(|(_, m)| m).sum();
+        let drag: f64 = self.drag.iter().filter(|(xd, _)| *xd < x_m).map(|(_, d)| d).sum();
+        self.accel_m_s2 * (line + masses) + drag
+    }
 }
 
 /// EI times `factor` over `[x0_m, x1_m]`.
@@ -84,6 +115,9 @@ impl BeamSpec<'_> {
     fn breaks_m(&self) -> Vec<f64> {
         let mut cuts = self.stations_m.to_vec();
         cuts.extend(self.zones.iter().flat_map(|z| [z.x0_m, z.x1_m]));
+        if let Some(load) = &self.axial_load {
+            cuts.extend(load.masses.iter().chain(&load.drag).map(|(x, _)| *x));
+        }
         cuts.sort_by(f64::total_cmp);
         cuts
     }
@@ -177,6 +211,11 @@ impl Beam {
             for j in spec.joints.iter().filter(|j| holds(j.x_m)) {
                 let scale = 1.0 / (1.0 + ei_mean / (h * j.stiffness_n_m_per_rad));
                 ke.iter_mut().flatten().for_each(|v| *v *= scale);
+            }
+            if let Some(load) = &spec.axial_load {
+                for &(x, w) in &stiffness_points {
+                    outer_add(&mut ke, &shape_dx((x - x0) / h, h), -w * load.compression_n(spec, x));
+                }
             }
             for (x, w) in gauss_points(spec.stations_m, x0, x1) {
                 let mp = interp::linear(spec.stations_m, spec.mass_per_length_kg_m, x);
@@ -286,6 +325,7 @@ mod tests {
             mass_matrix,
             zones: vec![],
             joints: vec![],
+            axial_load: None,
         })
     }
 
@@ -339,6 +379,7 @@ mod tests {
             mass_matrix: MassMatrix::Consistent,
             zones: vec![],
             joints: vec![],
+            axial_load: None,
         });
         let [t, r] = beam.rigid_modes(0.0);
         let mut mt = vec![0.0; t.len()];

@@ -3,9 +3,11 @@
 //! Shift-invert Lanczos (Ericsson & Ruhe 1980; the ARPACK "mode 3" idea): with a shift sigma
 //! below the spectrum, the operator `(K - sigma M)^-1 M` is symmetric in the M inner product and
 //! its largest eigenvalues `theta = 1/(lambda - sigma)` are the wanted lowest lambdas, which a
-//! Krylov space finds in a few dozen steps. Each step is one banded Cholesky solve. Known null
-//! vectors (the beam's rigid motions) are deflated: every Krylov vector is kept M-orthogonal to
-//! them, so the free-free singularity never reaches the iteration. Full reorthogonalization
+//! Krylov space finds in a few dozen steps. Each step is one banded Cholesky solve. Known
+//! vectors (the beam's rigid motions) are deflated: the problem is restricted to their
+//! M-orthogonal complement by a bordered solve, so the free-free singularity never reaches the
+//! iteration, and a geometric stiffness that couples the rigid rotation to bending is restricted
+//! exactly. Full reorthogonalization
 //! (twice, "twice is enough") keeps the basis orthogonal. Each pair is checked by its true
 //! residual in the operator, `|OP x - theta x|_M / theta`: this bounds the relative error of
 //! `lambda - sigma` and so of the low eigenvalues, which a residual scaled by |K| cannot do (a
@@ -95,10 +97,30 @@ pub fn lowest(
     };
     let shifted = k.plus_scaled(-sigma, m);
     let chol = shifted.cholesky().map_err(|(dof, pivot)| EigenFailure::NotPositiveDefinite { dof, pivot })?;
-    // The operator (K - sigma M)^-1 M restricted to the complement of the deflated vectors.
+    // The shift-invert operator of the problem restricted to the complement V of the deflated
+    // vectors U: y in V with z^T (K - sigma M) y = z^T M x for every z in V, the bordered system
+    // `(K - sigma M) y + M U c = M x, U^T M y = 0`. With Z = (K - sigma M)^-1 M U and
+    // G = U^T M Z: y = y0 - Z G^-1 U^T M y0, y0 = (K - sigma M)^-1 M x. Where K U = 0 (a free
+    // beam's rigid motions) this is y0's M-orthogonal projection; a geometric stiffness
+    // couples the rotation to the bending, and then only the restriction is exact.
+    let z: Vec<Vec<f64>> = m_deflate
+        .iter()
+        .map(|mu| {
+            let mut w = mu.clone();
+            chol.solve(&mut w);
+            w
+        })
+        .collect();
+    let g = nalgebra::DMatrix::from_fn(deflate.len(), deflate.len(), |i, j| dot(&m_deflate[i], &z[j]));
+    let g_inv = g.clone().try_inverse().unwrap_or(g);
     let op = |x: &[f64]| {
         let mut w = m_times(x);
         chol.solve(&mut w);
+        let u_m_y0 = nalgebra::DVector::from_iterator(deflate.len(), m_deflate.iter().map(|mu| dot(mu, &w)));
+        let c = &g_inv * u_m_y0;
+        for (zj, cj) in z.iter().zip(c.iter()) {
+            axpy(&mut w, -cj, zj);
+        }
         project(&mut w, &deflate, &m_deflate);
         w
     };

@@ -9,7 +9,7 @@
 
 use crate::aero::{self, Coefficients, Strip};
 use crate::ascent::{Ascent, FlightCondition};
-use crate::beam::{Beam, BeamSpec, JointSpring, LineMass, PointMass, ZoneFactor};
+use crate::beam::{AxialLoad, Beam, BeamSpec, JointSpring, LineMass, PointMass, ZoneFactor};
 use crate::burn::Burn;
 use crate::error::ModelError;
 use crate::interp;
@@ -233,11 +233,13 @@ impl<'v> Model<'v> {
     /// The beam at time t: structure still attached, point masses, engines, and the
     /// non-sloshing part of each tank's liquid (the sloshing part is the pendulums).
     pub fn beam(&self, t_s: f64) -> Beam {
-        self.beam_with(t_s, &self.stiffness)
+        self.beam_with(t_s, &self.stiffness, true)
     }
 
-    /// The beam at time t with the given zone factors and joint stiffnesses.
-    pub fn beam_with(&self, t_s: f64, stiffness: &Stiffness) -> Beam {
+    /// The beam at time t with the given zone factors and joint stiffnesses, compressed as in
+    /// flight (`in_flight`, when the vehicle file keeps the axial load) or unloaded as in a
+    /// vibration test.
+    pub fn beam_with(&self, t_s: f64, stiffness: &Stiffness, in_flight: bool) -> Beam {
         let v = self.vehicle;
         let st = &v.structure;
         let st_spec = &v.spec.structure;
@@ -257,7 +259,11 @@ impl<'v> Model<'v> {
         }
         let x_aft = v.aft_station_at_m(t_s);
         let mut line_masses = Vec::new();
-        for (k, liquid, s) in self.tank_states(t_s) {
+        let tanks = self.tank_states(t_s);
+        // A vehicle without engines is a bare structure: nothing compresses it.
+        let flies = in_flight && st_spec.axial_load && !v.spec.engines.is_empty();
+        let axial_load = flies.then(|| self.axial_load(t_s, &point_masses, &tanks));
+        for (k, liquid, s) in tanks {
             if s.fixed_mass_kg <= 0.0 {
                 continue;
             }
@@ -299,7 +305,30 @@ impl<'v> Model<'v> {
                 .zip(&stiffness.joint_stiffness_n_m_per_rad)
                 .map(|(j, &k)| JointSpring { x_m: j.station_m, stiffness_n_m_per_rad: k })
                 .collect(),
+            axial_load,
         })
+    }
+
+    /// The loads that compress the beam at t: the rigid masses where they sit, each tank's
+    /// liquid on its bottom (the liquid's weight under acceleration bears on the aft dome, not
+    /// on the walls), the drag on the forebody where the cross-section grows (pressure drag).
+    fn axial_load(&self, t_s: f64, point_masses: &[PointMass], tanks: &[(usize, Liquid, TankSlosh)]) -> AxialLoad {
+        let v = self.vehicle;
+        let flight = self.flight(t_s);
+        let mut masses: Vec<(f64, f64)> = point_masses.iter().map(|p| (p.x_m, p.mass_kg)).collect();
+        masses.extend(tanks.iter().map(|(k, liquid, _)| (v.spec.tanks[*k].bottom_station_m, liquid.mass_kg)));
+        let mut drag = Vec::new();
+        if let Some(body) = &v.body {
+            let strips = self.strips(t_s, flight.mach);
+            let area = |x: f64| body.radius_m(x).powi(2);
+            let growth: Vec<(f64, f64)> =
+                strips.iter().map(|s| (s.x_center_m, (area(s.x_aft_m) - area(s.x_fore_m)).max(0.0))).collect();
+            let total: f64 = growth.iter().map(|(_, g)| g).sum();
+            if total > 0.0 {
+                drag = growth.into_iter().map(|(x, g)| (x, flight.drag_n * g / total)).collect();
+            }
+        }
+        AxialLoad { accel_m_s2: flight.axial_accel_m_s2, masses, drag }
     }
 
     /// Flight time at which the stage flying at t started (0 or the last separation before t).

@@ -102,7 +102,8 @@ fn evaluate(model: &Model, stiffness: &Stiffness, log_p: &[f64], log_p0: &[f64])
     let mut residuals = Vec::new();
     for test in &model.vehicle.spec.vibration_tests {
         let count = test.modes.len() + SPARE_MODES;
-        let set = modes::solve(model.beam_with(test.time_s, stiffness), count, test.time_s)?;
+        // A vibration test is on the ground: no thrust, no axial load.
+        let set = modes::solve(model.beam_with(test.time_s, stiffness, false), count, test.time_s)?;
         let mut used = vec![false; set.modes.len()];
         for measured in &test.modes {
             let mac = |k: usize| {

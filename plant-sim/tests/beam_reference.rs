@@ -7,7 +7,7 @@
 //! -15.7186, -21.9905, -28.2744 (derived from the closed form). A free-free beam with a tip mass
 //! tends to the free-pinned beam as the mass grows: beta_n L = 3.92660231, 7.06858275, 10.21017612.
 
-use plant_sim::beam::{Beam, BeamSpec, JointSpring, PointMass, ZoneFactor};
+use plant_sim::beam::{AxialLoad, Beam, BeamSpec, JointSpring, PointMass, ZoneFactor};
 use plant_sim::modes;
 use plant_sim::vehicle::spec::MassMatrix;
 
@@ -36,6 +36,7 @@ fn beam(elements: usize, mass_matrix: MassMatrix, tip_mass_kg: f64) -> Beam {
         mass_matrix,
         zones: vec![],
         joints: vec![],
+        axial_load: None,
     })
 }
 
@@ -149,6 +150,7 @@ fn shear_flexibility_lowers_frequencies_and_vanishes_for_stiff_shear() {
             mass_matrix: MassMatrix::Consistent,
             zones: vec![],
             joints: vec![],
+            axial_load: None,
         });
         modes::solve(b, 4, 0.0).unwrap()
     };
@@ -180,6 +182,7 @@ fn a_zone_over_the_whole_beam_scales_every_frequency_by_the_root_of_its_factor()
             mass_matrix: MassMatrix::Consistent,
             zones,
             joints: vec![],
+            axial_load: None,
         })
     };
     let soft = modes::solve(spec_beam(vec![ZoneFactor { x0_m: 0.0, x1_m: L, factor: 0.64 }]), 4, 0.0).unwrap();
@@ -212,6 +215,7 @@ fn a_joint_between_two_stiff_bars_is_their_spring() {
                 mass_matrix: MassMatrix::Consistent,
                 zones: vec![],
                 joints: vec![JointSpring { x_m: l, stiffness_n_m_per_rad: k }],
+                axial_load: None,
             });
             let set = modes::solve(beam, 1, 0.0).unwrap();
             let exact = (24.0 * k / (rho * l * l * l)).sqrt();
@@ -222,4 +226,61 @@ fn a_joint_between_two_stiff_bars_is_their_spring() {
     // that holds it; the error falls faster than h).
     assert!(errors[2].abs() < 3e-4, "{errors:?}");
     assert!(errors[0].abs() / errors[1].abs() > 2.0 && errors[1].abs() / errors[2].abs() > 2.0, "{errors:?}");
+}
+
+#[test]
+fn a_small_compression_lowers_a_mode_as_perturbation_theory_says() {
+    // First-order perturbation of the first free-free mode under a uniform compression P:
+    // d(omega^2) = -P int phi'^2 dx / int m' phi^2 dx, with the closed-form shape
+    // phi = cosh bx + cos bx - s (sinh bx + sin bx), integrated here by Simpson's rule.
+    let b = FREE_FREE_BETA_L[0] / L;
+    let s = ((b * L).cosh() - (b * L).cos()) / ((b * L).sinh() - (b * L).sin());
+    let phi = |x: f64| (b * x).cosh() + (b * x).cos() - s * ((b * x).sinh() + (b * x).sin());
+    let dphi = |x: f64| b * ((b * x).sinh() - (b * x).sin() - s * ((b * x).cosh() + (b * x).cos()));
+    let simpson = |f: &dyn Fn(f64) -> f64| {
+        let n = 20_000;
+        let h = L / n as f64;
+        (0..=n)
+            .map(|i| {
+                f(i as f64 * h)
+                    * if i == 0 || i == n {
+                        1.0
+                    } else if i % 2 == 1 {
+                        4.0
+                    } else {
+                        2.0
+                    }
+            })
+            .sum::<f64>()
+            * h
+            / 3.0
+    };
+    let slope_energy = simpson(&|x| dphi(x).powi(2)) / (M_PER_L * simpson(&|x| phi(x).powi(2)));
+    let omega0 = analytic_omega(FREE_FREE_BETA_L[0]);
+    let xs = [0.0, L];
+    let solve = |p: f64| {
+        let beam = Beam::assemble(&BeamSpec {
+            x_fore_m: 0.0,
+            x_aft_m: L,
+            elements: 40,
+            stations_m: &xs,
+            mass_per_length_kg_m: &[M_PER_L; 2],
+            ei_n_m2: &[EI; 2],
+            ga_n: None,
+            point_masses: vec![],
+            line_masses: vec![],
+            mass_matrix: MassMatrix::Consistent,
+            zones: vec![],
+            joints: vec![],
+            // No acceleration, a force P at the nose: P all along.
+            axial_load: Some(AxialLoad { accel_m_s2: 0.0, masses: vec![], drag: vec![(0.0, p)] }),
+        });
+        modes::solve(beam, 1, 0.0).unwrap().modes[0].omega_rad_s
+    };
+    let (unloaded, p) = (solve(0.0), 1e-3 * EI / (L * L));
+    let shift = solve(p).powi(2) - unloaded.powi(2);
+    let predicted = -p * slope_energy;
+    // Measured 2.7e-6 (the perturbation's second order and the mesh).
+    assert!((shift / predicted - 1.0).abs() < 5e-5, "shift {shift}, predicted {predicted}");
+    assert!((unloaded / omega0 - 1.0).abs() < 1e-4);
 }

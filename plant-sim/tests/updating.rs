@@ -1,6 +1,7 @@
 //! Structural model updating against known answers: test data made with the tool's own beam
 //! from a structure whose stiffness is known, and the example's (synthetic) vibration test.
 
+use plant_sim::modes;
 use plant_sim::{Model, Vehicle};
 use std::path::{Path, PathBuf};
 
@@ -35,12 +36,13 @@ fn fixed(values: [f64; 4]) -> String {
 
 const STATIONS_M: [f64; 10] = [0.5, 5.0, 9.5, 15.0, 20.0, 26.0, 32.0, 37.0, 42.0, 47.5];
 
-/// A vibration test at t = 0 of the vehicle in `text`: its first four modes, exactly.
+/// A vibration test at t = 0 of the vehicle in `text`: its first four modes on the ground,
+/// exactly.
 fn test_data(text: &str) -> String {
     let vehicle = load(text);
     let model = Model::new(&vehicle);
-    let history = model.modes(&[0.0], 4).unwrap();
-    let set = &history.sets[0];
+    // On the ground: the unloaded beam (no thrust compresses it).
+    let set = &modes::solve(model.beam_with(0.0, &model.stiffness, false), 4, 0.0).unwrap();
     let mut out = format!("\n[[vibration_tests]]\ntime_s = 0.0\nshape_stations_m = {STATIONS_M:?}\n");
     for mode in &set.modes {
         let shape: Vec<f64> = STATIONS_M.iter().map(|&x| set.beam.interpolate(&mode.dofs, x).0).collect();

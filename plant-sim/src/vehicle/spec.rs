@@ -106,6 +106,9 @@ pub struct StructureSpec {
     pub shear: bool,
     /// Modal damping ratio of every bending mode unless corrected (default 0.005).
     pub modal_damping: Option<f64>,
+    /// The geometric stiffness of the axial compression in flight (default true).
+    #[serde(default = "yes")]
+    pub axial_load: bool,
     /// Stretches of the body whose bending stiffness a vibration test may scale.
     #[serde(default)]
     pub zones: Vec<StiffnessZone>,
