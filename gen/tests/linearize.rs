@@ -79,24 +79,29 @@ fn numeric_linearization_matches_the_analytic_pitch_plane_model() {
         let lg = eng.gimbal_station_m - x_cg;
         let se = eng.mass_kg * eng.cg_aft_of_gimbal_m;
         let ig = eng.inertia_about_gimbal_kg_m2;
-        let wa = std::f64::consts::TAU * eng.actuator_bandwidth_hz;
+        // The nozzle hangs on the actuator's spring: it accelerates by k/I_g per unit of rod
+        // angle (delta_a) less nozzle angle (delta_n); the thrust points along the nozzle and
+        // the engine's reaction follows the nozzle's acceleration.
+        let pull = eng.actuator_stiffness_n_m_per_rad.expect("the example's S1 actuator is compliant") / ig;
         let (th, q, w) = ("theta_pitch_rad", "rate_pitch_rad_s", "v_pitch_m_s");
-        let (d, cmd) = (format!("gimbal_pitch_rad_{en}"), format!("gimbal_cmd_pitch_rad_{en}"));
+        let (rod, nozzle) = (format!("gimbal_pitch_rad_{en}"), format!("nozzle_pitch_rad_{en}"));
+        let cmd = format!("gimbal_cmd_pitch_rad_{en}");
         close(entry(sys, q, th), qs * s1 / i, "q'/theta (M_alpha/I)", t);
         close(entry(sys, q, w), qs * s1 / (i * speed), "q'/v", t);
         close(entry(sys, q, q), -qs * s2 / (i * speed), "q'/q (pitch damping)", t);
         close(
-            entry(sys, q, &d),
-            (thrust * lg - (se * lg + ig) * wa * wa) / i,
-            "q'/delta (thrust and tail-wags-dog)",
+            entry(sys, q, &nozzle),
+            (thrust * lg - (se * lg + ig) * pull) / i,
+            "q'/delta_n (thrust and tail-wags-dog)",
             t,
         );
-        close(input(sys, q, &cmd), (se * lg + ig) * wa * wa / i, "q'/delta_cmd", t);
+        close(entry(sys, q, &rod), (se * lg + ig) * pull / i, "q'/delta_a (the nozzle's reaction)", t);
+        assert_eq!(input(sys, q, &cmd), 0.0, "the command reaches the vehicle through the rod only");
         close(entry(sys, w, th), -qs * s0 / mb - (thrust - drag) / m, "v'/theta", t);
         close(entry(sys, w, w), -qs * s0 / (mb * speed), "v'/v", t);
         close(entry(sys, w, q), qs * s1 / (mb * speed), "v'/q", t);
-        close(entry(sys, w, &d), (thrust - se * wa * wa) / mb, "v'/delta", t);
-        close(input(sys, w, &cmd), se * wa * wa / mb, "v'/delta_cmd", t);
+        close(entry(sys, w, &nozzle), (thrust - se * pull) / mb, "v'/delta_n", t);
+        close(entry(sys, w, &rod), se * pull / mb, "v'/delta_a", t);
         // Bending: stiffness and damping with the aerodynamic terms, mode by mode.
         for k in 0..4 {
             let (om, z) = (c.omega_rad_s[k], c.damping[k]);
@@ -217,4 +222,31 @@ fn estimator_for_the_sampled_design_model_is_accepted() {
     let e = lvgen::synth::lqr::dkalman(&problem.to_string()).unwrap();
     assert!(e.residual < 1e-12, "{}", e.residual);
     assert!(e.estimator_poles.iter().all(|p| p[0].hypot(p[1]) < 1.0));
+}
+
+#[test]
+fn a_compliant_actuator_adds_its_load_resonance_to_the_linear_model() {
+    // The nozzle on the actuator's spring is driven by the rod and by nothing of the vehicle,
+    // so its pole pair is exactly that of `I_g delta'' + c delta' + k delta`, free play and
+    // friction left out (they have no small-signal value).
+    let v = Vehicle::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher/kestrel2.toml")).unwrap();
+    let model = Model::new(&v);
+    let reference = along_reference(&model, &[30.0], &[Plane::Pitch], 2).unwrap();
+    let sys = &reference.models[0].system;
+    let e = v.spec.engines.iter().find(|e| e.name == "S1 engine cluster").unwrap();
+    let omega = (e.actuator_stiffness_n_m_per_rad.unwrap() / e.inertia_about_gimbal_kg_m2).sqrt();
+    let zeta = plant_sim::dynamics::DEFAULT_LOAD_DAMPING;
+    let (angle, rate) = ("nozzle_pitch_rad_S1_engine_cluster", "nozzle_rate_pitch_rad_s_S1_engine_cluster");
+    close(-entry(sys, rate, angle), omega * omega, "k / I_g", 30.0);
+    close(-entry(sys, rate, rate), 2.0 * zeta * omega, "c / I_g", 30.0);
+    close(entry(sys, rate, "gimbal_pitch_rad_S1_engine_cluster"), omega * omega, "the rod's pull", 30.0);
+    let pole = sys
+        .poles()
+        .into_iter()
+        .min_by(|a, b| {
+            let d = |p: &nalgebra::Complex<f64>| (p.re + zeta * omega).hypot(p.im - omega * (1.0 - zeta * zeta).sqrt());
+            d(a).total_cmp(&d(b))
+        })
+        .unwrap();
+    assert!((pole.norm() / omega - 1.0).abs() < 1e-6, "{pole} vs {omega} rad/s");
 }

@@ -33,6 +33,17 @@
 //! reaction ("tail wags dog"): force `m_e l_e delta''` along the thrust's lateral direction and
 //! moment `I_g delta''` at the gimbal, which opposes the thrust moment above
 //! `omega^2 = T l_g / (m_e l_e l_g + I_g)`.
+//!
+//! A compliant actuator (an engine with `actuator_stiffness_n_m_per_rad`): the servo above moves
+//! the rod, delta_a; the nozzle, delta_n, hangs on the actuator's spring k through the gimbal,
+//! `I_g delta_n'' = k dz(delta_a - delta_n) + c (delta_a' - delta_n') - F_c tanh(delta_n'/eps)`,
+//! with `c = 2 zeta_L sqrt(k I_g)`, dz the free play (a dead zone of the backlash's half width
+//! each side, in which rod and nozzle do not touch and the damper does not act either) and F_c
+//! the bearing's Coulomb friction, smoothed over `eps = FRICTION_RATE_RAD_S`.
+//! The thrust points along the nozzle and the reaction follows the nozzle's acceleration; the
+//! load resonance `sqrt(k / I_g)` with the tail-wags-dog zero is the pole-zero pair the
+//! compliance adds. The vehicle's own acceleration does not load the nozzle (the back-coupling
+//! through the engine's mass, second order here).
 
 use crate::coefficients::{AeroSums, Coefficients, Point, Sample};
 use crate::gravity::{MU_EARTH_M3_S2, R_EARTH_M};
@@ -84,6 +95,8 @@ pub struct Layout {
     pub modes: usize,
     pub pendulums: usize,
     pub engines: usize,
+    /// Bit e set: engine e's actuator is compliant and its nozzle has states of its own.
+    pub compliant: u64,
 }
 
 impl Layout {
@@ -108,9 +121,18 @@ impl Layout {
     pub fn actuator(&self, e: usize) -> usize {
         Self::RIGID + 4 * self.modes + 4 * self.pendulums + 4 * e
     }
+    /// A compliant engine's nozzle: [delta_pitch, delta_pitch', delta_yaw, delta_yaw'].
+    pub fn nozzle(&self, e: usize) -> Option<usize> {
+        let before = (self.compliant & ((1 << e) - 1)).count_ones() as usize;
+        (self.compliant >> e & 1 == 1).then(|| self.actuator(self.engines) + 4 * before)
+    }
+    /// Where engine e's thrust direction is: its nozzle if compliant, else its actuator.
+    pub fn thrust_angle(&self, e: usize) -> usize {
+        self.nozzle(e).unwrap_or(self.actuator(e))
+    }
     /// Length of the state vector.
     pub fn size(&self) -> usize {
-        self.actuator(self.engines)
+        self.actuator(self.engines) + 4 * self.compliant.count_ones() as usize
     }
 }
 
@@ -126,6 +148,41 @@ pub struct EngineData {
     pub bandwidth_rad_s: f64,
     pub damping: f64,
     pub misalignment_rad: f64,
+    /// The actuator's compliance, when it has one.
+    pub compliance: Option<Compliance>,
+}
+
+/// A compliant actuator's spring, damping, free play and bearing friction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Compliance {
+    pub stiffness_n_m_per_rad: f64,
+    pub damping_n_m_s_per_rad: f64,
+    pub backlash_rad: f64,
+    pub friction_n_m: f64,
+}
+
+/// Damping ratio of a nozzle on its actuator's spring unless the vehicle file gives one.
+pub const DEFAULT_LOAD_DAMPING: f64 = 0.05;
+
+/// Rate over which the bearing's friction torque reaches its full value (smoothed Coulomb).
+pub const FRICTION_RATE_RAD_S: f64 = 1e-3;
+
+impl Compliance {
+    /// The nozzle's angular acceleration on its spring.
+    #[inline]
+    fn nozzle_accel(&self, inertia_kg_m2: f64, rod: (f64, f64), nozzle: (f64, f64)) -> f64 {
+        let half = 0.5 * self.backlash_rad;
+        let stretch = rod.0 - nozzle.0;
+        // In the free play rod and nozzle do not touch: neither spring nor damper acts.
+        let linkage = if stretch.abs() > half {
+            let spring = stretch - half.copysign(stretch);
+            self.stiffness_n_m_per_rad * spring + self.damping_n_m_s_per_rad * (rod.1 - nozzle.1)
+        } else {
+            0.0
+        };
+        let torque = linkage - self.friction_n_m * (nozzle.1 / FRICTION_RATE_RAD_S).tanh();
+        torque / inertia_kg_m2
+    }
 }
 
 /// What is held constant over one integration step.
@@ -253,18 +310,29 @@ impl Dynamics<'_> {
         for (e, eng) in self.engines.iter().enumerate() {
             let a = l.actuator(e);
             let cmd = u.gimbal_cmd_rad[e];
-            let (d_p, dd_p) = actuator(eng, cmd[0], x[a], x[a + 1]);
-            let (d_y, dd_y) = actuator(eng, cmd[1], x[a + 2], x[a + 3]);
+            let (d_p, mut dd_p) = actuator(eng, cmd[0], x[a], x[a + 1]);
+            let (d_y, mut dd_y) = actuator(eng, cmd[1], x[a + 2], x[a + 3]);
             dx[a] = d_p;
             dx[a + 1] = dd_p;
             dx[a + 2] = d_y;
             dx[a + 3] = dd_y;
+            // The thrust follows the nozzle; on a compliant actuator it has its own motion.
+            let t = l.thrust_angle(e);
+            if let (Some(c), Some(nz)) = (eng.compliance, l.nozzle(e)) {
+                let inertia = eng.inertia_about_gimbal_kg_m2;
+                dd_p = c.nozzle_accel(inertia, (x[a], d_p), (x[nz], x[nz + 1]));
+                dd_y = c.nozzle_accel(inertia, (x[a + 2], d_y), (x[nz + 2], x[nz + 3]));
+                dx[nz] = x[nz + 1];
+                dx[nz + 1] = dd_p;
+                dx[nz + 2] = x[nz + 3];
+                dx[nz + 3] = dd_y;
+            }
             let g = Point::Gimbal(e);
             let (ph, sl) = (phi(g), slope(g));
             let xi = x_cg - eng.gimbal_station_m;
             let thrust = u.thrust_n[e];
             let f_t = if thrust > 0.0 {
-                let (dp, dy) = (x[a] + eng.misalignment_rad, x[a + 2]);
+                let (dp, dy) = (x[t] + eng.misalignment_rad, x[t + 2]);
                 let ((sp, cp), (sy, cy)) = (dp.sin_cos(), dy.sin_cos());
                 Vector3::new(thrust * cp * cy, -thrust * (sy + dot(sl, eta[1])), thrust * (sp - dot(sl, eta[0])))
             } else {

@@ -6,7 +6,8 @@
 //! `theta` (a small rotation of the body from its attitude at T), `q` (body rate), `w` (inertial
 //! velocity along the body axis Z of the operating point, so `w / V` is the angle-of-attack
 //! perturbation), `z` (drift along the same direction), every bending mode `eta_k, eta_k'`,
-//! every slosh pendulum `y_j, y_j'`, and each engine's actuator `delta, delta'`. Inputs: the
+//! every slosh pendulum `y_j, y_j'`, and each engine's actuator `delta, delta'` (and a compliant
+//! actuator's nozzle, `nozzle, nozzle'`). Inputs: the
 //! gimbal command of each engine in that plane and the wind angle of attack (a wind along the
 //! body axis of magnitude `-V alpha_w`). Outputs: every sensor in that plane (INS angle, gyro
 //! rate, accelerometer), the rigid angle of attack and each gimbal angle.
@@ -60,8 +61,21 @@ enum Input {
 }
 
 impl Simulation<'_> {
-    /// The linear model of the given planes at the current time.
+    /// The linear model of the given planes at the current time. A compliant actuator's free
+    /// play and bearing friction are not linearizable (a dead zone has no slope at rest, a
+    /// Coulomb torque no small-signal value): the model keeps its spring and damping only.
     pub fn linearize(&mut self, planes: &[Plane]) -> LinearModel {
+        let nonlinear = self.dynamics.engines.clone();
+        for c in self.dynamics.engines.iter_mut().filter_map(|e| e.compliance.as_mut()) {
+            c.backlash_rad = 0.0;
+            c.friction_n_m = 0.0;
+        }
+        let model = self.linearize_smooth(planes);
+        self.dynamics.engines = nonlinear;
+        model
+    }
+
+    fn linearize_smooth(&mut self, planes: &[Plane]) -> LinearModel {
         self.prepare();
         let l: Layout = self.dynamics.layout;
         let x0 = self.state.clone();
@@ -102,6 +116,10 @@ impl Simulation<'_> {
                     Coordinate::State(l.actuator(e) + act + 1),
                     1e-2,
                 ));
+                if let Some(nz) = l.nozzle(e) {
+                    coords.push((format!("nozzle_{name}_rad_{en}"), Coordinate::State(nz + act), 1e-3));
+                    coords.push((format!("nozzle_rate_{name}_rad_s_{en}"), Coordinate::State(nz + act + 1), 1e-2));
+                }
                 inputs.push((format!("gimbal_cmd_{name}_rad_{en}"), Input::Gimbal(e, p)));
             }
             inputs.push((format!("wind_alpha_{name}_rad"), Input::WindAlpha(dir * -speed)));

@@ -14,7 +14,9 @@
 use crate::aero;
 use crate::atmosphere;
 use crate::coefficients::{AeroSums, Coefficients, Point, Sample};
-use crate::dynamics::{Dynamics, EngineData, Layout, OMEGA_EARTH_RAD_S, Outputs, StepInputs};
+use crate::dynamics::{
+    Compliance, DEFAULT_LOAD_DAMPING, Dynamics, EngineData, Layout, OMEGA_EARTH_RAD_S, Outputs, StepInputs,
+};
 use crate::engine;
 use crate::gravity::R_EARTH_M;
 use crate::integrate::Rk4;
@@ -83,6 +85,13 @@ impl<'a> Simulation<'a> {
             modes: coefficients.modes,
             pendulums: coefficients.pendulum_labels.len(),
             engines: v.spec.engines.len(),
+            compliant: v
+                .spec
+                .engines
+                .iter()
+                .enumerate()
+                .filter(|(_, e)| e.actuator_stiffness_n_m_per_rad.is_some())
+                .fold(0, |mask, (i, _)| mask | 1 << i),
         };
         let engines = v
             .spec
@@ -98,6 +107,14 @@ impl<'a> Simulation<'a> {
                 bandwidth_rad_s: std::f64::consts::TAU * e.actuator_bandwidth_hz,
                 damping: e.actuator_damping,
                 misalignment_rad: e.misalignment_deg.to_radians(),
+                compliance: e.actuator_stiffness_n_m_per_rad.map(|k| Compliance {
+                    stiffness_n_m_per_rad: k,
+                    damping_n_m_s_per_rad: 2.0
+                        * e.actuator_load_damping.unwrap_or(DEFAULT_LOAD_DAMPING)
+                        * (k * e.inertia_about_gimbal_kg_m2).sqrt(),
+                    backlash_rad: e.backlash_deg.to_radians(),
+                    friction_n_m: e.friction_n_m,
+                }),
             })
             .collect();
         let (r0, q_ir) = launch_state(model);

@@ -467,3 +467,64 @@ fn the_rotating_earth_carries_the_vehicle_and_its_air() {
     assert!((v_rel - v_fix).norm() < 1.0, "velocity {} m/s apart", (v_rel - v_fix).norm());
     assert!(v_fix.norm() > 100.0);
 }
+
+/// The example with its first-stage actuator's free play and friction set as given.
+fn compliant_launcher(backlash_deg: f64, friction_n_m: f64) -> Vehicle {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher");
+    let text = std::fs::read_to_string(dir.join("kestrel2.toml")).unwrap();
+    let old = "backlash_deg = 0.02\nfriction_n_m = 300.0\n";
+    assert!(text.contains(old), "the example's S1 actuator changed");
+    let new = format!("backlash_deg = {backlash_deg}\nfriction_n_m = {friction_n_m}\n");
+    Vehicle::from_text(&text.replacen(old, &new, 1), "kestrel2.toml", &dir).unwrap()
+}
+
+/// The first-stage nozzle's pitch angle over `duration_s` in vacuum, the rod held at zero and
+/// the nozzle released from `angle_rad` at `rate_rad_s`.
+fn released_nozzle(v: &Vehicle, angle_rad: f64, rate_rad_s: f64, duration_s: f64) -> (Vec<f64>, Vec<f64>) {
+    let model = Model::new(v);
+    let co = Coefficients::new(&model, 2).unwrap();
+    let mut sim = Simulation::new(&model, &co, scenario(&model, duration_s, 1000));
+    let l = sim.layout();
+    let engine = v.spec.engines.iter().position(|e| e.name == "S1 engine cluster").unwrap();
+    let nz = l.nozzle(engine).expect("the example's S1 actuator is compliant");
+    sim.state[nz] = angle_rad;
+    sim.state[nz + 1] = rate_rad_s;
+    let (mut t, mut y) = (Vec::new(), Vec::new());
+    while sim.t_us < (duration_s * 1e6) as u64 {
+        sim.step();
+        t.push(sim.t_us as f64 * 1e-6);
+        y.push(sim.state[nz]);
+    }
+    (t, y)
+}
+
+#[test]
+fn a_compliant_nozzle_rings_at_its_load_resonance() {
+    // On its spring alone: omega_L = sqrt(k / I_g), damping zeta_L (the rod is held).
+    let v = compliant_launcher(0.0, 0.0);
+    let e = v.spec.engines.iter().find(|e| e.name == "S1 engine cluster").unwrap();
+    let omega = (e.actuator_stiffness_n_m_per_rad.unwrap() / e.inertia_about_gimbal_kg_m2).sqrt();
+    let zeta = plant_sim::dynamics::DEFAULT_LOAD_DAMPING;
+    let (t, y) = released_nozzle(&v, 1e-3, 0.0, 1.0);
+    let (f, z) = frequency_and_damping(&t, &y);
+    let f_damped = omega * (1.0 - zeta * zeta).sqrt() / std::f64::consts::TAU;
+    assert!((f / f_damped - 1.0).abs() < 1e-3, "{f} Hz vs {f_damped} Hz");
+    assert!((z / zeta - 1.0).abs() < 0.02, "damping {z} vs {zeta}");
+}
+
+#[test]
+fn free_play_holds_no_torque_and_friction_stops_the_nozzle() {
+    // Inside the free play (0.1 deg wide) the nozzle feels no spring: released at rest it stays.
+    let half = 0.05_f64.to_radians();
+    let (_, y) = released_nozzle(&compliant_launcher(0.1, 0.0), 0.4 * half, 0.0, 0.2);
+    assert!(y.iter().all(|&a| a == 0.4 * half), "{:?}", &y[..5]);
+    // Released moving in a wider free play (0.5 deg), it coasts against the bearing's friction
+    // F and stops after v^2 I_g / (2 F) (measured 0.4 % further: the smoothing of the
+    // friction's sign over 1e-3 rad/s lets it creep at the end).
+    let (v0, friction, inertia) = (0.02, 300.0, 3800.0);
+    let (_, y) = released_nozzle(&compliant_launcher(0.5, friction), 0.0, v0, 0.5);
+    let travel = v0 * v0 * inertia / (2.0 * friction);
+    let end = y[y.len() - 1];
+    assert!(end < 0.25_f64.to_radians() && (end / travel - 1.0).abs() < 0.02, "{end} vs {travel}");
+    assert!((y[y.len() - 1] - y[y.len() - 50]).abs() < 1e-3 * travel, "still moving");
+}

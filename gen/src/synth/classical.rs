@@ -37,14 +37,16 @@ impl Pd {
             return Err(LtiError::Unsupported("the design model has no attitude and rate".into()));
         };
         let mu_alpha = design.a[(rate, theta)];
-        // At low frequency the gimbal follows its command, and the engine's inertia reaction to
-        // the command (the direct term in B) and to the gimbal angle cancel: the static control
-        // moment is the sum of both.
-        let mu_c: f64 = (0..design.order())
-            .filter(|&j| design.states[j].starts_with("gimbal_") && !design.states[j].starts_with("gimbal_rate_"))
-            .map(|j| design.a[(rate, j)])
-            .sum::<f64>()
-            + design.b[(rate, 0)];
+        // At low frequency the gimbal (and a compliant actuator's nozzle) follows its command,
+        // and the engine's inertia reaction to the command (the direct term in B) and to the
+        // angles cancel: the static control moment is the sum of all of them.
+        let angle = |s: &str| {
+            (s.starts_with("gimbal_") && !s.starts_with("gimbal_rate_"))
+                || (s.starts_with("nozzle_") && !s.starts_with("nozzle_rate_"))
+        };
+        let mu_c: f64 =
+            (0..design.order()).filter(|&j| angle(&design.states[j])).map(|j| design.a[(rate, j)]).sum::<f64>()
+                + design.b[(rate, 0)];
         if mu_c.abs() < 1e-9 {
             return Err(LtiError::Unsupported("no control moment from the gimbals".into()));
         }

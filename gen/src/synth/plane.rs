@@ -108,7 +108,9 @@ impl PlaneLoop {
                 || s.starts_with("rate_")
                 || s.starts_with("v_")
                 || (s.starts_with("slosh") && s.ends_with("_1"))
-                || active.iter().any(|e| s.starts_with("gimbal") && s.ends_with(e.as_str()))
+                || active
+                    .iter()
+                    .any(|e| (s.starts_with("gimbal") || s.starts_with("nozzle")) && s.ends_with(e.as_str()))
         };
         let err = |e: crate::lti::LtiError| format!("t = {t_s} s, {p}: design model: {e}");
         let without_drift =

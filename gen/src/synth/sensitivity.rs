@@ -70,6 +70,28 @@ pub const CASES: [(Parameter, f64); 8] = [
     (Parameter::Thrust, 0.95),
 ];
 
+/// `perturb` for a compliant actuator, rod at `g`, nozzle at `nz` (each followed by its rate):
+/// the thrust acts through the nozzle's angle, the engine's reaction follows the nozzle's
+/// acceleration (its row), and the servo's bandwidth is the rod's alone.
+fn perturb_compliant(p: &mut Lti, parameter: Parameter, factor: f64, g: usize, nz: usize) {
+    match parameter {
+        Parameter::Thrust => {
+            for r in (0..p.order()).filter(|r| ![g, g + 1, nz, nz + 1].contains(r)) {
+                // The rod's angle reaches row r only through the nozzle's acceleration.
+                let reaction = p.a[(r, g)] / p.a[(nz + 1, g)];
+                let force = p.a[(r, nz)] - reaction * p.a[(nz + 1, nz)];
+                p.a[(r, nz)] = factor * force + reaction * p.a[(nz + 1, nz)];
+            }
+        }
+        Parameter::ActuatorBandwidth => {
+            p.a[(g + 1, g)] *= factor * factor;
+            p.a[(g + 1, g + 1)] *= factor;
+            p.b[(g + 1, 0)] *= factor * factor;
+        }
+        _ => {}
+    }
+}
+
 /// The plant with one parameter changed by `factor`.
 pub fn perturb(plant: &Lti, parameter: Parameter, factor: f64) -> Lti {
     let mut p = plant.clone();
@@ -103,6 +125,13 @@ pub fn perturb(plant: &Lti, parameter: Parameter, factor: f64) -> Lti {
         Parameter::CnAlpha | Parameter::CenterOfPressure => {}
         Parameter::ActuatorBandwidth | Parameter::Thrust => {
             for g in pairs("gimbal_", "gimbal_rate_") {
+                let nozzle = plant.states[g]
+                    .strip_prefix("gimbal_")
+                    .and_then(|rest| plant.states.iter().position(|s| s.strip_prefix("nozzle_") == Some(rest)));
+                if let Some(nz) = nozzle {
+                    perturb_compliant(&mut p, parameter, factor, g, nz);
+                    continue;
+                }
                 for r in 0..n {
                     if r == g || r == g + 1 {
                         continue;

@@ -287,6 +287,17 @@ pub struct Engine {
     pub actuator_damping: f64,
     #[serde(default)]
     pub misalignment_deg: f64,
+    /// Stiffness of the actuator and its backup structure between the servo's rod and the
+    /// nozzle, about the gimbal; absent: rigid (the nozzle is the rod).
+    pub actuator_stiffness_n_m_per_rad: Option<f64>,
+    /// Damping ratio of the nozzle on that spring (default 0.05).
+    pub actuator_load_damping: Option<f64>,
+    /// Free play between rod and nozzle, total width (default 0).
+    #[serde(default)]
+    pub backlash_deg: f64,
+    /// Coulomb friction torque of the gimbal bearing (default 0).
+    #[serde(default)]
+    pub friction_n_m: f64,
 }
 
 #[derive(Debug, Clone, Default, Deserialize)]

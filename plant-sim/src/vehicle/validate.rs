@@ -182,6 +182,9 @@ pub(super) fn check(v: &Vehicle, thrust_tables: &[Option<Table>], text: &str) ->
     c.unique("point_masses", s.point_masses.iter().map(|x| &x.name))?;
 
     // Engines.
+    if s.engines.len() > 64 {
+        return Err(c.err("engines", format!("{} engines: at most 64", s.engines.len())));
+    }
     for (i, e) in s.engines.iter().enumerate() {
         let p = |f: &str| format!("engines[{i}].{f}");
         c.inside(&p("gimbal_station_m"), e.gimbal_station_m, extent)?;
@@ -193,6 +196,35 @@ pub(super) fn check(v: &Vehicle, thrust_tables: &[Option<Table>], text: &str) ->
         c.positive(&p("gimbal_rate_limit_deg_s"), e.gimbal_rate_limit_deg_s)?;
         c.positive(&p("actuator_bandwidth_hz"), e.actuator_bandwidth_hz)?;
         c.positive(&p("actuator_damping"), e.actuator_damping)?;
+        match e.actuator_stiffness_n_m_per_rad {
+            Some(k) => {
+                c.positive(&p("actuator_stiffness_n_m_per_rad"), k)?;
+                if e.inertia_about_gimbal_kg_m2 <= 0.0 {
+                    return Err(c.err(
+                        &p("actuator_stiffness_n_m_per_rad"),
+                        "a compliant actuator needs the nozzle's inertia_about_gimbal_kg_m2",
+                    ));
+                }
+            }
+            None => {
+                for (field, given) in [
+                    ("actuator_load_damping", e.actuator_load_damping.is_some()),
+                    ("backlash_deg", e.backlash_deg != 0.0),
+                    ("friction_n_m", e.friction_n_m != 0.0),
+                ] {
+                    if given {
+                        return Err(
+                            c.err(&p(field), "needs actuator_stiffness_n_m_per_rad (a rigid actuator has neither)")
+                        );
+                    }
+                }
+            }
+        }
+        if let Some(z) = e.actuator_load_damping {
+            c.positive(&p("actuator_load_damping"), z)?;
+        }
+        c.non_negative(&p("backlash_deg"), e.backlash_deg)?;
+        c.non_negative(&p("friction_n_m"), e.friction_n_m)?;
         let i_own = e.inertia_about_gimbal_kg_m2 - e.mass_kg * e.cg_aft_of_gimbal_m.powi(2);
         if e.inertia_about_gimbal_kg_m2 > 0.0 && i_own < 0.0 {
             return Err(c.err(
