@@ -84,9 +84,11 @@ fn nan_and_inf_are_refused() {
 
 #[test]
 fn non_positive_mass_density_radius() {
+    let text = std::fs::read_to_string(examples().join("kestrel2.toml")).unwrap();
+    let line = format!("line {}", text.lines().position(|l| l == "mass_kg = 4000.0").unwrap() + 1);
     assert_error(
         run_edited("kestrel2.toml", toml_edit("mass_kg = 4000.0", "mass_kg = -4000.0")),
-        &["line 37", "point_masses[0].mass_kg", "-4000 must be positive"],
+        &[&line, "point_masses[0].mass_kg", "-4000 must be positive"],
     );
     assert_error(
         run_edited("kestrel2.toml", toml_edit("radius_m = 1.78", "radius_m = 0.0")),
