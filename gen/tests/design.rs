@@ -78,8 +78,9 @@ fn writes_tables_that_fc_core_loads() {
     assert_eq!(table.points(), 31);
     assert_eq!(table.header.vehicle.as_str(), "Kestrel-2");
     assert_eq!(table.header.rate_hz, 100.0);
-    // The design model: attitude, rate, lateral velocity, four pendulums, one actuator.
-    assert_eq!(table.header.states, 13);
+    // The design model: attitude, rate, lateral velocity, four pendulums, one actuator's rod
+    // and its compliant nozzle, each with its rate.
+    assert_eq!(table.header.states, 15);
     let first = table.point(0).unwrap();
     assert_eq!(first.time_s, 1.0);
     assert_eq!(table.point(30).unwrap().time_s, 150.0);
@@ -89,7 +90,7 @@ fn writes_tables_that_fc_core_loads() {
     // The JSON mirror is the binary decoded.
     let mirror: Value = json(&dir.path().join("tables.json"));
     assert_eq!(mirror["points"].as_array().unwrap().len(), 31);
-    assert_eq!(mirror["states"].as_array().unwrap().len(), 13);
+    assert_eq!(mirror["states"].as_array().unwrap().len(), 15);
     let k0 = mirror["points"][0]["planes"][0]["k"][0].as_f64().unwrap();
     assert_eq!(k0 as f32, first.planes[0].k[0]);
     assert!(first.planes[0].k[0].abs() > 0.0);

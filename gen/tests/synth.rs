@@ -42,7 +42,10 @@ fn same_spectrum(mut a: Vec<Complex<f64>>, mut b: Vec<Complex<f64>>, tol: f64) {
 fn the_design_model_keeps_the_named_physical_states() {
     let (_, pl) = pitch_loop_at(60.0);
     let s = &pl.design.states;
-    assert_eq!(s.len(), 13, "{s:?}");
+    // Attitude, rate, velocity, four pendulums (each with its rate), the S1 actuator's rod and
+    // its compliant nozzle (each with its rate).
+    assert_eq!(s.len(), 15, "{s:?}");
+    assert_eq!(s.iter().filter(|x| x.starts_with("nozzle")).count(), 2, "{s:?}");
     assert_eq!(&s[..3], ["theta_pitch_rad", "rate_pitch_rad_s", "v_pitch_m_s"]);
     assert_eq!(s.iter().filter(|x| x.starts_with("slosh_pitch_m_")).count(), 4);
     assert!(s.iter().all(|x| !x.contains("S2_vacuum_engine") && !x.starts_with("eta")));
