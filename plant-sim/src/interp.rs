@@ -41,16 +41,19 @@ pub fn moment_integral(xs: &[f64], ys: &[f64], a: f64, b: f64, power: i32) -> f6
     if b <= a {
         return 0.0;
     }
-    let mut cuts: Vec<f64> = vec![a];
-    cuts.extend(xs.iter().copied().filter(|&x| x > a && x < b));
-    cuts.push(b);
-    let f = |x: f64| linear(xs, ys, x) * x.powi(power);
-    cuts.windows(2)
-        .map(|w| {
-            let (l, r) = (w[0], w[1]);
-            (r - l) / 6.0 * (f(l) + 4.0 * f(0.5 * (l + r)) + f(r))
-        })
-        .sum()
+    // Walk the pieces between a and b; the function's value at a table station is its row, and
+    // at a piece's middle the mean of its ends (it is linear there).
+    let piece = |(l, yl): (f64, f64), (r, yr): (f64, f64)| {
+        let m = 0.5 * (l + r);
+        (r - l) / 6.0 * (yl * l.powi(power) + 2.0 * (yl + yr) * m.powi(power) + yr * r.powi(power))
+    };
+    let mut total = 0.0;
+    let mut left = (a, linear(xs, ys, a));
+    for (&x, &y) in xs.iter().zip(ys).filter(|(x, _)| **x > a && **x < b) {
+        total += piece(left, (x, y));
+        left = (x, y);
+    }
+    total + piece(left, (b, linear(xs, ys, b)))
 }
 
 #[cfg(test)]

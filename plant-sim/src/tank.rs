@@ -97,15 +97,36 @@ fn volume_and_moment(tank: &Tank, y_m: f64) -> (f64, f64) {
     (v, s)
 }
 
+/// The liquid depth that holds `volume_m3`: Newton's method on V(y), whose slope is the wetted
+/// cross-section pi R(y)^2, kept inside a bisection bracket (V is strictly increasing); a few
+/// steps where bisection to the same precision takes fifty, and the model asks at every step of
+/// its ascent.
+fn depth_of(tank: &Tank, volume_m3: f64) -> f64 {
+    let length = length_m(tank);
+    let (mut lo, mut hi) = (0.0, length);
+    let mut y = 0.5 * length;
+    for _ in 0..100 {
+        let v = volume_and_moment(tank, y).0 - volume_m3;
+        if v < 0.0 {
+            lo = y
+        } else {
+            hi = y
+        }
+        let area = PI * wall_radius_m(tank, y).powi(2);
+        let newton = y - v / area;
+        let next = if area > 0.0 && newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
+        if (next - y).abs() <= 1e-14 * length || hi - lo <= 1e-14 * length {
+            return next;
+        }
+        y = next;
+    }
+    y
+}
+
 /// Where `mass_kg` of propellant of `density_kg_m3` settles in the tank.
 pub fn liquid(tank: &Tank, density_kg_m3: f64, mass_kg: f64) -> Liquid {
     let volume = (mass_kg / density_kg_m3).clamp(0.0, capacity_m3(tank));
-    let (mut lo, mut hi) = (0.0, length_m(tank));
-    for _ in 0..80 {
-        let mid = 0.5 * (lo + hi);
-        if volume_and_moment(tank, mid).0 < volume { lo = mid } else { hi = mid }
-    }
-    let depth = 0.5 * (lo + hi);
+    let depth = depth_of(tank, volume);
     let (v, s) = volume_and_moment(tank, depth);
     let cg_above_bottom = if v > 0.0 { s / v } else { 0.0 };
     let r = tank.radius_m;
