@@ -250,3 +250,31 @@ fn a_compliant_actuator_adds_its_load_resonance_to_the_linear_model() {
         .unwrap();
     assert!((pole.norm() / omega - 1.0).abs() < 1e-6, "{pole} vs {omega} rad/s");
 }
+
+#[test]
+fn a_vortex_load_enters_the_linear_model_as_a_lateral_force_at_its_station() {
+    // A force F along the pitch plane's Z at station x: v' = F / m_b, q' = -(x_cg - x) F / I
+    // (a force along Z ahead of the centre pitches the nose down), eta_k'' = phi_k(x) F. The
+    // example's cone-cylinder junction at 6 m, with the coefficients frozen at the time.
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher");
+    let text = std::fs::read_to_string(dir.join("kestrel2.toml")).unwrap().replacen(
+        "[aero]\n",
+        "[aero]\nvortex_loads = [{ name = \"shoulder\", station_m = 6.0, coefficient = 0.01 }]\n",
+        1,
+    );
+    let v = Vehicle::from_text(&text, "kestrel2.toml", &dir).unwrap();
+    let model = Model::new(&v);
+    let t = 60.0;
+    let lin = along_reference(&model, &[t], &[Plane::Pitch], 4).unwrap();
+    let sys = &lin.models[0].system;
+    let co = Coefficients::new(&model, 4).unwrap();
+    let mut c = Sample::default();
+    co.at(t + 0.0005, &mut c);
+    let force = "vortex_pitch_n_shoulder";
+    close(input(sys, "v_pitch_m_s", force), 1.0 / c.body_mass_kg, "v'/F", t);
+    close(input(sys, "rate_pitch_rad_s", force), -(c.cg_station_m - 6.0) / c.pitch_inertia_kg_m2, "q'/F", t);
+    let point = co.point(plant_sim::coefficients::Point::Vortex(0)) * 4;
+    for k in 0..4 {
+        close(input(sys, &format!("eta_dot_pitch_{}", k + 1), force), c.phi[point + k], "eta''/F", t);
+    }
+}

@@ -139,6 +139,9 @@ pub struct Coefficients {
     /// (tank, harmonic) of every pendulum slot: those of lift-off, when every tank is attached.
     pub pendulum_labels: Vec<(String, usize)>,
     pub engine_count: usize,
+    pub sensor_count: usize,
+    /// Stations of the vehicle's vortex loads, in their order.
+    pub vortex_stations_m: Vec<f64>,
 }
 
 /// Which station a point index of `Sample::phi` stands for.
@@ -148,6 +151,8 @@ pub enum Point {
     Hinge(usize),
     Bob(usize),
     Sensor(usize),
+    /// A vortex load's station.
+    Vortex(usize),
 }
 
 /// Grid step within a stage.
@@ -183,6 +188,8 @@ impl Coefficients {
             stage_starts_s: separations.clone(),
             pendulum_labels,
             engine_count: v.spec.engines.len(),
+            sensor_count: v.spec.sensors.len(),
+            vortex_stations_m: v.spec.aero.vortex_loads.iter().map(|l| l.station_m).collect(),
         };
         for w in bounds.windows(2) {
             let (t0, t1) = (w[0], w[1]);
@@ -212,6 +219,7 @@ impl Coefficients {
             Point::Hinge(j) => self.engine_count + 2 * j,
             Point::Bob(j) => self.engine_count + 2 * j + 1,
             Point::Sensor(s) => self.engine_count + 2 * pendulums + s,
+            Point::Vortex(i) => self.engine_count + 2 * pendulums + self.sensor_count + i,
         }
     }
 
@@ -243,6 +251,7 @@ fn points(v: &Vehicle, pendulums: &[PendulumData]) -> Vec<f64> {
         x.push(p.bob_station_m);
     }
     x.extend(v.spec.sensors.iter().map(|s| s.station_m));
+    x.extend(v.spec.aero.vortex_loads.iter().map(|l| l.station_m));
     x
 }
 

@@ -13,7 +13,7 @@
 //! Bending, per plane and mode, unit generalized mass: `eta'' + 2 zeta omega eta' + omega^2 eta = Q`,
 //! `Q = sum F phi(x) + sum M phi'(x)` over the forces and moments acting at stations x: thrust at
 //! the gimbal along the locally bent axis, the engine's inertial reaction, the distributed
-//! aerodynamic load, the slosh hinge forces. A deflection w_z(x) rotates the section nose-up by
+//! aerodynamic load, the slosh hinge forces, the local vortex loads. A deflection w_z(x) rotates the section nose-up by
 //! `dw_z/dx`; w_y(x) rotates it nose-left by `dw_y/dx`.
 //!
 //! Aerodynamics per strip i (seed eqs. 11, 14): local angle of attack
@@ -203,6 +203,8 @@ pub struct StepInputs {
     pub aero: AeroSums,
     /// Still held on the pad.
     pub on_pad: bool,
+    /// Each vortex load's lateral force now, [pitch plane (body Z), yaw plane (body Y)].
+    pub vortex_force_n: Vec<[f64; 2]>,
 }
 
 /// Quantities computed along with the derivative (for sensors, logs and tests).
@@ -348,6 +350,19 @@ impl Dynamics<'_> {
             for k in 0..n {
                 qz[k] += f.z * ph[k] + m_r.y * sl[k];
                 qy[k] += f.y * ph[k] - m_r.z * sl[k];
+            }
+        }
+
+        // Local vortex loads: lateral forces at their stations, on the body and its modes.
+        for (i, f) in u.vortex_force_n.iter().enumerate() {
+            let ph = phi(Point::Vortex(i));
+            let f = Vector3::new(0.0, f[1], f[0]);
+            let xi = x_cg - self.coefficients.vortex_stations_m[i];
+            force += f;
+            moment += Vector3::new(xi, dot(ph, eta[1]), dot(ph, eta[0])).cross(&f);
+            for k in 0..n {
+                qz[k] += f.z * ph[k];
+                qy[k] += f.y * ph[k];
             }
         }
 

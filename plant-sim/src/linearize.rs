@@ -8,8 +8,8 @@
 //! perturbation), `z` (drift along the same direction), every bending mode `eta_k, eta_k'`,
 //! every slosh pendulum `y_j, y_j'`, and each engine's actuator `delta, delta'` (and a compliant
 //! actuator's nozzle, `nozzle, nozzle'`). Inputs: the
-//! gimbal command of each engine in that plane and the wind angle of attack (a wind along the
-//! body axis of magnitude `-V alpha_w`). Outputs: every sensor in that plane (INS angle, gyro
+//! gimbal command of each engine in that plane, the wind angle of attack (a wind along the
+//! body axis of magnitude `-V alpha_w`) and each vortex load's lateral force. Outputs: every sensor in that plane (INS angle, gyro
 //! rate, accelerometer), the rigid angle of attack and each gimbal angle.
 //!
 //! The matrices are central differences of the plant's own derivative (`dynamics`) with steps
@@ -58,7 +58,13 @@ enum Coordinate {
 enum Input {
     Gimbal(usize, usize),
     WindAlpha(Vector3<f64>),
+    /// A vortex load's lateral force in a plane (body Z in pitch, Y in yaw), N.
+    Vortex(usize, usize),
 }
+
+/// Difference step of a vortex force: it enters linearly, and a newton-sized step would be lost
+/// in the rounding of accelerations of a 200-tonne body.
+const VORTEX_STEP_N: f64 = 1e3;
 
 impl Simulation<'_> {
     /// The linear model of the given planes at the current time. A compliant actuator's free
@@ -123,6 +129,9 @@ impl Simulation<'_> {
                 inputs.push((format!("gimbal_cmd_{name}_rad_{en}"), Input::Gimbal(e, p)));
             }
             inputs.push((format!("wind_alpha_{name}_rad"), Input::WindAlpha(dir * -speed)));
+            for (i, load) in self.model.vehicle.spec.aero.vortex_loads.iter().enumerate() {
+                inputs.push((format!("vortex_{name}_n_{}", load.name.replace(' ', "_")), Input::Vortex(i, p)));
+            }
         }
         let sensors = self.model.vehicle.spec.sensors.clone();
         let mut output_names: Vec<String> = Vec::new();
@@ -149,6 +158,7 @@ impl Simulation<'_> {
                     match inputs[k].1 {
                         Input::Gimbal(e, axis) => sim.inputs.gimbal_cmd_rad[e][axis] += h,
                         Input::WindAlpha(dir) => sim.inputs.wind_m_s += dir * h,
+                        Input::Vortex(i, p) => sim.inputs.vortex_force_n[i][p] += h,
                     }
                 } else {
                     match coords[k].1 {
@@ -224,7 +234,7 @@ impl Simulation<'_> {
             }
         }
         for j in 0..inputs.len() {
-            let h = 1e-6;
+            let h = if matches!(inputs[j].1, Input::Vortex(..)) { VORTEX_STEP_N } else { 1e-6 };
             let (fp, yp) = eval(self, Some((true, j, h)));
             let (fm, ym) = eval(self, Some((true, j, -h)));
             for i in 0..n {

@@ -60,7 +60,12 @@ pub struct Simulation<'a> {
     peaks2: [f64; 4],
     /// A derivative buffer for the sensors' accelerations.
     scratch: Vec<f64>,
+    /// Each vortex load's shedding phase, rad (its frequency follows the airspeed).
+    vortex_phase_rad: Vec<f64>,
 }
+
+/// Strouhal number of the shedding unless the vehicle file gives one (bluff-body value).
+pub const DEFAULT_STROUHAL: f64 = 0.2;
 
 /// Inertial position and attitude at lift-off: body X up, Z downrange along the azimuth.
 fn launch_state(model: &Model) -> (Vector3<f64>, UnitQuaternion<f64>) {
@@ -143,6 +148,7 @@ impl<'a> Simulation<'a> {
             reference_area_m2: v.reference_area_m2(),
             aero: sample.aero[0].clone(),
             on_pad: true,
+            vortex_force_n: vec![[0.0; 2]; v.spec.aero.vortex_loads.len()],
         };
         let sensors = Sensors::new(&v.spec.sensors, scenario.seed, scenario.sensor_noise, &scenario.sensor_faults);
         let turbulence = TurbulenceState::new(scenario.seed, scenario.wind.turbulence.as_ref());
@@ -168,6 +174,7 @@ impl<'a> Simulation<'a> {
             summary: Summary { finite: true, ..Summary::default() },
             peaks2: [0.0; 4],
             scratch: vec![0.0; layout.size()],
+            vortex_phase_rad: vec![0.0; v.spec.aero.vortex_loads.len()],
         }
     }
 
@@ -313,6 +320,26 @@ impl<'a> Simulation<'a> {
             }
         }
         self.inputs.on_pad = self.on_pad;
+        self.vortex_forces(mach, h_us as f64 * 1e-6);
+    }
+
+    /// The vortex loads over the coming step: amplitude `coefficient q S_ref`, frequency
+    /// `strouhal V / D`, its phase advanced at mid-step; the yaw plane a quarter period behind.
+    fn vortex_forces(&mut self, mach: f64, h_s: f64) {
+        let v = self.model.vehicle;
+        let (Some(body), speed) = (v.body.as_ref(), self.last_outputs.airspeed_m_s) else {
+            return;
+        };
+        let qs = 0.5 * self.inputs.density_kg_m3 * speed * speed * v.reference_area_m2();
+        for (i, l) in v.spec.aero.vortex_loads.iter().enumerate() {
+            let diameter = 2.0 * body.radius_m(l.station_m);
+            let omega = std::f64::consts::TAU * l.strouhal.unwrap_or(DEFAULT_STROUHAL) * speed / diameter;
+            let mid = self.vortex_phase_rad[i] + 0.5 * omega * h_s;
+            self.vortex_phase_rad[i] += omega * h_s;
+            let shedding = mach >= l.mach_from && l.mach_to.is_none_or(|to| mach <= to);
+            let amplitude = if shedding { l.coefficient * qs } else { 0.0 };
+            self.inputs.vortex_force_n[i] = [amplitude * mid.sin(), -amplitude * mid.cos()];
+        }
     }
 
     /// Advances the plant by one step.
@@ -598,5 +625,59 @@ impl<'a> Simulation<'a> {
         }
         row.extend(frame.attitude.map(f64::from));
         row
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::baseline::Baseline;
+    use crate::{Model, Vehicle};
+
+    #[test]
+    fn a_vortex_load_sheds_at_its_strouhal_frequency_with_its_amplitude() {
+        // At 6 m (the cone-cylinder shoulder, D = 3.7 m) with St = 0.25 between Mach 0.8 and 1.5:
+        // f = St V / D and amplitude C q S_ref, the yaw force a quarter period behind.
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher");
+        let load = "vortex_loads = [{ name = \"shoulder\", station_m = 6.0, coefficient = 0.01, strouhal = 0.25, mach_from = 0.8, mach_to = 1.5 }]\n";
+        let text = std::fs::read_to_string(dir.join("kestrel2.toml")).unwrap().replacen(
+            "[aero]\n",
+            &format!("[aero]\n{load}"),
+            1,
+        );
+        let v = Vehicle::from_text(&text, "kestrel2.toml", &dir).unwrap();
+        let model = Model::new(&v);
+        let co = Coefficients::new(&model, 2).unwrap();
+        let mut scenario = Scenario::nominal(&model, 60.0);
+        scenario.sensor_noise = false;
+        let period = scenario.controller_period_us;
+        let mut controller = Baseline::new(&model, &co, period as f64 * 1e-6);
+        let mut sim = Simulation::new(&model, &co, scenario);
+        // Subsonic at 20 s: no shedding.
+        sim.advance_to(20_000_000, &mut controller, None);
+        sim.step();
+        assert_eq!(sim.inputs.vortex_force_n[0], [0.0, 0.0]);
+        sim.advance_to(50_000_000, &mut controller, None);
+        let (mut t, mut pitch, mut yaw, mut expected_hz, mut amplitude) = (vec![], vec![], vec![], 0.0, 0.0_f64);
+        for _ in 0..500 {
+            sim.step();
+            let out = sim.last_outputs;
+            t.push(sim.t_us as f64 * 1e-6);
+            pitch.push(sim.inputs.vortex_force_n[0][0]);
+            yaw.push(sim.inputs.vortex_force_n[0][1]);
+            expected_hz += 0.25 * out.airspeed_m_s / 3.7 / 500.0;
+            amplitude = amplitude.max(0.01 * out.dynamic_pressure_pa * v.reference_area_m2());
+        }
+        let crossings: Vec<f64> =
+            (1..t.len()).filter(|&i| pitch[i - 1] < 0.0 && pitch[i] >= 0.0).map(|i| t[i]).collect();
+        let f = (crossings.len() - 1) as f64 / (crossings[crossings.len() - 1] - crossings[0]);
+        // Measured within 0.11 % (the speed moves over the half second), the peak 0.04 % below
+        // the largest amplitude of the window.
+        assert!((f / expected_hz - 1.0).abs() < 5e-3, "{f} Hz vs {expected_hz} Hz");
+        let peak = pitch.iter().fold(0.0_f64, |a, b| a.max(b.abs()));
+        assert!((peak / amplitude - 1.0).abs() < 1e-2, "{peak} N vs {amplitude} N");
+        // The two planes together trace a circle: pitch^2 + yaw^2 is the amplitude squared.
+        let radius = pitch.iter().zip(&yaw).map(|(p, y)| (p * p + y * y).sqrt()).fold(0.0_f64, f64::max);
+        assert!((radius / amplitude - 1.0).abs() < 1e-2, "{radius} N vs {amplitude} N");
     }
 }

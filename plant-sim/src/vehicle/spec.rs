@@ -310,6 +310,26 @@ pub struct AeroSpec {
     pub cd_table: Option<String>,
     /// Number of aerodynamic stations for the distributed load (default 50).
     pub stations: Option<usize>,
+    /// Local loads from vortices shed at junctions (cone-cylinder, diameter changes).
+    #[serde(default)]
+    pub vortex_loads: Vec<VortexLoad>,
+}
+
+/// A lateral force `coefficient q S_ref sin(2 pi f t + phase)` at `station_m`, shed at
+/// `f = strouhal V / D` (D the body's diameter there) while the Mach number lies in
+/// `[mach_from, mach_to]`; the yaw plane's lags the pitch plane's by a quarter period.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VortexLoad {
+    pub name: String,
+    pub station_m: f64,
+    /// Amplitude of the force coefficient on the reference area.
+    pub coefficient: f64,
+    /// Shedding Strouhal number on the local diameter (default 0.2).
+    pub strouhal: Option<f64>,
+    #[serde(default)]
+    pub mach_from: f64,
+    pub mach_to: Option<f64>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]

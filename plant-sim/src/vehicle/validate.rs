@@ -422,6 +422,27 @@ pub(super) fn check(v: &Vehicle, thrust_tables: &[Option<Table>], text: &str) ->
     }
 
     let body_extent = (v.fore_station_m(), v.aft_station_m());
+    for (i, l) in s.aero.vortex_loads.iter().enumerate() {
+        let p = |f: &str| format!("aero.vortex_loads[{i}].{f}");
+        let Some(body) = &v.body else {
+            return Err(c.err(&p("station_m"), "a vortex load needs the body's [[sections]]"));
+        };
+        c.inside(&p("station_m"), l.station_m, (0.0, body.length_m()))?;
+        c.non_negative(&p("coefficient"), l.coefficient)?;
+        if let Some(st) = l.strouhal {
+            c.positive(&p("strouhal"), st)?;
+        }
+        c.non_negative(&p("mach_from"), l.mach_from)?;
+        if let Some(to) = l.mach_to
+            && to <= l.mach_from
+        {
+            return Err(c.err(&p("mach_to"), format!("{to} must exceed mach_from ({})", l.mach_from)));
+        }
+        if body.radius_m(l.station_m) <= 0.0 {
+            return Err(c.err(&p("station_m"), format!("the body has no diameter at {} m", l.station_m)));
+        }
+    }
+    c.unique("aero.vortex_loads", s.aero.vortex_loads.iter().map(|l| &l.name))?;
     for (i, z) in s.structure.zones.iter().enumerate() {
         let p = |f: &str| format!("structure.zones[{i}].{f}");
         c.inside(&p("x_from_m"), z.x_from_m, body_extent)?;
