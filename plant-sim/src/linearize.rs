@@ -208,10 +208,12 @@ impl Simulation<'_> {
                             let xi = sim.sample.cg_station_m - s.station_m;
                             let f = out.specific_force;
                             let wd = out.angular_accel;
+                            // Read along the bent axis: the axial specific force times the slope.
+                            let bent = f.x * dot(slope, eta);
                             if plane == Plane::Pitch {
-                                f.z - wd.y * xi + dot(phi, eta_ddot)
+                                f.z - wd.y * xi + dot(phi, eta_ddot) + bent
                             } else {
-                                f.y + wd.z * xi + dot(phi, eta_ddot)
+                                f.y + wd.z * xi + dot(phi, eta_ddot) + bent
                             }
                         }
                     });

@@ -632,7 +632,50 @@ impl<'a> Simulation<'a> {
 mod tests {
     use super::*;
     use crate::baseline::Baseline;
+    use crate::linearize::Plane;
     use crate::{Model, Vehicle};
+
+    /// The example, its first stage flown to `t_s` by the baseline controller without noise.
+    fn example_at(v: &Vehicle, t_s: f64, test: impl FnOnce(&mut Simulation)) {
+        let model = Model::new(v);
+        let co = Coefficients::new(&model, 2).unwrap();
+        let mut scenario = Scenario::nominal(&model, t_s + 1.0);
+        scenario.sensor_noise = false;
+        let period = scenario.controller_period_us;
+        let mut controller = Baseline::new(&model, &co, period as f64 * 1e-6);
+        let mut sim = Simulation::new(&model, &co, scenario);
+        sim.advance_to((t_s * 1e6) as u64, &mut controller, None);
+        test(&mut sim);
+    }
+
+    #[test]
+    fn the_linear_accelerometer_is_the_sensor_truth_differentiated() {
+        // The sensor's true reading (read along its bent axes) and the linear model's output
+        // row are two codes for one quantity: a small bending deflection must move both alike,
+        // the axial specific force times the local slope included.
+        let v =
+            Vehicle::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher/kestrel2.toml"))
+                .unwrap();
+        let accel = v.spec.sensors.iter().position(|s| s.kind == SensorKind::Accelerometer).unwrap();
+        example_at(&v, 60.0, |sim| {
+            let lin = sim.linearize(&[Plane::Pitch]);
+            sim.prepare();
+            let l = sim.layout();
+            let state = sim.state.clone();
+            let read = |sim: &mut Simulation, d: f64| {
+                sim.state = state.clone();
+                sim.state[l.eta(0)] += d;
+                sim.truth()[accel].signal[2]
+            };
+            let h = 1e-4;
+            let truth = (read(sim, h) - read(sim, -h)) / (2.0 * h);
+            let row = lin.outputs.iter().position(|o| o.ends_with("accel_m_s2")).unwrap();
+            let col = lin.states.iter().position(|s| s == "eta_pitch_1").unwrap();
+            let linear = lin.c[(row, col)];
+            // Measured 1.5e-9 relative (the two difference steps; without the slope term 1.4 %).
+            assert!((linear / truth - 1.0).abs() < 1e-7, "linear {linear} vs truth {truth}");
+        });
+    }
 
     #[test]
     fn a_vortex_load_sheds_at_its_strouhal_frequency_with_its_amplitude() {
