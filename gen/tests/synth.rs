@@ -53,11 +53,12 @@ fn the_design_model_keeps_the_named_physical_states() {
     let bending: Vec<&str> = pl.modes.iter().filter(|m| m.kind == ModeKind::Bending).map(|m| m.name.as_str()).collect();
     assert_eq!(bending, ["bending 1", "bending 2", "bending 3", "bending 4"]);
     // Residualized bending keeps the low-frequency response: at 0.05 rad/s the attitude
-    // channel, which sees the static deflection's slope, matches the full plant to 2.3e-5
-    // (measured 2.28e-5, bound 3e-5), and residualization is exact at zero frequency: ten times
-    // closer to it the mismatch is more than ten times smaller (measured 7.0e-7 at 0.005 rad/s).
-    // The rate channel loses the rate of that deflection (the residualized modes have no
-    // velocity), about 2 % of the gyro's reading here (measured 2.08 %).
+    // channel, which sees the static deflection's slope, matches the full plant to 2.8e-5
+    // (measured 2.75e-5, bound 4e-5; 2.28e-5 before issue 14's softer, updated structure), and
+    // residualization is exact at zero frequency: ten times closer to it the mismatch is more
+    // than ten times smaller (measured 1.1e-6 at 0.005 rad/s). The rate channel loses the rate
+    // of that deflection (the residualized modes have no velocity), about 2.5 % of the gyro's
+    // reading here (measured 2.56 %).
     let (mut full, mut red) = (Evaluator::new(&pl.plant), Evaluator::new(&pl.design));
     let mut relative = |out: usize, w_rad_s: f64| {
         let s = full.point(w_rad_s);
@@ -67,7 +68,7 @@ fn the_design_model_keeps_the_named_physical_states() {
     let attitude = relative(0, 0.05);
     let closer = relative(0, 0.005);
     let rate = relative(1, 0.05);
-    assert!(attitude < 3e-5, "attitude channel {attitude:e}");
+    assert!(attitude < 4e-5, "attitude channel {attitude:e}");
     assert!(closer < attitude / 10.0, "attitude channel at 0.005 rad/s {closer:e}");
     assert!(rate > 0.015 && rate < 0.03, "rate channel {rate:e}");
 }
