@@ -18,7 +18,7 @@
 //! whatever the vehicle file gives (zero otherwise).
 //!
 //! A tank with domes gets its modes from the numerical solution in its real meridian
-//! (`slosh_fem`, tabulated over fill by `slosh_table`); `slosh_model = "equivalent_column"` in
+//! (`slosh_fem`, tabulated over fill by its `FillTable`); `slosh_model = "equivalent_column"` in
 //! the vehicle file keeps the flat-bottom column of the same volume instead (see `tank`). The
 //! damping correlation takes the wall radius and the column's depth in both cases.
 

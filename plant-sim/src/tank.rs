@@ -6,9 +6,11 @@
 //! wetted volume is, in the bottom dome (y <= a), the ellipsoidal cap
 //! `V = pi R^2 (y^2/a - y^3/(3 a^2))`, then the barrel adds `pi R^2` per metre, then the top dome
 //! adds `pi R^2 (z - z^3/(3 a^2))` at height z above its base. The liquid centre follows from the
-//! same integrals. Depth from volume is found by bisection (volume is strictly increasing).
+//! same integrals. Depth from volume is found by Newton's method inside a bisection bracket
+//! (volume is strictly increasing).
 //!
-//! For the slosh analogy the liquid is replaced by a flat-bottom column of the same volume,
+//! The flat-bottom column of the same volume (the damping correlation's depth, and the slosh
+//! analogy of a tank with `slosh_model = "equivalent_column"`),
 //! `h_eq = V / (pi R^2)` (NASA SP-106, Abramson 1966, ch. 2: equivalent-depth approximation,
 //! accurate once the liquid is well above the dome).
 

@@ -91,7 +91,9 @@ fn with_parameters(base: &Stiffness, free: &[(usize, bool)], log_p: &[f64]) -> S
     s
 }
 
-/// Every test's model modes, paired with the measured ones: (model mode index, MAC).
+/// Every measured mode's model partner (mode index, frequency Hz, MAC where a shape was
+/// measured), and the residuals of the fit.
+#[derive(Clone)]
 struct Evaluation {
     pairs: Vec<(usize, f64, Option<f64>)>,
     residuals: Vec<f64>,
@@ -161,7 +163,7 @@ fn solve(model: &Model, free: &[(usize, bool)]) -> Result<(Stiffness, Update), M
     let eval = |lp: &[f64]| evaluate(model, &with_parameters(&base, free, lp), lp, &log_p0);
     let before = eval(&log_p0)?;
     let mut p = log_p0.clone();
-    let mut current = eval(&p)?;
+    let mut current = before.clone();
     let mut mu = 1e-3;
     let mut iterations = 0;
     for _ in 0..ITERATIONS {
