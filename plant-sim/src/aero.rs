@@ -16,7 +16,8 @@
 //! `c_n(x) = (2/S) dA/dx`, so a strip carries `2 (A(x1) - A(x0)) / S` with its centroid at the
 //! A-weighted centre `x1 - (x1 A1 - x0 A0 - int A dx)/(A1 - A0)`: cones and flares lift,
 //! cylinders carry none, boat-tails lift negatively. It is Mach independent; a `cn_table` gives
-//! c_n(x) per Mach number (linear in Mach, clamped). Drag is `q S C_D(M)` from a table, or the
+//! c_n(x) per Mach number (linear in Mach, clamped), and so does linearized supersonic theory
+//! (`aero_supersonic`, which writes such a table). Drag is `q S C_D(M)` from a table, or the
 //! generic launch-vehicle curve below.
 
 use crate::geometry::Body;

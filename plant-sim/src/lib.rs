@@ -5,7 +5,8 @@
 //! structure, point masses and draining propellant (`mass`, `burn`, `tank`); free-free bending
 //! modes of a beam finite-element model, tracked over flight time (`beam`, `band`, `eigen`,
 //! `modes`), updated to ground vibration tests (`updating`); slosh pendulums (`slosh`, in domed
-//! tanks from the modes of the real meridian, `slosh_fem`); distributed and integral aerodynamics (`aero`) in the
+//! tanks from the modes of the real meridian, `slosh_fem`); distributed and integral aerodynamics (`aero`,
+//! Mach-dependent from linearized supersonic theory in `aero_supersonic`) in the
 //! US 1976 atmosphere (`atmosphere`) and inverse-square gravity (`gravity`); the flight
 //! condition along the flight program (`ascent`); wind, gusts (`wind`) and Dryden or von Kármán
 //! turbulence (`turbulence`). `gen` linearizes this very model and the
@@ -13,6 +14,7 @@
 //! Units are SI, angles radians; stations x are measured from the nose tip, positive aft.
 
 pub mod aero;
+pub mod aero_supersonic;
 pub mod ascent;
 pub mod atmosphere;
 pub mod band;

@@ -20,7 +20,7 @@ use crate::slosh::{self, SloshInput, TankSlosh};
 use crate::slosh_fem::{self, FillTable};
 use crate::tank::{self, Liquid};
 use crate::updating::{self, ModeMatch, Update};
-use crate::vehicle::spec::{Bottom, SloshModel, Tank};
+use crate::vehicle::spec::{Bottom, NormalForce, SloshModel, Tank};
 use crate::vehicle::{Vehicle, density_kg_m3, kinematic_viscosity_m2_s};
 use serde::Serialize;
 
@@ -521,6 +521,11 @@ impl<'v> Model<'v> {
         }
         if v.body.is_some() {
             match &v.cn_table {
+                Some(_) if v.spec.aero.normal_force == NormalForce::LinearTheory => out.push(Source::new(
+                    "normal-force distribution c_n(x)",
+                    Origin::Default,
+                    "slender-body theory to Mach 1, linearized supersonic theory above (Tsien 1938)",
+                )),
                 Some(t) => out.push(Source::new("normal-force distribution c_n(x)", Origin::Data, t.file.clone())),
                 None => out.push(Source::new(
                     "normal-force distribution c_n(x)",

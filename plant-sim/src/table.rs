@@ -79,6 +79,12 @@ impl Table {
         Ok(Self { file: file.to_owned(), names, columns, lines })
     }
 
+    /// A table computed in memory; `file` names its origin in messages, rows count as lines 2...
+    pub fn from_columns(file: &str, names: Vec<String>, columns: Vec<Vec<f64>>) -> Self {
+        let rows = columns.first().map_or(0, Vec::len);
+        Self { file: file.to_owned(), names, columns, lines: (2..rows + 2).collect() }
+    }
+
     /// Whether the table has this column.
     pub fn has(&self, name: &str) -> bool {
         self.names.iter().any(|n| n == name)

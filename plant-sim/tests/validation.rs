@@ -149,3 +149,52 @@ fn tabulated_pitch_program_flies() {
     let f = model.flight(60.0);
     assert!((f.flight_path_deg - 70.5).abs() < 3.0, "{}", f.flight_path_deg);
 }
+
+#[test]
+fn linear_theory_needs_a_pointed_continuous_body_and_no_table() {
+    // A readable c_n table next to a copy of the example.
+    let dir = tempfile::tempdir().unwrap();
+    for f in std::fs::read_dir(launcher_dir()).unwrap() {
+        let f = f.unwrap().path();
+        std::fs::copy(&f, dir.path().join(f.file_name().unwrap())).unwrap();
+    }
+    std::fs::write(dir.path().join("cn.csv"), "x_m,mach_1\n0,0\n50,0\n").unwrap();
+    let linear = "normal_force = \"linear_theory\"";
+    let both = launcher_text().replacen(linear, &format!("{linear}\ncn_table = \"cn.csv\""), 1);
+    assert_err(
+        Vehicle::from_text(&both, "kestrel2.toml", dir.path()).map_err(|e| e.to_string()),
+        &["kestrel2.toml", "aero.normal_force", "keep one"],
+    );
+    assert_err(
+        load_edited(
+            "kind = \"cone\"\nlength_m = 6.0\ndiameter_m = 3.7",
+            "kind = \"cylinder\"\nlength_m = 6.0\ndiameter_m = 3.7",
+        ),
+        &["aero.normal_force", "pointed nose"],
+    );
+    assert_err(
+        load_edited(
+            "kind = \"cylinder\"\nlength_m = 44.0\ndiameter_m = 3.7",
+            "kind = \"cylinder\"\nlength_m = 44.0\ndiameter_m = 3.9",
+        ),
+        &["aero.normal_force", "steps at 6 m"],
+    );
+    // The example's table: slender-body columns, then supersonic ones up to the cone's limit.
+    let v = load_edited("", "").unwrap();
+    let table = v.cn_table.as_ref().unwrap();
+    assert_eq!(table.names()[..2], ["x_m", "mach_1"]);
+    let top: f64 = table.names().last().unwrap()["mach_".len()..].parse().unwrap();
+    assert!((top - (1.0 + (0.9f64 * 6.0 / 1.85).powi(2)).sqrt()).abs() < 1e-12, "{top}");
+}
+
+#[test]
+fn anti_alias_filters_are_positive_and_not_on_an_ins() {
+    assert_err(
+        load_edited("anti_alias_hz = 100.0", "anti_alias_hz = 0.0"),
+        &["sensors[1].anti_alias_hz", "must be positive"],
+    );
+    assert_err(
+        load_edited("bandwidth_hz = 50.0\n", "bandwidth_hz = 50.0\nanti_alias_hz = 80.0\n"),
+        &["sensors[0].anti_alias_hz", "navigation solution"],
+    );
+}

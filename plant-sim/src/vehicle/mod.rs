@@ -11,11 +11,12 @@ pub mod locate;
 pub mod spec;
 mod validate;
 
+use crate::aero_supersonic;
 use crate::engine::ThrustCurve;
 use crate::error::InputError;
 use crate::geometry::Body;
 use crate::table::Table;
-use spec::{Propellant, Tank, VehicleSpec};
+use spec::{NormalForce, Propellant, Tank, VehicleSpec};
 use std::path::{Path, PathBuf};
 
 /// A checked vehicle: the file's content plus its tables, with corrections applied.
@@ -124,6 +125,18 @@ impl Vehicle {
             pitch_table,
             warnings: Vec::new(),
         };
+        if vehicle.spec.aero.normal_force == NormalForce::LinearTheory {
+            let at = || field_at(text, "aero.normal_force");
+            if vehicle.cn_table.is_some() {
+                return Err(InputError::new(file, at(), "`linear_theory` and a `cn_table` both give c_n(x): keep one"));
+            }
+            let Some(body) = &vehicle.body else {
+                return Err(InputError::new(file, at(), "`linear_theory` needs the body's [[sections]]"));
+            };
+            let table = aero_supersonic::table(body, vehicle.reference_area_m2())
+                .map_err(|e| InputError::new(file, at(), e.to_string()))?;
+            vehicle.cn_table = Some(table);
+        }
         vehicle.warnings = validate::check(&vehicle, &thrust_tables, text)?;
         Ok(vehicle)
     }

@@ -306,6 +306,9 @@ pub struct AeroSpec {
     /// CSV of dC_N/dalpha per unit length (1/rad/m, on the reference area): `x_m` then one
     /// column per Mach number named `mach_<M>`, e.g. `mach_0.8`. Default: slender-body theory.
     pub cn_table: Option<String>,
+    /// Theory for c_n(x, M) when no `cn_table` is given (default slender-body theory).
+    #[serde(default)]
+    pub normal_force: NormalForce,
     /// CSV `mach, cd`. Default: a generic launch-vehicle drag curve.
     pub cd_table: Option<String>,
     /// Number of aerodynamic stations for the distributed load (default 50).
@@ -313,6 +316,17 @@ pub struct AeroSpec {
     /// Local loads from vortices shed at junctions (cone-cylinder, diameter changes).
     #[serde(default)]
     pub vortex_loads: Vec<VortexLoad>,
+}
+
+/// Where the normal-force distribution comes from when no table is given.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NormalForce {
+    /// `c_n = (2/S) dA/dx` at every Mach number (`aero`).
+    #[default]
+    SlenderBody,
+    /// Slender-body theory to Mach 1, linearized supersonic theory above (`aero_supersonic`).
+    LinearTheory,
 }
 
 /// A lateral force `coefficient q S_ref sin(2 pi f t + phase)` at `station_m`, shed at
@@ -359,7 +373,10 @@ pub struct Sensor {
     /// Quantization step in the sensor's unit (0: none).
     #[serde(default)]
     pub quantization: f64,
+    /// The sensor's own first-order low-pass, run at its sample rate (an INS has none).
     pub bandwidth_hz: f64,
+    /// Analog second-order Butterworth low-pass before the sampler (default: none).
+    pub anti_alias_hz: Option<f64>,
     pub sample_rate_hz: f64,
     #[serde(default)]
     pub delay_s: f64,
