@@ -255,3 +255,43 @@ fn modes_are_gain_or_phase_stabilized_by_where_their_loop_reaches() {
         + usize::from(!m.closed_loop_stable);
     assert_eq!(m.violations.len(), negative + rigid, "{:?}", m.violations);
 }
+
+/// The loop plant is the linear plant seen through the sensors as they are flown: the rate
+/// gyro's channel is the unfiltered one times the closed forms of its second-order Butterworth
+/// anti-alias filter and its first-order low-pass, the INS channel unchanged; and the design
+/// model residualizes them (its order does not change).
+#[test]
+fn the_loop_plant_sees_through_the_sensors_filters() {
+    let t = 60.0;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher/kestrel2.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let fwd = text.find("name = \"rate gyro fwd\"").unwrap();
+    let (head, tail) = text.split_at(fwd);
+    let plain = tail.replacen("bandwidth_hz = 40.0\nanti_alias_hz = 100.0\n", "bandwidth_hz = 1.0e7\n", 1);
+    assert_ne!(plain, tail, "the example's forward gyro changed");
+    let loops: Vec<PlaneLoop> = [text.clone(), format!("{head}{plain}")]
+        .iter()
+        .map(|t_text| {
+            let v = Vehicle::from_text(t_text, "kestrel2.toml", path.parent().unwrap()).unwrap();
+            let model = Model::new(&v);
+            let lin = lvgen::linearize::along_reference(&model, &[t], &[Plane::Pitch], 4).unwrap();
+            PlaneLoop::new(&v, &lin.models[0].system, Plane::Pitch, &model.burn.burning_at(t), t).unwrap()
+        })
+        .collect();
+    let (flown, unfiltered) = (&loops[0], &loops[1]);
+    assert_eq!(flown.design.order(), unfiltered.design.order());
+    assert_eq!(flown.plant.states.iter().filter(|s| s.starts_with("sensor_pitch_rate_gyro_fwd")).count(), 3);
+    for omega in [2.0, 15.0, 60.0, 300.0] {
+        let g = |l: &PlaneLoop| Evaluator::new(&l.plant).at(Complex::new(0.0, omega)).unwrap();
+        let (a, b) = (g(flown), g(unfiltered));
+        let (wa, wb) = (std::f64::consts::TAU * 100.0, std::f64::consts::TAU * 40.0);
+        let s = Complex::new(0.0, omega);
+        let filters = wa * wa / (s * s + std::f64::consts::SQRT_2 * wa * s + wa * wa) * (wb / (s + wb));
+        let rate = a[(1, 0)] / b[(1, 0)];
+        assert!((rate - filters).norm() < 1e-5 * filters.norm(), "{omega} rad/s: {rate} vs {filters}");
+        // The reference flight that fixes the operating point flies the gyro too: the operating
+        // points differ by about 1e-6.
+        let ins = a[(0, 0)] / b[(0, 0)];
+        assert!((ins - 1.0).norm() < 1e-5, "{omega} rad/s: the INS channel moved by {}", (ins - 1.0).norm());
+    }
+}

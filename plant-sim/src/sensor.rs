@@ -3,10 +3,13 @@
 //! Each sensor sees the rigid motion plus the bending at its station: the INS the rigid attitude
 //! rotated by the local slope (pitch `sum phi'_k eta_z,k`, yaw `-sum phi'_k eta_y,k`), a rate gyro
 //! the body rate plus the slope rate, an accelerometer the lateral specific force of its body
-//! point (rigid, rotational and elastic). The true signal passes a first-order low-pass of the
-//! sensor's bandwidth (INS excepted), advanced at the sensor's sample rate, is sampled, scaled,
-//! biased, given white noise drawn from the run's seeded stream at that step boundary, quantized,
-//! and reported `delay_s` later (sample-and-hold).
+//! point (rigid, rotational and elastic). Where the sensor has one, the true signal first passes
+//! its analog anti-alias filter (a second-order Butterworth low-pass at `anti_alias_hz`, advanced
+//! every plant step, exact for the input held over the step), so that a mode above the sampler's
+//! Nyquist frequency does not fold into the loop's band. The sampled signal passes a first-order
+//! low-pass of the sensor's bandwidth (INS excepted), advanced at the sensor's sample rate (the
+//! sensor's own digital filter), is scaled, biased, given white noise drawn from the run's seeded
+//! stream at that step boundary, quantized, and reported `delay_s` later (sample-and-hold).
 //!
 //! A run can fail a sensor from a flight time on (`SensorFault`), to test the controller's
 //! redundancy management: invalid (no reading, its valid bit clear), stuck (its last reading
@@ -14,7 +17,7 @@
 //! own seeded stream so the other sensors' noise is unchanged).
 
 use crate::vehicle::spec::{Sensor, SensorKind};
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::{Matrix2, Matrix3, UnitQuaternion, Vector2, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -31,9 +34,47 @@ pub struct Truth {
     pub signal: Reading,
 }
 
-/// One sensor's state: filter, latest samples waiting for their delay.
+/// A sensor's analog anti-alias filter, one second-order Butterworth low-pass per component:
+/// `x' = A x + B u` discretized exactly (`exp` of the augmented matrix) over the plant step.
+#[derive(Debug, Clone)]
+struct AntiAlias {
+    transition: Matrix2<f64>,
+    input: Vector2<f64>,
+    /// Output and its rate per component.
+    state: [Vector2<f64>; 3],
+    started: bool,
+}
+
+impl AntiAlias {
+    fn new(cutoff_hz: f64, step_s: f64) -> Self {
+        let w = std::f64::consts::TAU * cutoff_hz;
+        let augmented = Matrix3::new(0.0, 1.0, 0.0, -w * w, -std::f64::consts::SQRT_2 * w, w * w, 0.0, 0.0, 0.0);
+        let e = (augmented * step_s).exp();
+        Self {
+            transition: e.fixed_view::<2, 2>(0, 0).into_owned(),
+            input: e.fixed_view::<2, 1>(0, 2).into_owned(),
+            state: [Vector2::zeros(); 3],
+            started: false,
+        }
+    }
+
+    /// Advances one plant step with `signal` held over it; the first call starts at rest on it.
+    fn advance(&mut self, signal: &Reading) {
+        for (x, &u) in self.state.iter_mut().zip(signal) {
+            *x = if self.started { self.transition * *x + self.input * u } else { Vector2::new(u, 0.0) };
+        }
+        self.started = true;
+    }
+
+    fn output(&self) -> Reading {
+        self.state.map(|x| x[0])
+    }
+}
+
+/// One sensor's state: filters, latest samples waiting for their delay.
 #[derive(Debug, Clone)]
 struct Channel {
+    anti_alias: Option<AntiAlias>,
     filtered: Reading,
     started: bool,
     pending: VecDeque<(u64, Reading, UnitQuaternion<f64>)>,
@@ -101,16 +142,37 @@ fn period_us(s: &Sensor) -> u64 {
 }
 
 impl Sensors {
-    pub fn new(specs: &[Sensor], seed: u64, noise: bool, faults: &[SensorFault]) -> Self {
+    /// The sensors of a run whose plant advances by `plant_step_s`.
+    pub fn new(specs: &[Sensor], plant_step_s: f64, seed: u64, noise: bool, faults: &[SensorFault]) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         rng.set_stream(2);
         let mut fault_rng = ChaCha8Rng::seed_from_u64(seed);
         fault_rng.set_stream(3);
         let channels = specs
             .iter()
-            .map(|_| Channel { filtered: [0.0; 3], started: false, pending: VecDeque::new(), latest: None })
+            .map(|s| Channel {
+                anti_alias: s.anti_alias_hz.map(|f| AntiAlias::new(f, plant_step_s)),
+                filtered: [0.0; 3],
+                started: false,
+                pending: VecDeque::new(),
+                latest: None,
+            })
             .collect();
         Self { specs: specs.to_vec(), channels, rng, noise, faults: faults.to_vec(), fault_rng }
+    }
+
+    /// Whether any sensor has an analog filter (the caller then computes the truth every step).
+    pub fn has_anti_alias(&self) -> bool {
+        self.channels.iter().any(|c| c.anti_alias.is_some())
+    }
+
+    /// Advances the analog filters over the plant step that ends now, on the true signals.
+    pub fn advance_anti_alias(&mut self, truth: &[Truth]) {
+        for (ch, tr) in self.channels.iter_mut().zip(truth) {
+            if let Some(f) = &mut ch.anti_alias {
+                f.advance(&tr.signal);
+            }
+        }
     }
 
     /// Whether any sensor samples at `t_us` (the caller then computes the truth).
@@ -132,12 +194,13 @@ impl Sensors {
             if !t_us.is_multiple_of(period) {
                 continue;
             }
+            let signal = ch.anti_alias.as_ref().map_or(tr.signal, AntiAlias::output);
             if spec.kind == SensorKind::Ins || !ch.started {
-                ch.filtered = tr.signal;
+                ch.filtered = signal;
             } else {
                 let a = 1.0 - (-std::f64::consts::TAU * spec.bandwidth_hz * period as f64 * 1e-6).exp();
-                for k in 0..3 {
-                    ch.filtered[k] += a * (tr.signal[k] - ch.filtered[k]);
+                for (f, u) in ch.filtered.iter_mut().zip(signal) {
+                    *f += a * (u - *f);
                 }
             }
             ch.started = true;
@@ -214,6 +277,7 @@ mod tests {
             scale_factor: 1.02,
             quantization: 0.001,
             bandwidth_hz: 5.0,
+            anti_alias_hz: None,
             sample_rate_hz: 100.0,
             delay_s: 0.025,
         }
@@ -226,7 +290,7 @@ mod tests {
     /// Runs a unit step (from zero after the first sample) through the sensor every 1 ms for
     /// 0.2 s; returns the first component of the latest delivered reading at each ms.
     fn step_response(spec: &Sensor) -> Vec<Option<f64>> {
-        let mut s = Sensors::new(std::slice::from_ref(spec), 1, false, &[]);
+        let mut s = Sensors::new(std::slice::from_ref(spec), 1e-3, 1, false, &[]);
         (0..200u64)
             .map(|ms| {
                 let t_us = ms * 1000;
@@ -237,6 +301,42 @@ mod tests {
                 s.latest(0).map(|(r, _)| r[0])
             })
             .collect()
+    }
+
+    /// The anti-alias filter against the second-order Butterworth's response
+    /// `|H| = 1 / sqrt(1 + (f/fc)^4)`, phase -90 deg at the cutoff: a sensor sampling every
+    /// 1 ms plant step, its own low-pass out of the way, fed sines of unit amplitude.
+    #[test]
+    fn the_anti_alias_filter_is_a_butterworth_low_pass() {
+        let cutoff_hz = 10.0;
+        let spec = Sensor { anti_alias_hz: Some(cutoff_hz), bandwidth_hz: 1e9, sample_rate_hz: 1000.0, ..gyro() };
+        let spec = Sensor { bias: 0.0, scale_factor: 1.0, quantization: 0.0, delay_s: 0.0, ..spec };
+        for ratio in [0.5, 1.0, 3.0] {
+            let f = ratio * cutoff_hz;
+            let mut s = Sensors::new(std::slice::from_ref(&spec), 1e-3, 1, false, &[]);
+            // Two seconds; the last one (an integer number of periods) is projected on sin and cos.
+            let (mut sin_part, mut cos_part) = (0.0, 0.0);
+            for ms in 0..2000u64 {
+                let t_us = ms * 1000;
+                let t = ms as f64 * 1e-3;
+                let tr = [truth((std::f64::consts::TAU * f * t).sin())];
+                s.advance_anti_alias(&tr);
+                s.sample(t_us, &tr);
+                s.deliver(t_us);
+                if ms >= 1000 {
+                    let y = s.latest(0).unwrap().0[0];
+                    sin_part += 2e-3 * y * (std::f64::consts::TAU * f * t).sin();
+                    cos_part += 2e-3 * y * (std::f64::consts::TAU * f * t).cos();
+                }
+            }
+            let gain = sin_part.hypot(cos_part);
+            let want = 1.0 / (1.0 + ratio.powi(4)).sqrt();
+            assert!((gain / want - 1.0).abs() < 5e-3, "{f} Hz: gain {gain} vs {want}");
+            // The input held at the step's end leads by half a step.
+            let phase = cos_part.atan2(sin_part).to_degrees();
+            let want = -(std::f64::consts::SQRT_2 * ratio).atan2(1.0 - ratio * ratio).to_degrees() + 180.0 * f * 1e-3;
+            assert!((phase - want).abs() < 0.3, "{f} Hz: phase {phase} vs {want}");
+        }
     }
 
     /// The documented chain against its closed form: the first-order low-pass discretized

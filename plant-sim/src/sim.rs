@@ -20,7 +20,6 @@ use crate::dynamics::{
 use crate::engine;
 use crate::gravity::R_EARTH_M;
 use crate::integrate::Rk4;
-use crate::interp;
 use crate::log::LogFile;
 use crate::model::Model;
 use crate::program::AttitudeProgram;
@@ -60,6 +59,8 @@ pub struct Simulation<'a> {
     peaks2: [f64; 4],
     /// A derivative buffer for the sensors' accelerations.
     scratch: Vec<f64>,
+    /// The sensors' true signals, reused every step (no allocation in the loop).
+    truth: Vec<Truth>,
     /// Each vortex load's shedding phase, rad (its frequency follows the airspeed).
     vortex_phase_rad: Vec<f64>,
 }
@@ -137,7 +138,8 @@ impl<'a> Simulation<'a> {
         state[8] = qq.j;
         state[9] = qq.k;
         let mut sample = Sample::default();
-        coefficients.at(0.0, &mut sample);
+        let mut aero = AeroSums::default();
+        coefficients.at(0.0, 0.0, &mut sample, &mut aero);
         let inputs = StepInputs {
             thrust_n: vec![0.0; layout.engines],
             gimbal_cmd_rad: vec![[0.0; 2]; layout.engines],
@@ -146,11 +148,17 @@ impl<'a> Simulation<'a> {
             wind_m_s: Vector3::zeros(),
             wind_gradient_per_m: Vector3::zeros(),
             reference_area_m2: v.reference_area_m2(),
-            aero: sample.aero[0].clone(),
+            aero,
             on_pad: true,
             vortex_force_n: vec![[0.0; 2]; v.spec.aero.vortex_loads.len()],
         };
-        let sensors = Sensors::new(&v.spec.sensors, scenario.seed, scenario.sensor_noise, &scenario.sensor_faults);
+        let sensors = Sensors::new(
+            &v.spec.sensors,
+            scenario.plant_step_us as f64 * 1e-6,
+            scenario.seed,
+            scenario.sensor_noise,
+            &scenario.sensor_faults,
+        );
         let turbulence = TurbulenceState::new(scenario.seed, scenario.wind.turbulence.as_ref());
         let rk = Rk4::new(layout.size());
         Self {
@@ -174,6 +182,7 @@ impl<'a> Simulation<'a> {
             summary: Summary { finite: true, ..Summary::default() },
             peaks2: [0.0; 4],
             scratch: vec![0.0; layout.size()],
+            truth: Vec::with_capacity(v.spec.sensors.len()),
             vortex_phase_rad: vec![0.0; v.spec.aero.vortex_loads.len()],
         }
     }
@@ -276,21 +285,18 @@ impl<'a> Simulation<'a> {
             let l = self.dynamics.layout;
             self.state[l.eta(0)..l.slosh(0)].fill(0.0);
         }
-        co.at(t_mid, &mut self.sample);
         let r = Vector3::new(self.state[0], self.state[1], self.state[2]);
         let altitude = r.norm() - R_EARTH_M;
         let air = atmosphere::at_altitude(altitude);
+        let mach = self.last_outputs.airspeed_m_s / air.speed_of_sound_m_s;
+        co.at(t_mid, mach, &mut self.sample, &mut self.inputs.aero);
         let burn = &self.model.burn;
         for (e, eng) in v.spec.engines.iter().enumerate() {
             self.inputs.thrust_n[e] =
                 engine::thrust_at_pressure_n(burn.thrust_vac_n(v, e, t_mid), eng.exit_area_m2, air.pressure_pa);
         }
         self.inputs.density_kg_m3 = if self.scenario.environment.aerodynamics { air.density_kg_m3 } else { 0.0 };
-        let mach = self.last_outputs.airspeed_m_s / air.speed_of_sound_m_s;
         self.inputs.drag_coefficient = aero::drag_coefficient(v.cd_table.as_ref(), mach);
-        let (slot, frac) = interp::locate(&co.machs, mach);
-        let aero = &self.sample.aero;
-        AeroSums::blend_into(&aero[slot], &aero[(slot + 1).min(aero.len() - 1)], frac, &mut self.inputs.aero);
         // Wind at the centre of mass and its altitude gradient, in the inertial frame.
         let up = r / r.norm();
         let east = Vector3::new(0.0, 0.0, 1.0).cross(&up).normalize();
@@ -367,9 +373,16 @@ impl<'a> Simulation<'a> {
         self.last_outputs = out;
         self.t_us += self.scenario.plant_step_us;
         self.turbulence.step(out.airspeed_m_s, h);
-        if self.sensors.samples_at(self.t_us) {
+        let (analog, sampling) = (self.sensors.has_anti_alias(), self.sensors.samples_at(self.t_us));
+        if analog || sampling {
             let truth = self.truth();
-            self.sensors.sample(self.t_us, &truth);
+            if analog {
+                self.sensors.advance_anti_alias(&truth);
+            }
+            if sampling {
+                self.sensors.sample(self.t_us, &truth);
+            }
+            self.truth = truth;
         }
         self.track_peaks(&out);
     }
@@ -420,13 +433,17 @@ impl<'a> Simulation<'a> {
         (&self.sample.phi[k..k + n], &self.sample.slope[k..k + n])
     }
 
-    /// The true signal of every sensor at the current state.
+    /// The true signal of every sensor at the current state, in the reused buffer.
     fn truth(&mut self) -> Vec<Truth> {
+        let mut out = std::mem::take(&mut self.truth);
         let l = self.dynamics.layout;
         let n = l.modes;
         let t_us = self.t_us;
-        let needs_accel = (0..self.sensors.specs.len())
-            .any(|i| self.sensors.specs[i].kind == SensorKind::Accelerometer && self.sensors.sampling(i, t_us));
+        // An accelerometer needs the accelerations: one more derivative, where it samples now or
+        // has an analog filter to advance every step.
+        let needs_accel = self.sensors.specs.iter().enumerate().any(|(i, s)| {
+            s.kind == SensorKind::Accelerometer && (self.sensors.sampling(i, t_us) || s.anti_alias_hz.is_some())
+        });
         let outputs = if needs_accel {
             self.dynamics.derivative(&self.sample, &self.inputs, &self.state, &mut self.scratch)
         } else {
@@ -442,35 +459,34 @@ impl<'a> Simulation<'a> {
         let attitude = self.attitude();
         let w = Vector3::new(s[10], s[11], s[12]);
         let x_cg = self.sample.cg_station_m;
-        (0..self.sensors.specs.len())
-            .map(|i| {
-                let spec = &self.sensors.specs[i];
-                let (phi, slope) = self.modal(Point::Sensor(i));
-                // The sensor's axes: the body's, turned by the local slope of the bent structure.
-                let local =
-                    UnitQuaternion::from_scaled_axis(Vector3::new(0.0, dot(slope, eta[0]), -dot(slope, eta[1])));
-                let signal = match spec.kind {
-                    SensorKind::Ins => [0.0; 3],
-                    SensorKind::RateGyro => [w.x, w.y + dot(slope, eta_dot[0]), w.z - dot(slope, eta_dot[1])],
-                    SensorKind::Accelerometer => {
-                        let xi = x_cg - spec.station_m;
-                        let wd = outputs.angular_accel;
-                        let f = outputs.specific_force;
-                        // The point's specific force in body axes (rigid, rotational, elastic),
-                        // read along the turned axes: the lateral axes pick up the axial
-                        // specific force times the local slope.
-                        let point = Vector3::new(
-                            f.x,
-                            f.y + wd.z * xi + w.x * w.y * xi + dot(phi, eta_ddot[1]),
-                            f.z - wd.y * xi + w.x * w.z * xi + dot(phi, eta_ddot[0]),
-                        );
-                        let read = local.inverse() * point;
-                        [0.0, read.y, read.z]
-                    }
-                };
-                Truth { attitude: attitude * local, signal }
-            })
-            .collect()
+        out.clear();
+        out.extend((0..self.sensors.specs.len()).map(|i| {
+            let spec = &self.sensors.specs[i];
+            let (phi, slope) = self.modal(Point::Sensor(i));
+            // The sensor's axes: the body's, turned by the local slope of the bent structure.
+            let local = UnitQuaternion::from_scaled_axis(Vector3::new(0.0, dot(slope, eta[0]), -dot(slope, eta[1])));
+            let signal = match spec.kind {
+                SensorKind::Ins => [0.0; 3],
+                SensorKind::RateGyro => [w.x, w.y + dot(slope, eta_dot[0]), w.z - dot(slope, eta_dot[1])],
+                SensorKind::Accelerometer => {
+                    let xi = x_cg - spec.station_m;
+                    let wd = outputs.angular_accel;
+                    let f = outputs.specific_force;
+                    // The point's specific force in body axes (rigid, rotational, elastic),
+                    // read along the turned axes: the lateral axes pick up the axial
+                    // specific force times the local slope.
+                    let point = Vector3::new(
+                        f.x,
+                        f.y + wd.z * xi + w.x * w.y * xi + dot(phi, eta_ddot[1]),
+                        f.z - wd.y * xi + w.x * w.z * xi + dot(phi, eta_ddot[0]),
+                    );
+                    let read = local.inverse() * point;
+                    [0.0, read.y, read.z]
+                }
+            };
+            Truth { attitude: attitude * local, signal }
+        }));
+        out
     }
 
     /// The sensor frame for the tick at the current time.

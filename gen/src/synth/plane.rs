@@ -3,16 +3,19 @@
 //!
 //! The loop input is one gimbal command per plane, sent to every engine that burns at that time
 //! (idle engines get no command); the measurements are the vehicle's first attitude sensor (INS)
-//! and first rate gyro. The design model keeps, in the linearization's own physical coordinates,
+//! and first rate gyro, through their anti-alias filters and low-passes (`sensor_channel`), as the
+//! plant flies them. The design model keeps, in the linearization's own physical coordinates,
 //! the rigid attitude, rate and lateral velocity, the first slosh harmonic of every tank and the
 //! actuators of the burning engines. The lateral drift (which does not feed back) and the higher
-//! slosh harmonics are truncated; the bending modes are residualized: their dynamics are the
+//! slosh harmonics are truncated; the bending modes and the sensors' filters are residualized
+//! (the filters have unit gain at rest); the bending modes' dynamics are the
 //! filters' business, but their static deflection under the aerodynamic and thrust loads changes
 //! the rigid response at low frequency (the design model's D carries what the sensors see of it).
 //! Because the coordinates are physical, design models at neighbouring schedule points share
 //! their states and the gains interpolate meaningfully.
 
 use crate::lti::Lti;
+use crate::lti::connect::{diag, series};
 use crate::lti::partition::{Drop, keep_states};
 use nalgebra::DMatrix;
 use plant_sim::linearize::Plane;
@@ -102,6 +105,8 @@ impl PlaneLoop {
             inputs: vec![format!("gimbal_cmd_{p}_rad"), format!("wind_alpha_{p}_rad")],
             outputs: outs.iter().map(|&i| sys.outputs[i].clone()).collect(),
         };
+        let err = |e: crate::lti::LtiError| format!("t = {t_s} s, {p}: design model: {e}");
+        let plant = series(&plant, &diag(&controller_sensors(v)?.map(|s| sensor_channel(s, p)))).map_err(err)?;
         let named = |keep: &dyn Fn(&str) -> bool| plant.states.iter().filter(|s| keep(s)).cloned().collect::<Vec<_>>();
         let controlled = |s: &str| {
             s.starts_with("theta_")
@@ -112,9 +117,9 @@ impl PlaneLoop {
                     .iter()
                     .any(|e| (s.starts_with("gimbal") || s.starts_with("nozzle")) && s.ends_with(e.as_str()))
         };
-        let err = |e: crate::lti::LtiError| format!("t = {t_s} s, {p}: design model: {e}");
+        let flexible = |s: &str| s.starts_with("eta_") || s.starts_with("sensor_");
         let without_drift =
-            keep_states(&plant, &named(&|s| controlled(s) || s.starts_with("eta_")), Drop::Truncate).map_err(err)?;
+            keep_states(&plant, &named(&|s| controlled(s) || flexible(s)), Drop::Truncate).map_err(err)?;
         let design = keep_states(&without_drift, &named(&controlled), Drop::Residualize).map_err(err)?;
         let modes = plant_modes(&without_drift);
         let plant = without_drift;
@@ -125,6 +130,54 @@ impl PlaneLoop {
     pub fn with_plant(&self, plant: Lti) -> Self {
         Self { modes: plant_modes(&plant), plant, design: self.design.clone() }
     }
+}
+
+/// What a measurement passes through before the controller samples it, as the plant flies it
+/// (`plant_sim::sensor`): the analog anti-alias filter (second-order Butterworth) when the sensor
+/// has one, then the sensor's own first-order low-pass (not on an INS, whose reading is a
+/// navigation solution). The plant runs that low-pass at the sensor's sample rate, many times the
+/// loop's frequencies; here it is the continuous lag it discretizes. Unit gain at rest: the
+/// design model residualizes these states.
+fn sensor_channel(sensor: &Sensor, plane: &str) -> Lti {
+    let label = format!("sensor_{plane}_{}", sensor.name.replace(' ', "_"));
+    let mut stages = Vec::new();
+    if let Some(f_hz) = sensor.anti_alias_hz {
+        let w = std::f64::consts::TAU * f_hz;
+        stages.push(Lti {
+            a: DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -w * w, -std::f64::consts::SQRT_2 * w]),
+            b: DMatrix::from_row_slice(2, 1, &[0.0, w * w]),
+            c: DMatrix::from_row_slice(1, 2, &[1.0, 0.0]),
+            d: DMatrix::zeros(1, 1),
+            dt: None,
+            states: vec![format!("{label}_anti_alias"), format!("{label}_anti_alias_rate")],
+            inputs: vec![sensor.name.clone()],
+            outputs: vec![sensor.name.clone()],
+        });
+    }
+    if sensor.kind != SensorKind::Ins {
+        let w = std::f64::consts::TAU * sensor.bandwidth_hz;
+        stages.push(Lti {
+            a: DMatrix::from_element(1, 1, -w),
+            b: DMatrix::from_element(1, 1, w),
+            c: DMatrix::from_element(1, 1, 1.0),
+            d: DMatrix::zeros(1, 1),
+            dt: None,
+            states: vec![format!("{label}_bandwidth")],
+            inputs: vec![sensor.name.clone()],
+            outputs: vec![sensor.name.clone()],
+        });
+    }
+    let through = Lti {
+        a: DMatrix::zeros(0, 0),
+        b: DMatrix::zeros(0, 1),
+        c: DMatrix::zeros(1, 0),
+        d: DMatrix::from_element(1, 1, 1.0),
+        dt: None,
+        states: Vec::new(),
+        inputs: vec![sensor.name.clone()],
+        outputs: vec![sensor.name.clone()],
+    };
+    stages.iter().fold(through, |chain, stage| series(&chain, stage).expect("one input, one output"))
 }
 
 /// The lightly damped modes: each oscillator of the model (a bending or slosh coordinate and its

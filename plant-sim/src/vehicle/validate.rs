@@ -1,7 +1,7 @@
 //! Checks on a parsed vehicle: values in range, stations ordered, parts inside the body,
 //! references resolved. The first violation is the error; plausibility findings are warnings.
 
-use super::spec::{Bottom, Propellant, Section};
+use super::spec::{Bottom, Propellant, Section, SensorKind};
 use super::{Vehicle, field_at};
 use crate::error::InputError;
 use crate::table::Table;
@@ -347,6 +347,14 @@ pub(super) fn check(v: &Vehicle, thrust_tables: &[Option<Table>], text: &str) ->
         c.inside(&p("station_m"), sensor.station_m, extent)?;
         c.positive(&p("bandwidth_hz"), sensor.bandwidth_hz)?;
         c.positive(&p("sample_rate_hz"), sensor.sample_rate_hz)?;
+        if let Some(f) = sensor.anti_alias_hz {
+            c.positive(&p("anti_alias_hz"), f)?;
+            if sensor.kind == SensorKind::Ins {
+                return Err(
+                    c.err(&p("anti_alias_hz"), "an INS reports a navigation solution: it has no anti-alias filter")
+                );
+            }
+        }
         c.non_negative(&p("noise_std"), sensor.noise_std)?;
         c.non_negative(&p("quantization"), sensor.quantization)?;
         c.non_negative(&p("delay_s"), sensor.delay_s)?;
