@@ -23,7 +23,7 @@
 //! (0.5 ms later) in the simulation.
 
 use lvgen::linearize::along_reference;
-use plant_sim::coefficients::{Coefficients, Sample};
+use plant_sim::coefficients::{AeroSums, Coefficients, Sample};
 use plant_sim::linearize::Plane;
 use plant_sim::{Model, Vehicle, aero, atmosphere, engine};
 use std::path::Path;
@@ -58,17 +58,17 @@ fn numeric_linearization_matches_the_analytic_pitch_plane_model() {
     for lin in &lins {
         let t = lin.time_s;
         let sys = &lin.system;
-        let mut c = Sample::default();
-        co.at(t + 0.0005, &mut c);
         let cond = lin.condition;
         let (speed, qbar) = (cond.airspeed_m_s, cond.dynamic_pressure_pa);
         let qs = qbar * v.reference_area_m2();
-        let strips = model.strips(t, 0.0);
-        let x_cg = c.cg_station_m;
-        let s0: f64 = strips.iter().map(|s| s.cn_alpha_dx).sum();
-        let s1: f64 = strips.iter().map(|s| s.cn_alpha_dx * (x_cg - s.x_center_m)).sum();
-        let s2: f64 = strips.iter().map(|s| s.cn_alpha_dx * (x_cg - s.x_center_m).powi(2)).sum();
         let air = atmosphere::at_altitude(cond.altitude_m);
+        // The strip sums at the flight's Mach number (about the nose), moved to the centre of mass.
+        let (mut c, mut sums) = (Sample::default(), AeroSums::default());
+        co.at(t + 0.0005, speed / air.speed_of_sound_m_s, &mut c, &mut sums);
+        let x_cg = c.cg_station_m;
+        let s0 = sums.s0;
+        let s1 = x_cg * sums.s0 - sums.s1;
+        let s2 = x_cg * x_cg * sums.s0 - 2.0 * x_cg * sums.s1 + sums.s2;
         let thrust = engine::thrust_at_pressure_n(
             model.burn.thrust_vac_n(&v, engine_index, t + 0.0005),
             eng.exit_area_m2,
@@ -105,7 +105,7 @@ fn numeric_linearization_matches_the_analytic_pitch_plane_model() {
         // Bending: stiffness and damping with the aerodynamic terms, mode by mode.
         for k in 0..4 {
             let (om, z) = (c.omega_rad_s[k], c.damping[k]);
-            let a = &c.aero[0];
+            let a = &sums;
             let (eta, eta_dot) = (format!("eta_pitch_{}", k + 1), format!("eta_dot_pitch_{}", k + 1));
             let g = co.point(plant_sim::coefficients::Point::Gimbal(engine_index)) * 4 + k;
             let follower = thrust * c.phi[g] * c.slope[g];
@@ -268,8 +268,8 @@ fn a_vortex_load_enters_the_linear_model_as_a_lateral_force_at_its_station() {
     let lin = along_reference(&model, &[t], &[Plane::Pitch], 4).unwrap();
     let sys = &lin.models[0].system;
     let co = Coefficients::new(&model, 4).unwrap();
-    let mut c = Sample::default();
-    co.at(t + 0.0005, &mut c);
+    let (mut c, mut sums) = (Sample::default(), AeroSums::default());
+    co.at(t + 0.0005, 0.0, &mut c, &mut sums);
     let force = "vortex_pitch_n_shoulder";
     close(input(sys, "v_pitch_m_s", force), 1.0 / c.body_mass_kg, "v'/F", t);
     close(input(sys, "rate_pitch_rad_s", force), -(c.cg_station_m - 6.0) / c.pitch_inertia_kg_m2, "q'/F", t);

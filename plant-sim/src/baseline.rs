@@ -11,7 +11,7 @@
 //! flight program's pitch attitude (vertical rise, kick, then the point-mass gravity turn),
 //! expressed in the launch frame; yaw reference zero; roll is not controlled.
 
-use crate::coefficients::{Coefficients, Sample};
+use crate::coefficients::{AeroSums, Coefficients, Sample};
 use crate::interp;
 use crate::model::Model;
 use crate::program::AttitudeProgram;
@@ -73,9 +73,9 @@ impl Baseline {
         let v = model.vehicle;
         let program = AttitudeProgram::new(model);
         let (mut kp, mut kd) = (Vec::new(), Vec::new());
-        let mut sample = Sample::default();
+        let (mut sample, mut aero) = (Sample::default(), AeroSums::default());
         for &t in &program.times_s {
-            coefficients.at(t, &mut sample);
+            coefficients.at(t, 0.0, &mut sample, &mut aero);
             // Thrust-weighted gimbal arm of the burning engines.
             let (mut t_arm, mut thrust) = (0.0, 0.0);
             for (e, eng) in v.spec.engines.iter().enumerate() {

@@ -16,7 +16,9 @@
 //! exactly the strip sum for a wind that varies linearly along the body. For a tabulated c_n the
 //! sums are kept per Mach column and interpolated in Mach (c_n is linear in Mach between them).
 
+use crate::aero::Strip;
 use crate::error::ModelError;
+use crate::interp;
 use crate::model::Model;
 use crate::vehicle::Vehicle;
 
@@ -64,7 +66,8 @@ pub struct Sample {
     pub phi: Vec<f64>,
     pub slope: Vec<f64>,
     pub pendulums: Vec<PendulumData>,
-    /// One per Mach breakpoint (a single one for slender-body theory).
+    /// One per Mach breakpoint (a single one for slender-body theory); in a sample interpolated
+    /// by [`Coefficients::at`], empty (the sums at the flight's Mach number go to its caller).
     pub aero: Vec<AeroSums>,
 }
 
@@ -80,19 +83,22 @@ fn mix_vec(x: &[f64], y: &[f64], f: f64, out: &mut Vec<f64>) {
 }
 
 impl AeroSums {
-    /// `a + f (b - a)` into `out`, reusing its buffers.
-    pub fn blend_into(a: &Self, b: &Self, f: f64, out: &mut Self) {
-        let mix = |x: f64, y: f64| mix(x, y, f);
-        let mix_vec = |x: &[f64], y: &[f64], o: &mut Vec<f64>| mix_vec(x, y, f, o);
-        out.s0 = mix(a.s0, b.s0);
-        out.s1 = mix(a.s1, b.s1);
-        out.s2 = mix(a.s2, b.s2);
-        mix_vec(&a.p, &b.p, &mut out.p);
-        mix_vec(&a.px, &b.px, &mut out.px);
-        mix_vec(&a.d, &b.d, &mut out.d);
-        mix_vec(&a.dx, &b.dx, &mut out.dx);
-        mix_vec(&a.w, &b.w, &mut out.w);
-        mix_vec(&a.wd, &b.wd, &mut out.wd);
+    /// `sum w_i c_i` into `out`, reusing its buffers: the bilinear blend in time and Mach.
+    fn weighted_into(c: [&Self; 4], w: [f64; 4], out: &mut Self) {
+        let sum = |a: f64, b: f64, c: f64, d: f64| w[0] * a + w[1] * b + w[2] * c + w[3] * d;
+        out.s0 = sum(c[0].s0, c[1].s0, c[2].s0, c[3].s0);
+        out.s1 = sum(c[0].s1, c[1].s1, c[2].s1, c[3].s1);
+        out.s2 = sum(c[0].s2, c[1].s2, c[2].s2, c[3].s2);
+        let vec = |x: [&[f64]; 4], o: &mut Vec<f64>| {
+            o.clear();
+            o.extend(x[0].iter().zip(x[1]).zip(x[2]).zip(x[3]).map(|(((a, b), c), d)| sum(*a, *b, *c, *d)));
+        };
+        vec([&c[0].p, &c[1].p, &c[2].p, &c[3].p], &mut out.p);
+        vec([&c[0].px, &c[1].px, &c[2].px, &c[3].px], &mut out.px);
+        vec([&c[0].d, &c[1].d, &c[2].d, &c[3].d], &mut out.d);
+        vec([&c[0].dx, &c[1].dx, &c[2].dx, &c[3].dx], &mut out.dx);
+        vec([&c[0].w, &c[1].w, &c[2].w, &c[3].w], &mut out.w);
+        vec([&c[0].wd, &c[1].wd, &c[2].wd, &c[3].wd], &mut out.wd);
     }
 }
 
@@ -119,10 +125,6 @@ impl Sample {
             omega2_per_g: mix(a.omega2_per_g, b.omega2_per_g),
             damping: mix(a.damping, b.damping),
         }));
-        out.aero.resize(self.aero.len(), AeroSums::default());
-        for ((a, b), o) in self.aero.iter().zip(&other.aero).zip(out.aero.iter_mut()) {
-            AeroSums::blend_into(a, b, f, o);
-        }
     }
 }
 
@@ -199,12 +201,12 @@ impl Coefficients {
             let times: Vec<f64> =
                 (0..=steps).map(|i| if i == steps { last } else { t0 + GRID_STEP_S * i as f64 }).collect();
             let history = model.modes(&times, modes)?;
+            // The strips change with the stage's length only: once per stage and Mach number.
+            let strips: Vec<Vec<Strip>> = out.machs.iter().map(|&mach| model.strips(t0, mach)).collect();
             let samples = times
                 .iter()
                 .enumerate()
-                .map(|(i, &t)| {
-                    sample(model, &out.machs, t, &history.sets[i], &history.damping[i], &out.pendulum_labels)
-                })
+                .map(|(i, &t)| sample(model, &strips, t, &history.sets[i], &history.damping[i], &out.pendulum_labels))
                 .collect();
             out.stages.push(samples);
         }
@@ -229,17 +231,19 @@ impl Coefficients {
     }
 
     /// Interpolates the coefficients at t into `out` (reusing its buffers).
-    pub fn at(&self, t_s: f64, out: &mut Sample) {
+    pub fn at(&self, t_s: f64, mach: f64, out: &mut Sample, aero: &mut AeroSums) {
         let samples = &self.stages[self.stage_at(t_s)];
         let i = samples.partition_point(|s| s.time_s <= t_s).saturating_sub(1).min(samples.len().saturating_sub(2));
-        if samples.len() == 1 {
-            samples[0].blend_into(&samples[0], 0.0, out);
-            return;
-        }
-        let (a, b) = (&samples[i], &samples[i + 1]);
+        let (a, b) = (&samples[i], &samples[(i + 1).min(samples.len() - 1)]);
         let span = b.time_s - a.time_s;
         let f = if span > 0.0 { ((t_s - a.time_s) / span).clamp(0.0, 1.0) } else { 0.0 };
         a.blend_into(b, f, out);
+        // Only the two Mach breakpoints around the flight's Mach number are blended.
+        let (slot, g) = interp::locate(&self.machs, mach);
+        let next = (slot + 1).min(self.machs.len() - 1);
+        let corners = [&a.aero[slot], &b.aero[slot], &a.aero[next], &b.aero[next]];
+        let weights = [(1.0 - f) * (1.0 - g), f * (1.0 - g), (1.0 - f) * g, f * g];
+        AeroSums::weighted_into(corners, weights, aero);
     }
 }
 
@@ -257,7 +261,7 @@ fn points(v: &Vehicle, pendulums: &[PendulumData]) -> Vec<f64> {
 
 fn sample(
     model: &Model,
-    machs: &[f64],
+    strips: &[Vec<Strip>],
     t_s: f64,
     set: &crate::modes::ModeSet,
     damping: &[f64],
@@ -305,7 +309,7 @@ fn sample(
             slope.push(s);
         }
     }
-    let aero = machs.iter().map(|&mach| aero_sums(model, set, t_s, mach)).collect();
+    let aero = strips.iter().map(|s| aero_sums(set, s)).collect();
     Sample {
         time_s: t_s,
         body_mass_kg: mass,
@@ -322,7 +326,7 @@ fn sample(
     }
 }
 
-fn aero_sums(model: &Model, set: &crate::modes::ModeSet, t_s: f64, mach: f64) -> AeroSums {
+fn aero_sums(set: &crate::modes::ModeSet, strips: &[Strip]) -> AeroSums {
     let n = set.modes.len();
     let mut s = AeroSums {
         p: vec![0.0; n],
@@ -333,7 +337,7 @@ fn aero_sums(model: &Model, set: &crate::modes::ModeSet, t_s: f64, mach: f64) ->
         wd: vec![0.0; n * n],
         ..AeroSums::default()
     };
-    for strip in model.strips(t_s, mach) {
+    for strip in strips {
         let (c, x) = (strip.cn_alpha_dx, strip.x_center_m);
         s.s0 += c;
         s.s1 += c * x;

@@ -347,9 +347,32 @@ fn a_static_vehicle_has_finite_coefficients_at_every_time() {
     let model = Model::new(&v);
     let co = Coefficients::new(&model, 2).unwrap();
     let mut c = plant_sim::coefficients::Sample::default();
+    let mut aero = plant_sim::coefficients::AeroSums::default();
     for t in [0.0, 0.5, 10.0] {
-        co.at(t, &mut c);
+        co.at(t, 0.8, &mut c, &mut aero);
         assert!(c.body_mass_kg.is_finite() && c.phi.iter().all(|v| v.is_finite()), "t = {t}");
+        assert!(aero.s0.is_finite() && aero.w.iter().all(|v| v.is_finite()), "t = {t}");
+    }
+}
+
+/// The flight's aerodynamic sums are the Mach table's, blended linearly between breakpoints:
+/// at a grid time, C_N_alpha at a breakpoint is the strips' sum there, and halfway between two
+/// it is their mean (Kestrel-2's table from linear theory).
+#[test]
+fn the_flight_reads_the_mach_table_between_its_breakpoints() {
+    let v = launcher();
+    let model = Model::new(&v);
+    let co = Coefficients::new(&model, 2).unwrap();
+    assert!(co.machs.len() > 5, "{:?}", co.machs);
+    let (mut c, mut aero) = (plant_sim::coefficients::Sample::default(), plant_sim::coefficients::AeroSums::default());
+    let t = 60.0;
+    let cn = |mach: f64| model.strips(t, mach).iter().map(|s| s.cn_alpha_dx).sum::<f64>();
+    for w in co.machs.windows(2) {
+        co.at(t, w[0], &mut c, &mut aero);
+        assert!((aero.s0 - cn(w[0])).abs() < 1e-12, "Mach {}: {} vs {}", w[0], aero.s0, cn(w[0]));
+        co.at(t, 0.5 * (w[0] + w[1]), &mut c, &mut aero);
+        let mean = 0.5 * (cn(w[0]) + cn(w[1]));
+        assert!((aero.s0 - mean).abs() < 1e-12, "between {w:?}: {} vs {mean}", aero.s0);
     }
 }
 

@@ -77,9 +77,13 @@ fn aerodynamic_integrals_equal_the_distribution_for_any_cg() {
     let d = a.reference_diameter_m;
     let cn: f64 = a.strips.iter().map(|s| s.cn_alpha_dx).sum();
     assert!((a.coefficients.cn_alpha_per_rad - cn).abs() < 1e-12);
-    // Slender body with a single 6 m cone: C_N_alpha = 2, x_cp = 4 m.
-    assert!((cn - 2.0).abs() < 1e-12);
-    assert!((a.coefficients.x_cp_m - 4.0).abs() < 1e-9);
+    // Subsonic (Mach 0.5 at 30 s) the example's table is slender-body theory on its single 6 m
+    // cone: C_N_alpha = 2, x_cp = 4 m, but for the table's 2-um step at the shoulder (7e-7).
+    let sub = model.aero(30.0).unwrap().coefficients;
+    assert!((sub.cn_alpha_per_rad - 2.0).abs() < 1e-6, "{}", sub.cn_alpha_per_rad);
+    assert!((sub.x_cp_m - 4.0).abs() < 1e-5, "{}", sub.x_cp_m);
+    // Supersonic at 60 s (Mach 1.31) the cylinder carries lift too.
+    assert!(cn > 2.2, "{cn}");
     let x_cp = a.coefficients.x_cp_m;
     let at_cp = aero::coefficients(&a.strips, x_cp, d);
     for x_cg in [0.0, 4.0, 17.3, 28.0, 49.9] {
