@@ -76,6 +76,10 @@ pub enum Command {
         /// examples/wind/design-wind.toml.
         #[arg(long)]
         wind: Option<PathBuf>,
+        /// Combined dispersed draws per point and plane (default: the vehicle's
+        /// `[dispersions] draws`; 0 skips the dispersed Monte Carlo).
+        #[arg(long)]
+        draws: Option<usize>,
     },
     /// Fly the reference trajectory (baseline attitude loop, calm air) and save its history.
     Trajectory {
@@ -331,8 +335,11 @@ pub fn run(cli: &Cli) -> Result<String> {
                 }
             }
         }
-        Command::Design { common, output, allow_violations, wind } => {
-            let vehicle = load(common)?;
+        Command::Design { common, output, allow_violations, wind, draws } => {
+            let mut vehicle = load(common)?;
+            if let Some(n) = draws {
+                vehicle.spec.dispersions.draws = *n;
+            }
             let mut cases = vec![("calm".to_string(), plant_sim::wind::Wind::default())];
             if let Some(path) = wind {
                 let name = path.file_name().map_or("wind".into(), |n| n.to_string_lossy().into_owned());

@@ -7,12 +7,14 @@
 //! written atomically, so a failed run leaves no partial set.
 
 use crate::linearize::{Linearization, Reference, along_reference};
+use crate::lti::Lti;
 use crate::synth::classical::Pd;
+use crate::synth::dispersed::{self, AeroExtreme, Driver, PointDraws};
 use crate::synth::lqg::{Noise, PlaneController, Tuning};
 use crate::synth::notch::Biquad;
 use crate::synth::plane::{PlaneLoop, controller_sensors, plane_name};
 use crate::synth::schedule::{self, PlaneSchedule};
-use crate::synth::sensitivity::{self, Sensitivity};
+use crate::synth::sensitivity::{self, Parameter, Sensitivity};
 use crate::synth::verify::{self, LoopMargins, Targets};
 use fc_core::filter::Coefficients;
 use fc_core::msg::MAX_GYROS;
@@ -69,6 +71,69 @@ pub struct MarginsReport {
     /// The margins of the tables that fly: the f32 numbers of `tables.bin`, decoded by fc-core's
     /// loader, verified again at every point and plane.
     pub f32_tables: F32Check,
+    /// Every dispersed parameter drawn at once, at every point and plane.
+    pub dispersed: DispersedReport,
+}
+
+/// The dispersed Monte Carlo in `margins.json`.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct DispersedReport {
+    pub seed: u64,
+    pub draws_per_point: usize,
+    pub targets: Option<Targets>,
+    pub points: Vec<PointDraws>,
+    /// The parameters by how strongly they drive the worst slack.
+    pub drivers: Vec<Driver>,
+}
+
+/// Rows of the dispersed Monte Carlo's worst draws in the closing summary.
+pub const DISPERSED_SHOWN: usize = 5;
+
+impl DispersedReport {
+    /// Its lines of the closing summary: how many loops hold in every draw, the worst draws with
+    /// their parameters, and the parameters that drive them.
+    fn render(&self) -> String {
+        let Some(t) = self.targets.filter(|_| self.draws_per_point > 0) else { return String::new() };
+        let total: usize = self.points.iter().map(|p| p.draws.len()).sum();
+        let (unstable, missed) =
+            self.points.iter().map(PointDraws::failures).fold((0, 0), |(u, m), (a, b)| (u + a, m + b));
+        let holding = self.points.iter().filter(|p| p.failures().1 == 0).count();
+        let mut s = format!(
+            "dispersed Monte Carlo ({} draws of every parameter at once at each point and plane, seed {}; targets {} dB / {} deg rigid, {} dB / {} deg flexible):\n  {holding} of {} loops hold in every draw; of {total} draws {unstable} unstable, {missed} miss a target\n",
+            self.draws_per_point,
+            self.seed,
+            t.rigid_gain_margin_db,
+            t.rigid_phase_margin_deg,
+            t.flex_attenuation_db,
+            t.flex_phase_margin_deg,
+            self.points.len(),
+        );
+        let mut worst: Vec<(&PointDraws, &dispersed::Draw)> =
+            self.points.iter().flat_map(|p| p.draws.iter().map(move |d| (p, d))).collect();
+        worst.sort_by(|a, b| a.1.worst_slack.total_cmp(&b.1.worst_slack));
+        for (p, d) in worst.iter().take(DISPERSED_SHOWN).filter(|(_, d)| d.worst_slack < 0.0) {
+            let values: Vec<String> = Parameter::ALL
+                .iter()
+                .zip(&d.values)
+                .filter(|(q, v)| **v != q.nominal())
+                .map(|(q, v)| format!("{} {v:.3}", q.field()))
+                .collect();
+            s += &format!(
+                "  t = {:>6.2} s {:>5}  slack {:>6.2}  {}\n      with {}\n",
+                p.time_s,
+                p.plane,
+                d.worst_slack,
+                d.worst,
+                values.join(", ")
+            );
+        }
+        let drivers: Vec<String> =
+            self.drivers.iter().take(3).map(|d| format!("{} ({:+.2})", d.parameter.field(), d.correlation)).collect();
+        if !drivers.is_empty() {
+            s += &format!("  driven by (rank correlation with the worst slack): {}\n", drivers.join(", "));
+        }
+        s
+    }
 }
 
 /// The f32 tables verified against the f64 design.
@@ -131,6 +196,7 @@ pub fn run(model: &Model, progress: Progress) -> Result<Outcome, String> {
     let Reference { models, program_times_s, program_elevation_rad } =
         along_reference(model, &all_times, &[Plane::Pitch, Plane::Yaw], d.bending_modes).map_err(|e| e.to_string())?;
     let at = |t: f64| models.iter().find(|m| m.time_s == t).ok_or_else(|| format!("no linear model at {t} s"));
+    let extremes = v.spec.dispersions.extremes();
     let mut schedules = Vec::new();
     let mut sensitivities = Vec::new();
     let mut point_loops = Vec::new();
@@ -151,7 +217,9 @@ pub fn run(model: &Model, progress: Progress) -> Result<Outcome, String> {
             .points
             .par_iter()
             .zip(&loops)
-            .map(|(p, l)| sensitivity::at_point(l, &p.controller, dt, &targets, p.time_s, plane_name(plane)))
+            .map(|(p, l)| {
+                sensitivity::at_point(l, &p.controller, dt, &targets, (p.time_s, plane_name(plane)), &extremes)
+            })
             .collect::<Result<_, _>>()
             .map_err(|e| format!("{}, {} plane: sensitivity: {e}", v.file, plane_name(plane)))?;
         sensitivities.extend(cases.into_iter().flatten());
@@ -159,12 +227,16 @@ pub fn run(model: &Model, progress: Progress) -> Result<Outcome, String> {
         point_loops.push(loops);
     }
     progress("aerodynamic sensitivity: the vehicle flown again with changed normal force");
-    sensitivities.extend(aero_sensitivity(model, &times, &schedules, dt, &targets)?);
+    let (aero_cases, aero_extremes) = aero_sensitivity(model, &times, &schedules, &extremes, dt, &targets)?;
+    sensitivities.extend(aero_cases);
     sensitivities.sort_by(|a, b| a.worst_slack.total_cmp(&b.worst_slack));
+    progress("dispersed Monte Carlo: every parameter drawn at once");
+    let dispersed = monte_carlo(model, &point_loops, &schedules, &aero_extremes, dt)?;
     let (tables_bin, tables_json) = tables(model, &schedules, &program_times_s, &program_elevation_rad)?;
     progress("the f32 tables verified again");
     let f32_tables = verify_tables(&tables_bin, &schedules, &point_loops, dt, &targets)?;
     let mut report = margins_report(model, &targets, &schedules, sensitivities);
+    report.dispersed = dispersed;
     report.violations.extend(f32_tables.violations.iter().cloned());
     report.meets_targets = report.violations.is_empty();
     report.f32_tables = f32_tables;
@@ -239,16 +311,18 @@ fn verify_tables(
 
 /// The aerodynamic cases of the sensitivity study: per case the vehicle is flown and linearized
 /// again at the schedule points with the changed normal force, and each point's controller is
-/// verified on that plant.
+/// verified on that plant. The changed plants are kept for the dispersed Monte Carlo.
 fn aero_sensitivity(
     model: &Model,
     times: &[f64],
     schedules: &[PlaneSchedule],
+    extremes: &[(Parameter, f64)],
     dt: f64,
     targets: &Targets,
-) -> Result<Vec<Sensitivity>, String> {
+) -> Result<(Vec<Sensitivity>, Vec<AeroExtreme>), String> {
     let v = model.vehicle;
-    let per_case = sensitivity::AERO_CASES
+    let aero: Vec<(Parameter, f64)> = extremes.iter().copied().filter(|(p, _)| p.is_aerodynamic()).collect();
+    let per_case = aero
         .par_iter()
         .map(|&(parameter, factor)| {
             let mut changed = model.clone();
@@ -256,18 +330,52 @@ fn aero_sensitivity(
             let lin = along_reference(&changed, times, &[Plane::Pitch, Plane::Yaw], v.spec.design.bending_modes)
                 .map_err(|e| e.to_string())?;
             let mut out = Vec::new();
-            for (plane, schedule) in [Plane::Pitch, Plane::Yaw].into_iter().zip(schedules) {
+            let mut loops: [Vec<PlaneLoop>; 2] = [Vec::new(), Vec::new()];
+            for ((plane, schedule), plane_loops) in
+                [Plane::Pitch, Plane::Yaw].into_iter().zip(schedules).zip(&mut loops)
+            {
                 for (lin, point) in lin.models.iter().zip(&schedule.points) {
                     let l = PlaneLoop::new(v, &lin.system, plane, &model.burn.burning_at(lin.time_s), lin.time_s)?;
                     let case = sensitivity::Case { time_s: point.time_s, plane: plane_name(plane), parameter, factor };
                     out.push(sensitivity::assess(case, &l, &point.controller, dt, targets).map_err(|e| e.to_string())?);
+                    plane_loops.push(l);
                 }
             }
-            Ok(out)
+            Ok((out, AeroExtreme { parameter, value: factor, loops }))
         })
-        .collect::<Result<Vec<Vec<Sensitivity>>, String>>()
+        .collect::<Result<Vec<_>, String>>()
         .map_err(|e| format!("{}: aerodynamic sensitivity: {e}", v.file))?;
-    Ok(per_case.into_iter().flatten().collect())
+    let (cases, extremes): (Vec<Vec<Sensitivity>>, Vec<AeroExtreme>) = per_case.into_iter().unzip();
+    Ok((cases.into_iter().flatten().collect(), extremes))
+}
+
+/// The dispersed Monte Carlo at every schedule point and plane (`synth::dispersed`).
+fn monte_carlo(
+    model: &Model,
+    point_loops: &[Vec<PlaneLoop>],
+    schedules: &[PlaneSchedule],
+    aero: &[AeroExtreme],
+    dt: f64,
+) -> Result<DispersedReport, String> {
+    let v = model.vehicle;
+    let d = &v.spec.dispersions;
+    let targets = Targets::dispersed(&v.spec.design);
+    let cases: Vec<(usize, usize)> = (0..2).flat_map(|p| (0..schedules[p].points.len()).map(move |i| (p, i))).collect();
+    let points = cases
+        .par_iter()
+        .map(|&(p, i)| {
+            let point = &schedules[p].points[i];
+            let extremes: Vec<(Parameter, f64, &Lti)> =
+                aero.iter().map(|a| (a.parameter, a.value, &a.loops[p][i].plant)).collect();
+            let draws = dispersed::values(d, i, p);
+            let plane = if p == 0 { "pitch" } else { "yaw" };
+            dispersed::at_point(&point_loops[p][i], &extremes, &point.controller, dt, &targets, &draws)
+                .map(|draws| PointDraws { time_s: point.time_s, plane, draws })
+                .map_err(|e| format!("{}: dispersed Monte Carlo at {} s, {plane}: {e}", v.file, point.time_s))
+        })
+        .collect::<Result<Vec<_>, String>>()?;
+    let drivers = dispersed::drivers(&points);
+    Ok(DispersedReport { seed: d.seed, draws_per_point: d.draws, targets: Some(targets), points, drivers })
 }
 
 fn margins_report(
@@ -316,6 +424,7 @@ fn margins_report(
         violations,
         sensitivity,
         f32_tables: F32Check::default(),
+        dispersed: DispersedReport::default(),
     }
 }
 
@@ -471,6 +580,7 @@ impl MarginsReport {
                 c.time_s, c.plane, c.parameter, c.factor, c.worst_slack, c.worst
             );
         }
+        s += &self.dispersed.render();
         let f = &self.f32_tables;
         s += &format!(
             "the f32 tables that fly, verified again at {} points and planes: worst slack within {:.2e} of the design's{}\n",

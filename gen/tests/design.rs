@@ -39,11 +39,12 @@ fn variant(edit: impl Fn(&str) -> String) -> tempfile::TempDir {
     dir
 }
 
-/// `gen design kestrel2.toml -o out` in a variant's folder.
+/// `gen design kestrel2.toml -o out` in a variant's folder, without the dispersed Monte Carlo
+/// (what these runs check does not depend on it; the example's run has it).
 fn design_variant(dir: &Path, extra: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_gen"))
         .current_dir(dir)
-        .args(["design", "kestrel2.toml", "-o", "out"])
+        .args(["design", "kestrel2.toml", "-o", "out", "--draws", "0"])
         .args(extra)
         .output()
         .unwrap()

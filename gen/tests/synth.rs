@@ -295,3 +295,47 @@ fn the_loop_plant_sees_through_the_sensors_filters() {
         assert!((ins - 1.0).norm() < 1e-5, "{omega} rad/s: the INS channel moved by {}", (ins - 1.0).norm());
     }
 }
+
+/// The dispersed Monte Carlo at one point: reproducible draw for draw, independent of the threads
+/// that run it, and a parameter dispersed beyond what the controller holds (every bending
+/// frequency down to 30 %, beside a +-10 % slosh band) fails draws and heads the ranking.
+#[test]
+fn the_dispersed_monte_carlo_is_reproducible_and_ranks_what_breaks_it() {
+    use lvgen::synth::dispersed;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher/kestrel2.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let off = |p: &str| format!("{p} = {{ distribution = \"uniform\", low = 1.0, high = 1.0 }}\n");
+    let table = format!(
+        "[dispersions]\nseed = 7\ndraws = 24\nbending_frequency = {{ distribution = \"uniform\", low = 0.3, high = 1.0 }}\n{}{}{}{}{}center_of_pressure_m = {{ distribution = \"uniform\", low = 0.0, high = 0.0 }}\n",
+        off("modal_damping"),
+        off("slosh_damping"),
+        off("actuator_bandwidth"),
+        off("thrust"),
+        off("cn_alpha"),
+    );
+    let v = Vehicle::from_text(&format!("{text}\n{table}"), "kestrel2.toml", path.parent().unwrap()).unwrap();
+    let d = &v.spec.dispersions;
+    let (_, pl) = pitch_loop_at(60.0);
+    let c = lqg::design(&pl, DT, TUNING, NOISE, schedule::filters(&[16.5, 16.8], DT)).unwrap();
+    let targets = Targets::dispersed(&v.spec.design);
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            use rayon::prelude::*;
+            (0..2)
+                .into_par_iter()
+                .map(|point| dispersed::at_point(&pl, &[], &c, DT, &targets, &dispersed::values(d, point, 0)).unwrap())
+                .collect::<Vec<_>>()
+        })
+    };
+    let (one, two) = (run(1), run(2));
+    assert_eq!(one, two, "1 and 2 threads");
+    assert_eq!(one, run(2), "the same seed twice");
+    assert_ne!(one[0], one[1], "each point draws its own stream");
+    let points: Vec<dispersed::PointDraws> =
+        one.into_iter().map(|draws| dispersed::PointDraws { time_s: 60.0, plane: "pitch", draws }).collect();
+    let (_, missed) = points[0].failures();
+    assert!(missed > 0, "a 70 % lower bending frequency must cost some draw its margins");
+    let drivers = dispersed::drivers(&points);
+    assert_eq!(drivers[0].parameter, lvgen::synth::sensitivity::Parameter::BendingFrequency, "{drivers:?}");
+}

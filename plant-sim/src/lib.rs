@@ -22,6 +22,7 @@ pub mod baseline;
 pub mod beam;
 pub mod burn;
 pub mod coefficients;
+pub mod dispersion;
 pub mod dynamics;
 pub mod eigen;
 pub mod engine;

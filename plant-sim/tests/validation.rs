@@ -198,3 +198,17 @@ fn anti_alias_filters_are_positive_and_not_on_an_ins() {
         &["sensors[0].anti_alias_hz", "navigation solution"],
     );
 }
+
+#[test]
+fn dispersions_are_checked_with_their_field() {
+    let table = "\n[dispersions]\nthrust = { distribution = \"uniform\", low = 1.1, high = 0.9 }\n";
+    let text = launcher_text() + table;
+    let err = Vehicle::from_text(&text, "kestrel2.toml", &launcher_dir()).unwrap_err().to_string();
+    assert!(
+        err.contains("kestrel2.toml") && err.contains("dispersions.thrust") && err.contains("low <= high"),
+        "{err}"
+    );
+    let text = launcher_text() + "\n[dispersions]\nthrust = { distribution = \"beta\", low = 0.9, high = 1.1 }\n";
+    let err = Vehicle::from_text(&text, "kestrel2.toml", &launcher_dir()).unwrap_err().to_string();
+    assert!(err.contains("dispersions") && err.contains("beta"), "{err}");
+}

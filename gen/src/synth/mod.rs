@@ -2,9 +2,11 @@
 //! in python-control's conventions), `notch` (prewarped Tustin filter sections), `plane` (one
 //! plane's loop and design model at one flight time), `lqg` (the controller fc-core runs),
 //! `classical` (the PD baseline), `verify` (margins on the full-order loop against the targets),
-//! `schedule` (tuning scan, tuning path, midpoints) and `sensitivity` (parameter errors).
+//! `schedule` (tuning scan, tuning path, midpoints), `sensitivity` (parameter errors one at a
+//! time) and `dispersed` (the frequency-domain Monte Carlo of combined dispersions).
 
 pub mod classical;
+pub mod dispersed;
 pub mod lqg;
 pub mod lqr;
 pub mod notch;

@@ -1,13 +1,15 @@
 //! Sensitivity of the verified margins to one-at-a-time parameter errors, and the ranking of the
 //! worst cases.
 //!
-//! Each case changes the full-order plant of a schedule point in its named, physical coordinates
+//! The cases are the extremes of the vehicle's `[dispersions]` (`plant_sim::dispersion`). Each
+//! case changes the full-order plant of a schedule point in its named, physical coordinates
 //! and verifies the point's controller (unchanged: the flight software does not know the error)
 //! on it. The changes act on the linear model's terms:
 //!
 //! - bending frequency x f: each bending coordinate's stiffness term `A[eta_dot, eta]` x f^2;
 //! - modal damping x f: each bending coordinate's damping term `A[eta_dot, eta_dot]` x f;
 //! - slosh frequency x f: each pendulum's stiffness term `A[slosh_dot, slosh]` x f^2;
+//! - slosh damping x f: each pendulum's damping term `A[slosh_dot, slosh_dot]` x f;
 //! - actuator bandwidth x f: the actuator's `-wn^2` and `-2 zeta wn` terms and its command input
 //!   x f^2 / x f, and the engine's inertia reaction to the command (the direct command term of
 //!   every other state, proportional to wn^2) x f^2;
@@ -15,7 +17,7 @@
 //!   reaction, which does not depend on thrust) x f.
 //!
 //! Aerodynamic changes (normal-force slope +-20 %, centre of pressure +-0.5 m) spread over many
-//! terms of the linear model: for those (`AERO_CASES`) the vehicle is flown and linearized again
+//! terms of the linear model: for those (`Parameter::is_aerodynamic`) the vehicle is flown and linearized again
 //! with the changed distributed normal force (`plant_sim::model::AeroError`), and the point's
 //! controller is verified on that plant.
 
@@ -26,28 +28,7 @@ use crate::lti::{Lti, LtiError};
 use plant_sim::model::AeroError;
 use serde::Serialize;
 
-/// A one-at-a-time parameter change.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Parameter {
-    BendingFrequency,
-    ModalDamping,
-    SloshFrequency,
-    ActuatorBandwidth,
-    Thrust,
-    /// Normal-force slope of every strip (the vehicle re-linearized).
-    CnAlpha,
-    /// Centre of pressure moved aft by `factor` metres (the vehicle re-linearized).
-    CenterOfPressure,
-}
-
-/// The aerodynamic cases: the vehicle flown and linearized again with the changed normal force.
-pub const AERO_CASES: [(Parameter, f64); 4] = [
-    (Parameter::CnAlpha, 1.2),
-    (Parameter::CnAlpha, 0.8),
-    (Parameter::CenterOfPressure, 0.5),
-    (Parameter::CenterOfPressure, -0.5),
-];
+pub use plant_sim::dispersion::Parameter;
 
 /// The model's aerodynamic error for an aerodynamic case.
 pub fn aero_error(parameter: Parameter, factor: f64) -> AeroError {
@@ -57,18 +38,6 @@ pub fn aero_error(parameter: Parameter, factor: f64) -> AeroError {
         _ => AeroError::default(),
     }
 }
-
-/// The cases: (parameter, factor).
-pub const CASES: [(Parameter, f64); 8] = [
-    (Parameter::BendingFrequency, 1.2),
-    (Parameter::BendingFrequency, 0.8),
-    (Parameter::ModalDamping, 0.5),
-    (Parameter::SloshFrequency, 1.1),
-    (Parameter::SloshFrequency, 0.9),
-    (Parameter::ActuatorBandwidth, 0.7),
-    (Parameter::Thrust, 1.05),
-    (Parameter::Thrust, 0.95),
-];
 
 /// `perturb` for a compliant actuator, rod at `g`, nozzle at `nz` (each followed by its rate):
 /// the thrust acts through the nozzle's angle, the engine's reaction follows the nozzle's
@@ -120,6 +89,11 @@ pub fn perturb(plant: &Lti, parameter: Parameter, factor: f64) -> Lti {
         Parameter::SloshFrequency => {
             for i in pairs("slosh_", "slosh_dot") {
                 p.a[(i + 1, i)] *= factor * factor;
+            }
+        }
+        Parameter::SloshDamping => {
+            for i in pairs("slosh_", "slosh_dot") {
+                p.a[(i + 1, i + 1)] *= factor;
             }
         }
         Parameter::CnAlpha | Parameter::CenterOfPressure => {}
@@ -204,17 +178,19 @@ pub fn assess(
     })
 }
 
-/// Every linear-model case at one point.
+/// Every linear-model case at one point: the dispersions' extremes (`cases`) that act on the
+/// linear model (the aerodynamic ones need the vehicle flown again).
 pub fn at_point(
     plane: &PlaneLoop,
     controller: &PlaneController,
     dt: f64,
     targets: &Targets,
-    time_s: f64,
-    plane_name: &'static str,
+    (time_s, plane_name): (f64, &'static str),
+    cases: &[(Parameter, f64)],
 ) -> Result<Vec<Sensitivity>, LtiError> {
-    CASES
+    cases
         .iter()
+        .filter(|(parameter, _)| !parameter.is_aerodynamic())
         .map(|&(parameter, factor)| {
             let changed = plane.with_plant(perturb(&plane.plant, parameter, factor));
             assess(Case { time_s, plane: plane_name, parameter, factor }, &changed, controller, dt, targets)

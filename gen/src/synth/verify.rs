@@ -42,6 +42,18 @@ pub struct Targets {
     pub flex_phase_margin_deg: f64,
 }
 
+impl Targets {
+    /// The targets under dispersions.
+    pub fn dispersed(d: &Design) -> Self {
+        Self {
+            rigid_gain_margin_db: d.dispersed_rigid_gain_margin_db,
+            rigid_phase_margin_deg: d.dispersed_rigid_phase_margin_deg,
+            flex_attenuation_db: d.dispersed_flex_attenuation_db,
+            flex_phase_margin_deg: d.dispersed_flex_phase_margin_deg,
+        }
+    }
+}
+
 impl From<&Design> for Targets {
     fn from(d: &Design) -> Self {
         Self {

@@ -33,6 +33,9 @@ pub struct VehicleSpec {
     pub design: Design,
     #[serde(default)]
     pub limits: FlightLimits,
+    /// The uncertain parameters and their distributions (`dispersion`).
+    #[serde(default)]
+    pub dispersions: crate::dispersion::Dispersions,
     #[serde(default)]
     pub corrections: Corrections,
     #[serde(default)]
@@ -425,6 +428,23 @@ pub struct Design {
     /// Bending modes per plane in the plant (default 4).
     #[serde(default = "default_modes")]
     pub bending_modes: usize,
+    /// The targets under dispersions (`[dispersions]`): rigid 3 dB / 20 deg, flexible modes
+    /// gain-stabilized 3 dB below 0 dB or phase-stabilized with 20 deg (launch-vehicle practice).
+    #[serde(default = "default_dispersed_gm")]
+    pub dispersed_rigid_gain_margin_db: f64,
+    #[serde(default = "default_dispersed_pm")]
+    pub dispersed_rigid_phase_margin_deg: f64,
+    #[serde(default = "default_dispersed_gm")]
+    pub dispersed_flex_attenuation_db: f64,
+    #[serde(default = "default_dispersed_pm")]
+    pub dispersed_flex_phase_margin_deg: f64,
+}
+
+fn default_dispersed_gm() -> f64 {
+    3.0
+}
+fn default_dispersed_pm() -> f64 {
+    20.0
 }
 
 fn default_rate() -> f64 {
@@ -450,6 +470,10 @@ impl Default for Design {
             flex_attenuation_db: default_gm(),
             flex_phase_margin_deg: default_pm(),
             bending_modes: default_modes(),
+            dispersed_rigid_gain_margin_db: default_dispersed_gm(),
+            dispersed_rigid_phase_margin_deg: default_dispersed_pm(),
+            dispersed_flex_attenuation_db: default_dispersed_gm(),
+            dispersed_flex_phase_margin_deg: default_dispersed_pm(),
         }
     }
 }

@@ -342,6 +342,10 @@ pub(super) fn check(v: &Vehicle, thrust_tables: &[Option<Table>], text: &str) ->
         }
     }
 
+    if let Some((field, why)) = s.dispersions.problem() {
+        return Err(c.err(&field, why));
+    }
+
     for (i, sensor) in s.sensors.iter().enumerate() {
         let p = |f: &str| format!("sensors[{i}].{f}");
         c.inside(&p("station_m"), sensor.station_m, extent)?;

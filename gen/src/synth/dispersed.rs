@@ -1,0 +1,221 @@
+//! The frequency-domain Monte Carlo of `gen design`: at every schedule point and plane, the
+//! point's controller verified on `[dispersions] draws` full-order plants with every dispersed
+//! parameter drawn at once, against the dispersed targets of `[design]`; and the ranking of the
+//! parameters that drive the worst draws.
+//!
+//! A draw changes the point's plant as the one-at-a-time study does (`sensitivity::perturb`, one
+//! parameter after the other), after moving its aerodynamic terms: the normal-force slope and the
+//! centre of pressure act through many terms of the linear model, so the plant is interpolated
+//! linearly between the nominal plant and the plants linearized again at the parameters' extremes
+//! (first order in the change, exact at the extremes). Draw k at point i, plane p is the k-th of
+//! the ChaCha8 stream `2 i + p` of the seed: the same on any number of threads, and alone.
+//! Ranking: the rank (Spearman) correlation of each parameter with the worst slack over every
+//! draw; a negative correlation says raising the parameter costs margin.
+
+use super::lqg::PlaneController;
+use super::plane::PlaneLoop;
+use super::sensitivity::{Parameter, perturb};
+use super::verify::{Targets, verify};
+use crate::lti::{Lti, LtiError};
+use plant_sim::dispersion::Dispersions;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+/// A plant linearized again with one aerodynamic parameter at one of its extremes.
+#[derive(Debug, Clone)]
+pub struct AeroExtreme {
+    pub parameter: Parameter,
+    pub value: f64,
+    /// Per plane (pitch, yaw), per schedule point.
+    pub loops: [Vec<PlaneLoop>; 2],
+}
+
+/// One combined draw and what it leaves of the margins.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Draw {
+    /// Every parameter's value, in the order of `Parameter::ALL`.
+    pub values: [f64; 8],
+    pub closed_loop_stable: bool,
+    /// The worst normalized slack against the dispersed targets (negative: missed).
+    pub worst_slack: f64,
+    pub rigid_gain_margin_db: Option<f64>,
+    pub rigid_phase_margin_deg: Option<f64>,
+    /// The first missed target, or the smallest margin.
+    pub worst: String,
+}
+
+/// The draws at one point and plane.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PointDraws {
+    pub time_s: f64,
+    pub plane: &'static str,
+    pub draws: Vec<Draw>,
+}
+
+impl PointDraws {
+    /// Draws that leave the loop unstable, and that miss a target (unstable ones included).
+    pub fn failures(&self) -> (usize, usize) {
+        let unstable = self.draws.iter().filter(|d| !d.closed_loop_stable).count();
+        (unstable, self.draws.iter().filter(|d| d.worst_slack < 0.0).count())
+    }
+
+    /// The `q`-quantile (0..1) of a margin over the draws that have it (nearest rank).
+    pub fn quantile(&self, q: f64, margin: impl Fn(&Draw) -> Option<f64>) -> Option<f64> {
+        let mut v: Vec<f64> = self.draws.iter().filter_map(margin).map(f64::abs).collect();
+        v.sort_by(f64::total_cmp);
+        (!v.is_empty()).then(|| v[((q * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1])
+    }
+}
+
+/// A parameter's rank correlation with the worst slack over every draw.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Driver {
+    pub parameter: Parameter,
+    pub correlation: f64,
+}
+
+/// The values of draw k at point `point`, plane `plane` (0 pitch, 1 yaw).
+pub fn values(d: &Dispersions, point: usize, plane: usize) -> Vec<[f64; 8]> {
+    let mut rng = ChaCha8Rng::seed_from_u64(d.seed);
+    rng.set_stream(2 * point as u64 + plane as u64);
+    (0..d.draws).map(|_| d.draw(&mut rng)).collect()
+}
+
+/// The nominal plant with the draw's values: aerodynamics interpolated, then each parameter.
+pub fn dispersed_plant(nominal: &Lti, aero: &[(Parameter, f64, &Lti)], values: &[f64; 8]) -> Result<Lti, LtiError> {
+    let mut p = nominal.clone();
+    for (&parameter, &value) in Parameter::ALL.iter().zip(values) {
+        let nominal_value = parameter.nominal();
+        if value == nominal_value {
+            continue;
+        }
+        if parameter.is_aerodynamic() {
+            // The extreme on the draw's side of the nominal value, and how far towards it.
+            let side =
+                aero.iter().find(|(q, v, _)| *q == parameter && (v - nominal_value) * (value - nominal_value) > 0.0);
+            let Some(&(_, extreme, plant)) = side else { continue };
+            if plant.states != nominal.states {
+                return Err(LtiError::Unsupported(format!("{parameter:?}: the changed vehicle's states differ")));
+            }
+            let t = (value - nominal_value) / (extreme - nominal_value);
+            p.a += (&plant.a - &nominal.a) * t;
+            p.b += (&plant.b - &nominal.b) * t;
+            p.c += (&plant.c - &nominal.c) * t;
+            p.d += (&plant.d - &nominal.d) * t;
+        } else {
+            p = perturb(&p, parameter, value);
+        }
+    }
+    Ok(p)
+}
+
+/// The draws at one point and plane, verified with the point's controller.
+pub fn at_point(
+    nominal: &PlaneLoop,
+    aero: &[(Parameter, f64, &Lti)],
+    controller: &PlaneController,
+    dt: f64,
+    targets: &Targets,
+    draws: &[[f64; 8]],
+) -> Result<Vec<Draw>, LtiError> {
+    let k = controller.lti(dt)?;
+    draws
+        .iter()
+        .map(|values| {
+            let changed = nominal.with_plant(dispersed_plant(&nominal.plant, aero, values)?);
+            let m = verify(&changed, &k, dt, targets)?;
+            let worst = m.violations.first().cloned().unwrap_or_else(|| {
+                m.worst_mode().map_or_else(|| "rigid loop".into(), |w| format!("{} margin {:.1}", w.mode, w.margin))
+            });
+            Ok(Draw {
+                values: *values,
+                closed_loop_stable: m.closed_loop_stable,
+                worst_slack: m.worst_slack(targets),
+                rigid_gain_margin_db: m.rigid_gain_margin_db,
+                rigid_phase_margin_deg: m.rigid_phase_margin_deg,
+                worst,
+            })
+        })
+        .collect()
+}
+
+/// Ranks of a sample (ties share their mean rank).
+fn ranks(v: &[f64]) -> Vec<f64> {
+    let mut order: Vec<usize> = (0..v.len()).collect();
+    order.sort_by(|&a, &b| v[a].total_cmp(&v[b]));
+    let mut r = vec![0.0; v.len()];
+    let mut i = 0;
+    while i < order.len() {
+        let j = (i..order.len()).take_while(|&j| v[order[j]] == v[order[i]]).last().unwrap_or(i);
+        for &k in &order[i..=j] {
+            r[k] = 0.5 * (i + j) as f64;
+        }
+        i = j + 1;
+    }
+    r
+}
+
+/// Pearson correlation of two samples (0 when either is constant).
+fn correlation(x: &[f64], y: &[f64]) -> f64 {
+    let n = x.len() as f64;
+    let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
+    let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
+    let sxx: f64 = x.iter().map(|a| (a - mx).powi(2)).sum();
+    let syy: f64 = y.iter().map(|b| (b - my).powi(2)).sum();
+    if sxx > 0.0 && syy > 0.0 { sxy / (sxx * syy).sqrt() } else { 0.0 }
+}
+
+/// The parameters ordered by how strongly they drive the worst slack (largest |correlation|).
+pub fn drivers(points: &[PointDraws]) -> Vec<Driver> {
+    let draws: Vec<&Draw> = points.iter().flat_map(|p| &p.draws).collect();
+    if draws.len() < 2 {
+        return Vec::new();
+    }
+    let slack = ranks(&draws.iter().map(|d| d.worst_slack).collect::<Vec<_>>());
+    let mut out: Vec<Driver> = Parameter::ALL
+        .iter()
+        .enumerate()
+        .map(|(k, &parameter)| {
+            let x = ranks(&draws.iter().map(|d| d.values[k]).collect::<Vec<_>>());
+            Driver { parameter, correlation: correlation(&x, &slack) }
+        })
+        .collect();
+    out.sort_by(|a, b| b.correlation.abs().total_cmp(&a.correlation.abs()));
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rank_correlation_finds_the_driving_parameter() {
+        // Slack falls with parameter 0 (monotonically, not linearly) and ignores the others.
+        let draws: Vec<Draw> = (0..50)
+            .map(|i| {
+                let x = i as f64 / 50.0;
+                let mut values = [1.0; 8];
+                values[0] = x;
+                values[3] = ((i * 37) % 50) as f64;
+                Draw {
+                    values,
+                    closed_loop_stable: true,
+                    worst_slack: -x.powi(3),
+                    rigid_gain_margin_db: None,
+                    rigid_phase_margin_deg: None,
+                    worst: String::new(),
+                }
+            })
+            .collect();
+        let d = drivers(&[PointDraws { time_s: 0.0, plane: "pitch", draws }]);
+        assert_eq!(d[0].parameter, Parameter::BendingFrequency);
+        assert!((d[0].correlation + 1.0).abs() < 1e-12, "{d:?}");
+        assert!(d[1].correlation.abs() < 0.3, "{d:?}");
+    }
+
+    #[test]
+    fn ties_share_their_rank() {
+        assert_eq!(ranks(&[3.0, 1.0, 3.0, 2.0]), [2.5, 0.0, 2.5, 1.0]);
+    }
+}

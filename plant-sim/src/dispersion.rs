@@ -1,0 +1,308 @@
+//! Dispersions: the vehicle's uncertain parameters, defined once with their distributions.
+//!
+//! `gen design` verifies the controller at each parameter's extremes one at a time and on
+//! combined draws of all of them (a frequency-domain Monte Carlo); a campaign of dispersed flights
+//! is to draw from the same table. Each parameter is a factor on its nominal value (1), but for
+//! the centre of pressure, a shift in metres aft (nominal 0). Defaults, from launch-vehicle
+//! practice before flight (the anchors; Frosch & Vallely, *Saturn AS-501/S-IC flight
+//! control system design*, J. Spacecraft 4, 1967, carried similar bands): bending frequencies
+//! +-20 %, modal and slosh damping down to half, slosh frequencies +-10 %, actuator bandwidth down
+//! to 70 %, thrust +-5 % (a truncated normal of sigma 1/60), normal-force slope +-20 % and centre
+//! of pressure +-0.5 m. A distribution whose bounds are both nominal switches its parameter off.
+
+use rand::Rng;
+use rand_distr::{Distribution as _, StandardNormal, StandardUniform};
+use serde::{Deserialize, Serialize};
+
+/// How one parameter is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(tag = "distribution", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Distribution {
+    Uniform {
+        low: f64,
+        high: f64,
+    },
+    Normal {
+        mean: f64,
+        sigma: f64,
+    },
+    /// A normal distribution restricted to `[low, high]` (drawn by rejection).
+    TruncatedNormal {
+        mean: f64,
+        sigma: f64,
+        low: f64,
+        high: f64,
+    },
+}
+
+/// Standard deviations a normal distribution's extremes lie from its mean.
+pub const NORMAL_EXTREME_SIGMAS: f64 = 3.0;
+
+impl Distribution {
+    /// The values a one-at-a-time study takes: the bounds, or the mean +- 3 sigma.
+    pub fn extremes(&self) -> [f64; 2] {
+        match *self {
+            Self::Uniform { low, high } | Self::TruncatedNormal { low, high, .. } => [low, high],
+            Self::Normal { mean, sigma } => {
+                [mean - NORMAL_EXTREME_SIGMAS * sigma, mean + NORMAL_EXTREME_SIGMAS * sigma]
+            }
+        }
+    }
+
+    /// One draw.
+    pub fn sample(&self, rng: &mut impl Rng) -> f64 {
+        match *self {
+            Self::Uniform { low, high } => {
+                let u: f64 = StandardUniform.sample(rng);
+                low + (high - low) * u
+            }
+            Self::Normal { mean, sigma } => {
+                let z: f64 = StandardNormal.sample(rng);
+                mean + sigma * z
+            }
+            Self::TruncatedNormal { mean, sigma, low, high } => loop {
+                let z: f64 = StandardNormal.sample(rng);
+                let v = mean + sigma * z;
+                if (low..=high).contains(&v) {
+                    break v;
+                }
+            },
+        }
+    }
+
+    /// Why the distribution is unusable, if it is.
+    fn problem(&self) -> Option<String> {
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        match *self {
+            Self::Uniform { low, high } if !finite(&[low, high]) || low > high => {
+                Some(format!("low {low} and high {high} must be finite with low <= high"))
+            }
+            Self::Normal { mean, sigma } if !finite(&[mean, sigma]) || sigma < 0.0 => {
+                Some(format!("sigma {sigma} must be finite and not negative"))
+            }
+            Self::TruncatedNormal { mean, sigma, low, high } => {
+                if !finite(&[mean, sigma, low, high]) || sigma <= 0.0 || low > high {
+                    Some(format!("sigma {sigma} must be positive and low {low} <= high {high}"))
+                } else if !(low..=high).contains(&mean) {
+                    Some(format!("the mean {mean} must lie within [{low}, {high}]"))
+                } else {
+                    None
+                }
+            }
+            _ => None,
+        }
+    }
+}
+
+/// A dispersed parameter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Parameter {
+    BendingFrequency,
+    ModalDamping,
+    SloshFrequency,
+    SloshDamping,
+    ActuatorBandwidth,
+    Thrust,
+    /// Normal-force slope of every strip.
+    CnAlpha,
+    /// Centre of pressure moved aft, metres.
+    CenterOfPressure,
+}
+
+impl Parameter {
+    pub const ALL: [Self; 8] = [
+        Self::BendingFrequency,
+        Self::ModalDamping,
+        Self::SloshFrequency,
+        Self::SloshDamping,
+        Self::ActuatorBandwidth,
+        Self::Thrust,
+        Self::CnAlpha,
+        Self::CenterOfPressure,
+    ];
+
+    /// The undispersed value.
+    pub fn nominal(self) -> f64 {
+        if self == Self::CenterOfPressure { 0.0 } else { 1.0 }
+    }
+
+    /// Whether changing it changes the distributed aerodynamics (the vehicle flown again).
+    pub fn is_aerodynamic(self) -> bool {
+        matches!(self, Self::CnAlpha | Self::CenterOfPressure)
+    }
+
+    /// Its field in `[dispersions]`.
+    pub fn field(self) -> &'static str {
+        match self {
+            Self::BendingFrequency => "bending_frequency",
+            Self::ModalDamping => "modal_damping",
+            Self::SloshFrequency => "slosh_frequency",
+            Self::SloshDamping => "slosh_damping",
+            Self::ActuatorBandwidth => "actuator_bandwidth",
+            Self::Thrust => "thrust",
+            Self::CnAlpha => "cn_alpha",
+            Self::CenterOfPressure => "center_of_pressure_m",
+        }
+    }
+
+    fn default_distribution(self) -> Distribution {
+        let uniform = |low, high| Distribution::Uniform { low, high };
+        match self {
+            Self::BendingFrequency | Self::CnAlpha => uniform(0.8, 1.2),
+            Self::ModalDamping | Self::SloshDamping => uniform(0.5, 1.0),
+            Self::SloshFrequency => uniform(0.9, 1.1),
+            Self::ActuatorBandwidth => uniform(0.7, 1.0),
+            Self::Thrust => Distribution::TruncatedNormal { mean: 1.0, sigma: 1.0 / 60.0, low: 0.95, high: 1.05 },
+            Self::CenterOfPressure => uniform(-0.5, 0.5),
+        }
+    }
+}
+
+/// The `[dispersions]` table.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Dispersions {
+    /// Seed of the combined draws (default 1).
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// Combined draws per schedule point and plane in `gen design` (default 40; 0 turns them off).
+    #[serde(default = "default_draws")]
+    pub draws: usize,
+    bending_frequency: Option<Distribution>,
+    modal_damping: Option<Distribution>,
+    slosh_frequency: Option<Distribution>,
+    slosh_damping: Option<Distribution>,
+    actuator_bandwidth: Option<Distribution>,
+    thrust: Option<Distribution>,
+    cn_alpha: Option<Distribution>,
+    center_of_pressure_m: Option<Distribution>,
+}
+
+fn default_seed() -> u64 {
+    1
+}
+
+fn default_draws() -> usize {
+    40
+}
+
+impl Default for Dispersions {
+    fn default() -> Self {
+        Self {
+            seed: default_seed(),
+            draws: default_draws(),
+            bending_frequency: None,
+            modal_damping: None,
+            slosh_frequency: None,
+            slosh_damping: None,
+            actuator_bandwidth: None,
+            thrust: None,
+            cn_alpha: None,
+            center_of_pressure_m: None,
+        }
+    }
+}
+
+impl Dispersions {
+    /// The distribution of a parameter: the file's, or the documented default.
+    pub fn of(&self, p: Parameter) -> Distribution {
+        let given = match p {
+            Parameter::BendingFrequency => self.bending_frequency,
+            Parameter::ModalDamping => self.modal_damping,
+            Parameter::SloshFrequency => self.slosh_frequency,
+            Parameter::SloshDamping => self.slosh_damping,
+            Parameter::ActuatorBandwidth => self.actuator_bandwidth,
+            Parameter::Thrust => self.thrust,
+            Parameter::CnAlpha => self.cn_alpha,
+            Parameter::CenterOfPressure => self.center_of_pressure_m,
+        };
+        given.unwrap_or_else(|| p.default_distribution())
+    }
+
+    /// The one-at-a-time cases: each parameter at each extreme that differs from its nominal
+    /// value, the higher first.
+    pub fn extremes(&self) -> Vec<(Parameter, f64)> {
+        Parameter::ALL
+            .iter()
+            .flat_map(|&p| {
+                let [low, high] = self.of(p).extremes();
+                [high, low].into_iter().filter(move |&v| v != p.nominal()).map(move |v| (p, v))
+            })
+            .collect()
+    }
+
+    /// One combined draw of every parameter, in the order of [`Parameter::ALL`].
+    pub fn draw(&self, rng: &mut impl Rng) -> [f64; 8] {
+        Parameter::ALL.map(|p| self.of(p).sample(rng))
+    }
+
+    /// The first unusable entry: its field and why.
+    pub fn problem(&self) -> Option<(String, String)> {
+        Parameter::ALL.iter().find_map(|&p| {
+            let d = self.of(p);
+            let field = format!("dispersions.{}", p.field());
+            if let Some(why) = d.problem() {
+                return Some((field, why));
+            }
+            let [low, _] = d.extremes();
+            (p != Parameter::CenterOfPressure && low <= 0.0)
+                .then(|| (field, format!("a factor must stay positive (the lowest extreme is {low})")))
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn the_defaults_are_the_documented_bands() {
+        let d = Dispersions::default();
+        let cases = d.extremes();
+        assert_eq!(cases.len(), 13, "{cases:?}");
+        assert_eq!(cases[0], (Parameter::BendingFrequency, 1.2));
+        assert!(cases.contains(&(Parameter::ModalDamping, 0.5)) && !cases.contains(&(Parameter::ModalDamping, 1.0)));
+        assert!(cases.contains(&(Parameter::Thrust, 0.95)) && cases.contains(&(Parameter::CenterOfPressure, -0.5)));
+        assert_eq!(d.problem(), None);
+    }
+
+    #[test]
+    fn draws_follow_their_distributions() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let n = 20000;
+        let uniform = Distribution::Uniform { low: 0.8, high: 1.2 };
+        let normal = Distribution::Normal { mean: 1.0, sigma: 0.1 };
+        let truncated = Distribution::TruncatedNormal { mean: 1.0, sigma: 0.1, low: 0.9, high: 1.2 };
+        let stats = |d: Distribution, rng: &mut ChaCha8Rng| {
+            let v: Vec<f64> = (0..n).map(|_| d.sample(rng)).collect();
+            let mean = v.iter().sum::<f64>() / n as f64;
+            let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64;
+            (mean, var.sqrt(), v.iter().copied().fold(f64::INFINITY, f64::min))
+        };
+        // Uniform: mean 1, sigma 0.4 / sqrt(12); normal: 1 and 0.1 (3 standard errors).
+        let (m, s, lo) = stats(uniform, &mut rng);
+        assert!((m - 1.0).abs() < 3.0 * 0.1155 / (n as f64).sqrt() && (s - 0.11547).abs() < 2e-3 && lo >= 0.8);
+        let (m, s, _) = stats(normal, &mut rng);
+        assert!((m - 1.0).abs() < 3.0 * 0.1 / (n as f64).sqrt() && (s - 0.1).abs() < 2e-3, "{m} {s}");
+        // Truncated to [-1, 2] sigma: mean 1 + 0.1 (phi(-1) - phi(2)) / (Phi(2) - Phi(-1)) = 1.02296.
+        let (m, _, lo) = stats(truncated, &mut rng);
+        assert!((m - 1.02296).abs() < 2e-3 && lo >= 0.9, "{m}");
+    }
+
+    #[test]
+    fn bad_distributions_name_their_field() {
+        let d: Dispersions = toml::from_str(
+            "thrust = { distribution = \"truncated_normal\", mean = 1.2, sigma = 0.01, low = 0.9, high = 1.1 }",
+        )
+        .unwrap();
+        let (field, why) = d.problem().unwrap();
+        assert_eq!(field, "dispersions.thrust");
+        assert!(why.contains("mean 1.2"), "{why}");
+        let d: Dispersions =
+            toml::from_str("modal_damping = { distribution = \"normal\", mean = 1.0, sigma = 0.5 }").unwrap();
+        assert!(d.problem().unwrap().1.contains("positive"), "{:?}", d.problem());
+    }
+}
