@@ -405,3 +405,41 @@ fn the_tick_matches_an_f64_reimplementation_of_the_tables() {
     // missed term or a wrong interpolation (1e-4 and more) fails.
     assert!(worst < 5e-7, "largest command difference {worst:e} rad");
 }
+
+/// The flight judges the flexible response: the example's tables flown through the design wind
+/// on a vehicle whose every bending mode is 20 % low (the vibration test's frequencies x 0.8, so
+/// the update softens the structure to match) with the modal, measured and slosh damping halved
+/// fail with bending mode 2 named as ringing in pitch; the nominal vehicle's flight does not ring.
+#[test]
+fn a_ringing_bending_mode_fails_the_flight_with_its_name() {
+    let (dir, _) = run_once();
+    let tables = std::fs::read(dir.path().join("tables.bin")).unwrap();
+    let soft = variant(|text| {
+        text.lines()
+            .map(|l| {
+                let scaled = |key: &str, f: f64| {
+                    l.strip_prefix(key).and_then(|v| v.trim().parse::<f64>().ok()).map(|v| format!("{key}{}", v * f))
+                };
+                scaled("freq_hz = ", 0.8)
+                    .or_else(|| scaled("damping = ", 0.5))
+                    .or_else(|| scaled("modal_damping = ", 0.5))
+                    .or_else(|| scaled("slosh_damping = ", 0.5))
+                    .unwrap_or_else(|| l.to_owned())
+                    + "\n"
+            })
+            .collect()
+    });
+    let wind = plant_sim::wind::Wind::load(&examples().join("../wind/design-wind.toml")).unwrap();
+    let fly = |path: &Path| {
+        let v = plant_sim::Vehicle::load(path).unwrap();
+        let model = plant_sim::Model::new(&v);
+        let co = plant_sim::coefficients::Coefficients::new(&model, v.spec.design.bending_modes).unwrap();
+        lvgen::flight::fly(&model, &co, &tables, &wind, 1).unwrap().0
+    };
+    let nominal = fly(&examples().join("kestrel2.toml"));
+    assert!(nominal.ringing.is_empty(), "{:?}", nominal.ringing);
+    let rang = fly(&soft.path().join("kestrel2.toml"));
+    assert!(rang.ringing.iter().any(|r| r.plane == "pitch" && r.mode == 2), "{:?}", rang.ringing);
+    let exceeded = rang.exceeded(&Default::default(), 6.0);
+    assert!(exceeded.iter().any(|e| e.starts_with("bending mode 2 (pitch) rings at")), "{exceeded:?}");
+}

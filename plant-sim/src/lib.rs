@@ -40,6 +40,7 @@ pub mod modes;
 pub mod program;
 pub mod provenance;
 pub mod recording;
+pub mod ringing;
 pub mod scenario;
 pub mod sensor;
 pub mod sim;

@@ -23,6 +23,7 @@ use crate::integrate::Rk4;
 use crate::log::LogFile;
 use crate::model::Model;
 use crate::program::AttitudeProgram;
+use crate::ringing::Monitor;
 use crate::scenario::Scenario;
 use crate::sensor::{Sensors, Truth};
 use crate::summary::Summary;
@@ -61,9 +62,14 @@ pub struct Simulation<'a> {
     scratch: Vec<f64>,
     /// The sensors' true signals, reused every step (no allocation in the loop).
     truth: Vec<Truth>,
+    /// The watch for ringing modes, fed the modal rates every `RINGING_DECIMATION` steps.
+    ringing: Monitor,
     /// Each vortex load's shedding phase, rad (its frequency follows the airspeed).
     vortex_phase_rad: Vec<f64>,
 }
+
+/// Plant steps between the ringing watch's samples (500 Hz at 1 ms: mode 4's 54 Hz well inside).
+const RINGING_DECIMATION: u64 = 2;
 
 /// Strouhal number of the shedding unless the vehicle file gives one (bluff-body value).
 pub const DEFAULT_STROUHAL: f64 = 0.2;
@@ -152,6 +158,7 @@ impl<'a> Simulation<'a> {
             on_pad: true,
             vortex_force_n: vec![[0.0; 2]; v.spec.aero.vortex_loads.len()],
         };
+        let ringing = Monitor::new(layout.modes, (RINGING_DECIMATION * scenario.plant_step_us) as f64 * 1e-6);
         let sensors = Sensors::new(
             &v.spec.sensors,
             scenario.plant_step_us as f64 * 1e-6,
@@ -183,6 +190,7 @@ impl<'a> Simulation<'a> {
             peaks2: [0.0; 4],
             scratch: vec![0.0; layout.size()],
             truth: Vec::with_capacity(v.spec.sensors.len()),
+            ringing,
             vortex_phase_rad: vec![0.0; v.spec.aero.vortex_loads.len()],
         }
     }
@@ -268,6 +276,7 @@ impl<'a> Simulation<'a> {
         self.summary.max_gimbal_rate_deg_s = gimbal_rate.to_degrees();
         self.summary.max_rate_deg_s = rate.to_degrees();
         self.summary.max_slosh_m = slosh;
+        self.summary.ringing = self.ringing.finish();
         self.summary.clone()
     }
 
@@ -385,6 +394,12 @@ impl<'a> Simulation<'a> {
             self.truth = truth;
         }
         self.track_peaks(&out);
+        if self.summary.steps.is_multiple_of(RINGING_DECIMATION) {
+            let l = self.dynamics.layout;
+            let n = l.modes;
+            let eta_dot = [&self.state[l.eta_dot(0)..l.eta_dot(0) + n], &self.state[l.eta_dot(1)..l.eta_dot(1) + n]];
+            self.ringing.record(self.t_us as f64 * 1e-6, eta_dot, &self.sample.omega_rad_s, &self.sample.damping);
+        }
     }
 
     fn track_peaks(&mut self, out: &Outputs) {

@@ -27,12 +27,14 @@ pub struct Summary {
     pub final_mass_kg: f64,
     /// Whether every state stayed finite.
     pub finite: bool,
+    /// Bending modes the loop kept oscillating (`ringing`).
+    pub ringing: Vec<crate::ringing::Ringing>,
 }
 
 impl Summary {
     /// What the flight exceeded: each vehicle-file limit that is set, the gimbal limit (a gimbal
-    /// at its stop has lost authority), commands with faults, a non-finite state. Empty when the
-    /// flight passes.
+    /// at its stop has lost authority), commands with faults, a non-finite state, a ringing
+    /// bending mode. Empty when the flight passes.
     pub fn exceeded(&self, limits: &crate::vehicle::spec::FlightLimits, gimbal_limit_deg: f64) -> Vec<String> {
         let mut out = Vec::new();
         if !self.finite {
@@ -43,15 +45,23 @@ impl Summary {
             ("angle of attack", self.max_alpha_deg, limits.alpha_deg, "deg"),
             ("q-alpha", self.max_q_alpha_pa_rad, limits.q_alpha_pa_rad, "Pa rad"),
             ("gimbal", self.max_gimbal_deg, Some(gimbal_limit_deg), "deg"),
+            ("modal amplitude", self.max_bending_eta, limits.modal_amplitude, ""),
         ];
         for (what, value, limit, unit) in checks {
             // A value not below its limit, or NaN, exceeds it.
             if let Some(limit) = limit.filter(|&l| value.partial_cmp(&l) != Some(std::cmp::Ordering::Less)) {
-                out.push(format!("{what} {value:.2} {unit} (limit {limit:.2})"));
+                let unit = if unit.is_empty() { String::new() } else { format!(" {unit}") };
+                out.push(format!("{what} {value:.2}{unit} (limit {limit:.2})"));
             }
         }
         if self.fault_ticks > 0 {
             out.push(format!("{} commands after lift-off reported faults", self.fault_ticks));
+        }
+        for r in &self.ringing {
+            out.push(format!(
+                "bending mode {} ({}) rings at {:.1} Hz from {:.0} to {:.0} s (damping in flight at most {:.4}, structural {:.4})",
+                r.mode, r.plane, r.freq_hz, r.from_s, r.to_s, r.damping, r.structural_damping
+            ));
         }
         out
     }

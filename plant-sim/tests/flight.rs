@@ -388,10 +388,20 @@ fn exceeded_names_each_limit_reached() {
         max_gimbal_deg: 1.0,
         ..Default::default()
     };
-    let within = FlightLimits { attitude_error_deg: Some(2.01), alpha_deg: Some(8.01), q_alpha_pa_rad: Some(3001.0) };
+    let within = FlightLimits {
+        attitude_error_deg: Some(2.01),
+        alpha_deg: Some(8.01),
+        q_alpha_pa_rad: Some(3001.0),
+        modal_amplitude: None,
+    };
     assert!(summary.exceeded(&within, 6.0).is_empty());
     assert!(summary.exceeded(&FlightLimits::default(), 6.0).is_empty());
-    let tight = FlightLimits { attitude_error_deg: Some(2.0), alpha_deg: Some(7.0), q_alpha_pa_rad: Some(2999.0) };
+    let tight = FlightLimits {
+        attitude_error_deg: Some(2.0),
+        alpha_deg: Some(7.0),
+        q_alpha_pa_rad: Some(2999.0),
+        modal_amplitude: None,
+    };
     let got = summary.exceeded(&tight, 1.0);
     assert_eq!(got.len(), 4, "{got:?}");
     for (line, what) in got.iter().zip(["attitude error", "angle of attack", "q-alpha", "gimbal"]) {

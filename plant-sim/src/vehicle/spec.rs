@@ -53,6 +53,8 @@ pub struct FlightLimits {
     pub alpha_deg: Option<f64>,
     /// Largest product of dynamic pressure and total angle of attack, Pa rad.
     pub q_alpha_pa_rad: Option<f64>,
+    /// Largest bending coordinate of any mode (the modes' own normalization, as `gen modes`).
+    pub modal_amplitude: Option<f64>,
 }
 
 #[derive(Debug, Clone, Default, Deserialize)]

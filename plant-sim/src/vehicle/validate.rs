@@ -389,9 +389,12 @@ pub(super) fn check(v: &Vehicle, thrust_tables: &[Option<Table>], text: &str) ->
     }
 
     let l = &s.limits;
-    for (name, value) in
-        [("attitude_error_deg", l.attitude_error_deg), ("alpha_deg", l.alpha_deg), ("q_alpha_pa_rad", l.q_alpha_pa_rad)]
-    {
+    for (name, value) in [
+        ("attitude_error_deg", l.attitude_error_deg),
+        ("alpha_deg", l.alpha_deg),
+        ("q_alpha_pa_rad", l.q_alpha_pa_rad),
+        ("modal_amplitude", l.modal_amplitude),
+    ] {
         if let Some(v) = value {
             c.positive(&format!("limits.{name}"), v)?;
         }

@@ -1,0 +1,297 @@
+//! Ringing modes: a flexible mode whose oscillation the loop sustains, found in the flight's own
+//! time history.
+//!
+//! A lightly damped mode forced by turbulence and sensor noise oscillates all the time; what
+//! tells a sustained (or growing) oscillation from a forced one is its damping, not its
+//! amplitude. Each bending coordinate's rate is band-passed around the mode's current frequency
+//! (a second-order band-pass of damping 0.15, much faster than any mode it watches) and cut into
+//! windows of `WINDOW_S`; in each the random decrement technique (Cole, *On-line failure detection
+//! and damping measurement of aerospace structures by random decrement signatures*, NASA CR-2205,
+//! 1973) averages the segments that start where the signal crosses half its standard deviation
+//! upwards: the average is the mode's free decay, and the slope of its log peaks over
+//! `SIGNATURE_HALF_CYCLES` half cycles (after the first two) is `pi zeta` (on a simulated forced
+//! mode it reads 10-20 % low, far above the ringing floor). A mode rings when its
+//! damping in flight stays below `RINGING_FRACTION` of its structural damping over
+//! `RINGING_WINDOWS` consecutive windows: one low window is the estimator's scatter (about a third
+//! of the structural damping for mode 1 over a 10 s window), a run of them is the loop holding the
+//! mode up. Written by hand: no crate does random decrement.
+
+use serde::Serialize;
+
+/// Length of one estimation window, s.
+pub const WINDOW_S: f64 = 10.0;
+/// Consecutive windows below the floor that make a ringing mode.
+pub const RINGING_WINDOWS: usize = 3;
+/// The floor, as a fraction of the mode's structural damping.
+pub const RINGING_FRACTION: f64 = 0.25;
+/// Damping ratio of the band-pass that isolates a mode.
+const BAND_DAMPING: f64 = 0.15;
+/// Half cycles of the signature fitted, after the first two (the band-pass's own transient).
+const SIGNATURE_HALF_CYCLES: usize = 10;
+/// Fewest triggered segments for an estimate.
+const MIN_SEGMENTS: usize = 10;
+
+/// One window's estimate of one mode.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct WindowEstimate {
+    pub from_s: f64,
+    pub freq_hz: f64,
+    /// Damping ratio in flight (random decrement), `None` with too few segments.
+    pub damping: Option<f64>,
+    pub structural_damping: f64,
+}
+
+/// A mode that rang: where, at what frequency, how little damped.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Ringing {
+    pub plane: &'static str,
+    /// 1-based bending mode.
+    pub mode: usize,
+    pub from_s: f64,
+    pub to_s: f64,
+    pub freq_hz: f64,
+    /// The largest damping estimated over the run of windows, and the structural damping.
+    pub damping: f64,
+    pub structural_damping: f64,
+}
+
+/// A second-order band-pass (bilinear, unit gain at its centre), retuned per window.
+#[derive(Debug, Clone, Copy, Default)]
+struct BandPass {
+    b0: f64,
+    a1: f64,
+    a2: f64,
+    x: [f64; 2],
+    y: [f64; 2],
+}
+
+impl BandPass {
+    fn tune(&mut self, omega_rad_s: f64, dt_s: f64) {
+        let w = omega_rad_s * dt_s;
+        let alpha = w.sin() * BAND_DAMPING;
+        self.b0 = alpha / (1.0 + alpha);
+        self.a1 = -2.0 * w.cos() / (1.0 + alpha);
+        self.a2 = (1.0 - alpha) / (1.0 + alpha);
+    }
+
+    fn step(&mut self, x: f64) -> f64 {
+        let y = self.b0 * (x - self.x[1]) - self.a1 * self.y[0] - self.a2 * self.y[1];
+        self.x = [x, self.x[0]];
+        self.y = [y, self.y[0]];
+        y
+    }
+}
+
+/// The damping ratio from the random decrement signature of `y` (a band-passed mode at
+/// `freq_hz`, sampled every `dt_s`), or `None` with too few segments.
+pub fn random_decrement_damping(y: &[f64], dt_s: f64, freq_hz: f64) -> Option<f64> {
+    let half = 0.5 / (freq_hz * dt_s);
+    let len = ((SIGNATURE_HALF_CYCLES + 3) as f64 * half).ceil() as usize;
+    if y.len() <= len + 1 || !half.is_finite() {
+        return None;
+    }
+    let sigma = (y.iter().map(|v| v * v).sum::<f64>() / y.len() as f64).sqrt();
+    let level = 0.5 * sigma;
+    let mut signature = vec![0.0; len];
+    let mut segments = 0;
+    for i in 1..y.len() - len {
+        if y[i - 1] < level && y[i] >= level {
+            signature.iter_mut().zip(&y[i..i + len]).for_each(|(s, v)| *s += v);
+            segments += 1;
+        }
+    }
+    if segments < MIN_SEGMENTS || sigma == 0.0 {
+        return None;
+    }
+    // Peak of each half cycle, then a least-squares line through their logarithms.
+    let peaks: Vec<(f64, f64)> = (2..2 + SIGNATURE_HALF_CYCLES)
+        .map(|c| {
+            let (a, b) = ((c as f64 * half) as usize, (((c + 1) as f64 * half) as usize + 1).min(len));
+            let peak = signature[a..b].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            (c as f64, peak.max(f64::MIN_POSITIVE).ln())
+        })
+        .collect();
+    let n = peaks.len() as f64;
+    let (mx, my) = (peaks.iter().map(|p| p.0).sum::<f64>() / n, peaks.iter().map(|p| p.1).sum::<f64>() / n);
+    let slope = peaks.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>()
+        / peaks.iter().map(|p| (p.0 - mx).powi(2)).sum::<f64>();
+    Some(-slope / std::f64::consts::PI)
+}
+
+/// The runs of low-damped windows of one mode that make it a ringing mode.
+pub fn ringing_runs(plane: &'static str, mode: usize, windows: &[WindowEstimate]) -> Vec<Ringing> {
+    let low = |w: &WindowEstimate| w.damping.is_some_and(|z| z < RINGING_FRACTION * w.structural_damping);
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < windows.len() {
+        let run = windows[i..].iter().take_while(|w| low(w)).count();
+        if run >= RINGING_WINDOWS {
+            let ws = &windows[i..i + run];
+            out.push(Ringing {
+                plane,
+                mode,
+                from_s: ws[0].from_s,
+                to_s: ws[run - 1].from_s + WINDOW_S,
+                freq_hz: ws.iter().map(|w| w.freq_hz).sum::<f64>() / run as f64,
+                damping: ws.iter().filter_map(|w| w.damping).fold(f64::NEG_INFINITY, f64::max),
+                structural_damping: ws.iter().map(|w| w.structural_damping).sum::<f64>() / run as f64,
+            });
+        }
+        i += run.max(1);
+    }
+    out
+}
+
+/// The flight's watch over its bending coordinates: fed the modal rates every sample, it keeps
+/// one window per mode and its estimates.
+#[derive(Debug, Clone)]
+pub struct Monitor {
+    dt_s: f64,
+    /// Per plane and mode: the band-pass, the current window's samples, its estimates.
+    filters: Vec<BandPass>,
+    window: Vec<Vec<f64>>,
+    window_start_s: f64,
+    window_freq_hz: Vec<f64>,
+    window_damping: Vec<f64>,
+    pub estimates: Vec<Vec<WindowEstimate>>,
+    modes: usize,
+}
+
+impl Monitor {
+    /// A monitor of `modes` bending modes per plane, fed every `dt_s`.
+    pub fn new(modes: usize, dt_s: f64) -> Self {
+        let n = 2 * modes;
+        Self {
+            dt_s,
+            filters: vec![BandPass::default(); n],
+            window: vec![Vec::new(); n],
+            window_start_s: f64::NAN,
+            window_freq_hz: vec![0.0; n],
+            window_damping: vec![0.0; n],
+            estimates: vec![Vec::new(); n],
+            modes,
+        }
+    }
+
+    /// One sample at `t_s`: each plane's modal rates, the modes' frequencies and damping now.
+    pub fn record(&mut self, t_s: f64, eta_dot: [&[f64]; 2], omega_rad_s: &[f64], damping: &[f64]) {
+        // The first sample (no window yet: NaN start) opens one too.
+        if self.window_start_s.is_nan() || t_s >= self.window_start_s + WINDOW_S {
+            self.close_window();
+            self.window_start_s = t_s;
+            for (k, f) in self.filters.iter_mut().enumerate() {
+                let m = k % self.modes;
+                f.tune(omega_rad_s[m], self.dt_s);
+                self.window_freq_hz[k] = omega_rad_s[m] / std::f64::consts::TAU;
+                self.window_damping[k] = damping[m];
+            }
+        }
+        for (k, f) in self.filters.iter_mut().enumerate() {
+            let v = f.step(eta_dot[k / self.modes][k % self.modes]);
+            self.window[k].push(v);
+        }
+    }
+
+    fn close_window(&mut self) {
+        if self.window_start_s.is_nan() {
+            return;
+        }
+        for k in 0..self.window.len() {
+            // A window shorter than half its length (the flight's last) says too little.
+            let samples = std::mem::take(&mut self.window[k]);
+            if (samples.len() as f64) * self.dt_s < 0.5 * WINDOW_S {
+                continue;
+            }
+            let freq_hz = self.window_freq_hz[k];
+            self.estimates[k].push(WindowEstimate {
+                from_s: self.window_start_s,
+                freq_hz,
+                damping: random_decrement_damping(&samples, self.dt_s, freq_hz),
+                structural_damping: self.window_damping[k],
+            });
+        }
+    }
+
+    /// Closes the last window and returns every ringing mode.
+    pub fn finish(&mut self) -> Vec<Ringing> {
+        self.close_window();
+        self.window_start_s = f64::NAN;
+        (0..self.estimates.len())
+            .flat_map(|k| {
+                let plane = if k < self.modes { "pitch" } else { "yaw" };
+                ringing_runs(plane, k % self.modes + 1, &self.estimates[k])
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+    use rand_distr::{Distribution, StandardNormal};
+
+    /// A single-degree-of-freedom oscillator at `f` Hz with damping `zeta`, driven by white
+    /// noise, integrated exactly per step (velocity samples).
+    fn forced_oscillator(f: f64, zeta: f64, seconds: f64, dt: f64, seed: u64) -> Vec<f64> {
+        let w = std::f64::consts::TAU * f;
+        let (mut x, mut v) = (0.0, 0.0);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        (0..(seconds / dt) as usize)
+            .map(|_| {
+                let force: f64 = StandardNormal.sample(&mut rng);
+                // Semi-implicit Euler: its per-step decay is the continuous one to first order.
+                v += (force - 2.0 * zeta * w * v - w * w * x) * dt;
+                x += v * dt;
+                v
+            })
+            .collect()
+    }
+
+    fn band_passed(y: &[f64], f: f64, dt: f64) -> Vec<f64> {
+        let mut bp = BandPass::default();
+        bp.tune(std::f64::consts::TAU * f, dt);
+        y.iter().map(|&v| bp.step(v)).collect()
+    }
+
+    #[test]
+    fn random_decrement_recovers_the_damping_of_a_forced_mode() {
+        // 400 s of a 7 Hz mode at damping 0.01 and 0.005: the estimate reads 10-20 % low (measured
+        // 0.81-0.90 of the true damping over seeds), far above the ringing floor of a quarter.
+        let dt = 1e-3;
+        for (zeta, seed) in [(0.01, 1), (0.005, 2)] {
+            let y = band_passed(&forced_oscillator(7.0, zeta, 400.0, dt, seed), 7.0, dt);
+            let z = random_decrement_damping(&y[2000..], dt, 7.0).unwrap();
+            assert!((0.7..1.1).contains(&(z / zeta)), "zeta {zeta}: estimated {z}");
+        }
+    }
+
+    #[test]
+    fn a_sustained_oscillation_rings_and_a_damped_one_does_not() {
+        // A limit cycle (a sine of constant amplitude plus the forced response) against the
+        // forced mode alone, watched window by window with the structural damping 0.01.
+        let dt = 2e-3;
+        let forced = forced_oscillator(6.0, 0.01, 60.0, dt, 3);
+        let scale = forced.iter().map(|v| v.abs()).fold(0.0, f64::max);
+        let limit_cycle: Vec<f64> = forced
+            .iter()
+            .enumerate()
+            .map(|(i, v)| v + scale * (std::f64::consts::TAU * 6.0 * i as f64 * dt).sin())
+            .collect();
+        let omega = [std::f64::consts::TAU * 6.0];
+        let watch = |y: &[f64]| {
+            let mut m = Monitor::new(1, dt);
+            for (i, v) in y.iter().enumerate() {
+                m.record(i as f64 * dt, [&[*v], &[0.0]], &omega, &[0.01]);
+            }
+            m.finish()
+        };
+        assert!(watch(&forced).is_empty(), "{:?}", watch(&forced));
+        let rang = watch(&limit_cycle);
+        assert_eq!(rang.len(), 1, "{rang:?}");
+        assert_eq!((rang[0].plane, rang[0].mode), ("pitch", 1));
+        assert!((rang[0].freq_hz - 6.0).abs() < 1e-9 && rang[0].damping < 0.0025, "{rang:?}");
+        assert!(rang[0].to_s - rang[0].from_s >= RINGING_WINDOWS as f64 * WINDOW_S);
+    }
+}
