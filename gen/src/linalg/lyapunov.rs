@@ -19,7 +19,7 @@ pub enum LyapunovError {
 }
 
 fn check_stable(a: &DMatrix<f64>, discrete: bool) -> Result<(), LyapunovError> {
-    for p in crate::lti::sorted_eigenvalues(a) {
+    for p in super::sorted_eigenvalues(a) {
         let unstable = if discrete { p.norm() >= 1.0 } else { p.re >= 0.0 };
         if unstable {
             return Err(LyapunovError::Unstable(p.re, p.im));

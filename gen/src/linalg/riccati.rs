@@ -19,9 +19,9 @@
 //! After: X symmetric, relative residual below `RESIDUAL_TOL`, closed loop stable. Any failed check
 //! is an error naming the problem, never a silent matrix.
 
+use super::pbh::Pbh;
+use super::sorted_eigenvalues;
 use crate::linalg::symmetric_sqrt;
-use crate::lti::ctrb::Pbh;
-use crate::lti::sorted_eigenvalues;
 use nalgebra::{Complex, DMatrix};
 
 /// PBH measure (relative) below which a mode counts as not stabilizable / not detectable.

@@ -1,9 +1,8 @@
-//! Interconnections of state-space models: series and parallel (block-diagonal) connection, and
-//! the realization of a discrete biquad, so that controllers and loops are built as models the
-//! rest of the toolbox (poles, frequency response, margins) analyses unchanged.
+//! Interconnections of state-space models: series and parallel (block-diagonal) connection, so
+//! that controllers and loops are built as models the rest of the toolbox (poles, frequency
+//! response, margins) analyses unchanged.
 
 use super::{Lti, LtiError};
-use crate::synth::notch::Biquad;
 use nalgebra::DMatrix;
 
 /// `second` after `first` (the outputs of `first` drive the inputs of `second`); states
@@ -71,56 +70,10 @@ pub fn diag(blocks: &[Lti]) -> Lti {
     }
 }
 
-/// The SISO realization of a cascade of biquads at sample time dt (direct form: each section's
-/// state is its last two internal values); an empty cascade is a unit gain.
-pub fn cascade(sections: &[Biquad], dt: f64, name: &str) -> Lti {
-    let unit = Lti {
-        a: DMatrix::zeros(0, 0),
-        b: DMatrix::zeros(0, 1),
-        c: DMatrix::zeros(1, 0),
-        d: DMatrix::from_element(1, 1, 1.0),
-        dt: Some(dt),
-        states: Vec::new(),
-        inputs: vec![name.to_string()],
-        outputs: vec![name.to_string()],
-    };
-    sections.iter().enumerate().fold(unit, |acc, (k, q)| {
-        let [b0, b1, b2] = q.b;
-        let [a1, a2] = q.a;
-        let section = Lti {
-            a: DMatrix::from_row_slice(2, 2, &[-a1, -a2, 1.0, 0.0]),
-            b: DMatrix::from_row_slice(2, 1, &[1.0, 0.0]),
-            c: DMatrix::from_row_slice(1, 2, &[b1 - b0 * a1, b2 - b0 * a2]),
-            d: DMatrix::from_element(1, 1, b0),
-            dt: Some(dt),
-            states: vec![format!("{name}_filter{}_w1", k + 1), format!("{name}_filter{}_w2", k + 1)],
-            inputs: vec![name.to_string()],
-            outputs: vec![name.to_string()],
-        };
-        // Both have one input and one output, sampled at dt: the connection cannot fail.
-        series(&acc, &section).unwrap_or(acc)
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::lti::freqresp::Evaluator;
-    use crate::synth::notch::Section;
-
-    #[test]
-    fn cascade_realizes_the_biquads_response() {
-        let w0 = std::f64::consts::TAU * 8.0;
-        let dt = 0.01;
-        let q = [Section::notch(w0, 0.02, 0.5).tustin(dt, Some(w0)), Section::low_pass(60.0, 0.7).tustin(dt, None)];
-        let sys = cascade(&q, dt, "y");
-        let mut eval = Evaluator::new(&sys);
-        for w in [0.3, 10.0, w0, 120.0] {
-            let got = eval.at(eval.point(w)).unwrap()[(0, 0)];
-            let want = q[0].at(w, dt) * q[1].at(w, dt);
-            assert!((got - want).norm() < 1e-12 * want.norm().max(1.0), "{w}: {got} vs {want}");
-        }
-    }
 
     #[test]
     fn series_multiplies_responses() {

@@ -264,21 +264,7 @@ impl Lti {
     }
 }
 
-/// Eigenvalues of a real square matrix, sorted (faer's blocked QR algorithm; nalgebra's
-/// unblocked one is the fallback).
-pub fn sorted_eigenvalues(a: &DMatrix<f64>) -> Vec<nalgebra::Complex<f64>> {
-    let n = a.nrows();
-    if n == 0 {
-        return Vec::new();
-    }
-    let fa = faer::Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)]);
-    let mut v: Vec<nalgebra::Complex<f64>> = match fa.eigenvalues() {
-        Ok(e) => e.iter().map(|z| nalgebra::Complex::new(z.re, z.im)).collect(),
-        Err(_) => a.clone().complex_eigenvalues().iter().copied().collect(),
-    };
-    v.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
-    v
-}
+pub use crate::linalg::sorted_eigenvalues;
 
 #[cfg(test)]
 mod tests {

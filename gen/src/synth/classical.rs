@@ -10,9 +10,10 @@
 //! verification.
 
 use super::notch::Biquad;
+use super::notch::cascade;
 use super::plane::PlaneLoop;
 use super::verify::{LoopMargins, Targets, verify};
-use crate::lti::connect::{cascade, diag, series};
+use crate::lti::connect::{diag, series};
 use crate::lti::{Lti, LtiError};
 use nalgebra::DMatrix;
 use serde::Serialize;

@@ -24,9 +24,10 @@
 
 use super::lqr::{SynthError, dkalman_gain, dlqr_gain};
 use super::notch::Biquad;
+use super::notch::cascade;
 use super::plane::PlaneLoop;
 use crate::lti::c2d::c2d;
-use crate::lti::connect::{cascade, diag, series};
+use crate::lti::connect::{diag, series};
 use crate::lti::{Lti, LtiError};
 use nalgebra::DMatrix;
 

@@ -6,9 +6,12 @@
 //! the same formula). Tustin `s = K (z - 1)/(z + 1)` with `K = w0 / tan(w0 dt / 2)` maps w0 onto
 //! itself exactly (prewarping), so the discrete notch keeps its depth at the mode; without
 //! prewarping the centre shifts and the depth is lost. Coefficients are normalized to a0 = 1:
-//! `y = b0 x + b1 x1 + b2 x2 - a1 y1 - a2 y2` (the biquads fc-core runs).
+//! `y = b0 x + b1 x1 + b2 x2 - a1 y1 - a2 y2` (the biquads fc-core runs). `cascade` realizes a
+//! chain of them as a state-space model for the loop analyses.
 
-use nalgebra::Complex;
+use crate::lti::Lti;
+use crate::lti::connect::series;
+use nalgebra::{Complex, DMatrix};
 use serde::Serialize;
 
 /// A discrete biquad, a0 = 1.
@@ -81,9 +84,55 @@ pub fn cascade_at(sections: &[Biquad], w_rad_s: f64, dt: f64) -> Complex<f64> {
     sections.iter().fold(Complex::new(1.0, 0.0), |acc, s| acc * s.at(w_rad_s, dt))
 }
 
+/// The SISO realization of a cascade of biquads at sample time dt (direct form: each section's
+/// state is its last two internal values); an empty cascade is a unit gain.
+pub fn cascade(sections: &[Biquad], dt: f64, name: &str) -> Lti {
+    let unit = Lti {
+        a: DMatrix::zeros(0, 0),
+        b: DMatrix::zeros(0, 1),
+        c: DMatrix::zeros(1, 0),
+        d: DMatrix::from_element(1, 1, 1.0),
+        dt: Some(dt),
+        states: Vec::new(),
+        inputs: vec![name.to_string()],
+        outputs: vec![name.to_string()],
+    };
+    sections.iter().enumerate().fold(unit, |acc, (k, q)| {
+        let [b0, b1, b2] = q.b;
+        let [a1, a2] = q.a;
+        let section = Lti {
+            a: DMatrix::from_row_slice(2, 2, &[-a1, -a2, 1.0, 0.0]),
+            b: DMatrix::from_row_slice(2, 1, &[1.0, 0.0]),
+            c: DMatrix::from_row_slice(1, 2, &[b1 - b0 * a1, b2 - b0 * a2]),
+            d: DMatrix::from_element(1, 1, b0),
+            dt: Some(dt),
+            states: vec![format!("{name}_filter{}_w1", k + 1), format!("{name}_filter{}_w2", k + 1)],
+            inputs: vec![name.to_string()],
+            outputs: vec![name.to_string()],
+        };
+        // Both have one input and one output, sampled at dt: the connection cannot fail.
+        series(&acc, &section).unwrap_or(acc)
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::lti::freqresp::Evaluator;
+
+    #[test]
+    fn cascade_realizes_the_biquads_response() {
+        let w0 = std::f64::consts::TAU * 8.0;
+        let dt = 0.01;
+        let q = [Section::notch(w0, 0.02, 0.5).tustin(dt, Some(w0)), Section::low_pass(60.0, 0.7).tustin(dt, None)];
+        let sys = cascade(&q, dt, "y");
+        let mut eval = Evaluator::new(&sys);
+        for w in [0.3, 10.0, w0, 120.0] {
+            let got = eval.at(eval.point(w)).unwrap()[(0, 0)];
+            let want = q[0].at(w, dt) * q[1].at(w, dt);
+            assert!((got - want).norm() < 1e-12 * want.norm().max(1.0), "{w}: {got} vs {want}");
+        }
+    }
 
     /// The reference notch: w0 = 2 pi 8 rad/s, zz = 0.02, zp = 0.5.
     fn reference() -> (Section, f64) {
