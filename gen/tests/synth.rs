@@ -313,7 +313,10 @@ fn the_dispersed_monte_carlo_is_reproducible_and_ranks_what_breaks_it() {
         off("thrust"),
         off("cn_alpha"),
     );
-    let v = Vehicle::from_text(&format!("{text}\n{table}"), "kestrel2.toml", path.parent().unwrap()).unwrap();
+    // The example's own table out, this one in.
+    let (before, after) = text.split_once("[dispersions]\n").unwrap();
+    let after = &after[after.find("\n\n").unwrap()..];
+    let v = Vehicle::from_text(&format!("{before}{table}{after}"), "kestrel2.toml", path.parent().unwrap()).unwrap();
     let d = &v.spec.dispersions;
     let (_, pl) = pitch_loop_at(60.0);
     let c = lqg::design(&pl, DT, TUNING, NOISE, schedule::filters(&[16.5, 16.8], DT)).unwrap();

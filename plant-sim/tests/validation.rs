@@ -201,14 +201,23 @@ fn anti_alias_filters_are_positive_and_not_on_an_ins() {
 
 #[test]
 fn dispersions_are_checked_with_their_field() {
-    let table = "\n[dispersions]\nthrust = { distribution = \"uniform\", low = 1.1, high = 0.9 }\n";
-    let text = launcher_text() + table;
-    let err = Vehicle::from_text(&text, "kestrel2.toml", &launcher_dir()).unwrap_err().to_string();
+    let thrust = "thrust = { distribution = \"truncated_normal\", mean = 1.0, sigma = 0.016666666666666666, low = 0.95, high = 1.05 }";
+    let err = load_edited(thrust, "thrust = { distribution = \"uniform\", low = 1.1, high = 0.9 }").unwrap_err();
     assert!(
         err.contains("kestrel2.toml") && err.contains("dispersions.thrust") && err.contains("low <= high"),
         "{err}"
     );
-    let text = launcher_text() + "\n[dispersions]\nthrust = { distribution = \"beta\", low = 0.9, high = 1.1 }\n";
-    let err = Vehicle::from_text(&text, "kestrel2.toml", &launcher_dir()).unwrap_err().to_string();
+    let err = load_edited(thrust, "thrust = { distribution = \"beta\", low = 0.9, high = 1.1 }").unwrap_err();
     assert!(err.contains("dispersions") && err.contains("beta"), "{err}");
+}
+
+/// The example writes the documented defaults out: the same table as none at all.
+#[test]
+fn the_example_writes_out_the_default_dispersions() {
+    use plant_sim::dispersion::{Dispersions, Parameter};
+    let (given, default) = (load_edited("", "").unwrap().spec.dispersions, Dispersions::default());
+    assert_eq!((given.seed, given.draws), (default.seed, default.draws));
+    for p in Parameter::ALL {
+        assert_eq!(given.of(p), default.of(p), "{p:?}");
+    }
 }
