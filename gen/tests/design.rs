@@ -138,13 +138,24 @@ fn margins_cover_every_point_and_midpoint_of_both_planes() {
     }
     assert_eq!(m["violations"].as_array().unwrap().len(), listed);
     assert_eq!(m["meets_targets"].as_bool().unwrap(), listed == 0);
-    // 31 points x 2 planes x 12 cases, worst first.
+    // 31 points x 2 planes x 13 cases (the dispersions' extremes), worst first.
     let s = m["sensitivity"].as_array().unwrap();
-    assert_eq!(s.len(), 31 * 2 * 12);
+    assert_eq!(s.len(), 31 * 2 * 13);
     let aero = s.iter().filter(|c| c["parameter"] == "cn_alpha" || c["parameter"] == "center_of_pressure").count();
     assert_eq!(aero, 31 * 2 * 4);
     let slack: Vec<f64> = s.iter().map(|c| c["worst_slack"].as_f64().unwrap()).collect();
     assert!(slack.windows(2).all(|w| w[0] <= w[1]));
+    // The dispersed Monte Carlo: every point and plane, the example's 40 draws of 8 parameters
+    // each, and every parameter ranked.
+    let d = &m["dispersed"];
+    let points = d["points"].as_array().unwrap();
+    assert_eq!(points.len(), 31 * 2);
+    for p in points {
+        let draws = p["draws"].as_array().unwrap();
+        assert_eq!(draws.len(), 40);
+        assert!(draws.iter().all(|x| x["values"].as_array().unwrap().len() == 8 && x["worst_slack"].is_number()));
+    }
+    assert_eq!(d["drivers"].as_array().unwrap().len(), 8);
 }
 
 /// A second run, on one thread where the first had two (the parallel loops over points,
