@@ -368,7 +368,7 @@ fn monte_carlo(
             let extremes: Vec<(Parameter, f64, &Lti)> =
                 aero.iter().map(|a| (a.parameter, a.value, &a.loops[p][i].plant)).collect();
             let draws = dispersed::values(d, i, p);
-            let plane = if p == 0 { "pitch" } else { "yaw" };
+            let plane = plane_name([Plane::Pitch, Plane::Yaw][p]);
             dispersed::at_point(&point_loops[p][i], &extremes, &point.controller, dt, &targets, &draws)
                 .map(|draws| PointDraws { time_s: point.time_s, plane, draws })
                 .map_err(|e| format!("{}: dispersed Monte Carlo at {} s, {plane}: {e}", v.file, point.time_s))

@@ -191,10 +191,7 @@ mod tests {
         let s_ref = std::f64::consts::PI * 1.85 * 1.85;
         let at: Vec<f64> = (0..=2000).map(|i| x_aft_m * i as f64 / 2000.0).collect();
         let cn = supersonic_load_per_length(body, mach, s_ref, nodes, &at);
-        let csv: String = std::iter::once("x_m,mach_2\n".to_owned())
-            .chain(at.iter().zip(&cn).map(|(x, c)| format!("{x},{c}\n")))
-            .collect();
-        let t = Table::parse(&csv, "t", &["x_m"], &["mach_2"]).unwrap();
+        let t = Table::from_columns("t", vec!["x_m".into(), "mach_2".into()], vec![at, cn]);
         let c = aero::coefficients(&aero::table_strips(&t, mach, x_aft_m, 50), 20.0, 3.7);
         (c.cn_alpha_per_rad, c.x_cp_m)
     }

@@ -59,13 +59,6 @@ impl PointDraws {
         let unstable = self.draws.iter().filter(|d| !d.closed_loop_stable).count();
         (unstable, self.draws.iter().filter(|d| d.worst_slack < 0.0).count())
     }
-
-    /// The `q`-quantile (0..1) of a margin over the draws that have it (nearest rank).
-    pub fn quantile(&self, q: f64, margin: impl Fn(&Draw) -> Option<f64>) -> Option<f64> {
-        let mut v: Vec<f64> = self.draws.iter().filter_map(margin).map(f64::abs).collect();
-        v.sort_by(f64::total_cmp);
-        (!v.is_empty()).then(|| v[((q * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1])
-    }
 }
 
 /// A parameter's rank correlation with the worst slack over every draw.
