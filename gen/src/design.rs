@@ -13,7 +13,7 @@ use crate::synth::dispersed::{self, AeroExtreme, Driver, PointDraws};
 use crate::synth::lqg::{Noise, PlaneController, Tuning};
 use crate::synth::notch::Biquad;
 use crate::synth::plane::{PlaneLoop, controller_sensors, plane_name};
-use crate::synth::schedule::{self, PlaneSchedule};
+use crate::synth::schedule::{self, PlaneSchedule, PointSpec};
 use crate::synth::sensitivity::{self, Parameter, Sensitivity};
 use crate::synth::verify::{self, LoopMargins, Targets};
 use fc_core::filter::Coefficients;
@@ -185,6 +185,7 @@ pub fn run(model: &Model, progress: Progress) -> Result<Outcome, String> {
     let d = &v.spec.design;
     let dt = 1.0 / d.controller_rate_hz;
     let targets = Targets::from(d);
+    let dispersed_targets = Targets::dispersed(d);
     let times = v.schedule_times_s();
     if times.len() < 2 {
         return Err(format!("{}: design.schedule_times_s needs at least two points", v.file));
@@ -204,13 +205,20 @@ pub fn run(model: &Model, progress: Progress) -> Result<Outcome, String> {
         let loops_at = |ts: &[f64]| -> Result<Vec<PlaneLoop>, String> {
             ts.iter().map(|&t| PlaneLoop::new(v, &at(t)?.system, plane, &model.burn.burning_at(t), t)).collect()
         };
-        let references: Vec<([f64; 2], f64)> = times
-            .iter()
-            .map(|&t| Ok(operating_point(at(t)?, plane, &model.burn.burning_at(t))))
-            .collect::<Result<_, String>>()?;
         progress(&format!("designing and verifying {} points, {} plane", times.len(), plane_name(plane)));
         let loops = loops_at(&times)?;
-        let schedule = schedule::design(&loops, &loops_at(&mids)?, &times, &references, dt, noise, &targets)
+        let bending_spread = v.spec.dispersions.of(Parameter::BendingFrequency).extremes();
+        let filters = schedule::point_filters(&loops, d.notched_bending_modes, bending_spread, dt)
+            .map_err(|e| format!("{}: {e}", v.file))?;
+        let specs: Vec<PointSpec> = times
+            .iter()
+            .zip(filters)
+            .map(|(&t, filters)| {
+                let reference = operating_point(at(t)?, plane, &model.burn.burning_at(t));
+                Ok(PointSpec { time_s: t, reference, filters })
+            })
+            .collect::<Result<_, String>>()?;
+        let schedule = schedule::design(&loops, &loops_at(&mids)?, &specs, dt, noise, &targets)
             .map_err(|e| format!("{}, {} plane: {e}", v.file, plane_name(plane)))?;
         progress(&format!("parameter sensitivity, {} plane", plane_name(plane)));
         let cases: Vec<Vec<Sensitivity>> = schedule
@@ -218,7 +226,14 @@ pub fn run(model: &Model, progress: Progress) -> Result<Outcome, String> {
             .par_iter()
             .zip(&loops)
             .map(|(p, l)| {
-                sensitivity::at_point(l, &p.controller, dt, &targets, (p.time_s, plane_name(plane)), &extremes)
+                sensitivity::at_point(
+                    l,
+                    &p.controller,
+                    dt,
+                    &dispersed_targets,
+                    (p.time_s, plane_name(plane)),
+                    &extremes,
+                )
             })
             .collect::<Result<_, _>>()
             .map_err(|e| format!("{}, {} plane: sensitivity: {e}", v.file, plane_name(plane)))?;
@@ -227,7 +242,7 @@ pub fn run(model: &Model, progress: Progress) -> Result<Outcome, String> {
         point_loops.push(loops);
     }
     progress("aerodynamic sensitivity: the vehicle flown again with changed normal force");
-    let (aero_cases, aero_extremes) = aero_sensitivity(model, &times, &schedules, &extremes, dt, &targets)?;
+    let (aero_cases, aero_extremes) = aero_sensitivity(model, &times, &schedules, &extremes, dt, &dispersed_targets)?;
     sensitivities.extend(aero_cases);
     sensitivities.sort_by(|a, b| a.worst_slack.total_cmp(&b.worst_slack));
     progress("dispersed Monte Carlo: every parameter drawn at once");
@@ -573,7 +588,7 @@ impl MarginsReport {
                 pd
             );
         }
-        s += "worst cases under one-at-a-time parameter changes (nominal controller):\n";
+        s += "worst cases under one-at-a-time parameter changes (nominal controller, dispersed targets):\n";
         for c in self.sensitivity.iter().take(SENSITIVITY_SHOWN) {
             s += &format!(
                 "  t = {:>6.2} s {:>5}  {:?} x{:<5} slack {:>6.2}  {}\n",

@@ -417,21 +417,16 @@ fn the_tick_matches_an_f64_reimplementation_of_the_tables() {
     assert!(worst < 5e-7, "largest command difference {worst:e} rad");
 }
 
-/// The flight judges the flexible response: the example's tables flown through the design wind
-/// on a vehicle whose every bending mode is 20 % low (the vibration test's frequencies x 0.8, so
-/// the update softens the structure to match) with the modal, measured and slosh damping halved
-/// fail with bending mode 2 named as ringing in pitch; the nominal vehicle's flight does not ring.
-#[test]
-fn a_ringing_bending_mode_fails_the_flight_with_its_name() {
-    let (dir, _) = run_once();
-    let tables = std::fs::read(dir.path().join("tables.bin")).unwrap();
-    let soft = variant(|text| {
+/// A copy of the example with every bending mode's measured frequency times `frequency` (the
+/// structure's update follows) and the modal, measured and slosh damping halved.
+fn dispersed_structure(frequency: f64) -> tempfile::TempDir {
+    variant(|text| {
         text.lines()
             .map(|l| {
                 let scaled = |key: &str, f: f64| {
                     l.strip_prefix(key).and_then(|v| v.trim().parse::<f64>().ok()).map(|v| format!("{key}{}", v * f))
                 };
-                scaled("freq_hz = ", 0.8)
+                scaled("freq_hz = ", frequency)
                     .or_else(|| scaled("damping = ", 0.5))
                     .or_else(|| scaled("modal_damping = ", 0.5))
                     .or_else(|| scaled("slosh_damping = ", 0.5))
@@ -439,18 +434,64 @@ fn a_ringing_bending_mode_fails_the_flight_with_its_name() {
                     + "\n"
             })
             .collect()
-    });
+    })
+}
+
+/// The example's tables flown through the design wind on a changed vehicle.
+fn fly_tables(vehicle: &Path) -> plant_sim::summary::Summary {
+    let (dir, _) = run_once();
+    let tables = std::fs::read(dir.path().join("tables.bin")).unwrap();
     let wind = plant_sim::wind::Wind::load(&examples().join("../wind/design-wind.toml")).unwrap();
-    let fly = |path: &Path| {
-        let v = plant_sim::Vehicle::load(path).unwrap();
-        let model = plant_sim::Model::new(&v);
-        let co = plant_sim::coefficients::Coefficients::new(&model, v.spec.design.bending_modes).unwrap();
-        lvgen::flight::fly(&model, &co, &tables, &wind, 1).unwrap().0
-    };
-    let nominal = fly(&examples().join("kestrel2.toml"));
+    let v = plant_sim::Vehicle::load(vehicle).unwrap();
+    let model = plant_sim::Model::new(&v);
+    let co = plant_sim::coefficients::Coefficients::new(&model, v.spec.design.bending_modes).unwrap();
+    lvgen::flight::fly(&model, &co, &tables, &wind, 1).unwrap().0
+}
+
+/// The flight judges the flexible response: the example's tables flown through the design wind
+/// on a vehicle whose every bending mode is 20 % low (the vibration test's frequencies x 0.8, so
+/// the update softens the structure to match) with the modal, measured and slosh damping halved
+/// fail with bending mode 2 named as ringing in pitch; the nominal vehicle's flight does not ring.
+#[test]
+fn a_ringing_bending_mode_fails_the_flight_with_its_name() {
+    let nominal = fly_tables(&examples().join("kestrel2.toml"));
     assert!(nominal.ringing.is_empty(), "{:?}", nominal.ringing);
-    let rang = fly(&soft.path().join("kestrel2.toml"));
+    let soft = dispersed_structure(0.8);
+    let rang = fly_tables(&soft.path().join("kestrel2.toml"));
     assert!(rang.ringing.iter().any(|r| r.plane == "pitch" && r.mode == 2), "{:?}", rang.ringing);
     let exceeded = rang.exceeded(&Default::default(), 6.0);
     assert!(exceeded.iter().any(|e| e.starts_with("bending mode 2 (pitch) rings at")), "{exceeded:?}");
+}
+
+/// A dispersion no design can hold (the actuator down to a tenth of its bandwidth) is reported as
+/// such: dispersed draws miss, the actuator bandwidth heads the ranking of what drives them and its
+/// one-at-a-time extreme misses. The slosh frequency is held at nominal here, because on today's
+/// design its +-10 % dispersion drives the misses ahead of anything else. The dispersed verdict
+/// does not gate yet (docs/design.md): the run exits 0 on the nominal targets.
+#[test]
+fn a_dispersion_no_design_holds_is_ranked_first() {
+    let dir = variant(|text| {
+        text.replacen(
+            "actuator_bandwidth = { distribution = \"uniform\", low = 0.7, high = 1.0 }",
+            "actuator_bandwidth = { distribution = \"uniform\", low = 0.1, high = 1.0 }",
+            1,
+        )
+        .replacen(
+            "slosh_frequency = { distribution = \"uniform\", low = 0.9, high = 1.1 }",
+            "slosh_frequency = { distribution = \"uniform\", low = 1.0, high = 1.0 }",
+            1,
+        )
+    });
+    let out = Command::new(env!("CARGO_BIN_EXE_gen"))
+        .current_dir(dir.path())
+        .args(["design", "kestrel2.toml", "-o", "out", "--draws", "10"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let margins = json(&dir.path().join("out/margins.json"));
+    let drivers = margins["dispersed"]["drivers"].as_array().unwrap();
+    assert_eq!(drivers[0]["parameter"], "actuator_bandwidth", "{drivers:?}");
+    let cases = margins["sensitivity"].as_array().unwrap();
+    let slowest = |c: &&Value| c["parameter"] == "actuator_bandwidth" && c["factor"].as_f64() == Some(0.1);
+    assert!(cases.iter().filter(slowest).any(|c| c["worst_slack"].as_f64().unwrap() < 0.0), "{:?}", &cases[..4]);
 }

@@ -90,7 +90,7 @@ fn the_lqg_loop_on_its_own_model_has_the_separated_spectrum() {
 #[test]
 fn interpolation_reproduces_its_end_points() {
     let (_, pl) = pitch_loop_at(60.0);
-    let f = schedule::filters(&[16.0, 17.0], DT);
+    let f = schedule::filters(&[vec![16.0, 17.0]], [0.8, 1.2], DT);
     let a = lqg::design(&pl, DT, TUNING, NOISE, f.clone()).unwrap();
     let b = lqg::design(&pl, DT, Tuning { rho: 10.0, ..TUNING }, NOISE, f).unwrap();
     assert_eq!(a.lerp(&b, 0.0), a);
@@ -99,17 +99,27 @@ fn interpolation_reproduces_its_end_points() {
     assert!((mid.k[(0, 0)] - 0.5 * (a.k[(0, 0)] + b.k[(0, 0)])).abs() < 1e-15);
 }
 
+/// The first mode's notch spans its schedule range only; the second's is widened by the
+/// bending-frequency dispersion; then the low-pass.
 #[test]
-fn filters_notch_the_band_centre_and_pass_dc() {
-    let [att, rate] = schedule::filters(&[16.0, 17.64], DT);
+fn filters_notch_the_band_centres_and_pass_dc() {
+    let [att, rate] = schedule::filters(&[vec![16.0, 17.64], vec![40.0, 44.0]], [0.8, 1.2], DT);
     assert_eq!(att, rate);
+    assert_eq!(att.len(), 3);
     let gain = |q: &[Biquad], w: f64| cascade_at(q, w, DT).norm();
     assert!((gain(&att, 0.0) - 1.0).abs() < 1e-12);
-    // Centre sqrt(16 x 17.64) = 16.8; depth zz / zp with zp = 0.5 + (17.64/16 - 1) = 0.6025;
-    // the low-pass at 1.5 x 17.64 rad/s adds its own gain there.
+    // Centre sqrt(16 x 17.64) = 16.8; depth zz / zp with zp = 0.5 + (17.64/16 - 1) = 0.6025.
     let w0 = (16.0f64 * 17.64).sqrt();
     let notch = att[0].at(w0, DT).norm();
     assert!((notch - schedule::NOTCH_ZETA_ZERO / 0.6025).abs() < 1e-9, "{notch}");
+    // Mode 2 over [0.8 x 40, 1.2 x 44] = [32, 52.8]: centre 41.105, zp = 0.5 + (52.8/32 - 1) = 1.15.
+    let w2 = (32.0f64 * 52.8).sqrt();
+    let second = att[1].at(w2, DT).norm();
+    assert!((second - schedule::NOTCH_ZETA_ZERO / 1.15).abs() < 1e-9, "{second}");
+    // The low-pass at LOW_PASS_RATIO x 17.64 rad/s: -3 dB there for damping 1/sqrt(2), here 0.7.
+    let lp = schedule::LOW_PASS_RATIO * 17.64;
+    let want = 1.0 / (2.0 * schedule::LOW_PASS_ZETA);
+    assert!((att[2].at(lp, DT).norm() - want).abs() < 1e-9, "{}", att[2].at(lp, DT).norm());
 }
 
 /// theta' = q, q' = mu_a theta + mu_c g, first-order actuator g' = (u - g) / tau.
@@ -209,7 +219,7 @@ fn parameter_changes_act_on_the_named_terms() {
 #[test]
 fn modes_are_gain_or_phase_stabilized_by_where_their_loop_reaches() {
     let (v, pl) = pitch_loop_at(60.0);
-    let c = lqg::design(&pl, DT, TUNING, NOISE, schedule::filters(&[16.5, 16.8], DT)).unwrap();
+    let c = lqg::design(&pl, DT, TUNING, NOISE, schedule::filters(&[vec![16.5, 16.8]], [0.8, 1.2], DT)).unwrap();
     let k = c.lti(DT).unwrap();
     let m = verify(&pl, &k, DT, &Targets::from(&v.spec.design)).unwrap();
     let l = open_loop(&pl, &k, DT).unwrap();
@@ -319,7 +329,7 @@ fn the_dispersed_monte_carlo_is_reproducible_and_ranks_what_breaks_it() {
     let v = Vehicle::from_text(&format!("{before}{table}{after}"), "kestrel2.toml", path.parent().unwrap()).unwrap();
     let d = &v.spec.dispersions;
     let (_, pl) = pitch_loop_at(60.0);
-    let c = lqg::design(&pl, DT, TUNING, NOISE, schedule::filters(&[16.5, 16.8], DT)).unwrap();
+    let c = lqg::design(&pl, DT, TUNING, NOISE, schedule::filters(&[vec![16.5, 16.8]], [0.8, 1.2], DT)).unwrap();
     let targets = Targets::dispersed(&v.spec.design);
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();

@@ -88,6 +88,23 @@ fn controller_rate_divides_the_plant_step() {
     assert!(load_edited("controller_rate_hz = 100.0", "controller_rate_hz = 250.0").is_ok());
 }
 
+/// A notch per filter section, less the low-pass: fc-core carries four sections per channel, and
+/// a notch needs a modelled mode.
+#[test]
+fn notched_bending_modes_fit_the_filters_and_the_model() {
+    for bad in ["notched_bending_modes = 0", "notched_bending_modes = 4"] {
+        assert_err(
+            load_edited("bending_modes = 4", &format!("bending_modes = 4\n{bad}")),
+            &["design.notched_bending_modes", "must be between 1 and 3"],
+        );
+    }
+    assert_err(
+        load_edited("bending_modes = 4", "bending_modes = 1\nnotched_bending_modes = 2"),
+        &["design.notched_bending_modes", "2 must be between 1 and 1"],
+    );
+    assert!(load_edited("bending_modes = 4", "bending_modes = 4\nnotched_bending_modes = 3").is_ok());
+}
+
 #[test]
 fn flight_limits_are_positive_and_named() {
     assert_err(

@@ -23,7 +23,7 @@ pub const RHO_GRID: [f64; 6] = [3.162_277_66, 10.0, 31.622_776_6, 100.0, 316.227
 pub const MEASUREMENT_SCALES: [f64; 3] = [15.0, 20.0, 30.0];
 /// Weight of the lateral velocity in the LQR (relative, see `lqg`).
 pub const VELOCITY_WEIGHT: f64 = 10.0;
-/// Depth (numerator damping) of the first-bending notch.
+/// Depth (numerator damping) of the bending notches.
 pub const NOTCH_ZETA_ZERO: f64 = 0.05;
 /// Width (denominator damping) of the notch for a mode that does not move; a mode that moves
 /// across the interval widens it by the relative spread.
@@ -60,26 +60,74 @@ pub struct PlaneSchedule {
     pub midpoints: Vec<Midpoint>,
 }
 
-/// The filters of a point: a notch on the first bending mode over its frequency range across the
-/// neighbouring interval, and a low-pass above it, the same on both channels.
-pub fn filters(bending_rad_s: &[f64], dt: f64) -> [Vec<Biquad>; 2] {
-    let lo = bending_rad_s.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = bending_rad_s.iter().copied().fold(0.0, f64::max);
+/// The notch of a mode whose frequency lies in `[lo, hi]`: centred on their geometric mean, as
+/// wide as their ratio.
+fn notch(lo: f64, hi: f64, dt: f64) -> Biquad {
     let w0 = (lo * hi).sqrt();
-    let zp = NOTCH_ZETA_POLE + (hi / lo - 1.0);
-    let lp = (LOW_PASS_RATIO * hi).min(0.8 * std::f64::consts::PI / dt);
-    let notch = Section::notch(w0, NOTCH_ZETA_ZERO, zp).tustin(dt, Some(w0));
-    let low = Section::low_pass(lp, LOW_PASS_ZETA).tustin(dt, Some(lp));
-    [vec![notch, low], vec![notch, low]]
+    Section::notch(w0, NOTCH_ZETA_ZERO, NOTCH_ZETA_POLE + (hi / lo - 1.0)).tustin(dt, Some(w0))
 }
 
-fn first_bending(plane: &PlaneLoop) -> Result<f64, String> {
-    plane
-        .modes
+/// The filters of a point, the same on both channels. `bending_rad_s[k]` holds bending mode k + 1
+/// at the point and its neighbours: the first mode is notched over its range across the
+/// neighbouring interval (it sits near the rigid crossover, where a wider notch costs phase); each
+/// further one over its range widened by the bending frequency's dispersion (`dispersed`, its
+/// extreme factors), so that it stays gain-stabilized in every dispersed vehicle; a low-pass
+/// above the first mode.
+pub fn filters(bending_rad_s: &[Vec<f64>], dispersed: [f64; 2], dt: f64) -> [Vec<Biquad>; 2] {
+    let range = |w: &[f64]| (w.iter().copied().fold(f64::INFINITY, f64::min), w.iter().copied().fold(0.0, f64::max));
+    let mut sections: Vec<Biquad> = bending_rad_s
         .iter()
-        .find(|m| m.kind == ModeKind::Bending)
-        .map(|m| m.omega_rad_s)
-        .ok_or_else(|| "the design needs at least one bending mode in the model (design.bending_modes)".into())
+        .enumerate()
+        .map(|(k, w)| {
+            let (lo, hi) = range(w);
+            if k == 0 { notch(lo, hi, dt) } else { notch(lo * dispersed[0], hi * dispersed[1], dt) }
+        })
+        .collect();
+    let first_hi = bending_rad_s.first().map_or(0.0, |w| range(w).1);
+    let lp = (LOW_PASS_RATIO * first_hi).min(0.8 * std::f64::consts::PI / dt);
+    sections.push(Section::low_pass(lp, LOW_PASS_ZETA).tustin(dt, Some(lp)));
+    [sections.clone(), sections]
+}
+
+/// The filters of every point of a schedule: `notched` bending modes, each over its frequencies at
+/// the point and its two neighbours (`filters`).
+pub fn point_filters(
+    loops: &[PlaneLoop],
+    notched: usize,
+    dispersed: [f64; 2],
+    dt: f64,
+) -> Result<Vec<[Vec<Biquad>; 2]>, String> {
+    let bending: Vec<Vec<f64>> = loops
+        .iter()
+        .map(|plane| {
+            let w: Vec<f64> =
+                plane.modes.iter().filter(|m| m.kind == ModeKind::Bending).map(|m| m.omega_rad_s).take(notched).collect();
+            if w.len() < notched {
+                return Err(format!(
+                    "design.notched_bending_modes = {notched}, but the model has {} bending modes (design.bending_modes)",
+                    w.len()
+                ));
+            }
+            Ok(w)
+        })
+        .collect::<Result<_, String>>()?;
+    let n = loops.len();
+    Ok((0..n)
+        .map(|i| {
+            let near = &bending[i.saturating_sub(1)..(i + 2).min(n)];
+            let modes: Vec<Vec<f64>> = (0..notched).map(|k| near.iter().map(|w| w[k]).collect()).collect();
+            filters(&modes, dispersed, dt)
+        })
+        .collect())
+}
+
+/// What a schedule point's design starts from besides its loop: its flight time, the measurements
+/// and command on the reference flight, and its filters.
+#[derive(Debug, Clone)]
+pub struct PointSpec {
+    pub time_s: f64,
+    pub reference: ([f64; 2], f64),
+    pub filters: [Vec<Biquad>; 2],
 }
 
 /// Every candidate design at one point, verified.
@@ -264,25 +312,23 @@ fn distance(a: &Tuning, b: &Tuning) -> f64 {
     (a.rho / b.rho).log10().abs() + (a.measurement_scale / b.measurement_scale).log10().abs()
 }
 
-/// Designs one plane's schedule. `loops` are at the schedule times, `mid_loops` at the midpoints;
-/// `references` gives each point's measurements and command on the reference flight.
+/// Designs one plane's schedule. `loops` and `specs` are at the schedule times, `mid_loops` at
+/// the midpoints.
 pub fn design(
     loops: &[PlaneLoop],
     mid_loops: &[PlaneLoop],
-    times_s: &[f64],
-    references: &[([f64; 2], f64)],
+    specs: &[PointSpec],
     dt: f64,
     noise: Noise,
     targets: &Targets,
 ) -> Result<PlaneSchedule, String> {
-    let bending: Vec<f64> = loops.iter().map(first_bending).collect::<Result<_, _>>()?;
     let n = loops.len();
-    let point_filters: Vec<[Vec<Biquad>; 2]> =
-        (0..n).map(|i| filters(&bending[i.saturating_sub(1)..(i + 2).min(n)], dt)).collect();
+    let times_s: Vec<f64> = specs.iter().map(|p| p.time_s).collect();
+    let point_filters: Vec<&[Vec<Biquad>; 2]> = specs.iter().map(|p| &p.filters).collect();
     let mut all: Vec<Vec<Candidate>> = (0..n)
         .into_par_iter()
         .map(|i| {
-            candidates(&loops[i], &point_filters[i], dt, noise, targets)
+            candidates(&loops[i], point_filters[i], dt, noise, targets)
                 .map_err(|e| format!("t = {} s: no tuning gives a design ({e})", times_s[i]))
         })
         .collect::<Result<_, _>>()?;
@@ -300,7 +346,7 @@ pub fn design(
             .par_iter()
             .map(|&p| {
                 let tunings = near(&all[p][path[p]].0, round + 1);
-                (p, designs(&loops[p], &point_filters[p], dt, noise, targets, &tunings).unwrap_or_default())
+                (p, designs(&loops[p], point_filters[p], dt, noise, targets, &tunings).unwrap_or_default())
             })
             .collect();
         for (p, c) in added {
@@ -313,7 +359,8 @@ pub fn design(
         .enumerate()
         .map(|(i, &k)| {
             let (tuning, controller, margins) = all[i][k].clone();
-            let controller = PlaneController { y_ref: references[i].0, u_ref: references[i].1, ..controller };
+            let (y_ref, u_ref) = specs[i].reference;
+            let controller = PlaneController { y_ref, u_ref, ..controller };
             let baseline = classical::tune(&loops[i], &controller.filters, dt, targets)
                 .map_err(|e| format!("t = {} s: classical baseline: {e}", times_s[i]))?;
             let filter_phase_at_crossover_deg = margins

@@ -440,6 +440,15 @@ pub struct Design {
     pub dispersed_flex_attenuation_db: f64,
     #[serde(default = "default_dispersed_pm")]
     pub dispersed_flex_phase_margin_deg: f64,
+    /// Bending modes the filters notch (default 1): the first over its frequency range across the
+    /// schedule interval, each further one over that range widened by the bending-frequency
+    /// dispersion, so that it stays gain-stabilized in every dispersed vehicle.
+    #[serde(default = "default_notched")]
+    pub notched_bending_modes: usize,
+}
+
+fn default_notched() -> usize {
+    1
 }
 
 fn default_dispersed_gm() -> f64 {
@@ -476,6 +485,7 @@ impl Default for Design {
             dispersed_rigid_phase_margin_deg: default_dispersed_pm(),
             dispersed_flex_attenuation_db: default_dispersed_gm(),
             dispersed_flex_phase_margin_deg: default_dispersed_pm(),
+            notched_bending_modes: default_notched(),
         }
     }
 }

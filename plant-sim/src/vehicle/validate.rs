@@ -418,6 +418,19 @@ pub(super) fn check(v: &Vehicle, thrust_tables: &[Option<Table>], text: &str) ->
             format!("{} must be between 1 and {}", d.bending_modes, crate::dynamics::MAX_MODES),
         ));
     }
+    // One biquad per notch and the low-pass must fit fc-core's cascade.
+    let notches = fc_core::table::MAX_SECTIONS - 1;
+    if !(1..=notches.min(d.bending_modes)).contains(&d.notched_bending_modes) {
+        return Err(c.err(
+            "design.notched_bending_modes",
+            format!(
+                "{} must be between 1 and {} (the modelled bending modes, and fc-core's {} filter sections per channel less the low-pass)",
+                d.notched_bending_modes,
+                notches.min(d.bending_modes),
+                fc_core::table::MAX_SECTIONS
+            ),
+        ));
+    }
     let pendulums: usize = s.tanks.iter().map(|t| t.slosh_harmonics.unwrap_or(1)).sum();
     if pendulums > crate::dynamics::MAX_PENDULUMS {
         return Err(c.err(
