@@ -182,10 +182,22 @@ fn a_second_run_on_one_thread_is_byte_identical_and_the_exit_status_follows_the_
     }
 }
 
+/// And the faster pendulum estimate where it meets them: docs/design.md says 27 of the 31 points
+/// (the others, at max q, take the slower one).
 #[test]
 fn the_example_meets_its_targets_at_every_point_and_midpoint() {
     let m = margins();
     assert!(m["meets_targets"].as_bool().unwrap(), "{:#?}", m["violations"]);
+    let noise: Vec<f64> = m["times"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|t| t["kind"] == "point")
+        .map(|t| t["pitch"]["tuning"]["slosh_rate_noise_m_s"].as_f64().unwrap())
+        .collect();
+    let [fast, slow] = lvgen::synth::schedule::PENDULUM_NOISES_M_S;
+    assert!(noise.iter().all(|n| *n == fast || *n == slow), "{noise:?}");
+    assert_eq!(noise.iter().filter(|n| **n == fast).count(), 27, "{noise:?}");
 }
 
 /// The branch the example never takes: a vehicle whose targets no tuning meets (a 20 dB rigid

@@ -17,7 +17,8 @@ use plant_sim::{Model, Vehicle};
 
 const DT: f64 = 0.01;
 const NOISE: Noise = Noise { attitude_rad: 1e-4, rate_rad_s: 2e-4 };
-const TUNING: Tuning = Tuning { rho: 100.0, measurement_scale: 10.0, velocity_weight: 10.0 };
+const TUNING: Tuning =
+    Tuning { rho: 100.0, measurement_scale: 10.0, velocity_weight: 10.0, slosh_rate_noise_m_s: 0.03 };
 
 fn pitch_loop_at(t: f64) -> (Vehicle, PlaneLoop) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher/kestrel2.toml");

@@ -19,8 +19,8 @@
 //! point for the best margins). Kalman: process noise through the wind input (a wind angle of
 //! attack of `WIND_ALPHA_RAD` per sample), through the command input (`COMMAND_NOISE_RAD`,
 //! which keeps the loop at the plant input close to the LQR's, loop transfer recovery in the
-//! Doyle-Stein sense) and on the pendulum velocities (`SLOSH_RATE_NOISE_M_S`); measurement noise
-//! the sensors' own `noise_std` times a tuning factor.
+//! Doyle-Stein sense) and on the pendulum velocities (a tuning knob, `SLOSH_RATE_NOISE_M_S` at
+//! least); measurement noise the sensors' own `noise_std` times a tuning factor.
 
 use super::lqr::{SynthError, dkalman_gain, dlqr_gain};
 use super::notch::Biquad;
@@ -43,7 +43,8 @@ pub const DELTA_SCALE_RAD: f64 = 0.017_453_292_519_943_295;
 pub const WIND_ALPHA_RAD: f64 = 0.02;
 /// Standard deviation of the process noise on each pendulum's velocity per sample: the estimator
 /// then tracks the pendulums instead of cancelling them at one frequency, which a pendulum that
-/// moves by percents between schedule points defeats.
+/// moves by percents between schedule points defeats. The lower of the levels the schedule tries
+/// (`schedule::PENDULUM_NOISES_M_S`).
 pub const SLOSH_RATE_NOISE_M_S: f64 = 0.03;
 /// Standard deviation of the fictitious command noise per sample (loop transfer recovery).
 pub const COMMAND_NOISE_RAD: f64 = 0.01;
@@ -83,6 +84,8 @@ pub struct Tuning {
     pub rho: f64,
     pub measurement_scale: f64,
     pub velocity_weight: f64,
+    /// Process noise on each pendulum's velocity per sample (m/s), see `SLOSH_RATE_NOISE_M_S`.
+    pub slosh_rate_noise_m_s: f64,
 }
 
 /// Designs the LQG of a plane.
@@ -113,7 +116,7 @@ pub fn design(
     let mut w = &bw * bw.transpose() * WIND_ALPHA_RAD.powi(2) + &bu * bu.transpose() * COMMAND_NOISE_RAD.powi(2);
     for (i, s) in d.states.iter().enumerate() {
         if s.starts_with("slosh_dot") {
-            w[(i, i)] += SLOSH_RATE_NOISE_M_S.powi(2);
+            w[(i, i)] += tuning.slosh_rate_noise_m_s.powi(2);
         }
     }
     let s2 = tuning.measurement_scale.powi(2);

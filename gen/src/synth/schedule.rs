@@ -1,8 +1,8 @@
 //! The gain schedule of one plane: a controller per schedule point, tuned on the full-order loop,
 //! then checked at every midpoint with the interpolated controller fc-core will run there.
 //!
-//! Per point, LQG designs over a grid of tunings (`RHO_GRID` x `MEASUREMENT_SCALES`) are each
-//! verified on the full plant. The tuning path along the schedule is then chosen by dynamic
+//! Per point, LQG designs over a grid of tunings (`RHO_GRID` x `MEASUREMENT_SCALES`, at the first
+//! of `PENDULUM_NOISES_M_S` that meets the targets) are each verified on the full plant. The tuning path along the schedule is then chosen by dynamic
 //! programming: among the designs that meet every target, the path with the least change of
 //! tuning (in decades) from point to point, so that neighbouring controllers are alike and their
 //! interpolation is sound; a point with no design that meets its targets takes its best (largest
@@ -143,18 +143,36 @@ fn candidates(
 ) -> Result<Vec<Candidate>, String> {
     let grid: Vec<(f64, f64)> =
         MEASUREMENT_SCALES.iter().flat_map(|&m| RHO_GRID.iter().map(move |&r| (r, m))).collect();
-    let mut out = designs(plane, filters, dt, noise, targets, &grid)?;
-    for round in 0..REFINEMENTS as u32 {
-        if out.iter().any(|c| c.2.violations.is_empty()) {
+    let mut all = Vec::new();
+    for &pendulum in &PENDULUM_NOISES_M_S {
+        let mut out = designs(plane, filters, dt, noise, targets, &grid, pendulum)?;
+        for round in 0..REFINEMENTS as u32 {
+            if out.iter().any(|c| c.2.violations.is_empty()) {
+                break;
+            }
+            let Some(best) = out.iter().max_by(|a, b| a.2.worst_slack(targets).total_cmp(&b.2.worst_slack(targets)))
+            else {
+                break;
+            };
+            out.extend(
+                designs(plane, filters, dt, noise, targets, &near(&best.0, round), pendulum).unwrap_or_default(),
+            );
+        }
+        let met = out.iter().any(|c| c.2.violations.is_empty());
+        all.extend(out);
+        if met {
             break;
         }
-        let Some(best) = out.iter().max_by(|a, b| a.2.worst_slack(targets).total_cmp(&b.2.worst_slack(targets))) else {
-            break;
-        };
-        out.extend(designs(plane, filters, dt, noise, targets, &near(&best.0, round)).unwrap_or_default());
     }
-    Ok(out)
+    Ok(all)
 }
+
+/// The process noise on the pendulums' velocities, tried in this order at each point: the first
+/// whose grid (refined) meets the nominal targets is the point's. A faster pendulum estimate
+/// tolerates the pendulum's frequency error but costs rigid margin where the pendulums sit near
+/// the crossover (docs/design.md measures the levels: on the example 0.06 then 0.03 m/s cut the
+/// dispersed misses from 34 % to 14 % of the draws; 0.1 and 0.15 did worse).
+pub const PENDULUM_NOISES_M_S: [f64; 2] = [0.06, super::lqg::SLOSH_RATE_NOISE_M_S];
 
 /// Six tunings around `t`, closer at each refinement round: rho by a quarter decade and the
 /// measurement scale by 30 %, halved each round.
@@ -182,11 +200,12 @@ fn designs(
     noise: Noise,
     targets: &Targets,
     tunings: &[(f64, f64)],
+    slosh_rate_noise_m_s: f64,
 ) -> Result<Vec<Candidate>, String> {
     let mut out = Vec::new();
     let mut first_error = None;
     for &(rho, measurement_scale) in tunings {
-        let tuning = Tuning { rho, measurement_scale, velocity_weight: VELOCITY_WEIGHT };
+        let tuning = Tuning { rho, measurement_scale, velocity_weight: VELOCITY_WEIGHT, slosh_rate_noise_m_s };
         let made = lqg::design(plane, dt, tuning, noise, filters.clone()).map_err(|e| e.to_string()).and_then(|c| {
             let m = c.lti(dt).and_then(|k| verify(plane, &k, dt, targets)).map_err(|e| e.to_string())?;
             Ok((tuning, c, m))
@@ -309,7 +328,9 @@ fn repair_midpoints(
 
 /// Distance between two tunings in decades.
 fn distance(a: &Tuning, b: &Tuning) -> f64 {
-    (a.rho / b.rho).log10().abs() + (a.measurement_scale / b.measurement_scale).log10().abs()
+    (a.rho / b.rho).log10().abs()
+        + (a.measurement_scale / b.measurement_scale).log10().abs()
+        + (a.slosh_rate_noise_m_s / b.slosh_rate_noise_m_s).log10().abs()
 }
 
 /// Designs one plane's schedule. `loops` and `specs` are at the schedule times, `mid_loops` at
@@ -345,8 +366,10 @@ pub fn design(
         let added: Vec<(usize, Vec<Candidate>)> = neighbours
             .par_iter()
             .map(|&p| {
-                let tunings = near(&all[p][path[p]].0, round + 1);
-                (p, designs(&loops[p], point_filters[p], dt, noise, targets, &tunings).unwrap_or_default())
+                let chosen = &all[p][path[p]].0;
+                let tunings = near(chosen, round + 1);
+                let pendulum = chosen.slosh_rate_noise_m_s;
+                (p, designs(&loops[p], point_filters[p], dt, noise, targets, &tunings, pendulum).unwrap_or_default())
             })
             .collect();
         for (p, c) in added {
