@@ -464,6 +464,8 @@ fn fly_tables(vehicle: &Path) -> plant_sim::summary::Summary {
 /// on a vehicle whose every bending mode is 20 % low (the vibration test's frequencies x 0.8, so
 /// the update softens the structure to match) with the modal, measured and slosh damping halved
 /// fail with bending mode 2 named as ringing in pitch; the nominal vehicle's flight does not ring.
+/// The ring is a limit cycle through the actuators' free play and friction, which the linear
+/// verification does not model (docs/design.md): without them the same vehicle does not ring.
 #[test]
 fn a_ringing_bending_mode_fails_the_flight_with_its_name() {
     let nominal = fly_tables(&examples().join("kestrel2.toml"));
@@ -473,6 +475,20 @@ fn a_ringing_bending_mode_fails_the_flight_with_its_name() {
     assert!(rang.ringing.iter().any(|r| r.plane == "pitch" && r.mode == 2), "{:?}", rang.ringing);
     let exceeded = rang.exceeded(&Default::default(), 6.0);
     assert!(exceeded.iter().any(|e| e.starts_with("bending mode 2 (pitch) rings at")), "{exceeded:?}");
+    let path = soft.path().join("kestrel2.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let without: String = text
+        .lines()
+        .map(|l| match l.split_once(" = ") {
+            Some(("backlash_deg", _)) => "backlash_deg = 0.0".to_owned(),
+            Some(("friction_n_m", _)) => "friction_n_m = 0.0".to_owned(),
+            _ => l.to_owned(),
+        } + "\n")
+        .collect();
+    assert_eq!(without.matches("backlash_deg = 0.0").count(), 2, "both engines' free play");
+    std::fs::write(&path, without).unwrap();
+    let smooth = fly_tables(&path);
+    assert!(smooth.ringing.is_empty(), "{:?}", smooth.ringing);
 }
 
 /// A dispersion no design can hold (the actuator down to a tenth of its bandwidth) is reported as
