@@ -69,7 +69,9 @@ report=$out/report.txt
 : >"$report"
 echo "== cross: the example's tables and a recorded closed-loop flight (host)"
 cargo build --release --quiet -p gen -p plant-sim
-./target/release/gen design "$vehicle" -o "$out/design" --allow-violations --wind "$wind" >"$out/design.log"
+# Only the tables are needed here: without the dispersed Monte Carlo and the design-wind flight
+# (verification only, the tables do not depend on them) the design takes half the time.
+./target/release/gen design "$vehicle" -o "$out/design" --allow-violations --draws 0 >"$out/design.log"
 host_digest=$(fly host "$vehicle" --tables "$out/design/tables.bin" --wind "$wind" --record-frames "$out/frames.bin")
 [ -n "$host_digest" ] || exit 1
 echo "host: command digest $host_digest" | tee -a "$report"

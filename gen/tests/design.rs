@@ -10,13 +10,46 @@ fn examples() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher")
 }
 
+/// The `gen` program these tests run: the release build when it is newer than every source it is
+/// built from (`tests/run.sh` builds it first; it runs a design in two thirds of the time), else
+/// this build's own.
+fn gen_program() -> PathBuf {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let release = root.join("target/release/gen");
+    fn newest(dir: &Path) -> std::time::SystemTime {
+        std::fs::read_dir(dir)
+            .into_iter()
+            .flatten()
+            .flatten()
+            .map(|e| {
+                let path = e.path();
+                if path.is_dir() {
+                    newest(&path)
+                } else {
+                    e.metadata().and_then(|m| m.modified()).unwrap_or(std::time::UNIX_EPOCH)
+                }
+            })
+            .max()
+            .unwrap_or(std::time::UNIX_EPOCH)
+    }
+    let sources = ["gen/src", "plant-sim/src", "fc-core/src", "Cargo.lock"].map(|p| newest(&root.join(p)));
+    let fresh =
+        std::fs::metadata(&release).and_then(|m| m.modified()).is_ok_and(|built| sources.iter().all(|s| *s <= built));
+    if fresh { release } else { PathBuf::from(env!("CARGO_BIN_EXE_gen")) }
+}
+
+/// Dispersed draws per point and plane in these tests' runs of the example (the vehicle file's 40
+/// are the README's run, `tests/tests/readme.rs`): enough to check the Monte Carlo's structure and
+/// its independence of the thread count.
+const DRAWS: &str = "10";
+
 /// `gen design` of the example into `dir` on `threads` worker threads (rayon's pool, which
 /// faer's parallel kernels share).
 fn design(dir: &Path, threads: usize, extra: &[&str]) -> Output {
     let vehicle = examples().join("kestrel2.toml");
-    Command::new(env!("CARGO_BIN_EXE_gen"))
+    Command::new(gen_program())
         .env("RAYON_NUM_THREADS", threads.to_string())
-        .args(["design", vehicle.to_str().unwrap(), "-o", dir.to_str().unwrap()])
+        .args(["design", vehicle.to_str().unwrap(), "-o", dir.to_str().unwrap(), "--draws", DRAWS])
         .args(extra)
         .output()
         .unwrap()
@@ -42,7 +75,7 @@ fn variant(edit: impl Fn(&str) -> String) -> tempfile::TempDir {
 /// `gen design kestrel2.toml -o out` in a variant's folder, without the dispersed Monte Carlo
 /// (what these runs check does not depend on it; the example's run has it).
 fn design_variant(dir: &Path, extra: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_gen"))
+    Command::new(gen_program())
         .current_dir(dir)
         .args(["design", "kestrel2.toml", "-o", "out", "--draws", "0"])
         .args(extra)
@@ -145,14 +178,14 @@ fn margins_cover_every_point_and_midpoint_of_both_planes() {
     assert_eq!(aero, 31 * 2 * 4);
     let slack: Vec<f64> = s.iter().map(|c| c["worst_slack"].as_f64().unwrap()).collect();
     assert!(slack.windows(2).all(|w| w[0] <= w[1]));
-    // The dispersed Monte Carlo: every point and plane, the example's 40 draws of 8 parameters
-    // each, and every parameter ranked.
+    // The dispersed Monte Carlo: every point and plane, the run's draws of 8 parameters each,
+    // and every parameter ranked.
     let d = &m["dispersed"];
     let points = d["points"].as_array().unwrap();
     assert_eq!(points.len(), 31 * 2);
     for p in points {
         let draws = p["draws"].as_array().unwrap();
-        assert_eq!(draws.len(), 40);
+        assert_eq!(draws.len().to_string(), DRAWS);
         assert!(draws.iter().all(|x| x["values"].as_array().unwrap().len() == 8 && x["worst_slack"].is_number()));
     }
     assert_eq!(d["drivers"].as_array().unwrap().len(), 8);
@@ -510,7 +543,7 @@ fn a_dispersion_no_design_holds_is_ranked_first() {
             1,
         )
     });
-    let out = Command::new(env!("CARGO_BIN_EXE_gen"))
+    let out = Command::new(gen_program())
         .current_dir(dir.path())
         .args(["design", "kestrel2.toml", "-o", "out", "--draws", "10"])
         .output()

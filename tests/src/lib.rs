@@ -82,6 +82,9 @@ pub fn example_tables() -> &'static Path {
                     "-o",
                     fresh.to_str().unwrap_or_default(),
                     "--allow-violations",
+                    // The tables do not depend on the dispersed Monte Carlo (verification only).
+                    "--draws",
+                    "0",
                 ],
             );
             assert!(out.status.success(), "gen design: {}", String::from_utf8_lossy(&out.stderr));
