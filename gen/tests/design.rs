@@ -14,34 +14,34 @@ fn examples() -> PathBuf {
 /// built from (`tests/run.sh` builds it first; it runs a design in two thirds of the time), else
 /// this build's own.
 fn gen_program() -> PathBuf {
+    use std::time::{SystemTime, UNIX_EPOCH};
+    fn modified(path: &Path) -> SystemTime {
+        std::fs::metadata(path).and_then(|m| m.modified()).unwrap_or(UNIX_EPOCH)
+    }
+    fn newest(dir: &Path) -> SystemTime {
+        let entries = std::fs::read_dir(dir).into_iter().flatten().flatten();
+        entries
+            .map(|e| if e.path().is_dir() { newest(&e.path()) } else { modified(&e.path()) })
+            .max()
+            .unwrap_or(UNIX_EPOCH)
+    }
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let release = root.join("target/release/gen");
-    fn newest(dir: &Path) -> std::time::SystemTime {
-        std::fs::read_dir(dir)
-            .into_iter()
-            .flatten()
-            .flatten()
-            .map(|e| {
-                let path = e.path();
-                if path.is_dir() {
-                    newest(&path)
-                } else {
-                    e.metadata().and_then(|m| m.modified()).unwrap_or(std::time::UNIX_EPOCH)
-                }
-            })
-            .max()
-            .unwrap_or(std::time::UNIX_EPOCH)
-    }
-    let sources = ["gen/src", "plant-sim/src", "fc-core/src", "Cargo.lock"].map(|p| newest(&root.join(p)));
-    let fresh =
-        std::fs::metadata(&release).and_then(|m| m.modified()).is_ok_and(|built| sources.iter().all(|s| *s <= built));
+    // What the gen program is built from: its crate, the two it depends on, and the manifests.
+    let sources = ["gen", "plant-sim", "fc-core"]
+        .iter()
+        .flat_map(|c| [newest(&root.join(c).join("src")), modified(&root.join(c).join("Cargo.toml"))])
+        .chain(["Cargo.toml", "Cargo.lock"].map(|f| modified(&root.join(f))))
+        .max()
+        .unwrap_or(UNIX_EPOCH);
+    let fresh = release.is_file() && modified(&release) >= sources;
     if fresh { release } else { PathBuf::from(env!("CARGO_BIN_EXE_gen")) }
 }
 
 /// Dispersed draws per point and plane in these tests' runs of the example (the vehicle file's 40
 /// are the README's run, `tests/tests/readme.rs`): enough to check the Monte Carlo's structure and
 /// its independence of the thread count.
-const DRAWS: &str = "10";
+const DRAWS: usize = 10;
 
 /// `gen design` of the example into `dir` on `threads` worker threads (rayon's pool, which
 /// faer's parallel kernels share).
@@ -49,7 +49,7 @@ fn design(dir: &Path, threads: usize, extra: &[&str]) -> Output {
     let vehicle = examples().join("kestrel2.toml");
     Command::new(gen_program())
         .env("RAYON_NUM_THREADS", threads.to_string())
-        .args(["design", vehicle.to_str().unwrap(), "-o", dir.to_str().unwrap(), "--draws", DRAWS])
+        .args(["design", vehicle.to_str().unwrap(), "-o", dir.to_str().unwrap(), "--draws", &DRAWS.to_string()])
         .args(extra)
         .output()
         .unwrap()
@@ -185,7 +185,7 @@ fn margins_cover_every_point_and_midpoint_of_both_planes() {
     assert_eq!(points.len(), 31 * 2);
     for p in points {
         let draws = p["draws"].as_array().unwrap();
-        assert_eq!(draws.len().to_string(), DRAWS);
+        assert_eq!(draws.len(), DRAWS);
         assert!(draws.iter().all(|x| x["values"].as_array().unwrap().len() == 8 && x["worst_slack"].is_number()));
     }
     assert_eq!(d["drivers"].as_array().unwrap().len(), 8);
@@ -228,7 +228,7 @@ fn the_example_meets_its_targets_at_every_point_and_midpoint() {
         .filter(|t| t["kind"] == "point")
         .map(|t| t["pitch"]["tuning"]["slosh_rate_noise_m_s"].as_f64().unwrap())
         .collect();
-    let [fast, slow] = lvgen::synth::schedule::PENDULUM_NOISES_M_S;
+    let [fast, slow] = lvgen::synth::schedule::SLOSH_RATE_NOISES_M_S;
     assert!(noise.iter().all(|n| *n == fast || *n == slow), "{noise:?}");
     assert_eq!(noise.iter().filter(|n| **n == fast).count(), 27, "{noise:?}");
 }

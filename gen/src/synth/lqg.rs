@@ -44,7 +44,7 @@ pub const WIND_ALPHA_RAD: f64 = 0.02;
 /// Standard deviation of the process noise on each pendulum's velocity per sample: the estimator
 /// then tracks the pendulums instead of cancelling them at one frequency, which a pendulum that
 /// moves by percents between schedule points defeats. The lower of the levels the schedule tries
-/// (`schedule::PENDULUM_NOISES_M_S`).
+/// (`schedule::SLOSH_RATE_NOISES_M_S`).
 pub const SLOSH_RATE_NOISE_M_S: f64 = 0.03;
 /// Standard deviation of the fictitious command noise per sample (loop transfer recovery).
 pub const COMMAND_NOISE_RAD: f64 = 0.01;

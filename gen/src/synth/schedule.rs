@@ -2,8 +2,8 @@
 //! then checked at every midpoint with the interpolated controller fc-core will run there.
 //!
 //! Per point, LQG designs over a grid of tunings (`RHO_GRID` x `MEASUREMENT_SCALES`, at the first
-//! of `PENDULUM_NOISES_M_S` that meets the targets) are each verified on the full plant. The tuning path along the schedule is then chosen by dynamic
-//! programming: among the designs that meet every target, the path with the least change of
+//! of `SLOSH_RATE_NOISES_M_S` that meets the targets) are each verified on the full plant. The
+//! tuning path along the schedule is then chosen by dynamic programming: among the designs that meet every target, the path with the least change of
 //! tuning (in decades) from point to point, so that neighbouring controllers are alike and their
 //! interpolation is sound; a point with no design that meets its targets takes its best (largest
 //! worst slack) and is reported. Each midpoint's plant is linearized at the midpoint time and
@@ -144,7 +144,7 @@ fn candidates(
     let grid: Vec<(f64, f64)> =
         MEASUREMENT_SCALES.iter().flat_map(|&m| RHO_GRID.iter().map(move |&r| (r, m))).collect();
     let mut all = Vec::new();
-    for &pendulum in &PENDULUM_NOISES_M_S {
+    for &pendulum in &SLOSH_RATE_NOISES_M_S {
         let mut out = designs(plane, filters, dt, noise, targets, &grid, pendulum)?;
         for round in 0..REFINEMENTS as u32 {
             if out.iter().any(|c| c.2.violations.is_empty()) {
@@ -172,7 +172,7 @@ fn candidates(
 /// tolerates the pendulum's frequency error but costs rigid margin where the pendulums sit near
 /// the crossover (docs/design.md measures the levels: on the example 0.06 then 0.03 m/s cut the
 /// dispersed misses from 34 % to 14 % of the draws; 0.1 and 0.15 did worse).
-pub const PENDULUM_NOISES_M_S: [f64; 2] = [0.06, super::lqg::SLOSH_RATE_NOISE_M_S];
+pub const SLOSH_RATE_NOISES_M_S: [f64; 2] = [0.06, super::lqg::SLOSH_RATE_NOISE_M_S];
 
 /// Six tunings around `t`, closer at each refinement round: rho by a quarter decade and the
 /// measurement scale by 30 %, halved each round.
@@ -345,11 +345,10 @@ pub fn design(
 ) -> Result<PlaneSchedule, String> {
     let n = loops.len();
     let times_s: Vec<f64> = specs.iter().map(|p| p.time_s).collect();
-    let point_filters: Vec<&[Vec<Biquad>; 2]> = specs.iter().map(|p| &p.filters).collect();
     let mut all: Vec<Vec<Candidate>> = (0..n)
         .into_par_iter()
         .map(|i| {
-            candidates(&loops[i], point_filters[i], dt, noise, targets)
+            candidates(&loops[i], &specs[i].filters, dt, noise, targets)
                 .map_err(|e| format!("t = {} s: no tuning gives a design ({e})", times_s[i]))
         })
         .collect::<Result<_, _>>()?;
@@ -369,7 +368,7 @@ pub fn design(
                 let chosen = &all[p][path[p]].0;
                 let tunings = near(chosen, round + 1);
                 let pendulum = chosen.slosh_rate_noise_m_s;
-                (p, designs(&loops[p], point_filters[p], dt, noise, targets, &tunings, pendulum).unwrap_or_default())
+                (p, designs(&loops[p], &specs[p].filters, dt, noise, targets, &tunings, pendulum).unwrap_or_default())
             })
             .collect();
         for (p, c) in added {
