@@ -4,7 +4,7 @@
 //! line `error: ...` on stderr and exits 1 (2 for bad arguments, from clap). Vehicle warnings
 //! go to stderr as `warning: ...` lines and never change the exit code.
 
-use crate::{inspect, lti, plot, synth, times};
+use crate::{campaign, inspect, lti, plot, synth, times};
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use plant_sim::log::write_atomically;
@@ -80,6 +80,53 @@ pub enum Command {
         /// `[dispersions] draws`; 0 skips the dispersed Monte Carlo).
         #[arg(long)]
         draws: Option<usize>,
+    },
+    /// A Monte Carlo campaign: dispersed closed-loop flights of the first-stage burn with
+    /// fc-core running the tables; writes `campaign.json`, `results.csv` (one row per run) and
+    /// `summary.json` (percentiles, failing runs, ranking) into the output directory.
+    Montecarlo {
+        #[command(flatten)]
+        common: Common,
+        /// The tables to fly (`tables.bin` of `gen design`).
+        #[arg(long)]
+        tables: PathBuf,
+        /// Runs of the campaign.
+        #[arg(long)]
+        runs: usize,
+        /// Output directory (created if missing).
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Fly only run I (0-based): the same flight as inside the campaign.
+        #[arg(long, conflicts_with = "shard")]
+        run: Option<usize>,
+        /// Fly only shard K of M (runs i with i mod M = K - 1), for `gen montecarlo-merge`.
+        #[arg(long)]
+        shard: Option<String>,
+        /// A wind file; repeat for several (each run flies one, drawn, its speeds scaled by the
+        /// `wind_speed` dispersion). None: calm air.
+        #[arg(long)]
+        wind: Vec<PathBuf>,
+        /// Campaign seed (default: the vehicle's `[dispersions] seed`).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Threads (default: one per core); the results do not depend on it.
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Exit 0 even when runs fail (they are listed either way).
+        #[arg(long)]
+        allow_failures: bool,
+    },
+    /// Merge the directories of a campaign's shards into the table one machine writes.
+    MontecarloMerge {
+        /// The shards' output directories.
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        /// Output directory of the whole campaign.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// The summary as JSON on stdout.
+        #[arg(long)]
+        json: bool,
     },
     /// Fly the reference trajectory (baseline attitude loop, calm air) and save its history.
     Trajectory {
@@ -392,6 +439,21 @@ pub fn run(cli: &Cli) -> Result<String> {
             }
             Ok(text + &format!("wrote {} (tables.bin, tables.json, margins.json, flights.json)\n", output.display()))
         }
+        Command::Montecarlo { common, tables, runs, output, run: only, shard, wind, seed, threads, allow_failures } => {
+            montecarlo(common, tables, *runs, output, *only, shard.as_deref(), wind, *seed, *threads, *allow_failures)
+        }
+        Command::MontecarloMerge { shards, output, json } => {
+            let parts =
+                shards.iter().map(|d| campaign::read(d)).collect::<Result<Vec<_>, _>>().map_err(anyhow::Error::msg)?;
+            let (identity, table) = campaign::table::merge(parts).map_err(anyhow::Error::msg)?;
+            let summary = campaign::write(output, &identity, &table).map_err(anyhow::Error::msg)?;
+            let text = output_fmt(*json, &summary, campaign::summary::Summary::render)?;
+            Ok(if *json {
+                text
+            } else {
+                text + &format!("wrote {} (campaign.json, results.csv, summary.json)\n", output.display())
+            })
+        }
         Command::Trajectory { common, output } => {
             let vehicle = load(common)?;
             vehicle.require_engines()?;
@@ -457,6 +519,83 @@ pub fn run(cli: &Cli) -> Result<String> {
             output_fmt(common.json, &report, inspect::SloshReport::render)
         }
     }
+}
+
+/// `gen montecarlo`.
+#[allow(clippy::too_many_arguments)]
+fn montecarlo(
+    common: &Common,
+    tables: &std::path::Path,
+    runs: usize,
+    output: &std::path::Path,
+    only: Option<usize>,
+    shard: Option<&str>,
+    wind_files: &[PathBuf],
+    seed: Option<u64>,
+    threads: usize,
+    allow_failures: bool,
+) -> Result<String> {
+    let vehicle = load(common)?;
+    vehicle.require_engines()?;
+    if runs == 0 {
+        anyhow::bail!("--runs: a campaign needs at least one run");
+    }
+    if let Some(i) = only.filter(|&i| i >= runs) {
+        anyhow::bail!("--run: run {i} is not among the {runs} runs (0 to {})", runs - 1);
+    }
+    let shard = shard.map(campaign::parse_shard).transpose().map_err(anyhow::Error::msg)?;
+    let bytes = std::fs::read(tables).with_context(|| format!("{}: cannot read", tables.display()))?;
+    let mut winds = Vec::new();
+    for path in wind_files {
+        let name = path.file_name().map_or("wind".into(), |n| n.to_string_lossy().into_owned());
+        winds.push((name, plant_sim::wind::Wind::load(path)?));
+    }
+    let model = Model::new(&vehicle);
+    let c = campaign::Campaign::new(&model, bytes, winds, seed)
+        .map_err(anyhow::Error::msg)
+        .with_context(|| format!("{} with {}", common.vehicle.display(), tables.display()))?;
+    let indices = match only {
+        Some(i) => vec![i],
+        None => campaign::shard_indices(runs, shard),
+    };
+    let bar =
+        if common.json { indicatif::ProgressBar::hidden() } else { indicatif::ProgressBar::new(indices.len() as u64) };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {per_sec}, {eta} left")
+            .map_err(|e| anyhow::anyhow!("{e}"))?,
+    );
+    let start = std::time::Instant::now();
+    let flown = c.fly_all(&indices, threads, &|| bar.inc(1)).map_err(anyhow::Error::msg)?;
+    bar.finish_and_clear();
+    let wall_s = start.elapsed().as_secs_f64();
+    let identity = c.identity(runs, shard);
+    let identity = match only {
+        Some(i) => campaign::table::Identity { shard: Some(format!("run {i}")), ..identity },
+        None => identity,
+    };
+    let table = campaign::table::Table::from_runs(&c, &flown);
+    let summary = campaign::write(output, &identity, &table).map_err(anyhow::Error::msg)?;
+    let mut text = output_fmt(common.json, &summary, campaign::summary::Summary::render)?;
+    if !common.json {
+        let used = if threads == 0 { rayon::current_num_threads() } else { threads };
+        let rate = flown.len() as f64 / wall_s;
+        text += &format!(
+            "flown in {wall_s:.1} s on {used} threads: {rate:.2} runs/s, {:.2} s per run per thread\nwrote {} (campaign.json, results.csv, summary.json)\n",
+            used as f64 / rate,
+            output.display()
+        );
+    }
+    if summary.failed > 0 && !allow_failures {
+        print!("{text}");
+        anyhow::bail!(
+            "{}: {} of {} runs failed (listed above and in {}); --allow-failures accepts them",
+            common.vehicle.display(),
+            summary.failed,
+            summary.runs,
+            output.join("summary.json").display()
+        );
+    }
+    Ok(text)
 }
 
 /// `gen lti notch` output.

@@ -30,21 +30,24 @@ pub struct Flight {
     pub pass: bool,
 }
 
-/// One flight of the first-stage burn with fc-core running `tables`: the summary and the
-/// digest of every command.
+/// The verification flight's conditions: the first-stage burn through `wind`, noise from `seed`.
+pub fn first_stage(model: &Model, wind: &Wind, seed: u64) -> Scenario {
+    let mut scenario = Scenario::nominal(model, model.vehicle.first_stage_end_s());
+    scenario.seed = seed;
+    scenario.wind = wind.clone();
+    scenario
+}
+
+/// One flight with fc-core running `tables`: the summary and the digest of every command.
 pub fn fly(
     model: &Model,
     coefficients: &Coefficients,
     tables: &[u8],
-    wind: &Wind,
-    seed: u64,
+    scenario: Scenario,
 ) -> Result<(Summary, u64), String> {
     let table = Table::load(tables).map_err(|e| format!("the tables do not load: {e:?}"))?;
     let mut controller = fc_core::tick::Controller::new(table).map_err(|e| format!("{e:?}"))?;
     let mut digested = Digested::new(&mut controller);
-    let mut scenario = Scenario::nominal(model, model.vehicle.first_stage_end_s());
-    scenario.seed = seed;
-    scenario.wind = wind.clone();
     let summary = Simulation::new(model, coefficients, scenario).run(&mut digested, None);
     Ok((summary, digested.digest.value()))
 }
@@ -58,7 +61,7 @@ pub fn verify(model: &Model, tables: &[u8], cases: &[(String, Wind)]) -> Result<
     cases
         .par_iter()
         .map(|(case, wind)| {
-            let (summary, digest) = fly(model, &coefficients, tables, wind, 1)?;
+            let (summary, digest) = fly(model, &coefficients, tables, first_stage(model, wind, 1))?;
             let exceeded = summary.exceeded(&model.vehicle.spec.limits, gimbal_limit_deg);
             Ok(Flight {
                 case: case.clone(),

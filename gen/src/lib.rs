@@ -8,6 +8,7 @@
 //! `fc-core` flies (`design`). `cli` is the command line; each command's logic lives in its own
 //! module so that tests and other tools can call it without a process.
 
+pub mod campaign;
 pub mod cli;
 pub mod design;
 pub mod flight;
@@ -16,5 +17,6 @@ pub mod linalg;
 pub mod linearize;
 pub mod lti;
 pub mod plot;
+pub mod stats;
 pub mod synth;
 pub mod times;

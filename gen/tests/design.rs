@@ -304,7 +304,9 @@ fn fc_core_flies_the_tables_through_the_design_wind_deterministically() {
     let model = plant_sim::Model::new(&v);
     let coefficients = plant_sim::coefficients::Coefficients::new(&model, v.spec.design.bending_modes).unwrap();
     let wind = plant_sim::wind::Wind::load(&examples().join("../wind/design-wind.toml")).unwrap();
-    let run = |seed| lvgen::flight::fly(&model, &coefficients, &bytes, &wind, seed).unwrap();
+    let run = |seed| {
+        lvgen::flight::fly(&model, &coefficients, &bytes, lvgen::flight::first_stage(&model, &wind, seed)).unwrap()
+    };
     let (s, digest) = run(1);
     assert!(s.finite && s.duration_s > 150.0, "{s:?}");
     // Through the 60 m/s shear and the gust at max q: well inside the 6 deg gimbal limit, and
@@ -490,7 +492,7 @@ fn fly_tables(vehicle: &Path) -> plant_sim::summary::Summary {
     let v = plant_sim::Vehicle::load(vehicle).unwrap();
     let model = plant_sim::Model::new(&v);
     let co = plant_sim::coefficients::Coefficients::new(&model, v.spec.design.bending_modes).unwrap();
-    lvgen::flight::fly(&model, &co, &tables, &wind, 1).unwrap().0
+    lvgen::flight::fly(&model, &co, &tables, lvgen::flight::first_stage(&model, &wind, 1)).unwrap().0
 }
 
 /// The flight judges the flexible response: the example's tables flown through the design wind

@@ -19,7 +19,7 @@
 use crate::aero::Strip;
 use crate::error::ModelError;
 use crate::interp;
-use crate::model::Model;
+use crate::model::{ModeHistory, Model};
 use crate::vehicle::Vehicle;
 
 /// Strip sums of one c_n distribution (see module doc), N modes.
@@ -160,8 +160,22 @@ pub enum Point {
 /// Grid step within a stage.
 pub const GRID_STEP_S: f64 = 1.0;
 
-impl Coefficients {
-    /// Precomputes the samples with `modes` bending modes per plane.
+/// The tracked bending modes of every stage at the grid times: the costly part of
+/// [`Coefficients::new`] (an eigen-solution per grid time). A campaign of dispersed flights
+/// solves it once and builds each dispersed vehicle's coefficients from it
+/// ([`Coefficients::from_modes`]): the dispersions scale frequencies and move the aerodynamics,
+/// they do not change the shapes.
+#[derive(Debug, Clone)]
+pub struct ModeGrid {
+    pub modes: usize,
+    /// Flight times at which each later stage starts.
+    pub stage_starts_s: Vec<f64>,
+    /// Per stage: its grid times and their tracked modes.
+    pub stages: Vec<ModeHistory>,
+}
+
+impl ModeGrid {
+    /// The grid of a vehicle: 1 s steps within each stage and both sides of each separation.
     pub fn new(model: &Model, modes: usize) -> Result<Self, ModelError> {
         let v = model.vehicle;
         let end = v.end_time_s();
@@ -170,6 +184,29 @@ impl Coefficients {
         let mut bounds = vec![0.0];
         bounds.extend(&separations);
         bounds.push(end);
+        let mut stages = Vec::new();
+        for w in bounds.windows(2) {
+            let (t0, t1) = (w[0], w[1]);
+            // Just before the next separation, still this stage.
+            let last = if t1 < end { t1 - 1e-6 } else { t1 };
+            let steps = ((last - t0) / GRID_STEP_S).ceil().max(1.0) as usize;
+            let times: Vec<f64> =
+                (0..=steps).map(|i| if i == steps { last } else { t0 + GRID_STEP_S * i as f64 }).collect();
+            stages.push(model.modes(&times, modes)?);
+        }
+        Ok(Self { modes, stage_starts_s: separations, stages })
+    }
+}
+
+impl Coefficients {
+    /// Precomputes the samples with `modes` bending modes per plane.
+    pub fn new(model: &Model, modes: usize) -> Result<Self, ModelError> {
+        Ok(Self::from_modes(model, &ModeGrid::new(model, modes)?))
+    }
+
+    /// The samples of `model` on the modes of `grid` (solved for the same vehicle's structure).
+    pub fn from_modes(model: &Model, grid: &ModeGrid) -> Self {
+        let v = model.vehicle;
         let machs = match &v.cn_table {
             Some(t) => {
                 let mut m: Vec<f64> = t.names().iter().filter_map(|n| n.strip_prefix("mach_")?.parse().ok()).collect();
@@ -184,33 +221,28 @@ impl Coefficients {
             .flat_map(|s| s.pendulums.iter().map(|p| (s.tank.clone(), p.harmonic)).collect::<Vec<_>>())
             .collect();
         let mut out = Self {
-            modes,
+            modes: grid.modes,
             machs,
             stages: Vec::new(),
-            stage_starts_s: separations.clone(),
+            stage_starts_s: grid.stage_starts_s.clone(),
             pendulum_labels,
             engine_count: v.spec.engines.len(),
             sensor_count: v.spec.sensors.len(),
             vortex_stations_m: v.spec.aero.vortex_loads.iter().map(|l| l.station_m).collect(),
         };
-        for w in bounds.windows(2) {
-            let (t0, t1) = (w[0], w[1]);
-            // Just before the next separation, still this stage.
-            let last = if t1 < end { t1 - 1e-6 } else { t1 };
-            let steps = ((last - t0) / GRID_STEP_S).ceil().max(1.0) as usize;
-            let times: Vec<f64> =
-                (0..=steps).map(|i| if i == steps { last } else { t0 + GRID_STEP_S * i as f64 }).collect();
-            let history = model.modes(&times, modes)?;
+        for history in &grid.stages {
             // The strips change with the stage's length only: once per stage and Mach number.
+            let t0 = history.times_s[0];
             let strips: Vec<Vec<Strip>> = out.machs.iter().map(|&mach| model.strips(t0, mach)).collect();
-            let samples = times
+            let samples = history
+                .times_s
                 .iter()
                 .enumerate()
                 .map(|(i, &t)| sample(model, &strips, t, &history.sets[i], &history.damping[i], &out.pendulum_labels))
                 .collect();
             out.stages.push(samples);
         }
-        Ok(out)
+        out
     }
 
     /// Index of a point in `Sample::phi` / `Sample::slope` (times `modes`).

@@ -9,7 +9,11 @@
 //! +-20 %, modal and slosh damping down to half, slosh frequencies +-10 %, actuator bandwidth down
 //! to 70 %, thrust +-5 % (a truncated normal of sigma 1/60), normal-force slope +-20 % and centre
 //! of pressure +-0.5 m. A distribution whose bounds are both nominal switches its parameter off.
+//! A flight campaign (`gen montecarlo`) also draws what only a flight has ([`FlightParameter`]),
+//! and flies each draw on [`dispersed_coefficients`] with a `scenario::Perturbation`.
 
+use crate::coefficients::{Coefficients, ModeGrid};
+use crate::model::{AeroError, Model};
 use rand::Rng;
 use rand_distr::{Distribution as _, StandardNormal, StandardUniform};
 use serde::{Deserialize, Serialize};
@@ -159,6 +163,51 @@ impl Parameter {
     }
 }
 
+/// A dispersed parameter that only a flight has (the linear models of `gen design` do not see
+/// it): a factor on the drag coefficient, the gimbal rate limit and the campaign wind's speeds
+/// (steady profile and gusts), and a thrust misalignment in degrees added per engine and plane.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FlightParameter {
+    DragCoefficient,
+    GimbalRateLimit,
+    WindSpeed,
+    ThrustMisalignment,
+}
+
+impl FlightParameter {
+    pub const ALL: [Self; 4] =
+        [Self::DragCoefficient, Self::GimbalRateLimit, Self::WindSpeed, Self::ThrustMisalignment];
+
+    /// The undispersed value.
+    pub fn nominal(self) -> f64 {
+        if self == Self::ThrustMisalignment { 0.0 } else { 1.0 }
+    }
+
+    /// Its field in `[dispersions]`.
+    pub fn field(self) -> &'static str {
+        match self {
+            Self::DragCoefficient => "drag_coefficient",
+            Self::GimbalRateLimit => "gimbal_rate_limit",
+            Self::WindSpeed => "wind_speed",
+            Self::ThrustMisalignment => "thrust_misalignment_deg",
+        }
+    }
+
+    /// Defaults: drag +-10 %, the rate limit down to 90 %, the wind anywhere from calm to the
+    /// campaign profile (a design profile is an envelope), misalignment 0.25 deg at 3 sigma (a
+    /// common TVC alignment requirement).
+    fn default_distribution(self) -> Distribution {
+        let uniform = |low, high| Distribution::Uniform { low, high };
+        match self {
+            Self::DragCoefficient => uniform(0.9, 1.1),
+            Self::GimbalRateLimit => uniform(0.9, 1.0),
+            Self::WindSpeed => uniform(0.0, 1.0),
+            Self::ThrustMisalignment => Distribution::Normal { mean: 0.0, sigma: 0.25 / NORMAL_EXTREME_SIGMAS },
+        }
+    }
+}
+
 /// The `[dispersions]` table.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -177,6 +226,10 @@ pub struct Dispersions {
     thrust: Option<Distribution>,
     cn_alpha: Option<Distribution>,
     center_of_pressure_m: Option<Distribution>,
+    drag_coefficient: Option<Distribution>,
+    gimbal_rate_limit: Option<Distribution>,
+    wind_speed: Option<Distribution>,
+    thrust_misalignment_deg: Option<Distribution>,
 }
 
 fn default_seed() -> u64 {
@@ -200,6 +253,10 @@ impl Default for Dispersions {
             thrust: None,
             cn_alpha: None,
             center_of_pressure_m: None,
+            drag_coefficient: None,
+            gimbal_rate_limit: None,
+            wind_speed: None,
+            thrust_misalignment_deg: None,
         }
     }
 }
@@ -216,6 +273,17 @@ impl Dispersions {
             Parameter::Thrust => self.thrust,
             Parameter::CnAlpha => self.cn_alpha,
             Parameter::CenterOfPressure => self.center_of_pressure_m,
+        };
+        given.unwrap_or_else(|| p.default_distribution())
+    }
+
+    /// The distribution of a flight-only parameter: the file's, or the documented default.
+    pub fn of_flight(&self, p: FlightParameter) -> Distribution {
+        let given = match p {
+            FlightParameter::DragCoefficient => self.drag_coefficient,
+            FlightParameter::GimbalRateLimit => self.gimbal_rate_limit,
+            FlightParameter::WindSpeed => self.wind_speed,
+            FlightParameter::ThrustMisalignment => self.thrust_misalignment_deg,
         };
         given.unwrap_or_else(|| p.default_distribution())
     }
@@ -239,17 +307,49 @@ impl Dispersions {
 
     /// The first unusable entry: its field and why.
     pub fn problem(&self) -> Option<(String, String)> {
-        Parameter::ALL.iter().find_map(|&p| {
-            let d = self.of(p);
-            let field = format!("dispersions.{}", p.field());
+        // (field, distribution, lowest value allowed, whether it must stay above it).
+        let design = Parameter::ALL.iter().map(|&p| (p.field(), self.of(p), p != Parameter::CenterOfPressure, true));
+        let flight = FlightParameter::ALL.iter().map(|&p| {
+            let strict = p != FlightParameter::WindSpeed;
+            (p.field(), self.of_flight(p), p != FlightParameter::ThrustMisalignment, strict)
+        });
+        design.chain(flight).find_map(|(name, d, is_factor, strict)| {
+            let field = format!("dispersions.{name}");
             if let Some(why) = d.problem() {
                 return Some((field, why));
             }
             let [low, _] = d.extremes();
-            (p != Parameter::CenterOfPressure && low <= 0.0)
-                .then(|| (field, format!("a factor must stay positive (the lowest extreme is {low})")))
+            let bad = if strict { low <= 0.0 } else { low < 0.0 };
+            (is_factor && bad).then(|| {
+                let bound = if strict { "positive" } else { "at least 0" };
+                (field, format!("a factor must stay {bound} (the lowest extreme is {low})"))
+            })
         })
     }
+}
+
+/// The coefficients of `model`'s vehicle with the dispersed design parameters `values` (in the
+/// order of [`Parameter::ALL`]) on the modes of `grid`: the distributed normal force changed as
+/// `gen design`'s study changes it (every strip's slope scaled, every strip moved aft), then
+/// every sample's bending frequencies and damping and its pendulums' frequencies and damping
+/// scaled. Thrust and the actuator act in the flight (`scenario::Perturbation`).
+pub fn dispersed_coefficients(model: &Model, grid: &ModeGrid, values: &[f64; 8]) -> Coefficients {
+    let value = |p: Parameter| values[Parameter::ALL.iter().position(|&q| q == p).unwrap_or(0)];
+    let mut dispersed = model.clone();
+    dispersed.aero_error =
+        AeroError { cn_alpha_factor: value(Parameter::CnAlpha), x_shift_m: value(Parameter::CenterOfPressure) };
+    let mut c = Coefficients::from_modes(&dispersed, grid);
+    let (bending, modal_damping) = (value(Parameter::BendingFrequency), value(Parameter::ModalDamping));
+    let (slosh, slosh_damping) = (value(Parameter::SloshFrequency), value(Parameter::SloshDamping));
+    for sample in c.stages.iter_mut().flatten() {
+        sample.omega_rad_s.iter_mut().for_each(|w| *w *= bending);
+        sample.damping.iter_mut().for_each(|z| *z *= modal_damping);
+        for p in &mut sample.pendulums {
+            p.omega2_per_g *= slosh * slosh;
+            p.damping *= slosh_damping;
+        }
+    }
+    c
 }
 
 #[cfg(test)]

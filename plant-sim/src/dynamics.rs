@@ -147,7 +147,9 @@ pub struct EngineData {
     pub rate_limit_rad_s: f64,
     pub bandwidth_rad_s: f64,
     pub damping: f64,
-    pub misalignment_rad: f64,
+    /// Thrust misalignment in pitch and yaw (the vehicle file's is in pitch; a dispersed
+    /// flight adds both).
+    pub misalignment_rad: [f64; 2],
     /// The actuator's compliance, when it has one.
     pub compliance: Option<Compliance>,
 }
@@ -334,7 +336,7 @@ impl Dynamics<'_> {
             let xi = x_cg - eng.gimbal_station_m;
             let thrust = u.thrust_n[e];
             let f_t = if thrust > 0.0 {
-                let (dp, dy) = (x[t] + eng.misalignment_rad, x[t + 2]);
+                let (dp, dy) = (x[t] + eng.misalignment_rad[0], x[t + 2] + eng.misalignment_rad[1]);
                 let ((sp, cp), (sy, cy)) = (dp.sin_cos(), dy.sin_cos());
                 Vector3::new(thrust * cp * cy, -thrust * (sy + dot(sl, eta[1])), thrust * (sp - dot(sl, eta[0])))
             } else {

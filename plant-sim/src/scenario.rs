@@ -20,6 +20,34 @@ pub struct Scenario {
     pub controller_period_us: u64,
     /// Log every this many microseconds (a multiple of the controller period); 0 logs every tick.
     pub log_period_us: u64,
+    /// What a dispersed flight changes of the engines, actuators and drag (none by default).
+    pub perturbation: Perturbation,
+}
+
+/// The changes of a dispersed flight that act on the engines, actuators and drag (the
+/// structure, slosh and distributed aerodynamics are dispersed in the coefficients:
+/// `dispersion::dispersed_coefficients`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Perturbation {
+    /// Every engine's thrust (at its nominal mass flow: a specific-impulse change).
+    pub thrust_factor: f64,
+    pub actuator_bandwidth_factor: f64,
+    pub gimbal_rate_limit_factor: f64,
+    pub drag_factor: f64,
+    /// Added to each engine's thrust misalignment, (pitch, yaw) deg; empty: none.
+    pub misalignment_deg: Vec<[f64; 2]>,
+}
+
+impl Default for Perturbation {
+    fn default() -> Self {
+        Self {
+            thrust_factor: 1.0,
+            actuator_bandwidth_factor: 1.0,
+            gimbal_rate_limit_factor: 1.0,
+            drag_factor: 1.0,
+            misalignment_deg: Vec::new(),
+        }
+    }
 }
 
 impl Scenario {
@@ -36,6 +64,7 @@ impl Scenario {
             plant_step_us: 1000,
             controller_period_us: ((1e6 / rate).round() as u64).max(1000),
             log_period_us: 0,
+            perturbation: Perturbation::default(),
         }
     }
 }

@@ -105,20 +105,27 @@ impl<'a> Simulation<'a> {
                 .filter(|(_, e)| e.actuator_stiffness_n_m_per_rad.is_some())
                 .fold(0, |mask, (i, _)| mask | 1 << i),
         };
+        let perturbation = &scenario.perturbation;
         let engines = v
             .spec
             .engines
             .iter()
-            .map(|e| EngineData {
+            .enumerate()
+            .map(|(i, e)| EngineData {
                 gimbal_station_m: e.gimbal_station_m,
                 mass_kg: e.mass_kg,
                 cg_aft_of_gimbal_m: e.cg_aft_of_gimbal_m,
                 inertia_about_gimbal_kg_m2: e.inertia_about_gimbal_kg_m2,
                 limit_rad: e.gimbal_limit_deg.to_radians(),
-                rate_limit_rad_s: e.gimbal_rate_limit_deg_s.to_radians(),
-                bandwidth_rad_s: std::f64::consts::TAU * e.actuator_bandwidth_hz,
+                rate_limit_rad_s: perturbation.gimbal_rate_limit_factor * e.gimbal_rate_limit_deg_s.to_radians(),
+                bandwidth_rad_s: perturbation.actuator_bandwidth_factor
+                    * std::f64::consts::TAU
+                    * e.actuator_bandwidth_hz,
                 damping: e.actuator_damping,
-                misalignment_rad: e.misalignment_deg.to_radians(),
+                misalignment_rad: {
+                    let [p, y] = perturbation.misalignment_deg.get(i).copied().unwrap_or([0.0; 2]);
+                    [(e.misalignment_deg + p).to_radians(), y.to_radians()]
+                },
                 compliance: e.actuator_stiffness_n_m_per_rad.map(|k| Compliance {
                     stiffness_n_m_per_rad: k,
                     damping_n_m_s_per_rad: 2.0
@@ -301,11 +308,12 @@ impl<'a> Simulation<'a> {
         co.at(t_mid, mach, &mut self.sample, &mut self.inputs.aero);
         let burn = &self.model.burn;
         for (e, eng) in v.spec.engines.iter().enumerate() {
-            self.inputs.thrust_n[e] =
-                engine::thrust_at_pressure_n(burn.thrust_vac_n(v, e, t_mid), eng.exit_area_m2, air.pressure_pa);
+            let vacuum_n = self.scenario.perturbation.thrust_factor * burn.thrust_vac_n(v, e, t_mid);
+            self.inputs.thrust_n[e] = engine::thrust_at_pressure_n(vacuum_n, eng.exit_area_m2, air.pressure_pa);
         }
         self.inputs.density_kg_m3 = if self.scenario.environment.aerodynamics { air.density_kg_m3 } else { 0.0 };
-        self.inputs.drag_coefficient = aero::drag_coefficient(v.cd_table.as_ref(), mach);
+        self.inputs.drag_coefficient =
+            self.scenario.perturbation.drag_factor * aero::drag_coefficient(v.cd_table.as_ref(), mach);
         // Wind at the centre of mass and its altitude gradient, in the inertial frame.
         let up = r / r.norm();
         let east = Vector3::new(0.0, 0.0, 1.0).cross(&up).normalize();

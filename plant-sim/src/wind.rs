@@ -52,6 +52,15 @@ fn components(speed_m_s: f64, from_deg: f64) -> (f64, f64) {
 }
 
 impl Wind {
+    /// The same wind with its steady profile and gust amplitudes times `factor` (a campaign's
+    /// wind-speed dispersion); the turbulence is left as it is.
+    pub fn scaled(&self, factor: f64) -> Self {
+        let mut w = self.clone();
+        w.east_m_s.iter_mut().chain(&mut w.north_m_s).for_each(|v| *v *= factor);
+        w.gusts.iter_mut().for_each(|g| g.amplitude_m_s *= factor);
+        w
+    }
+
     /// Reads a wind file; errors name the file, field or CSV line.
     pub fn load(path: &Path) -> Result<Self, InputError> {
         let file = path.display().to_string();

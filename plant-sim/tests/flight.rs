@@ -561,3 +561,35 @@ fn free_play_holds_no_torque_and_friction_stops_the_nozzle() {
     assert!(end < 0.25_f64.to_radians() && (end / travel - 1.0).abs() < 0.02, "{end} vs {travel}");
     assert!((y[y.len() - 1] - y[y.len() - 50]).abs() < 1e-3 * travel, "still moving");
 }
+
+#[test]
+fn a_dispersed_vehicle_changes_its_coefficients_as_drawn() {
+    use plant_sim::coefficients::ModeGrid;
+    use plant_sim::dispersion::{Parameter, dispersed_coefficients};
+    let v = launcher();
+    let model = Model::new(&v);
+    let grid = ModeGrid::new(&model, 2).unwrap();
+    let nominal = Coefficients::new(&model, 2).unwrap();
+    assert_eq!(dispersed_coefficients(&model, &grid, &Parameter::ALL.map(Parameter::nominal)).stages, nominal.stages);
+    // Bending x1.1, modal damping x0.5, slosh x0.9, slosh damping x0.7, C_N_alpha x1.2, centre of
+    // pressure 0.5 m aft; thrust and the actuator act in the flight, not here.
+    let values = [1.1, 0.5, 0.9, 0.7, 0.8, 1.05, 1.2, 0.5];
+    let d = dispersed_coefficients(&model, &grid, &values);
+    for (a, b) in nominal.stages.iter().flatten().zip(d.stages.iter().flatten()) {
+        for (w0, w) in a.omega_rad_s.iter().zip(&b.omega_rad_s) {
+            assert!((w / w0 - 1.1).abs() < 1e-12);
+        }
+        assert!((b.damping[0] / a.damping[0] - 0.5).abs() < 1e-12);
+        for (p0, p) in a.pendulums.iter().zip(&b.pendulums).filter(|(p0, _)| p0.mass_kg > 0.0) {
+            assert!(
+                (p.omega2_per_g / p0.omega2_per_g - 0.81).abs() < 1e-12 && (p.damping - 0.7 * p0.damping).abs() < 1e-15
+            );
+        }
+        assert_eq!((a.phi.clone(), a.body_mass_kg), (b.phi.clone(), b.body_mass_kg));
+        // Every strip's slope x1.2 and moved 0.5 m aft: sum c_n x gains 0.5 sum c_n, exactly.
+        for (s0, s) in a.aero.iter().zip(&b.aero) {
+            assert!((s.s0 - 1.2 * s0.s0).abs() <= 1e-12 * s0.s0.abs());
+            assert!((s.s1 - 1.2 * (s0.s1 + 0.5 * s0.s0)).abs() <= 1e-12 * s0.s1.abs());
+        }
+    }
+}

@@ -17,6 +17,7 @@ use super::plane::PlaneLoop;
 use super::sensitivity::{Parameter, perturb};
 use super::verify::{Targets, verify};
 use crate::lti::{Lti, LtiError};
+use crate::stats::rank_correlation;
 use plant_sim::dispersion::Dispersions;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -133,45 +134,19 @@ pub fn at_point(
         .collect()
 }
 
-/// Ranks of a sample (ties share their mean rank).
-fn ranks(v: &[f64]) -> Vec<f64> {
-    let mut order: Vec<usize> = (0..v.len()).collect();
-    order.sort_by(|&a, &b| v[a].total_cmp(&v[b]));
-    let mut r = vec![0.0; v.len()];
-    let mut i = 0;
-    while i < order.len() {
-        let j = (i..order.len()).take_while(|&j| v[order[j]] == v[order[i]]).last().unwrap_or(i);
-        for &k in &order[i..=j] {
-            r[k] = 0.5 * (i + j) as f64;
-        }
-        i = j + 1;
-    }
-    r
-}
-
-/// Pearson correlation of two samples (0 when either is constant).
-fn correlation(x: &[f64], y: &[f64]) -> f64 {
-    let n = x.len() as f64;
-    let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
-    let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
-    let sxx: f64 = x.iter().map(|a| (a - mx).powi(2)).sum();
-    let syy: f64 = y.iter().map(|b| (b - my).powi(2)).sum();
-    if sxx > 0.0 && syy > 0.0 { sxy / (sxx * syy).sqrt() } else { 0.0 }
-}
-
 /// The parameters ordered by how strongly they drive the worst slack (largest |correlation|).
 pub fn drivers(points: &[PointDraws]) -> Vec<Driver> {
     let draws: Vec<&Draw> = points.iter().flat_map(|p| &p.draws).collect();
     if draws.len() < 2 {
         return Vec::new();
     }
-    let slack = ranks(&draws.iter().map(|d| d.worst_slack).collect::<Vec<_>>());
+    let slack: Vec<f64> = draws.iter().map(|d| d.worst_slack).collect();
     let mut out: Vec<Driver> = Parameter::ALL
         .iter()
         .enumerate()
         .map(|(k, &parameter)| {
-            let x = ranks(&draws.iter().map(|d| d.values[k]).collect::<Vec<_>>());
-            Driver { parameter, correlation: correlation(&x, &slack) }
+            let x: Vec<f64> = draws.iter().map(|d| d.values[k]).collect();
+            Driver { parameter, correlation: rank_correlation(&x, &slack) }
         })
         .collect();
     out.sort_by(|a, b| b.correlation.abs().total_cmp(&a.correlation.abs()));
@@ -205,10 +180,5 @@ mod tests {
         assert_eq!(d[0].parameter, Parameter::BendingFrequency);
         assert!((d[0].correlation + 1.0).abs() < 1e-12, "{d:?}");
         assert!(d[1].correlation.abs() < 0.3, "{d:?}");
-    }
-
-    #[test]
-    fn ties_share_their_rank() {
-        assert_eq!(ranks(&[3.0, 1.0, 3.0, 2.0]), [2.5, 0.0, 2.5, 1.0]);
     }
 }

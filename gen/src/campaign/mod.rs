@@ -1,0 +1,228 @@
+//! `gen montecarlo`: a campaign of dispersed closed-loop flights of the first-stage burn, fc-core
+//! running the tables on the full flexible plant, each flight judged against the vehicle's limits.
+//!
+//! A run draws every parameter of the vehicle's `[dispersions]` (the same table `gen design`
+//! verifies against: the design's parameters and what only a flight has, see
+//! `plant_sim::dispersion`), one of the campaign's winds, and the seed of its sensor noise and
+//! turbulence, from the ChaCha8 stream `CAMPAIGN_STREAM + i` of the campaign seed: run i depends
+//! on (seed, i) only, so it can be flown alone, on any thread or on any machine of a cluster
+//! (`--shard K/M`, merged by `table::merge`) with the same result. The bending modes are solved
+//! once for the campaign (`ModeGrid`); each run builds its dispersed coefficients from them.
+//!
+//! `table` is the results table (one CSV row per run) and its shards; `summary` the campaign's
+//! percentiles, failing runs and the ranking of the parameters that drive the limits.
+
+pub mod summary;
+pub mod table;
+
+use crate::flight;
+use plant_sim::Model;
+use plant_sim::coefficients::ModeGrid;
+use plant_sim::dispersion::{Dispersions, FlightParameter, Parameter, dispersed_coefficients};
+use plant_sim::log::write_atomically;
+use plant_sim::scenario::Perturbation;
+use plant_sim::summary::Summary;
+use plant_sim::wind::Wind;
+use rand::{Rng, RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::path::Path;
+
+/// The first ChaCha8 stream of a campaign's runs: far above the streams of `gen design`'s draws
+/// (`2 point + plane`), so a campaign never repeats a design draw.
+pub const CAMPAIGN_STREAM: u64 = 1 << 32;
+
+/// The flight-only parameters drawn as one value per run (the misalignment is drawn per engine
+/// and plane).
+pub const SCALAR_FLIGHT_PARAMETERS: [FlightParameter; 3] =
+    [FlightParameter::DragCoefficient, FlightParameter::GimbalRateLimit, FlightParameter::WindSpeed];
+
+/// What one run draws.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunDraw {
+    /// The design's parameters, in the order of `Parameter::ALL`.
+    pub design: [f64; 8],
+    /// Drag, gimbal rate limit and wind speed factors (`SCALAR_FLIGHT_PARAMETERS`).
+    pub flight: [f64; 3],
+    /// Per engine, the added thrust misalignment (pitch, yaw), deg.
+    pub misalignment_deg: Vec<[f64; 2]>,
+    /// Index of the campaign wind flown (0 when the campaign has none: calm air).
+    pub wind: usize,
+    /// Seed of the run's sensor noise and turbulence.
+    pub seed: u64,
+}
+
+/// One flown run.
+#[derive(Debug, Clone)]
+pub struct Run {
+    pub index: usize,
+    pub draw: RunDraw,
+    pub summary: Summary,
+    pub command_digest: u64,
+    /// What the flight exceeded (`Summary::exceeded`); empty when it passes.
+    pub exceeded: Vec<String>,
+}
+
+/// A campaign: the vehicle, the tables it flies, its winds and seed.
+pub struct Campaign<'m> {
+    pub model: &'m Model<'m>,
+    grid: ModeGrid,
+    pub tables: Vec<u8>,
+    /// Named wind environments; a run flies one of them, its speeds scaled by its draw.
+    pub winds: Vec<(String, Wind)>,
+    pub seed: u64,
+    pub gimbal_limit_deg: f64,
+}
+
+impl<'m> Campaign<'m> {
+    /// Solves the modes and checks that the tables load; `seed` defaults to the dispersions'.
+    pub fn new(
+        model: &'m Model<'m>,
+        tables: Vec<u8>,
+        winds: Vec<(String, Wind)>,
+        seed: Option<u64>,
+    ) -> Result<Self, String> {
+        let table = fc_core::table::Table::load(&tables).map_err(|e| format!("the tables do not load: {e:?}"))?;
+        let gimbal_limit_deg = f64::from(table.limits.gimbal_rad).to_degrees();
+        let grid = ModeGrid::new(model, model.vehicle.spec.design.bending_modes).map_err(|e| e.to_string())?;
+        let seed = seed.unwrap_or(model.vehicle.spec.dispersions.seed);
+        Ok(Self { model, grid, tables, winds, seed, gimbal_limit_deg })
+    }
+
+    fn dispersions(&self) -> &Dispersions {
+        &self.model.vehicle.spec.dispersions
+    }
+
+    /// Run i's draw: the ChaCha8 stream `CAMPAIGN_STREAM + i` of the campaign seed.
+    pub fn draw(&self, index: usize) -> RunDraw {
+        let d = self.dispersions();
+        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
+        rng.set_stream(CAMPAIGN_STREAM + index as u64);
+        let design = d.draw(&mut rng);
+        let flight = SCALAR_FLIGHT_PARAMETERS.map(|p| d.of_flight(p).sample(&mut rng));
+        let misalignment = d.of_flight(FlightParameter::ThrustMisalignment);
+        let misalignment_deg = (0..self.model.vehicle.spec.engines.len())
+            .map(|_| [misalignment.sample(&mut rng), misalignment.sample(&mut rng)])
+            .collect();
+        let wind = if self.winds.len() > 1 { rng.random_range(0..self.winds.len()) } else { 0 };
+        RunDraw { design, flight, misalignment_deg, wind, seed: rng.next_u64() }
+    }
+
+    /// Flies run i.
+    pub fn fly(&self, index: usize) -> Result<Run, String> {
+        let draw = self.draw(index);
+        let coefficients = dispersed_coefficients(self.model, &self.grid, &draw.design);
+        let value = |p: Parameter| draw.design[Parameter::ALL.iter().position(|&q| q == p).unwrap_or(0)];
+        let wind = self.winds.get(draw.wind).map_or_else(Wind::default, |(_, w)| w.scaled(draw.flight[2]));
+        let mut scenario = flight::first_stage(self.model, &wind, draw.seed);
+        scenario.perturbation = Perturbation {
+            thrust_factor: value(Parameter::Thrust),
+            actuator_bandwidth_factor: value(Parameter::ActuatorBandwidth),
+            drag_factor: draw.flight[0],
+            gimbal_rate_limit_factor: draw.flight[1],
+            misalignment_deg: draw.misalignment_deg.clone(),
+        };
+        let (summary, command_digest) = flight::fly(self.model, &coefficients, &self.tables, scenario)?;
+        let exceeded = summary.exceeded(&self.model.vehicle.spec.limits, self.gimbal_limit_deg);
+        Ok(Run { index, draw, summary, command_digest, exceeded })
+    }
+
+    /// Flies the runs `indices` on `threads` threads (0: rayon's default), in index order.
+    pub fn fly_all(&self, indices: &[usize], threads: usize, progress: &(dyn Fn() + Sync)) -> Result<Vec<Run>, String> {
+        use rayon::prelude::*;
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?;
+        pool.install(|| {
+            indices
+                .par_iter()
+                .map(|&i| {
+                    let run = self.fly(i);
+                    progress();
+                    run
+                })
+                .collect()
+        })
+    }
+}
+
+impl Campaign<'_> {
+    /// The campaign's identity for `campaign.json` (`shard`: `K/M`, or none for all its runs).
+    pub fn identity(&self, runs: usize, shard: Option<(usize, usize)>) -> table::Identity {
+        let v = self.model.vehicle;
+        let l = &v.spec.limits;
+        table::Identity {
+            vehicle: v.file.clone(),
+            tables_crc: format!("{:08x}", fc_core::frame::crc32(&self.tables)),
+            seed: self.seed,
+            runs,
+            winds: self.winds.iter().map(|(n, _)| n.clone()).collect(),
+            limits: summary::Limits {
+                attitude_error_deg: l.attitude_error_deg,
+                alpha_deg: l.alpha_deg,
+                q_alpha_pa_rad: l.q_alpha_pa_rad,
+                gimbal_deg: self.gimbal_limit_deg,
+                modal_amplitude: l.modal_amplitude,
+            },
+            shard: shard.map(|(k, m)| format!("{k}/{m}")),
+        }
+    }
+}
+
+/// Writes `campaign.json`, `results.csv` and `summary.json` into `dir` (each file whole or not
+/// at all) and returns the summary.
+pub fn write(dir: &Path, identity: &table::Identity, table: &table::Table) -> Result<summary::Summary, String> {
+    let summary = summary::summarize(table, &identity.limits);
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let files =
+        [("campaign.json", pretty(identity)?), ("results.csv", table.to_csv()?), ("summary.json", pretty(&summary)?)];
+    for (name, text) in files {
+        let path = dir.join(name);
+        write_atomically(&path, text.as_bytes()).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    }
+    Ok(summary)
+}
+
+fn pretty<T: serde::Serialize>(value: &T) -> Result<String, String> {
+    serde_json::to_string_pretty(value).map(|t| t + "\n").map_err(|e| e.to_string())
+}
+
+/// Reads a campaign directory's identity and table.
+pub fn read(dir: &Path) -> Result<(table::Identity, table::Table), String> {
+    let path = dir.join("campaign.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    let identity = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok((identity, table::Table::read(&dir.join("results.csv"))?))
+}
+
+/// `K/M` of `--shard`: the runs i with i mod M == K - 1.
+pub fn shard_indices(runs: usize, shard: Option<(usize, usize)>) -> Vec<usize> {
+    match shard {
+        Some((k, m)) => (0..runs).filter(|i| i % m == k - 1).collect(),
+        None => (0..runs).collect(),
+    }
+}
+
+/// Parses `K/M` (1 <= K <= M).
+pub fn parse_shard(text: &str) -> Result<(usize, usize), String> {
+    let parsed = text.split_once('/').and_then(|(k, m)| Some((k.trim().parse().ok()?, m.trim().parse().ok()?)));
+    match parsed {
+        Some((k, m)) if (1..=m).contains(&k) => Ok((k, m)),
+        _ => Err(format!("--shard: `{text}` is not K/M with 1 <= K <= M")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shards_partition_the_runs() {
+        let all: Vec<usize> = (1..=3).flat_map(|k| shard_indices(10, Some((k, 3)))).collect();
+        let mut sorted = all.clone();
+        sorted.sort_unstable();
+        assert_eq!(sorted, (0..10).collect::<Vec<_>>());
+        assert_eq!(shard_indices(10, Some((2, 3))), [1, 4, 7]);
+        assert_eq!(parse_shard("2/3"), Ok((2, 3)));
+        for bad in ["0/3", "4/3", "a/b", "3"] {
+            assert!(parse_shard(bad).unwrap_err().contains(bad), "{bad}");
+        }
+    }
+}

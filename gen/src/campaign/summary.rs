@@ -1,0 +1,174 @@
+//! What a campaign says: percentiles (50 / 95 / 99.73, the 3-sigma level of launch-vehicle
+//! practice) of every peak, the failing runs with their dispersed parameters, and the ranking of
+//! the parameters by their rank correlation with each limit's peak and with failure (or, when
+//! every run passes, with the run's severity: its worst peak as a fraction of its limit).
+//! Computed from the results table alone, so a merged table summarizes exactly as one machine's.
+
+use super::table::{METRICS, Table};
+use crate::stats::{percentile, rank_correlation};
+use serde::{Deserialize, Serialize};
+
+/// The limits a campaign judges its runs against (the vehicle file's and the gimbal's).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Limits {
+    pub attitude_error_deg: Option<f64>,
+    pub alpha_deg: Option<f64>,
+    pub q_alpha_pa_rad: Option<f64>,
+    pub gimbal_deg: f64,
+    pub modal_amplitude: Option<f64>,
+}
+
+impl Limits {
+    /// The limit of a metric column, if it has one.
+    pub fn of(&self, metric: &str) -> Option<f64> {
+        match metric {
+            "max_attitude_error_deg" => self.attitude_error_deg,
+            "max_alpha_deg" => self.alpha_deg,
+            "max_q_alpha_pa_rad" => self.q_alpha_pa_rad,
+            "max_gimbal_deg" => Some(self.gimbal_deg),
+            "max_bending_eta" => self.modal_amplitude,
+            _ => None,
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Percentiles {
+    pub metric: String,
+    pub limit: Option<f64>,
+    pub p50: f64,
+    pub p95: f64,
+    pub p99_73: f64,
+    pub max: f64,
+}
+
+/// A parameter's rank correlation with a quantity over every run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Driver {
+    pub parameter: String,
+    pub correlation: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FailingRun {
+    pub run: usize,
+    pub exceeded: String,
+    /// Every dispersed parameter's value, in the order of the ranking.
+    pub parameters: Vec<(String, f64)>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    pub runs: usize,
+    pub failed: usize,
+    pub percentiles: Vec<Percentiles>,
+    /// `failure` (the ranking separates the failed runs from the others) when runs failed, else
+    /// `severity`.
+    pub ranked_against: &'static str,
+    /// Parameters by |rank correlation| with failure, or with the runs' severity.
+    pub ranking: Vec<Driver>,
+    /// Per limited metric, its parameters by |correlation|.
+    pub ranking_per_limit: Vec<(String, Vec<Driver>)>,
+    pub failing: Vec<FailingRun>,
+}
+
+/// Parameters ordered by |rank correlation| with `y` (the larger first; ties in column order).
+fn drivers(table: &Table, columns: &[String], y: &[f64]) -> Vec<Driver> {
+    let mut out: Vec<Driver> = columns
+        .iter()
+        .filter_map(|c| {
+            let x = table.column(c)?;
+            Some(Driver { parameter: c.clone(), correlation: rank_correlation(&x, y) })
+        })
+        .collect();
+    out.sort_by(|a, b| b.correlation.abs().total_cmp(&a.correlation.abs()));
+    out
+}
+
+/// NaN (a diverged run's peak) as the worst value.
+fn worst_if_nan(v: f64) -> f64 {
+    if v.is_nan() { f64::INFINITY } else { v }
+}
+
+/// The campaign's summary from its table.
+pub fn summarize(table: &Table, limits: &Limits) -> Summary {
+    let runs = table.rows.len();
+    let passed: Vec<bool> = table.text_column("pass").unwrap_or_default().iter().map(|p| *p == "true").collect();
+    let columns = table.parameter_names().to_vec();
+    let mut severity = vec![0.0_f64; runs];
+    let mut percentiles = Vec::new();
+    let mut ranking_per_limit = Vec::new();
+    for metric in METRICS {
+        let values: Vec<f64> = table.column(metric).unwrap_or_default().into_iter().map(worst_if_nan).collect();
+        let limit = limits.of(metric);
+        if let Some(l) = limit {
+            for (s, v) in severity.iter_mut().zip(&values) {
+                *s = s.max(v / l);
+            }
+            ranking_per_limit.push((metric.to_string(), drivers(table, &columns, &values)));
+        }
+        let at = |p| percentile(&values, p).unwrap_or(f64::NAN);
+        percentiles.push(Percentiles {
+            metric: metric.to_string(),
+            limit,
+            p50: at(50.0),
+            p95: at(95.0),
+            p99_73: at(99.73),
+            max: at(100.0),
+        });
+    }
+    // With failures, what separates the failed runs from the others; else what drives the peaks.
+    let any_failed = passed.iter().any(|p| !p);
+    let ranked_against = if any_failed { "failure" } else { "severity" };
+    let failed: Vec<f64> = passed.iter().map(|&p| if p { 0.0 } else { 1.0 }).collect();
+    let ranking = drivers(table, &columns, if any_failed { &failed } else { &severity });
+    let exceeded = table.text_column("exceeded").unwrap_or_default();
+    let failing = table
+        .rows
+        .iter()
+        .zip(&passed)
+        .zip(&exceeded)
+        .filter(|((_, pass), _)| !**pass)
+        .map(|(((run, _), _), exceeded)| {
+            let k = table.rows.iter().position(|(i, _)| i == run).unwrap_or(0);
+            let parameters =
+                ranking.iter().filter_map(|d| Some((d.parameter.clone(), table.column(&d.parameter)?[k]))).collect();
+            FailingRun { run: *run, exceeded: exceeded.to_string(), parameters }
+        })
+        .collect::<Vec<_>>();
+    Summary { runs, failed: failing.len(), percentiles, ranked_against, ranking, ranking_per_limit, failing }
+}
+
+/// Failing runs the text lists (the JSON has all).
+const LISTED_FAILURES: usize = 10;
+
+impl Summary {
+    pub fn render(&self) -> String {
+        let mut out = format!("{} runs, {} passed, {} failed\n", self.runs, self.runs - self.failed, self.failed);
+        out +=
+            &format!("  {:<24} {:>12} {:>12} {:>12} {:>12} {:>12}\n", "peak", "p50", "p95", "p99.73", "max", "limit");
+        for p in &self.percentiles {
+            let limit = p.limit.map_or("-".to_string(), |l| format!("{l:.4}"));
+            out += &format!(
+                "  {:<24} {:>12.4} {:>12.4} {:>12.4} {:>12.4} {:>12}\n",
+                p.metric, p.p50, p.p95, p.p99_73, p.max, limit
+            );
+        }
+        out += if self.ranked_against == "failure" {
+            "parameters by rank correlation with failure:\n"
+        } else {
+            "parameters by rank correlation with the runs' severity (worst peak / limit):\n"
+        };
+        for d in self.ranking.iter().take(5) {
+            out += &format!("  {:<28} {:+.2}\n", d.parameter, d.correlation);
+        }
+        for f in self.failing.iter().take(LISTED_FAILURES) {
+            let top: Vec<String> = f.parameters.iter().take(3).map(|(p, v)| format!("{p} {v:.3}")).collect();
+            out += &format!("  FAIL run {}: {} ({})\n", f.run, f.exceeded, top.join(", "));
+        }
+        if self.failing.len() > LISTED_FAILURES {
+            out += &format!("  ... {} more failing runs in summary.json\n", self.failing.len() - LISTED_FAILURES);
+        }
+        out
+    }
+}

@@ -1,0 +1,180 @@
+//! The results table of a campaign: one CSV row per run (its draw, its peaks, its verdict), and
+//! the identity of the campaign it belongs to (`campaign.json`), so that shards flown anywhere
+//! merge into exactly the table one machine writes.
+//!
+//! Numbers are written in Rust's shortest round-trip form: reading a row back gives the very
+//! values flown, so the summary of a merged table is the summary of the single run, byte for byte.
+
+use super::summary::Limits;
+use super::{Campaign, Run, SCALAR_FLIGHT_PARAMETERS};
+use plant_sim::dispersion::Parameter;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// What makes two tables parts of one campaign.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Identity {
+    /// The vehicle file's name.
+    pub vehicle: String,
+    /// CRC-32 of the tables flown (fc-core's frame CRC), hex.
+    pub tables_crc: String,
+    pub seed: u64,
+    /// Runs of the whole campaign.
+    pub runs: usize,
+    /// The winds' names (empty: calm air).
+    pub winds: Vec<String>,
+    pub limits: Limits,
+    /// `K/M` for a shard; absent for a whole campaign.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub shard: Option<String>,
+}
+
+/// A results table: its columns and, per run, the run index and the row's fields.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Table {
+    pub header: Vec<String>,
+    pub rows: Vec<(usize, Vec<String>)>,
+}
+
+/// The peaks of a run, as named in the table, with their values.
+pub const METRICS: [&str; 9] = [
+    "max_attitude_error_deg",
+    "max_alpha_deg",
+    "max_q_alpha_pa_rad",
+    "max_gimbal_deg",
+    "max_gimbal_rate_deg_s",
+    "max_rate_deg_s",
+    "max_bending_eta",
+    "max_slosh_m",
+    "max_dynamic_pressure_pa",
+];
+
+fn metric_values(r: &Run) -> [f64; 9] {
+    let s = &r.summary;
+    [
+        s.max_attitude_error_deg,
+        s.max_alpha_deg,
+        s.max_q_alpha_pa_rad,
+        s.max_gimbal_deg,
+        s.max_gimbal_rate_deg_s,
+        s.max_rate_deg_s,
+        s.max_bending_eta,
+        s.max_slosh_m,
+        s.max_dynamic_pressure_pa,
+    ]
+}
+
+/// The parameter columns of a vehicle with `engines` engines.
+pub fn parameter_columns(engines: usize) -> Vec<String> {
+    let mut c: Vec<String> = Parameter::ALL.iter().map(|p| p.field().to_string()).collect();
+    c.extend(SCALAR_FLIGHT_PARAMETERS.iter().map(|p| p.field().to_string()));
+    for e in 1..=engines {
+        c.push(format!("misalignment_pitch_deg_{e}"));
+        c.push(format!("misalignment_yaw_deg_{e}"));
+    }
+    c
+}
+
+impl Table {
+    /// The table of flown runs (in the order given).
+    pub fn from_runs(campaign: &Campaign, runs: &[Run]) -> Self {
+        let engines = campaign.model.vehicle.spec.engines.len();
+        let mut header = vec!["run".to_string(), "pass".to_string()];
+        header.extend(parameter_columns(engines));
+        header.extend(["wind", "seed"].map(String::from));
+        header.extend(METRICS.map(String::from));
+        header.extend(["fault_ticks", "command_digest", "exceeded"].map(String::from));
+        let rows = runs
+            .iter()
+            .map(|r| {
+                let d = &r.draw;
+                let mut f = vec![r.index.to_string(), r.exceeded.is_empty().to_string()];
+                f.extend(d.design.iter().chain(&d.flight).map(f64::to_string));
+                f.extend(d.misalignment_deg.iter().flatten().map(f64::to_string));
+                f.push(campaign.winds.get(d.wind).map_or_else(|| "calm".to_string(), |(n, _)| n.clone()));
+                f.push(d.seed.to_string());
+                f.extend(metric_values(r).iter().map(f64::to_string));
+                f.push(r.summary.fault_ticks.to_string());
+                f.push(format!("{:016x}", r.command_digest));
+                f.push(r.exceeded.join("; "));
+                (r.index, f)
+            })
+            .collect();
+        Self { header, rows }
+    }
+
+    /// The CSV text.
+    pub fn to_csv(&self) -> Result<String, String> {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.write_record(&self.header).map_err(|e| e.to_string())?;
+        for (_, row) in &self.rows {
+            w.write_record(row).map_err(|e| e.to_string())?;
+        }
+        String::from_utf8(w.into_inner().map_err(|e| e.to_string())?).map_err(|e| e.to_string())
+    }
+
+    /// Reads a table written by `to_csv`; errors name the file and line.
+    pub fn read(path: &Path) -> Result<Self, String> {
+        let file = path.display();
+        let mut r = csv::Reader::from_path(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
+        let header: Vec<String> = r.headers().map_err(|e| format!("{file}: {e}"))?.iter().map(String::from).collect();
+        if header.first().map(String::as_str) != Some("run") {
+            return Err(format!("{file}: line 1: the first column must be `run`"));
+        }
+        let mut rows = Vec::new();
+        for (i, record) in r.records().enumerate() {
+            let record = record.map_err(|e| format!("{file}: line {}: {e}", i + 2))?;
+            let index = record[0]
+                .parse()
+                .map_err(|_| format!("{file}: line {}: run `{}` is not an index", i + 2, &record[0]))?;
+            rows.push((index, record.iter().map(String::from).collect()));
+        }
+        Ok(Self { header, rows })
+    }
+
+    /// The dispersed parameters' columns: those between `pass` and `wind`.
+    pub fn parameter_names(&self) -> &[String] {
+        let end = self.header.iter().position(|h| h == "wind").unwrap_or(2);
+        self.header.get(2..end).unwrap_or_default()
+    }
+
+    /// A column's values as numbers (NaN where a field does not parse).
+    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
+        let k = self.header.iter().position(|h| h == name)?;
+        Some(self.rows.iter().map(|(_, f)| f[k].parse().unwrap_or(f64::NAN)).collect())
+    }
+
+    /// A column's fields.
+    pub fn text_column(&self, name: &str) -> Option<Vec<&str>> {
+        let k = self.header.iter().position(|h| h == name)?;
+        Some(self.rows.iter().map(|(_, f)| f[k].as_str()).collect())
+    }
+}
+
+/// The shards' tables merged into the whole campaign's: the same identity but the shard, every
+/// run exactly once, in run order.
+pub fn merge(parts: Vec<(Identity, Table)>) -> Result<(Identity, Table), String> {
+    let Some((first, _)) = parts.first() else { return Err("nothing to merge".into()) };
+    let identity = Identity { shard: None, ..first.clone() };
+    let mut header = None;
+    let mut rows = Vec::new();
+    for (id, table) in parts {
+        let shard = id.shard.clone().unwrap_or_else(|| "(whole)".into());
+        if (Identity { shard: None, ..id }) != identity {
+            return Err(format!("shard {shard} is of another campaign than the first (campaign.json differs)"));
+        }
+        if header.get_or_insert_with(|| table.header.clone()) != &table.header {
+            return Err(format!("shard {shard} has other columns"));
+        }
+        rows.extend(table.rows);
+    }
+    rows.sort_by_key(|(i, _)| *i);
+    if let Some(w) = rows.windows(2).find(|w| w[0].0 == w[1].0) {
+        return Err(format!("run {} is in more than one shard", w[0].0));
+    }
+    if rows.len() != identity.runs || rows.iter().enumerate().any(|(k, (i, _))| *i != k) {
+        let missing = (0..identity.runs).find(|k| rows.get(*k).is_none_or(|(i, _)| i != k)).unwrap_or(0);
+        return Err(format!("the shards hold {} of {} runs (run {missing} is missing)", rows.len(), identity.runs));
+    }
+    Ok((identity, Table { header: header.unwrap_or_default(), rows }))
+}

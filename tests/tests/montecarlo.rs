@@ -1,0 +1,106 @@
+//! `gen montecarlo` as a determinism test: a run flown alone is the run flown in the campaign,
+//! one thread flies what two do, shards merged are the campaign one machine flies, byte for
+//! byte; and a deliberately bad dispersion fails runs and heads the ranking.
+
+use std::path::{Path, PathBuf};
+use tests::{example, example_tables, run};
+
+fn path(p: &Path) -> &str {
+    p.to_str().unwrap_or_default()
+}
+
+/// `gen montecarlo` of `vehicle` with the example's tables and the design wind into `out`.
+fn campaign(vehicle: &Path, runs: &str, out: &Path, extra: &[&str]) -> std::process::Output {
+    let wind = example("wind/design-wind.toml");
+    let mut args = vec![
+        "montecarlo",
+        path(vehicle),
+        "--tables",
+        path(example_tables()),
+        "--runs",
+        runs,
+        "--wind",
+        path(&wind),
+        "-o",
+        path(out),
+    ];
+    args.extend(extra);
+    run("gen", &args)
+}
+
+fn read(dir: &Path, name: &str) -> String {
+    std::fs::read_to_string(dir.join(name)).unwrap_or_else(|e| panic!("{}: {e}", dir.join(name).display()))
+}
+
+#[test]
+fn campaign_runs_are_the_same_alone_on_any_thread_count_and_in_shards() {
+    let dir = tempfile::tempdir().unwrap();
+    let vehicle = example("launcher/kestrel2.toml");
+    let at = |name: &str| -> PathBuf { dir.path().join(name) };
+    let ok = |o: std::process::Output| assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    ok(campaign(&vehicle, "6", &at("one"), &["--threads", "1"]));
+    ok(campaign(&vehicle, "6", &at("two"), &["--threads", "2"]));
+    for name in ["campaign.json", "results.csv", "summary.json"] {
+        assert_eq!(read(&at("one"), name), read(&at("two"), name), "{name}: 1 thread against 2");
+    }
+    let table = read(&at("one"), "results.csv");
+    let rows: Vec<&str> = table.lines().collect();
+    assert_eq!(rows.len(), 7, "{table}");
+    // Every run flew its own draw and noise: no two command streams alike.
+    let digests: std::collections::HashSet<&str> =
+        rows[1..].iter().map(|r| r.split(',').nth_back(1).unwrap()).collect();
+    assert_eq!(digests.len(), 6, "{table}");
+
+    ok(campaign(&vehicle, "6", &at("alone"), &["--run", "4"]));
+    let alone = read(&at("alone"), "results.csv");
+    assert_eq!(alone.lines().nth(1), Some(rows[5]), "run 4 alone against run 4 in the campaign");
+
+    ok(campaign(&vehicle, "6", &at("shard1"), &["--shard", "1/2"]));
+    ok(campaign(&vehicle, "6", &at("shard2"), &["--shard", "2/2"]));
+    assert_eq!(read(&at("shard2"), "results.csv").lines().count(), 4);
+    let merged = at("merged");
+    let out = run("gen", &["montecarlo-merge", path(&at("shard2")), path(&at("shard1")), "-o", path(&merged)]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for name in ["campaign.json", "results.csv", "summary.json"] {
+        assert_eq!(read(&merged, name), read(&at("one"), name), "{name}: shards merged against one run");
+    }
+    // A shard missing, or one given twice, is refused with the run it concerns.
+    let out = run("gen", &["montecarlo-merge", path(&at("shard1")), "-o", path(&at("half"))]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("3 of 6 runs (run 1 is missing)"), "{err}");
+    let out = run("gen", &["montecarlo-merge", path(&at("shard1")), path(&at("shard1")), "-o", path(&at("twice"))]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("run 0 is in more than one shard"), "{err}");
+    assert!(!at("half").exists() && !at("twice").exists());
+}
+
+#[test]
+fn a_bad_dispersion_fails_runs_and_heads_the_ranking() {
+    let dir = tempfile::tempdir().unwrap();
+    // The example with its bending frequencies dispersed down to half.
+    for entry in std::fs::read_dir(example("launcher")).unwrap().flatten() {
+        std::fs::copy(entry.path(), dir.path().join(entry.file_name())).unwrap();
+    }
+    let vehicle = dir.path().join("kestrel2.toml");
+    let text = std::fs::read_to_string(&vehicle).unwrap();
+    let old = "bending_frequency = { distribution = \"uniform\", low = 0.8, high = 1.2 }";
+    assert!(text.contains(old));
+    let bad = "bending_frequency = { distribution = \"uniform\", low = 0.5, high = 1.0 }";
+    std::fs::write(&vehicle, text.replace(old, bad)).unwrap();
+    let out_dir = dir.path().join("campaign");
+    let out = campaign(&vehicle, "24", &out_dir, &["--json"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("runs failed") && stderr.contains("--allow-failures"), "{stderr}");
+    let summary: serde_json::Value = serde_json::from_str(&read(&out_dir, "summary.json")).unwrap();
+    let failed = summary["failed"].as_u64().unwrap();
+    assert!((3..=20).contains(&failed), "{failed} of 24 failed");
+    assert_eq!(summary["ranked_against"], "failure");
+    assert_eq!(summary["ranking"][0]["parameter"], "bending_frequency", "{}", summary["ranking"]);
+    assert!(summary["ranking"][0]["correlation"].as_f64().unwrap() < -0.5);
+    // Each failing run is listed with what it exceeded and its parameters, the driver first.
+    let first = &summary["failing"][0];
+    assert!(!first["exceeded"].as_str().unwrap().is_empty());
+    assert_eq!(first["parameters"][0][0], "bending_frequency");
+    assert!(first["parameters"][0][1].as_f64().unwrap() < 0.8, "{first}");
+}
