@@ -12,6 +12,8 @@ need=()
 command -v arm-none-eabi-ld >/dev/null || need+=(gcc-arm-none-eabi binutils-arm-none-eabi)
 command -v qemu-system-arm >/dev/null || need+=(qemu-system-arm)
 command -v python3 >/dev/null || need+=(python3)
+# The cluster engine of the Monte Carlo campaigns (tests/slurm.sh): a single-node Slurm.
+command -v slurmctld >/dev/null || need+=(slurm-wlm)
 if ! rustup target list --installed 2>/dev/null | grep -q thumbv7em-none-eabihf && [ ! -d /usr/lib/rustlib/src/rust/library ]; then
   need+=(rustc-web cargo-web rust-web-src)
 fi
@@ -51,6 +53,9 @@ awk '/^test result:/ { for (i = 1; i <= NF; i++) { if ($(i+1) ~ /^passed/) p += 
 
 echo "== flight processors (tests/cross.sh)"
 bash tests/cross.sh || status=$?
+
+echo "== Monte Carlo on a single-node Slurm (tests/slurm.sh)"
+bash tests/slurm.sh || status=$?
 
 echo "== fuzzing (tests/fuzz.sh)"
 bash tests/fuzz.sh || status=$?
