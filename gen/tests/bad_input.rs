@@ -176,3 +176,50 @@ fn stiffness_in_the_wrong_unit_is_a_warning() {
     assert!(stderr.starts_with("warning: structure.csv: line 5, column `ei_n_m2`"), "{stderr}");
     assert!(stderr.contains("check the unit"));
 }
+
+#[test]
+fn flight_dispersion_out_of_range_names_its_field() {
+    assert_error(
+        run_edited(
+            "kestrel2.toml",
+            toml_edit(
+                "wind_speed = { distribution = \"uniform\", low = 0.0, high = 1.0 }",
+                "wind_speed = { distribution = \"uniform\", low = -0.2, high = 1.0 }",
+            ),
+        ),
+        &["kestrel2.toml", "dispersions.wind_speed", "at least 0", "-0.2"],
+    );
+}
+
+/// `gen montecarlo` with `args` after the example vehicle: (exit code, stderr, whether the
+/// output directory exists).
+fn montecarlo(args: &[&str]) -> (i32, String, bool) {
+    let dir = tempfile::tempdir().unwrap();
+    let tables = dir.path().join("tables.bin");
+    std::fs::write(&tables, b"not tables").unwrap();
+    let out_dir = dir.path().join("campaign");
+    let vehicle = examples().join("kestrel2.toml");
+    let mut all = vec!["montecarlo", vehicle.to_str().unwrap(), "-o", out_dir.to_str().unwrap()];
+    all.extend(args.iter().map(|a| if *a == "TABLES" { tables.to_str().unwrap() } else { a }));
+    let out = Command::new(env!("CARGO_BIN_EXE_gen")).args(&all).output().unwrap();
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned(), out_dir.exists())
+}
+
+#[test]
+fn montecarlo_refuses_bad_arguments_and_tables_with_one_line_and_no_output() {
+    for (args, want) in [
+        (vec!["--tables", "TABLES", "--runs", "0"], vec!["--runs", "at least one run"]),
+        (vec!["--tables", "TABLES", "--runs", "4", "--run", "4"], vec!["--run", "run 4", "0 to 3"]),
+        (vec!["--tables", "TABLES", "--runs", "4", "--shard", "3/2"], vec!["--shard", "3/2"]),
+        (vec!["--tables", "/nonexistent/tables.bin", "--runs", "4"], vec!["/nonexistent/tables.bin", "cannot read"]),
+        (vec!["--tables", "TABLES", "--runs", "4"], vec!["kestrel2.toml", "tables.bin", "do not load"]),
+    ] {
+        let (code, stderr, written) = montecarlo(&args);
+        assert_eq!(code, 1, "{args:?}: {stderr}");
+        assert_eq!(stderr.lines().count(), 1, "{args:?}: {stderr}");
+        for w in want {
+            assert!(stderr.contains(w), "{args:?}: `{w}` missing in {stderr}");
+        }
+        assert!(!written, "{args:?} wrote its output directory");
+    }
+}

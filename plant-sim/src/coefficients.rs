@@ -341,7 +341,25 @@ fn sample(
             slope.push(s);
         }
     }
-    let aero = strips.iter().map(|s| aero_sums(set, s)).collect();
+    // Mode values at the strip centres, shared by every Mach column on the same strips.
+    let values_at = |column: &[Strip]| -> Vec<(f64, Vec<(f64, f64)>)> {
+        column
+            .iter()
+            .map(|s| (s.x_center_m, set.modes.iter().map(|m| beam.interpolate(&m.dofs, s.x_center_m)).collect()))
+            .collect()
+    };
+    let mut at_strips = Vec::new();
+    let aero = strips
+        .iter()
+        .map(|column| {
+            let same = at_strips.len() == column.len()
+                && column.iter().zip(&at_strips).all(|(s, (x, _)): (&Strip, &(f64, _))| s.x_center_m == *x);
+            if !same {
+                at_strips = values_at(column);
+            }
+            aero_sums(n, column, &at_strips)
+        })
+        .collect();
     Sample {
         time_s: t_s,
         body_mass_kg: mass,
@@ -358,8 +376,8 @@ fn sample(
     }
 }
 
-fn aero_sums(set: &crate::modes::ModeSet, strips: &[Strip]) -> AeroSums {
-    let n = set.modes.len();
+/// The strip sums of one column; `at_strips[i].1` holds the modes' (value, slope) at strip i.
+fn aero_sums(n: usize, strips: &[Strip], at_strips: &[(f64, Vec<(f64, f64)>)]) -> AeroSums {
     let mut s = AeroSums {
         p: vec![0.0; n],
         px: vec![0.0; n],
@@ -369,12 +387,11 @@ fn aero_sums(set: &crate::modes::ModeSet, strips: &[Strip]) -> AeroSums {
         wd: vec![0.0; n * n],
         ..AeroSums::default()
     };
-    for strip in strips {
+    for (strip, (_, values)) in strips.iter().zip(at_strips) {
         let (c, x) = (strip.cn_alpha_dx, strip.x_center_m);
         s.s0 += c;
         s.s1 += c * x;
         s.s2 += c * x * x;
-        let values: Vec<(f64, f64)> = set.modes.iter().map(|m| set.beam.interpolate(&m.dofs, x)).collect();
         for (k, &(pk, dk)) in values.iter().enumerate() {
             s.p[k] += c * pk;
             s.px[k] += c * x * pk;
