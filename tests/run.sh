@@ -42,11 +42,14 @@ cargo clippy --workspace --all-targets --all-features --quiet -- -D warnings
 echo "== cargo build --release --bins (the closed-loop tests drive the release programs)"
 cargo build --release --bins --quiet
 
-echo "== cargo test"
+# The tests in the release profile: they reuse the dependencies the programs were just built
+# with (a debug build would compile every dependency a second time) and their numerics run
+# optimized; no test relies on debug assertions.
+echo "== cargo test --release"
 log=$(mktemp)
 trap 'rm -f "$log"' EXIT
 status=0
-cargo test --workspace 2>&1 | tee "$log" || status=$?
+cargo test --workspace --release 2>&1 | tee "$log" || status=$?
 # One closing line over every test binary (cargo prints one result line per binary).
 awk '/^test result:/ { for (i = 1; i <= NF; i++) { if ($(i+1) ~ /^passed/) p += $i; if ($(i+1) ~ /^failed/) f += $i } }
      END { printf "summary: %d passed, %d failed\n", p, f }' "$log"

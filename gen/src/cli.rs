@@ -115,6 +115,11 @@ pub enum Command {
         /// Exit 0 even when runs fail (they are listed either way).
         #[arg(long)]
         allow_failures: bool,
+        /// Where each run's controller runs: fc-core in this process, or in a `hil-bridge
+        /// controller` process per run over iceoryx2 (the same results, a determinism test of
+        /// the bridge).
+        #[arg(long, value_enum, default_value = "in-process")]
+        controller: campaign::ControllerPlace,
     },
     /// Merge the directories of a campaign's shards into the table one machine writes.
     MontecarloMerge {
@@ -439,9 +444,30 @@ pub fn run(cli: &Cli) -> Result<String> {
             }
             Ok(text + &format!("wrote {} (tables.bin, tables.json, margins.json, flights.json)\n", output.display()))
         }
-        Command::Montecarlo { common, tables, runs, output, run: only, shard, wind, seed, threads, allow_failures } => {
-            montecarlo(common, tables, *runs, output, *only, shard.as_deref(), wind, *seed, *threads, *allow_failures)
-        }
+        Command::Montecarlo {
+            common,
+            tables,
+            runs,
+            output,
+            run: only,
+            shard,
+            wind,
+            seed,
+            threads,
+            allow_failures,
+            controller,
+        } => montecarlo(
+            common,
+            (tables, *controller),
+            *runs,
+            output,
+            *only,
+            shard.as_deref(),
+            wind,
+            *seed,
+            *threads,
+            *allow_failures,
+        ),
         Command::MontecarloMerge { shards, output, json } => {
             let parts =
                 shards.iter().map(|d| campaign::read(d)).collect::<Result<Vec<_>, _>>().map_err(anyhow::Error::msg)?;
@@ -525,7 +551,7 @@ pub fn run(cli: &Cli) -> Result<String> {
 #[allow(clippy::too_many_arguments)]
 fn montecarlo(
     common: &Common,
-    tables: &std::path::Path,
+    (tables, controller): (&std::path::Path, campaign::ControllerPlace),
     runs: usize,
     output: &std::path::Path,
     only: Option<usize>,
@@ -544,16 +570,15 @@ fn montecarlo(
         anyhow::bail!("--run: run {i} is not among the {runs} runs (0 to {})", runs - 1);
     }
     let shard = shard.map(campaign::parse_shard).transpose().map_err(anyhow::Error::msg)?;
-    let bytes = std::fs::read(tables).with_context(|| format!("{}: cannot read", tables.display()))?;
     let mut winds = Vec::new();
     for path in wind_files {
         let name = path.file_name().map_or("wind".into(), |n| n.to_string_lossy().into_owned());
         winds.push((name, plant_sim::wind::Wind::load(path)?));
     }
     let model = Model::new(&vehicle);
-    let c = campaign::Campaign::new(&model, bytes, winds, seed)
+    let c = campaign::Campaign::new(&model, tables, controller, winds, seed)
         .map_err(anyhow::Error::msg)
-        .with_context(|| format!("{} with {}", common.vehicle.display(), tables.display()))?;
+        .with_context(|| common.vehicle.display().to_string())?;
     let indices = match only {
         Some(i) => vec![i],
         None => campaign::shard_indices(runs, shard),

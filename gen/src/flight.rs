@@ -5,7 +5,7 @@
 //! validating loader, the controller is `fc_core::tick::Controller`, every command is digested
 //! (`fc_core::port::Digested`) so that later runs can be compared bit for bit.
 
-use fc_core::port::Digested;
+use fc_core::port::{ControllerPort, Digested};
 use fc_core::table::Table;
 use plant_sim::Model;
 use plant_sim::coefficients::Coefficients;
@@ -38,7 +38,8 @@ pub fn first_stage(model: &Model, wind: &Wind, seed: u64) -> Scenario {
     scenario
 }
 
-/// One flight with fc-core running `tables`: the summary and the digest of every command.
+/// One flight with fc-core running `tables` in this process: the summary and the digest of
+/// every command.
 pub fn fly(
     model: &Model,
     coefficients: &Coefficients,
@@ -47,9 +48,20 @@ pub fn fly(
 ) -> Result<(Summary, u64), String> {
     let table = Table::load(tables).map_err(|e| format!("the tables do not load: {e:?}"))?;
     let mut controller = fc_core::tick::Controller::new(table).map_err(|e| format!("{e:?}"))?;
-    let mut digested = Digested::new(&mut controller);
+    Ok(fly_with(model, coefficients, &mut controller, scenario))
+}
+
+/// One flight with any controller (in this process or behind a bridge): the summary and the
+/// digest of every command.
+pub fn fly_with(
+    model: &Model,
+    coefficients: &Coefficients,
+    controller: &mut dyn ControllerPort,
+    scenario: Scenario,
+) -> (Summary, u64) {
+    let mut digested = Digested::new(controller);
     let summary = Simulation::new(model, coefficients, scenario).run(&mut digested, None);
-    Ok((summary, digested.digest.value()))
+    (summary, digested.digest.value())
 }
 
 /// Flies the first-stage burn with the tables, seed 1, once per case (in parallel).

@@ -1,6 +1,6 @@
 //! `gen montecarlo` as a determinism test: a run flown alone is the run flown in the campaign,
-//! one thread flies what two do, shards merged are the campaign one machine flies, byte for
-//! byte; and a deliberately bad dispersion fails runs and heads the ranking.
+//! one thread flies what two do, the controller over iceoryx2 what it flies in process, shards
+//! merged are the campaign one machine flies, byte for byte; and a deliberately bad dispersion fails runs and heads the ranking.
 
 use std::path::{Path, PathBuf};
 use tests::{example, example_tables, run};
@@ -33,7 +33,7 @@ fn read(dir: &Path, name: &str) -> String {
 }
 
 #[test]
-fn campaign_runs_are_the_same_alone_on_any_thread_count_and_in_shards() {
+fn campaign_runs_are_the_same_alone_on_any_thread_count_over_ipc_and_in_shards() {
     let dir = tempfile::tempdir().unwrap();
     let vehicle = example("launcher/kestrel2.toml");
     let at = |name: &str| -> PathBuf { dir.path().join(name) };
@@ -54,6 +54,11 @@ fn campaign_runs_are_the_same_alone_on_any_thread_count_and_in_shards() {
     ok(campaign(&vehicle, "6", &at("alone"), &["--run", "4"]));
     let alone = read(&at("alone"), "results.csv");
     assert_eq!(alone.lines().nth(1), Some(rows[5]), "run 4 alone against run 4 in the campaign");
+
+    // The controller over iceoryx2, a hil-bridge process per run: the same rows.
+    ok(campaign(&vehicle, "6", &at("ipc"), &["--shard", "3/3", "--controller", "ipc"]));
+    let ipc = read(&at("ipc"), "results.csv");
+    assert_eq!(ipc.lines().skip(1).collect::<Vec<_>>(), [rows[3], rows[6]], "runs 2 and 5 over iceoryx2");
 
     ok(campaign(&vehicle, "6", &at("shard1"), &["--shard", "1/2"]));
     ok(campaign(&vehicle, "6", &at("shard2"), &["--shard", "2/2"]));

@@ -16,6 +16,7 @@ pub mod summary;
 pub mod table;
 
 use crate::flight;
+use hil_bridge::remote::{Bridge, BridgeOptions, Where};
 use plant_sim::Model;
 use plant_sim::coefficients::ModeGrid;
 use plant_sim::dispersion::{Dispersions, FlightParameter, Parameter, dispersed_coefficients};
@@ -25,7 +26,7 @@ use plant_sim::summary::Summary;
 use plant_sim::wind::Wind;
 use rand::{Rng, RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// The first ChaCha8 stream of a campaign's runs: far above the streams of `gen design`'s draws
 /// (`2 point + plane`), so a campaign never repeats a design draw.
@@ -62,11 +63,22 @@ pub struct Run {
     pub exceeded: Vec<String>,
 }
 
+/// Where each run's controller runs; the results do not depend on it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ControllerPlace {
+    /// fc-core's tick in this process.
+    InProcess,
+    /// fc-core's tick in a `hil-bridge controller` process per run, over iceoryx2 (lockstep).
+    Ipc,
+}
+
 /// A campaign: the vehicle, the tables it flies, its winds and seed.
 pub struct Campaign<'m> {
     pub model: &'m Model<'m>,
     grid: ModeGrid,
     pub tables: Vec<u8>,
+    /// The tables' file (the bridge's controller process loads it) and where the controller runs.
+    pub controller: (PathBuf, ControllerPlace),
     /// Named wind environments; a run flies one of them, its speeds scaled by its draw.
     pub winds: Vec<(String, Wind)>,
     pub seed: u64,
@@ -74,18 +86,23 @@ pub struct Campaign<'m> {
 }
 
 impl<'m> Campaign<'m> {
-    /// Solves the modes and checks that the tables load; `seed` defaults to the dispersions'.
+    /// Reads the tables, checks that they load and solves the modes; `seed` defaults to the
+    /// dispersions'.
     pub fn new(
         model: &'m Model<'m>,
-        tables: Vec<u8>,
+        tables_file: &Path,
+        controller: ControllerPlace,
         winds: Vec<(String, Wind)>,
         seed: Option<u64>,
     ) -> Result<Self, String> {
-        let table = fc_core::table::Table::load(&tables).map_err(|e| format!("the tables do not load: {e:?}"))?;
+        let tables = std::fs::read(tables_file).map_err(|e| format!("{}: cannot read: {e}", tables_file.display()))?;
+        let table = fc_core::table::Table::load(&tables)
+            .map_err(|e| format!("{}: the tables do not load: {e:?}", tables_file.display()))?;
         let gimbal_limit_deg = f64::from(table.limits.gimbal_rad).to_degrees();
         let grid = ModeGrid::new(model, model.vehicle.spec.design.bending_modes).map_err(|e| e.to_string())?;
         let seed = seed.unwrap_or(model.vehicle.spec.dispersions.seed);
-        Ok(Self { model, grid, tables, winds, seed, gimbal_limit_deg })
+        let controller = (tables_file.to_path_buf(), controller);
+        Ok(Self { model, grid, tables, controller, winds, seed, gimbal_limit_deg })
     }
 
     fn dispersions(&self) -> &Dispersions {
@@ -121,7 +138,20 @@ impl<'m> Campaign<'m> {
             gimbal_rate_limit_factor: draw.flight[1],
             misalignment_deg: draw.misalignment_deg.clone(),
         };
-        let (summary, command_digest) = flight::fly(self.model, &coefficients, &self.tables, scenario)?;
+        let (summary, command_digest) = match self.controller.1 {
+            ControllerPlace::InProcess => flight::fly(self.model, &coefficients, &self.tables, scenario)?,
+            ControllerPlace::Ipc => {
+                let table = fc_core::table::Table::load(&self.tables).map_err(|e| format!("{e:?}"))?;
+                let period_s = scenario.controller_period_us as f64 * 1e-6;
+                let hello = table.hello(std::process::id());
+                let mut bridge =
+                    Bridge::start(Where::Ipc, &self.controller.0, hello, &BridgeOptions::default(), period_s)
+                        .map_err(|e| format!("run {index}: {e:#}"))?;
+                let flown = flight::fly_with(self.model, &coefficients, &mut bridge.port, scenario);
+                bridge.finish();
+                flown
+            }
+        };
         let exceeded = summary.exceeded(&self.model.vehicle.spec.limits, self.gimbal_limit_deg);
         Ok(Run { index, draw, summary, command_digest, exceeded })
     }

@@ -1,13 +1,12 @@
 //! `plant-sim`: fly a vehicle closed loop, replay a logged run, and handle run logs (see
 //! `docs/cli.md`).
 
-mod controllers;
 mod replay;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
-use controllers::{Bridge, BridgeOptions, Where};
 use fc_core::port::{ControllerPort, Digested};
+use hil_bridge::remote::{Bridge, BridgeOptions, Where};
 use plant_sim::baseline::Baseline;
 use plant_sim::coefficients::Coefficients;
 use plant_sim::log::{LogFile, write_atomically};

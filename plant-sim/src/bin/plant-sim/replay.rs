@@ -3,12 +3,12 @@
 //! The controller may run in this process, in another over iceoryx2, or on the emulated flight
 //! processor: a replay is also a determinism test of a transport.
 
-use crate::controllers::{Bridge, BridgeOptions, Where};
 use anyhow::{Context, Result, anyhow, bail};
 use fc_core::digest::CommandDigest;
 use fc_core::msg::ActuatorCommand;
 use fc_core::port::ControllerPort;
 use fc_core::table::Table;
+use hil_bridge::remote::{Bridge, BridgeOptions, Where};
 use plant_sim::log::LogFile;
 use std::path::{Path, PathBuf};
 

@@ -1,16 +1,16 @@
-//! The controller a run flies with, chosen on the command line: the baseline PD, fc-core's tick
-//! in this process, fc-core in a second process over iceoryx2 (`hil-bridge controller`), the
-//! flight processor behind the same bridge (`hil-bridge target`), or the flight processor's UART
-//! socket directly (`--pil SOCKET`).
+//! A controller elsewhere, started for one run: fc-core in a second process over iceoryx2
+//! (`hil-bridge controller`) or the flight processor behind the same bridge (`hil-bridge
+//! target`), chosen by the programs that fly the plant (`plant-sim run --controller`, `gen
+//! montecarlo --controller`).
 //!
-//! For the bridge, this starts the `hil-bridge` program (beside this one, or `$HIL_BRIDGE`) with a
-//! fresh run id, waits for its hello, and restarts it if it dies mid-flight; the child's process
-//! group is ended when the run ends, however it ends.
+//! This starts the `hil-bridge` program (beside the running one, or `$HIL_BRIDGE`) with a fresh
+//! run id, waits for its hello, and restarts it if it dies mid-flight; the child's process group
+//! is ended when the run ends, however it ends.
 
+use crate::ipc::plant::{IpcPort, LinkReport, Timing};
+use crate::process::ChildGuard;
 use anyhow::{Context, Result, anyhow, bail};
 use fc_core::msg::Control;
-use hil_bridge::ipc::plant::{IpcPort, LinkReport, Timing};
-use hil_bridge::process::ChildGuard;
 use std::cell::RefCell;
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
@@ -71,6 +71,19 @@ pub struct BridgeOptions {
     pub crash_controller_after: Option<u64>,
 }
 
+/// The options' defaults, read from their `clap` attributes (one source for both).
+#[derive(clap::Parser)]
+struct DefaultOptions {
+    #[command(flatten)]
+    options: BridgeOptions,
+}
+
+impl Default for BridgeOptions {
+    fn default() -> Self {
+        <DefaultOptions as clap::Parser>::parse_from(["bridge"]).options
+    }
+}
+
 /// The remote side of a run: the port and the bridge process behind it.
 pub struct Bridge {
     pub port: IpcPort,
@@ -80,7 +93,7 @@ pub struct Bridge {
 impl Bridge {
     /// Starts `hil-bridge` for `place` with `tables` (the file and its hello) and connects to it.
     pub fn start(place: Where, tables: &Path, hello: Control, options: &BridgeOptions, period_s: f64) -> Result<Self> {
-        let run_id = options.run_id.clone().unwrap_or_else(hil_bridge::ipc::new_run_id);
+        let run_id = options.run_id.clone().unwrap_or_else(crate::ipc::new_run_id);
         let program = bridge_program()?;
         let mut args: Vec<String> = match place {
             Where::Ipc => vec!["controller".into(), "--tables".into(), tables.display().to_string()],
@@ -156,19 +169,20 @@ impl Bridge {
     }
 }
 
-/// The `hil-bridge` program: `$HIL_BRIDGE`, or beside this one.
+/// The `hil-bridge` program: `$HIL_BRIDGE`, or beside the running program.
 fn bridge_program() -> Result<PathBuf> {
     if let Some(path) = std::env::var_os("HIL_BRIDGE") {
         return Ok(path.into());
     }
-    let here = std::env::current_exe().context("cannot locate plant-sim itself")?;
+    let here = std::env::current_exe().context("cannot locate the running program")?;
     let beside = here.with_file_name("hil-bridge");
     if beside.is_file() {
         return Ok(beside);
     }
     bail!(
-        "{}: no hil-bridge program beside plant-sim; build it (cargo build --release -p hil-bridge) or set HIL_BRIDGE",
-        beside.display()
+        "{}: no hil-bridge program beside {}; build it (cargo build --release -p hil-bridge) or set HIL_BRIDGE",
+        beside.display(),
+        here.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned())
     )
 }
 
