@@ -4,7 +4,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-echo "== toolchain: $(cargo --version)"
+# Each phase's line carries the seconds since the start, so a slow CI run says where it went.
+start_s=$(date +%s)
+phase() { echo "== [$(($(date +%s) - start_s)) s] $*"; }
+phase "toolchain: $(cargo --version)"
 
 # The Cortex-M cross-builds and QEMU (tests/cross.sh): Debian's ARM linker and QEMU, and Debian's
 # rustc-web with the core sources where no rustup target for Cortex-M is installed.
@@ -14,14 +17,22 @@ command -v qemu-system-arm >/dev/null || need+=(qemu-system-arm)
 command -v python3 >/dev/null || need+=(python3)
 # The cluster engine of the Monte Carlo campaigns (tests/slurm.sh): a single-node Slurm.
 command -v slurmctld >/dev/null || need+=(slurm-wlm)
-if ! rustup target list --installed 2>/dev/null | grep -q thumbv7em-none-eabihf && [ ! -d /usr/lib/rustlib/src/rust/library ]; then
+# Debian's Rust must be as new as the firmware's crates ask (nalgebra 0.35: rustc 1.89); a stale
+# package index offers an older one (bookworm's 1.85), so the index is refreshed before installing.
+debian_rust_min=1.89
+debian_rust=$(/usr/bin/rustc --version 2>/dev/null | awk '{print $2}')
+debian_rust_ok() {
+  [ -n "$debian_rust" ] && [ -d /usr/lib/rustlib/src/rust/library ] &&
+    [ "$(printf '%s\n' "$debian_rust_min" "$debian_rust" | sort -V | head -1)" = "$debian_rust_min" ]
+}
+if ! rustup target list --installed 2>/dev/null | grep -q thumbv7em-none-eabihf && ! debian_rust_ok; then
   need+=(rustc-web cargo-web rust-web-src)
 fi
 if [ ${#need[@]} -gt 0 ]; then
-  echo "== apt-get install ${need[*]}"
+  phase "apt-get install ${need[*]}"
   export DEBIAN_FRONTEND=noninteractive
-  apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null ||
-    { apt-get update -qq && apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null; }
+  apt-get update -qq
+  apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null
 fi
 
 # Formatting and lints are part of the test: a machine without rustfmt or clippy gets them
@@ -29,23 +40,23 @@ fi
 for tool in rustfmt clippy; do
   sub=${tool/rustfmt/fmt}
   if ! cargo "$sub" --version >/dev/null 2>&1; then
-    echo "== rustup component add $tool"
+    phase "rustup component add $tool"
     rustup component add "$tool" || { echo "run.sh: cargo $sub is needed and cannot be installed" >&2; exit 1; }
   fi
 done
-echo "== cargo fmt --check"
+phase "cargo fmt --check"
 cargo fmt --all --check
 (cd fc-core/firmware && cargo fmt --check)
-echo "== cargo clippy (warnings are errors; every feature, so the fault drill is linted too)"
+phase "cargo clippy (warnings are errors; every feature, so the fault drill is linted too)"
 cargo clippy --workspace --all-targets --all-features --quiet -- -D warnings
 
-echo "== cargo build --release --bins (the closed-loop tests drive the release programs)"
+phase "cargo build --release --bins (the closed-loop tests drive the release programs)"
 cargo build --release --bins --quiet
 
 # The tests in the release profile: they reuse the dependencies the programs were just built
 # with (a debug build would compile every dependency a second time) and their numerics run
 # optimized; no test relies on debug assertions.
-echo "== cargo test --release"
+phase "cargo test --release"
 log=$(mktemp)
 trap 'rm -f "$log"' EXIT
 status=0
@@ -54,12 +65,12 @@ cargo test --workspace --release 2>&1 | tee "$log" || status=$?
 awk '/^test result:/ { for (i = 1; i <= NF; i++) { if ($(i+1) ~ /^passed/) p += $i; if ($(i+1) ~ /^failed/) f += $i } }
      END { printf "summary: %d passed, %d failed\n", p, f }' "$log"
 
-echo "== flight processors (tests/cross.sh)"
+phase "flight processors (tests/cross.sh)"
 bash tests/cross.sh || status=$?
 
-echo "== Monte Carlo on a single-node Slurm (tests/slurm.sh)"
+phase "Monte Carlo on a single-node Slurm (tests/slurm.sh)"
 bash tests/slurm.sh || status=$?
 
-echo "== fuzzing (tests/fuzz.sh)"
+phase "fuzzing (tests/fuzz.sh)"
 bash tests/fuzz.sh || status=$?
 exit "$status"
