@@ -4,9 +4,11 @@
 //! (`inspect`: mass properties, aerodynamics, bending modes, slosh), linearizes along the
 //! reference flight (`linearize`), analyses and reduces linear models (`lti`, with the Riccati
 //! and Lyapunov solvers in `linalg`), synthesizes and verifies the gain-scheduled LQR/Kalman
-//! controller with its filters (`synth`), and runs the whole design that writes the tables
-//! `fc-core` flies (`design`). `cli` is the command line; each command's logic lives in its own
-//! module so that tests and other tools can call it without a process.
+//! controller with its filters (`synth`), runs the whole design that writes the tables
+//! `fc-core` flies (`design`, closed by the verification flights of `flight`), and flies them
+//! in Monte Carlo campaigns of dispersed vehicles (`campaign`, its statistics in `stats`).
+//! `cli` is the command line; each command's logic lives in its own module so that tests and
+//! other tools can call it without a process.
 
 pub mod campaign;
 pub mod cli;

@@ -126,6 +126,11 @@ impl Parameter {
         Self::CenterOfPressure,
     ];
 
+    /// Its place in [`Parameter::ALL`] (and in a draw's values): the declaration order.
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
     /// The undispersed value.
     pub fn nominal(self) -> f64 {
         if self == Self::CenterOfPressure { 0.0 } else { 1.0 }
@@ -334,7 +339,7 @@ impl Dispersions {
 /// every sample's bending frequencies and damping and its pendulums' frequencies and damping
 /// scaled. Thrust and the actuator act in the flight (`scenario::Perturbation`).
 pub fn dispersed_coefficients(model: &Model, grid: &ModeGrid, values: &[f64; 8]) -> Coefficients {
-    let value = |p: Parameter| values[Parameter::ALL.iter().position(|&q| q == p).unwrap_or(0)];
+    let value = |p: Parameter| values[p.index()];
     let mut dispersed = model.clone();
     dispersed.aero_error =
         AeroError { cn_alpha_factor: value(Parameter::CnAlpha), x_shift_m: value(Parameter::CenterOfPressure) };
@@ -367,6 +372,11 @@ mod tests {
         assert!(cases.contains(&(Parameter::ModalDamping, 0.5)) && !cases.contains(&(Parameter::ModalDamping, 1.0)));
         assert!(cases.contains(&(Parameter::Thrust, 0.95)) && cases.contains(&(Parameter::CenterOfPressure, -0.5)));
         assert_eq!(d.problem(), None);
+    }
+
+    #[test]
+    fn a_parameter_indexes_its_place_in_all() {
+        assert!(Parameter::ALL.iter().enumerate().all(|(i, p)| p.index() == i));
     }
 
     #[test]

@@ -128,7 +128,7 @@ impl<'m> Campaign<'m> {
     pub fn fly(&self, index: usize) -> Result<Run, String> {
         let draw = self.draw(index);
         let coefficients = dispersed_coefficients(self.model, &self.grid, &draw.design);
-        let value = |p: Parameter| draw.design[Parameter::ALL.iter().position(|&q| q == p).unwrap_or(0)];
+        let value = |p: Parameter| draw.design[p.index()];
         let wind = self.winds.get(draw.wind).map_or_else(Wind::default, |(_, w)| w.scaled(draw.flight[2]));
         let mut scenario = flight::first_stage(self.model, &wind, draw.seed);
         scenario.perturbation = Perturbation {
