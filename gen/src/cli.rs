@@ -458,7 +458,8 @@ pub fn run(cli: &Cli) -> Result<String> {
             controller,
         } => montecarlo(
             common,
-            (tables, *controller),
+            tables,
+            *controller,
             *runs,
             output,
             *only,
@@ -551,7 +552,8 @@ pub fn run(cli: &Cli) -> Result<String> {
 #[allow(clippy::too_many_arguments)]
 fn montecarlo(
     common: &Common,
-    (tables, controller): (&std::path::Path, campaign::ControllerPlace),
+    tables: &std::path::Path,
+    controller: campaign::ControllerPlace,
     runs: usize,
     output: &std::path::Path,
     only: Option<usize>,

@@ -184,11 +184,6 @@ impl FlightParameter {
     pub const ALL: [Self; 4] =
         [Self::DragCoefficient, Self::GimbalRateLimit, Self::WindSpeed, Self::ThrustMisalignment];
 
-    /// The undispersed value.
-    pub fn nominal(self) -> f64 {
-        if self == Self::ThrustMisalignment { 0.0 } else { 1.0 }
-    }
-
     /// Its field in `[dispersions]`.
     pub fn field(self) -> &'static str {
         match self {

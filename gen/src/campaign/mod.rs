@@ -16,6 +16,7 @@ pub mod summary;
 pub mod table;
 
 use crate::flight;
+use fc_core::msg::Control;
 use hil_bridge::remote::{Bridge, BridgeOptions, Where};
 use plant_sim::Model;
 use plant_sim::coefficients::ModeGrid;
@@ -77,8 +78,11 @@ pub struct Campaign<'m> {
     pub model: &'m Model<'m>,
     grid: ModeGrid,
     pub tables: Vec<u8>,
-    /// The tables' file (the bridge's controller process loads it) and where the controller runs.
-    pub controller: (PathBuf, ControllerPlace),
+    /// The tables' file: the bridge's controller process loads it.
+    pub tables_file: PathBuf,
+    /// The tables' hello, which the bridge's controller must answer.
+    hello: Control,
+    pub controller: ControllerPlace,
     /// Named wind environments; a run flies one of them, its speeds scaled by its draw.
     pub winds: Vec<(String, Wind)>,
     pub seed: u64,
@@ -101,8 +105,8 @@ impl<'m> Campaign<'m> {
         let gimbal_limit_deg = f64::from(table.limits.gimbal_rad).to_degrees();
         let grid = ModeGrid::new(model, model.vehicle.spec.design.bending_modes).map_err(|e| e.to_string())?;
         let seed = seed.unwrap_or(model.vehicle.spec.dispersions.seed);
-        let controller = (tables_file.to_path_buf(), controller);
-        Ok(Self { model, grid, tables, controller, winds, seed, gimbal_limit_deg })
+        let (tables_file, hello) = (tables_file.to_path_buf(), table.hello(std::process::id()));
+        Ok(Self { model, grid, tables, tables_file, hello, controller, winds, seed, gimbal_limit_deg })
     }
 
     fn dispersions(&self) -> &Dispersions {
@@ -138,15 +142,13 @@ impl<'m> Campaign<'m> {
             gimbal_rate_limit_factor: draw.flight[1],
             misalignment_deg: draw.misalignment_deg.clone(),
         };
-        let (summary, command_digest) = match self.controller.1 {
+        let (summary, command_digest) = match self.controller {
             ControllerPlace::InProcess => flight::fly(self.model, &coefficients, &self.tables, scenario)?,
             ControllerPlace::Ipc => {
-                let table = fc_core::table::Table::load(&self.tables).map_err(|e| format!("{e:?}"))?;
                 let period_s = scenario.controller_period_us as f64 * 1e-6;
-                let hello = table.hello(std::process::id());
-                let mut bridge =
-                    Bridge::start(Where::Ipc, &self.controller.0, hello, &BridgeOptions::default(), period_s)
-                        .map_err(|e| format!("run {index}: {e:#}"))?;
+                let options = BridgeOptions::default();
+                let mut bridge = Bridge::start(Where::Ipc, &self.tables_file, self.hello, &options, period_s)
+                    .map_err(|e| format!("run {index}: {e:#}"))?;
                 let flown = flight::fly_with(self.model, &coefficients, &mut bridge.port, scenario);
                 bridge.finish();
                 flown

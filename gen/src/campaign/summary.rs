@@ -123,17 +123,15 @@ pub fn summarize(table: &Table, limits: &Limits) -> Summary {
     let failed: Vec<f64> = passed.iter().map(|&p| if p { 0.0 } else { 1.0 }).collect();
     let ranking = drivers(table, &columns, if any_failed { &failed } else { &severity });
     let exceeded = table.text_column("exceeded").unwrap_or_default();
-    let failing = table
-        .rows
-        .iter()
-        .zip(&passed)
-        .zip(&exceeded)
-        .filter(|((_, pass), _)| !**pass)
-        .map(|(((run, _), _), exceeded)| {
-            let k = table.rows.iter().position(|(i, _)| i == run).unwrap_or(0);
-            let parameters =
-                ranking.iter().filter_map(|d| Some((d.parameter.clone(), table.column(&d.parameter)?[k]))).collect();
-            FailingRun { run: *run, exceeded: exceeded.to_string(), parameters }
+    // The ranked parameters' columns, read once.
+    let ranked: Vec<(&str, Vec<f64>)> =
+        ranking.iter().filter_map(|d| Some((d.parameter.as_str(), table.column(&d.parameter)?))).collect();
+    let failing = (0..runs)
+        .filter(|&k| !passed[k])
+        .map(|k| FailingRun {
+            run: table.rows[k].0,
+            exceeded: exceeded.get(k).copied().unwrap_or_default().to_string(),
+            parameters: ranked.iter().map(|(name, values)| (name.to_string(), values[k])).collect(),
         })
         .collect::<Vec<_>>();
     Summary { runs, failed: failing.len(), percentiles, ranked_against, ranking, ranking_per_limit, failing }
