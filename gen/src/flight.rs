@@ -108,6 +108,10 @@ impl Flight {
             s.fault_ticks,
             self.command_digest
         );
+        let moments = s.bending_moment_line();
+        if !moments.is_empty() {
+            out += &format!("  {:<20}      {moments}\n", "");
+        }
         for e in &self.exceeded {
             out += &format!("  {:<20}      exceeded: {e}\n", "");
         }

@@ -129,6 +129,9 @@ pub struct Beam {
     pub nodes_m: Vec<f64>,
     pub k: SymBand,
     pub m: SymBand,
+    /// Each element's mass matrix as assembled (DOFs w0, theta0, w1, theta1): the mass of a part
+    /// of the beam, for the loads at a cut (`forward_rotation_mass`).
+    pub element_mass: Vec<[[f64; 4]; 4]>,
 }
 
 /// Half-bandwidth of a two-DOF-per-node beam.
@@ -189,6 +192,7 @@ impl Beam {
         let n = 2 * (ne + 1);
         let mut k = SymBand::zeros(n, HALF_BANDWIDTH);
         let mut m = SymBand::zeros(n, HALF_BANDWIDTH);
+        let mut element_mass = Vec::with_capacity(ne);
         let breaks = spec.breaks_m();
         let ei_at = |x: f64| interp::linear(spec.stations_m, spec.ei_n_m2, x) * spec.ei_factor(x);
         for e in 0..ne {
@@ -245,8 +249,9 @@ impl Beam {
                     m.add(dofs[a], dofs[b], me[a][b]);
                 }
             }
+            element_mass.push(me);
         }
-        Self { nodes_m, k, m }
+        Self { nodes_m, k, m, element_mass }
     }
 
     /// Element and local coordinate of station x.
@@ -265,6 +270,27 @@ impl Beam {
         let n = shape(xi, h);
         let d = shape_dx(xi, h);
         (q.iter().zip(n).map(|(a, b)| a * b).sum(), q.iter().zip(d).map(|(a, b)| a * b).sum())
+    }
+
+    /// The node nearest station x.
+    pub fn nearest_node(&self, x_m: f64) -> usize {
+        let (e, xi, _) = self.locate(x_m);
+        if xi > 0.5 { e + 1 } else { e }
+    }
+
+    /// `M_fwd r`: the mass matrix of the elements forward of `node` times the rigid rotation `r`
+    /// about that node (w = x - x_node, theta = 1), a DOF vector. Its product with an
+    /// acceleration field is the moment about the cut of the forward part's inertia forces.
+    pub fn forward_rotation_mass(&self, node: usize) -> Vec<f64> {
+        let x_cut = self.nodes_m[node];
+        let mut out = vec![0.0; 2 * self.nodes_m.len()];
+        for (e, me) in self.element_mass.iter().enumerate().take(node) {
+            let r = [self.nodes_m[e] - x_cut, 1.0, self.nodes_m[e + 1] - x_cut, 1.0];
+            for (a, row) in me.iter().enumerate() {
+                out[2 * e + a] += row.iter().zip(&r).map(|(m, r)| m * r).sum::<f64>();
+            }
+        }
+        out
     }
 
     /// The two rigid-body motions as DOF vectors: translation and rotation about `x_ref`.

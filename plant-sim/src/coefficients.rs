@@ -36,6 +36,9 @@ pub struct AeroSums {
     pub w: Vec<f64>,
     /// `wd[k * n + l] = sum c_n phi_k phi'_l`.
     pub wd: Vec<f64>,
+    /// The same sums over the strips forward of each bending-moment cut, weighted by their arm
+    /// (`loads::aero_cut_stride` per cut).
+    pub cuts: Vec<f64>,
 }
 
 /// One slosh pendulum (both planes have the same one).
@@ -66,6 +69,8 @@ pub struct Sample {
     pub phi: Vec<f64>,
     pub slope: Vec<f64>,
     pub pendulums: Vec<PendulumData>,
+    /// The bending-moment cuts' inertia sums (`loads::cut_stride` per cut).
+    pub cuts: Vec<f64>,
     /// One per Mach breakpoint (a single one for slender-body theory); in a sample interpolated
     /// by [`Coefficients::at`], empty (the sums at the flight's Mach number go to its caller).
     pub aero: Vec<AeroSums>,
@@ -99,6 +104,7 @@ impl AeroSums {
         vec([&c[0].dx, &c[1].dx, &c[2].dx, &c[3].dx], &mut out.dx);
         vec([&c[0].w, &c[1].w, &c[2].w, &c[3].w], &mut out.w);
         vec([&c[0].wd, &c[1].wd, &c[2].wd, &c[3].wd], &mut out.wd);
+        vec([&c[0].cuts, &c[1].cuts, &c[2].cuts, &c[3].cuts], &mut out.cuts);
     }
 }
 
@@ -117,6 +123,7 @@ impl Sample {
         mix_vec(&self.damping, &other.damping, &mut out.damping);
         mix_vec(&self.phi, &other.phi, &mut out.phi);
         mix_vec(&self.slope, &other.slope, &mut out.slope);
+        mix_vec(&self.cuts, &other.cuts, &mut out.cuts);
         out.pendulums.clear();
         out.pendulums.extend(self.pendulums.iter().zip(&other.pendulums).map(|(a, b)| PendulumData {
             mass_kg: mix(a.mass_kg, b.mass_kg),
@@ -348,6 +355,8 @@ fn sample(
             .map(|s| (s.x_center_m, set.modes.iter().map(|m| beam.interpolate(&m.dofs, s.x_center_m)).collect()))
             .collect()
     };
+    let cut_stations: Vec<f64> = v.spec.limits.bending_moment.iter().map(|b| b.station_m).collect();
+    let cuts = crate::loads::inertia_sums(beam, &set.modes, &cut_stations);
     let mut at_strips = Vec::new();
     let aero = strips
         .iter()
@@ -357,7 +366,7 @@ fn sample(
             if !same {
                 at_strips = values_at(column);
             }
-            aero_sums(n, column, &at_strips)
+            AeroSums { cuts: crate::loads::aero_sums(&cuts, n, column, &at_strips), ..aero_sums(n, column, &at_strips) }
         })
         .collect();
     Sample {
@@ -372,6 +381,7 @@ fn sample(
         phi,
         slope,
         pendulums,
+        cuts,
         aero,
     }
 }

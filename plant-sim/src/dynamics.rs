@@ -45,7 +45,7 @@
 //! compliance adds. The vehicle's own acceleration does not load the nozzle (the back-coupling
 //! through the engine's mass, second order here).
 
-use crate::coefficients::{AeroSums, Coefficients, Point, Sample};
+use crate::coefficients::{AeroSums, Coefficients, PendulumData, Point, Sample};
 use crate::gravity::{MU_EARTH_M3_S2, R_EARTH_M};
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 
@@ -220,6 +220,21 @@ pub struct Outputs {
     /// Air-relative velocity of the centre of mass, body axes.
     pub air_velocity_body: Vector3<f64>,
     pub altitude_m: f64,
+    /// The strips' angle of attack, when the air loads the body.
+    pub aero: Option<AeroField>,
+}
+
+/// What the strips' local angle of attack is made of (module doc), besides the elastic terms:
+/// the same at every strip but for the arm xi.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct AeroField {
+    /// Dynamic pressure times reference area, N.
+    pub qs_n: f64,
+    pub inv_airspeed_s_m: f64,
+    /// [pitch, yaw]: the rigid incidence (a lateral velocity over the airspeed).
+    pub incidence: [f64; 2],
+    /// [pitch, yaw]: its change per metre of xi (body rate and wind gradient), 1/m.
+    pub incidence_per_xi_m: [f64; 2],
 }
 
 impl Outputs {
@@ -232,6 +247,24 @@ impl Outputs {
     pub fn beta_rad(&self) -> f64 {
         self.air_velocity_body.y.atan2(self.air_velocity_body.x)
     }
+}
+
+/// An engine's load on the body at its gimbal.
+pub(crate) struct EngineLoad {
+    pub force: Vector3<f64>,
+    pub moment: Vector3<f64>,
+    /// The gimbal's bending deflection, [pitch plane (z), yaw plane (y)], m.
+    pub deflection_m: [f64; 2],
+}
+
+/// Pendulum p's hinge force on the body, [pitch (z), yaw (y)]: its spring and damper at the
+/// axial specific force `g_star` acting on the bob's displacement `y` = [y_z, y_z', y_y, y_y'].
+#[inline]
+pub(crate) fn hinge_force(p: &PendulumData, g_star: f64, y: &[f64]) -> [f64; 2] {
+    let omega = (g_star * p.omega2_per_g).sqrt();
+    let k_s = p.mass_kg * omega * omega;
+    let c_s = 2.0 * p.damping * omega * p.mass_kg;
+    [k_s * y[0] + c_s * y[1], k_s * y[2] + c_s * y[3]]
 }
 
 /// Everything the derivative needs besides the state.
@@ -286,6 +319,32 @@ fn actuator(e: &EngineData, cmd: f64, delta: f64, rate: f64) -> (f64, f64) {
 }
 
 impl Dynamics<'_> {
+    /// Engine e's force (body axes, at its gimbal) and its reaction moment, from the state and
+    /// the derivative's thrust-angle accelerations: thrust along the nozzle and the bent axis,
+    /// and the engine's inertial reaction to its gimbal acceleration.
+    #[inline]
+    pub(crate) fn engine_load(&self, c: &Sample, e: usize, thrust_n: f64, x: &[f64], dx: &[f64]) -> EngineLoad {
+        let (l, eng, n) = (self.layout, &self.engines[e], self.layout.modes);
+        let k = self.coefficients.point(Point::Gimbal(e)) * n;
+        let (ph, sl) = (&c.phi[k..k + n], &c.slope[k..k + n]);
+        let eta = [&x[l.eta(0)..l.eta(0) + n], &x[l.eta(1)..l.eta(1) + n]];
+        let t = l.thrust_angle(e);
+        let (dd_p, dd_y) = (dx[t + 1], dx[t + 3]);
+        let f_t = if thrust_n > 0.0 {
+            let (dp, dy) = (x[t] + eng.misalignment_rad[0], x[t + 2] + eng.misalignment_rad[1]);
+            let ((sp, cp), (sy, cy)) = (dp.sin_cos(), dy.sin_cos());
+            Vector3::new(thrust_n * cp * cy, -thrust_n * (sy + dot(sl, eta[1])), thrust_n * (sp - dot(sl, eta[0])))
+        } else {
+            Vector3::zeros()
+        };
+        let s_e = eng.mass_kg * eng.cg_aft_of_gimbal_m;
+        let force = f_t + Vector3::new(0.0, -s_e * dd_y, s_e * dd_p);
+        let i_g = eng.inertia_about_gimbal_kg_m2;
+        // The gimbal's deflection [pitch (z), yaw (y)].
+        let deflection_m = [dot(ph, eta[0]), dot(ph, eta[1])];
+        EngineLoad { force, moment: Vector3::new(0.0, i_g * dd_p, i_g * dd_y), deflection_m }
+    }
+
     /// Writes the time derivative of `x` into `dx` and returns the side outputs.
     pub fn derivative(&self, c: &Sample, u: &StepInputs, x: &[f64], dx: &mut [f64]) -> Outputs {
         let l = self.layout;
@@ -321,7 +380,6 @@ impl Dynamics<'_> {
             dx[a + 2] = d_y;
             dx[a + 3] = dd_y;
             // The thrust follows the nozzle; on a compliant actuator it has its own motion.
-            let t = l.thrust_angle(e);
             if let (Some(c), Some(nz)) = (eng.compliance, l.nozzle(e)) {
                 let inertia = eng.inertia_about_gimbal_kg_m2;
                 dd_p = c.nozzle_accel(inertia, (x[a], d_p), (x[nz], x[nz + 1]));
@@ -334,19 +392,8 @@ impl Dynamics<'_> {
             let g = Point::Gimbal(e);
             let (ph, sl) = (phi(g), slope(g));
             let xi = x_cg - eng.gimbal_station_m;
-            let thrust = u.thrust_n[e];
-            let f_t = if thrust > 0.0 {
-                let (dp, dy) = (x[t] + eng.misalignment_rad[0], x[t + 2] + eng.misalignment_rad[1]);
-                let ((sp, cp), (sy, cy)) = (dp.sin_cos(), dy.sin_cos());
-                Vector3::new(thrust * cp * cy, -thrust * (sy + dot(sl, eta[1])), thrust * (sp - dot(sl, eta[0])))
-            } else {
-                Vector3::zeros()
-            };
-            let s_e = eng.mass_kg * eng.cg_aft_of_gimbal_m;
-            let f_r = Vector3::new(0.0, -s_e * dd_y, s_e * dd_p);
-            let m_r = Vector3::new(0.0, eng.inertia_about_gimbal_kg_m2 * dd_p, eng.inertia_about_gimbal_kg_m2 * dd_y);
-            let f = f_t + f_r;
-            let arm = Vector3::new(xi, dot(ph, eta[1]), dot(ph, eta[0]));
+            let EngineLoad { force: f, moment: m_r, deflection_m } = self.engine_load(c, e, u.thrust_n[e], x, dx);
+            let arm = Vector3::new(xi, deflection_m[1], deflection_m[0]);
             force += f;
             moment += arm.cross(&f) + m_r;
             for k in 0..n {
@@ -393,12 +440,15 @@ impl Dynamics<'_> {
             // Angles as velocity ratios to the airspeed (sin alpha): bounded in a crosswind at
             // lift-off, where the axial airspeed is near zero.
             let inv_u = 1.0 / airspeed;
+            let field = AeroField {
+                qs_n: qs,
+                inv_airspeed_s_m: inv_u,
+                incidence: [ub.z * inv_u, ub.y * inv_u],
+                incidence_per_xi_m: [(-w.y - grad_b.z) * inv_u, (w.z - grad_b.y) * inv_u],
+            };
+            out.aero = Some(field);
             // Per plane: rigid alpha, rate term per xi, elastic terms.
-            for (plane, (lat, rate_per_xi)) in
-                [(ub.z * inv_u, (-w.y - grad_b.z) * inv_u), (ub.y * inv_u, (w.z - grad_b.y) * inv_u)]
-                    .into_iter()
-                    .enumerate()
-            {
+            for (plane, (lat, rate_per_xi)) in field.incidence.into_iter().zip(field.incidence_per_xi_m).enumerate() {
                 let (e, ed) = (eta[plane], eta_dot[plane]);
                 let mut total = a.s0 * lat + c_xi * rate_per_xi;
                 let mut arm = c_xi * lat + c_xi2 * rate_per_xi;
@@ -442,11 +492,7 @@ impl Dynamics<'_> {
                 continue;
             }
             let s = l.slosh(j);
-            let omega = (g_star * p.omega2_per_g).sqrt();
-            let k_s = p.mass_kg * omega * omega;
-            let c_s = 2.0 * p.damping * omega * p.mass_kg;
-            let fz = k_s * x[s] + c_s * x[s + 1];
-            let fy = k_s * x[s + 2] + c_s * x[s + 3];
+            let [fz, fy] = hinge_force(p, g_star, &x[s..s + 4]);
             spring[j] = [fz, fy];
             let xi = x_cg - p.hinge_station_m;
             force.z += fz;

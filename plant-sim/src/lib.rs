@@ -33,6 +33,7 @@ pub mod gravity;
 pub mod integrate;
 pub mod interp;
 pub mod linearize;
+pub mod loads;
 pub mod log;
 pub mod mass;
 pub mod model;

@@ -26,7 +26,7 @@ use crate::program::AttitudeProgram;
 use crate::ringing::Monitor;
 use crate::scenario::Scenario;
 use crate::sensor::{Sensors, Truth};
-use crate::summary::Summary;
+use crate::summary::{MomentPeak, Summary};
 use crate::turbulence::TurbulenceState;
 use crate::vehicle::spec::SensorKind;
 use fc_core::msg::{ActuatorCommand, MAX_ACCELEROMETERS, MAX_ENGINES, MAX_GYROS, SensorFrame, valid};
@@ -66,6 +66,9 @@ pub struct Simulation<'a> {
     ringing: Monitor,
     /// Each vortex load's shedding phase, rad (its frequency follows the airspeed).
     vortex_phase_rad: Vec<f64>,
+    /// The bending moment at each of the vehicle's stations at the start of the last step,
+    /// [pitch, yaw] N m (`loads`).
+    moments: Vec<[f64; 2]>,
 }
 
 /// Plant steps between the ringing watch's samples (500 Hz at 1 ms: mode 4's 54 Hz well inside).
@@ -193,12 +196,23 @@ impl<'a> Simulation<'a> {
             sequence: 0,
             exchange: (SensorFrame::default(), ActuatorCommand::default()),
             last_outputs: Outputs::default(),
-            summary: Summary { finite: true, ..Summary::default() },
+            summary: Summary {
+                finite: true,
+                bending_moments: v
+                    .spec
+                    .limits
+                    .bending_moment
+                    .iter()
+                    .map(|b| MomentPeak { station_m: b.station_m, ..MomentPeak::default() })
+                    .collect(),
+                ..Summary::default()
+            },
             peaks2: [0.0; 4],
             scratch: vec![0.0; layout.size()],
             truth: Vec::with_capacity(v.spec.sensors.len()),
             ringing,
             vortex_phase_rad: vec![0.0; v.spec.aero.vortex_loads.len()],
+            moments: vec![[0.0; 2]; v.spec.limits.bending_moment.len()],
         }
     }
 
@@ -371,10 +385,27 @@ impl<'a> Simulation<'a> {
         let h = self.scenario.plant_step_us as f64 * 1e-6;
         let mut first: Option<Outputs> = None;
         let (dynamics, sample, inputs) = (&self.dynamics, &self.sample, &self.inputs);
+        // The loads at the step's start state come with the integrator's first derivative.
+        let mut moments = std::mem::take(&mut self.moments);
+        let loads = !moments.is_empty() && !inputs.on_pad;
         self.rk.step(&mut self.state, h, |x, dx| {
             let out = dynamics.derivative(sample, inputs, x, dx);
+            if first.is_none() && loads {
+                crate::loads::bending_moments(dynamics, sample, inputs, x, dx, &out, &mut moments);
+            }
             first.get_or_insert(out);
         });
+        if loads {
+            let t_s = self.t_us as f64 * 1e-6;
+            for (peak, m) in self.summary.bending_moments.iter_mut().zip(&moments) {
+                let squared = m[0] * m[0] + m[1] * m[1];
+                // NaN wins, so a diverged flight's peak is NaN.
+                if squared.is_nan() || squared > peak.max_n_m * peak.max_n_m {
+                    *peak = MomentPeak { max_n_m: squared.sqrt(), time_s: t_s, ..*peak };
+                }
+            }
+        }
+        self.moments = moments;
         // Keep the quaternion unit and the gimbals inside their stops.
         let norm = self.state[6..10].iter().map(|v| v * v).sum::<f64>().sqrt();
         self.state[6..10].iter_mut().for_each(|v| *v /= norm);
@@ -447,6 +478,12 @@ impl<'a> Simulation<'a> {
         for v in &x[l.eta(0)..l.slosh(0)] {
             s.max_bending_eta = s.max_bending_eta.max(v.abs());
         }
+    }
+
+    /// The bending moment at each of the vehicle file's stations at the start of the last step,
+    /// [pitch, yaw] N m (`loads`; zero on the pad).
+    pub fn bending_moments_n_m(&self) -> &[[f64; 2]] {
+        &self.moments
     }
 
     /// Mode values of the current coefficients at a point.
@@ -605,6 +642,9 @@ impl<'a> Simulation<'a> {
             names.extend([format!("accel{a}_y_m_s2"), format!("accel{a}_z_m_s2")]);
         }
         names.extend(["ins_q_w", "ins_q_x", "ins_q_y", "ins_q_z"].map(String::from));
+        for b in &self.model.vehicle.spec.limits.bending_moment {
+            names.extend(["pitch", "yaw"].map(|plane| format!("bending_moment_{plane}_n_m_at_{}m", b.station_m)));
+        }
         names
     }
 
@@ -663,6 +703,7 @@ impl<'a> Simulation<'a> {
             row.extend([f64::from(frame.accel_m_s2[a][0]), f64::from(frame.accel_m_s2[a][1])]);
         }
         row.extend(frame.attitude.map(f64::from));
+        row.extend(self.moments.iter().flatten());
         row
     }
 }

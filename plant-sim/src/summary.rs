@@ -29,9 +29,35 @@ pub struct Summary {
     pub finite: bool,
     /// Bending modes the loop kept oscillating (`ringing`).
     pub ringing: Vec<crate::ringing::Ringing>,
+    /// The bending moment's peak at each of the vehicle file's stations (`loads`), after
+    /// lift-off.
+    pub bending_moments: Vec<MomentPeak>,
+}
+
+/// The largest bending moment at a station (both planes combined) and when it occurred.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct MomentPeak {
+    /// The station as the vehicle file gives it (the cut is at the beam node nearest it).
+    pub station_m: f64,
+    pub max_n_m: f64,
+    pub time_s: f64,
 }
 
 impl Summary {
+    /// The bending moment peaks as a line, `bending moment 1.234e6 N m at 17 m (57.7 s), ...`
+    /// (empty without stations).
+    pub fn bending_moment_line(&self) -> String {
+        if self.bending_moments.is_empty() {
+            return String::new();
+        }
+        let peaks: Vec<String> = self
+            .bending_moments
+            .iter()
+            .map(|p| format!("{:.3e} N m at {} m ({:.1} s)", p.max_n_m, p.station_m, p.time_s))
+            .collect();
+        format!("bending moment {}", peaks.join(", "))
+    }
+
     /// What the flight exceeded: each vehicle-file limit that is set, the gimbal limit (a gimbal
     /// at its stop has lost authority), commands with faults, a non-finite state, a ringing
     /// bending mode. Empty when the flight passes.
@@ -52,6 +78,15 @@ impl Summary {
             if let Some(limit) = limit.filter(|&l| value.partial_cmp(&l) != Some(std::cmp::Ordering::Less)) {
                 let unit = if unit.is_empty() { String::new() } else { format!(" {unit}") };
                 out.push(format!("{what} {value:.2}{unit} (limit {limit:.2})"));
+            }
+        }
+        for (peak, limit) in self.bending_moments.iter().zip(&limits.bending_moment) {
+            if let Some(l) = limit.limit_n_m.filter(|&l| peak.max_n_m.partial_cmp(&l) != Some(std::cmp::Ordering::Less))
+            {
+                out.push(format!(
+                    "bending moment at {} m {:.4e} N m at {:.1} s (limit {l:.4e})",
+                    peak.station_m, peak.max_n_m, peak.time_s
+                ));
             }
         }
         if self.fault_ticks > 0 {

@@ -379,20 +379,31 @@ fn the_flight_reads_the_mach_table_between_its_breakpoints() {
 /// Every limit is reported when reached and only then; unset limits are not checked.
 #[test]
 fn exceeded_names_each_limit_reached() {
-    use plant_sim::vehicle::spec::FlightLimits;
+    use plant_sim::summary::MomentPeak;
+    use plant_sim::vehicle::spec::{BendingMomentLimit, FlightLimits};
+    let peak = |station_m, max_n_m| MomentPeak { station_m, max_n_m, time_s: 50.0 };
     let summary = plant_sim::summary::Summary {
         finite: true,
         max_attitude_error_deg: 2.0,
         max_alpha_deg: 8.0,
         max_q_alpha_pa_rad: 3000.0,
         max_gimbal_deg: 1.0,
+        bending_moments: vec![peak(17.0, 2e6), peak(30.0, 3e6), peak(40.0, 1e6)],
         ..Default::default()
+    };
+    let moments = |limits: [Option<f64>; 3]| {
+        [17.0, 30.0, 40.0]
+            .iter()
+            .zip(limits)
+            .map(|(&station_m, limit_n_m)| BendingMomentLimit { station_m, limit_n_m })
+            .collect()
     };
     let within = FlightLimits {
         attitude_error_deg: Some(2.01),
         alpha_deg: Some(8.01),
         q_alpha_pa_rad: Some(3001.0),
         modal_amplitude: None,
+        bending_moment: moments([Some(2.01e6), Some(3.01e6), None]),
     };
     assert!(summary.exceeded(&within, 6.0).is_empty());
     assert!(summary.exceeded(&FlightLimits::default(), 6.0).is_empty());
@@ -401,10 +412,13 @@ fn exceeded_names_each_limit_reached() {
         alpha_deg: Some(7.0),
         q_alpha_pa_rad: Some(2999.0),
         modal_amplitude: None,
+        bending_moment: moments([Some(2e6), None, Some(0.9e6)]),
     };
     let got = summary.exceeded(&tight, 1.0);
-    assert_eq!(got.len(), 4, "{got:?}");
-    for (line, what) in got.iter().zip(["attitude error", "angle of attack", "q-alpha", "gimbal"]) {
+    assert_eq!(got.len(), 6, "{got:?}");
+    let names =
+        ["attitude error", "angle of attack", "q-alpha", "gimbal", "bending moment at 17 m", "bending moment at 40 m"];
+    for (line, what) in got.iter().zip(names) {
         assert!(line.starts_with(what), "{line}");
     }
     let faulted = plant_sim::summary::Summary { fault_ticks: 3, finite: false, ..summary };
@@ -592,4 +606,85 @@ fn a_dispersed_vehicle_changes_its_coefficients_as_drawn() {
             assert!((s.s1 - 1.2 * (s0.s1 + 0.5 * s0.s0)).abs() <= 1e-12 * s0.s1.abs());
         }
     }
+}
+
+/// The example with a bending-moment station at its aft end besides its own (interstage, LOX
+/// tank, intertank).
+fn launcher_with_aft_moment_station() -> Vehicle {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher");
+    let text = std::fs::read_to_string(dir.join("kestrel2.toml")).unwrap();
+    let old = "    { station_m = 34.5, limit_n_m = 1.5e6 },\n";
+    assert!(text.contains(old), "the example's bending-moment stations changed");
+    let new = format!("{old}    {{ station_m = 50.0 }},\n");
+    Vehicle::from_text(&text.replacen(old, &new, 1), "kestrel2.toml", &dir).unwrap()
+}
+
+/// Force summation at a cut aft of the whole body takes in every load and all the inertia:
+/// it is the rigid-body moment equation, zero, whatever the aerodynamic, slosh, engine and
+/// modal terms are (a sign wrong in any one of them leaves its load standing: measured, 140 % of
+/// the peak for the slosh hinge forces, 15 % for the elastic air loads, 0.6 % for the engine's
+/// reaction). What
+/// remains is the roll inertia's gyroscopic moment `w_x w_z I_roll`, from mass off the axis the
+/// beam does not carry: a few N m at the flight's small roll rate, some 1e-5 of the peak.
+#[test]
+fn the_bending_moment_vanishes_aft_of_the_body_and_peaks_in_the_wind() {
+    let v = launcher_with_aft_moment_station();
+    let model = Model::new(&v);
+    let co = Coefficients::new(&model, 4).unwrap();
+    let wind = Wind::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/wind/design-wind.toml")).unwrap();
+    let (summary, _) = fly(&model, &co, 1, true, wind, 80.0);
+    let [interstage, middle, aft] = [0, 1, 3].map(|i| summary.bending_moments[i]);
+    assert_eq!((interstage.station_m, aft.station_m), (17.0, 50.0));
+    assert!(interstage.max_n_m > 1e5 && middle.max_n_m > interstage.max_n_m, "{interstage:?} {middle:?}");
+    assert!(aft.max_n_m < 2e-5 * middle.max_n_m, "{aft:?} against {middle:?}");
+    // The wind's load peaks in the high-q part of the flight, not at lift-off.
+    assert!((30.0..80.0).contains(&middle.time_s), "{middle:?}");
+}
+
+/// A freely vibrating mode carries its bending moment in its curvature: force summation (here
+/// the mode's inertia alone, `-eta''` times the forward part's modal mass moment) equals the
+/// moment `EI phi''(s) (eta + 2 zeta eta' / omega)` of the analytic free-free mode of a uniform
+/// beam at every instant, in sign and size (the damping's share is the structure's internal
+/// damping stress): `phi = A (cosh bx + cos bx - sigma (sinh bx + sin bx))`, `bL = 4.73004`,
+/// `A = 1 / sqrt(m L)` for unit generalized mass (Blevins, *Formulas for Natural Frequency and
+/// Mode Shape*, table 8-1).
+#[test]
+fn a_vibrating_mode_bends_the_beam_as_its_curvature_says() {
+    let dir = tempfile::tempdir().unwrap();
+    let stations = [10.0, 20.0, 30.0];
+    let v = cylinder(
+        dir.path(),
+        "\n[limits]\nbending_moment = [{ station_m = 10.0 }, { station_m = 20.0 }, { station_m = 30.0 }]\n",
+    );
+    let model = Model::new(&v);
+    let co = Coefficients::new(&model, 2).unwrap();
+    // The cylinder: 40 m, 500 kg/m, EI 1e10 N m^2.
+    let (length_m, mass_per_m, ei) = (40.0_f64, 500.0_f64, 1e10);
+    let beta = 4.730_040_745 / length_m;
+    let bl = beta * length_m;
+    let sigma = (bl.cosh() - bl.cos()) / (bl.sinh() - bl.sin());
+    let amplitude = 1.0 / (mass_per_m * length_m).sqrt();
+    let curvature = |x: f64| {
+        let b = beta * x;
+        amplitude * beta * beta * (b.cosh() - b.cos() - sigma * (b.sinh() - b.sin()))
+    };
+    // The finite-element mode's sign (the analytic one is positive at the nose).
+    let set = &model.modes(&[0.0], 1).unwrap().sets[0];
+    let sign = set.beam.interpolate(&set.modes[0].dofs, 0.0).0.signum();
+    let mut sim = Simulation::new(&model, &co, scenario(&model, 0.5, 1000));
+    let l: Layout = sim.layout();
+    sim.state[l.eta(0)] = 0.01;
+    let (mut worst, mut largest) = (0.0_f64, 0.0_f64);
+    let (omega, zeta) = (sim.coefficients().omega_rad_s[0], sim.coefficients().damping[0]);
+    while sim.t_us < 500_000 {
+        let eta = sim.state[l.eta(0)] + 2.0 * zeta / omega * sim.state[l.eta_dot(0)];
+        sim.step();
+        for (m, &s) in sim.bending_moments_n_m().iter().zip(&stations) {
+            let expected = ei * sign * curvature(s) * eta;
+            worst = worst.max((m[0] - expected).abs());
+            largest = largest.max(expected.abs());
+            assert!(m[1].abs() < 1e-9 * largest.max(1.0), "the yaw plane moved: {m:?}");
+        }
+    }
+    assert!(largest > 1e4 && worst < 1e-5 * largest, "{worst} N m off, largest {largest} N m");
 }

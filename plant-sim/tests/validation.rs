@@ -119,6 +119,20 @@ beta_deg = 3.0",
         ),
         &["limits", "beta_deg"],
     );
+    // Bending-moment stations inside the body, each once, with positive allowables.
+    let station = "    { station_m = 17.0, limit_n_m = 1.2e6 },";
+    assert_err(
+        load_edited(station, "    { station_m = 60.0, limit_n_m = 1.2e6 },"),
+        &["limits.bending_moment[0].station_m", "station 60 m is outside the body"],
+    );
+    assert_err(
+        load_edited(station, "    { station_m = 17.0, limit_n_m = 0.0 },"),
+        &["limits.bending_moment[0].limit_n_m", "must be positive"],
+    );
+    assert_err(
+        load_edited(station, "    { station_m = 26.0 },"),
+        &["limits.bending_moment[1].station_m", "station 26 m is listed twice"],
+    );
 }
 
 #[test]

@@ -1,6 +1,7 @@
 //! `gen montecarlo` as a determinism test: a run flown alone is the run flown in the campaign,
 //! one thread flies what two do, the controller over iceoryx2 what it flies in process, shards
-//! merged are the campaign one machine flies, byte for byte; and a deliberately bad dispersion fails runs and heads the ranking.
+//! merged are the campaign one machine flies, byte for byte, with the bending moments at the
+//! vehicle's stations; and a deliberately bad dispersion fails runs and heads the ranking.
 
 use std::path::{Path, PathBuf};
 use tests::{example, example_tables, run};
@@ -50,6 +51,23 @@ fn campaign_runs_are_the_same_alone_on_any_thread_count_over_ipc_and_in_shards()
     let digests: std::collections::HashSet<&str> =
         rows[1..].iter().map(|r| r.split(',').nth_back(1).unwrap()).collect();
     assert_eq!(digests.len(), 6, "{table}");
+    // Each station of the vehicle's `[limits] bending_moment` has its peak and time per run, and
+    // its percentiles beside the vehicle file's allowable.
+    let header: Vec<&str> = rows[0].split(',').collect();
+    let time = header.iter().position(|h| *h == "bending_moment_time_s_at_26m").expect("the 26 m moment's time");
+    for row in &rows[1..] {
+        let t: f64 = row.split(',').nth(time).unwrap().parse().unwrap();
+        assert!(t > 1.0 && t < 152.0, "{row}");
+    }
+    let summary: serde_json::Value = serde_json::from_str(&read(&at("one"), "summary.json")).unwrap();
+    let interstage = summary["percentiles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["metric"] == "max_bending_moment_n_m_at_17m")
+        .expect("the interstage's moment");
+    assert_eq!(interstage["limit"].as_f64(), Some(1.2e6));
+    assert!(interstage["p50"].as_f64().unwrap() > 1e4, "{interstage}");
 
     ok(campaign(&vehicle, "6", &at("alone"), &["--run", "4"]));
     let alone = read(&at("alone"), "results.csv");

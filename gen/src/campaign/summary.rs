@@ -4,8 +4,9 @@
 //! every run passes, with the run's severity: its worst peak as a fraction of its limit).
 //! Computed from the results table alone, so a merged table summarizes exactly as one machine's.
 
-use super::table::{METRICS, Table};
+use super::table::{METRICS, Table, bending_moment_columns};
 use crate::stats::{percentile, rank_correlation};
+use plant_sim::vehicle::spec::BendingMomentLimit;
 use serde::{Deserialize, Serialize};
 
 /// The limits a campaign judges its runs against (the vehicle file's and the gimbal's).
@@ -16,6 +17,8 @@ pub struct Limits {
     pub q_alpha_pa_rad: Option<f64>,
     pub gimbal_deg: f64,
     pub modal_amplitude: Option<f64>,
+    /// The stations whose bending moment the runs report, with their allowables.
+    pub bending_moment: Vec<BendingMomentLimit>,
 }
 
 impl Limits {
@@ -27,8 +30,15 @@ impl Limits {
             "max_q_alpha_pa_rad" => self.q_alpha_pa_rad,
             "max_gimbal_deg" => Some(self.gimbal_deg),
             "max_bending_eta" => self.modal_amplitude,
-            _ => None,
+            _ => self.bending_moment.iter().find(|b| bending_moment_columns(b.station_m)[0] == metric)?.limit_n_m,
         }
+    }
+
+    /// Every peak column of the table: the fixed ones, then each station's bending moment.
+    pub fn peaks(&self) -> Vec<String> {
+        let mut out: Vec<String> = METRICS.map(String::from).to_vec();
+        out.extend(self.bending_moment.iter().map(|b| bending_moment_columns(b.station_m)[0].clone()));
+        out
     }
 }
 
@@ -98,7 +108,8 @@ pub fn summarize(table: &Table, limits: &Limits) -> Summary {
     let mut severity = vec![0.0_f64; runs];
     let mut percentiles = Vec::new();
     let mut ranking_per_limit = Vec::new();
-    for metric in METRICS {
+    for metric in limits.peaks() {
+        let metric = metric.as_str();
         let values: Vec<f64> = table.column(metric).unwrap_or_default().into_iter().map(worst_if_nan).collect();
         let limit = limits.of(metric);
         if let Some(l) = limit {
@@ -143,13 +154,21 @@ const LISTED_FAILURES: usize = 10;
 impl Summary {
     pub fn render(&self) -> String {
         let mut out = format!("{} runs, {} passed, {} failed\n", self.runs, self.runs - self.failed, self.failed);
+        let w = self.percentiles.iter().map(|p| p.metric.len()).max().unwrap_or(0).max(24);
         out +=
-            &format!("  {:<24} {:>12} {:>12} {:>12} {:>12} {:>12}\n", "peak", "p50", "p95", "p99.73", "max", "limit");
+            &format!("  {:<w$} {:>12} {:>12} {:>12} {:>12} {:>12}\n", "peak", "p50", "p95", "p99.73", "max", "limit");
+        // Moments in N m need no decimals; angles and amplitudes four.
+        let number = |v: f64| if v.abs() >= 1e5 { format!("{v:.4e}") } else { format!("{v:.4}") };
         for p in &self.percentiles {
-            let limit = p.limit.map_or("-".to_string(), |l| format!("{l:.4}"));
+            let limit = p.limit.map_or("-".to_string(), number);
             out += &format!(
-                "  {:<24} {:>12.4} {:>12.4} {:>12.4} {:>12.4} {:>12}\n",
-                p.metric, p.p50, p.p95, p.p99_73, p.max, limit
+                "  {:<w$} {:>12} {:>12} {:>12} {:>12} {:>12}\n",
+                p.metric,
+                number(p.p50),
+                number(p.p95),
+                number(p.p99_73),
+                number(p.max),
+                limit
             );
         }
         out += if self.ranked_against == "failure" {

@@ -49,6 +49,11 @@ pub const METRICS: [&str; 9] = [
     "max_dynamic_pressure_pa",
 ];
 
+/// A station's bending-moment peak column and the column of its time.
+pub fn bending_moment_columns(station_m: f64) -> [String; 2] {
+    [format!("max_bending_moment_n_m_at_{station_m}m"), format!("bending_moment_time_s_at_{station_m}m")]
+}
+
 fn metric_values(r: &Run) -> [f64; 9] {
     let s = &r.summary;
     [
@@ -83,6 +88,9 @@ impl Table {
         header.extend(parameter_columns(engines));
         header.extend(["wind", "seed"].map(String::from));
         header.extend(METRICS.map(String::from));
+        for b in &campaign.model.vehicle.spec.limits.bending_moment {
+            header.extend(bending_moment_columns(b.station_m));
+        }
         header.extend(["fault_ticks", "command_digest", "exceeded"].map(String::from));
         let rows = runs
             .iter()
@@ -94,6 +102,7 @@ impl Table {
                 f.push(campaign.winds.get(d.wind).map_or_else(|| "calm".to_string(), |(n, _)| n.clone()));
                 f.push(d.seed.to_string());
                 f.extend(metric_values(r).iter().map(f64::to_string));
+                f.extend(r.summary.bending_moments.iter().flat_map(|p| [p.max_n_m.to_string(), p.time_s.to_string()]));
                 f.push(r.summary.fault_ticks.to_string());
                 f.push(format!("{:016x}", r.command_digest));
                 f.push(r.exceeded.join("; "));

@@ -55,6 +55,19 @@ pub struct FlightLimits {
     pub q_alpha_pa_rad: Option<f64>,
     /// Largest bending coordinate of any mode (the modes' own normalization, as `gen modes`).
     pub modal_amplitude: Option<f64>,
+    /// Stations where a flight sums the bending moment (`loads`), each with its allowable when
+    /// there is one.
+    #[serde(default)]
+    pub bending_moment: Vec<BendingMomentLimit>,
+}
+
+/// A station whose bending moment a flight reports, and the moment it must stay below.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct BendingMomentLimit {
+    pub station_m: f64,
+    /// Largest bending moment (both planes combined), N m.
+    pub limit_n_m: Option<f64>,
 }
 
 #[derive(Debug, Clone, Default, Deserialize)]

@@ -399,6 +399,16 @@ pub(super) fn check(v: &Vehicle, thrust_tables: &[Option<Table>], text: &str) ->
             c.positive(&format!("limits.{name}"), v)?;
         }
     }
+    for (i, b) in l.bending_moment.iter().enumerate() {
+        let p = |f: &str| format!("limits.bending_moment[{i}].{f}");
+        c.inside(&p("station_m"), b.station_m, extent)?;
+        if let Some(limit) = b.limit_n_m {
+            c.positive(&p("limit_n_m"), limit)?;
+        }
+        if l.bending_moment[..i].iter().any(|o| o.station_m == b.station_m) {
+            return Err(c.err(&p("station_m"), format!("station {} m is listed twice", b.station_m)));
+        }
+    }
     let d = &s.design;
     c.positive("design.controller_rate_hz", d.controller_rate_hz)?;
     // The controller runs every whole number of 1 ms plant steps.

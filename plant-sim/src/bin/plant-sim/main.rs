@@ -250,7 +250,7 @@ fn run(cli: Cli) -> Result<String> {
                  max q {:.0} Pa at {:.1} s (Mach {:.2}), max q-alpha {:.0} Pa rad, max alpha {:.2} deg\n\
                  max gimbal {:.2} deg, max gimbal rate {:.2} deg/s, max body rate {:.2} deg/s\n\
                  max modal amplitude {:.3e}, max slosh displacement {:.3} m\n\
-                 max attitude error {:.2} deg, {} faulted commands after lift-off, {}\n\
+                 {}max attitude error {:.2} deg, {} faulted commands after lift-off, {}\n\
                  final altitude {:.0} m, speed {:.1} m/s, mass {:.0} kg\n\
                  command digest {}\n{}",
                 summary.duration_s,
@@ -267,6 +267,10 @@ fn run(cli: Cli) -> Result<String> {
                 summary.max_rate_deg_s,
                 summary.max_bending_eta,
                 summary.max_slosh_m,
+                match summary.bending_moment_line() {
+                    line if line.is_empty() => line,
+                    line => line + "\n",
+                },
                 summary.max_attitude_error_deg,
                 summary.fault_ticks,
                 limits,
