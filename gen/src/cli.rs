@@ -478,7 +478,7 @@ pub fn run(cli: &Cli) -> Result<String> {
             Ok(if *json {
                 text
             } else {
-                text + &format!("wrote {} (campaign.json, results.csv, summary.json)\n", output.display())
+                text + &format!("wrote {} (campaign.json, results.csv, results.parquet, summary.json)\n", output.display())
             })
         }
         Command::Trajectory { common, output } => {
@@ -607,7 +607,7 @@ fn montecarlo(
         let used = if threads == 0 { rayon::current_num_threads() } else { threads };
         let rate = flown.len() as f64 / wall_s;
         text += &format!(
-            "flown in {wall_s:.1} s on {used} threads: {rate:.2} runs/s, {:.2} s per run per thread\nwrote {} (campaign.json, results.csv, summary.json)\n",
+            "flown in {wall_s:.1} s on {used} threads: {rate:.2} runs/s, {:.2} s per run per thread\nwrote {} (campaign.json, results.csv, results.parquet, summary.json)\n",
             used as f64 / rate,
             output.display()
         );

@@ -33,6 +33,45 @@ fn read(dir: &Path, name: &str) -> String {
     std::fs::read_to_string(dir.join(name)).unwrap_or_else(|e| panic!("{}: {e}", dir.join(name).display()))
 }
 
+fn read_bytes(dir: &Path, name: &str) -> Vec<u8> {
+    std::fs::read(dir.join(name)).unwrap_or_else(|e| panic!("{}: {e}", dir.join(name).display()))
+}
+
+/// The files a campaign writes.
+const OUTPUTS: [&str; 4] = ["campaign.json", "results.csv", "results.parquet", "summary.json"];
+
+/// Every field of `results.parquet`, read by the parquet crate's record reader, is the CSV's
+/// field: the same columns, the integers and booleans as written, the doubles bit for bit.
+fn assert_parquet_is_the_csv(dir: &Path) {
+    use parquet::file::reader::SerializedFileReader;
+    use parquet::record::Field;
+    let csv = read(dir, "results.csv");
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let file = std::fs::File::open(dir.join("results.parquet")).unwrap();
+    let rows: Vec<_> = SerializedFileReader::try_from(file).unwrap().into_iter().map(Result::unwrap).collect();
+    let csv_rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), csv_rows.len());
+    for (row, line) in rows.iter().zip(csv_rows) {
+        // The `exceeded` text may hold commas; it is the last column and empty in these runs.
+        let fields: Vec<&str> = line.split(',').collect();
+        let columns: Vec<_> = row.get_column_iter().collect();
+        assert_eq!(columns.len(), header.len());
+        for ((name, field), (want_name, text)) in columns.into_iter().zip(header.iter().zip(&fields)) {
+            assert_eq!(name, want_name);
+            let same = match field {
+                Field::Double(v) => v.to_bits() == text.parse::<f64>().unwrap().to_bits(),
+                Field::Long(v) => v.to_string() == *text,
+                Field::ULong(v) => v.to_string() == *text,
+                Field::Bool(v) => v.to_string() == *text,
+                Field::Str(v) => v == text,
+                other => panic!("{name}: unexpected {other:?}"),
+            };
+            assert!(same, "{name}: {field:?} against `{text}`");
+        }
+    }
+}
+
 #[test]
 fn campaign_runs_are_the_same_alone_on_any_thread_count_over_ipc_and_in_shards() {
     let dir = tempfile::tempdir().unwrap();
@@ -41,9 +80,10 @@ fn campaign_runs_are_the_same_alone_on_any_thread_count_over_ipc_and_in_shards()
     let ok = |o: std::process::Output| assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     ok(campaign(&vehicle, "6", &at("one"), &["--threads", "1"]));
     ok(campaign(&vehicle, "6", &at("two"), &["--threads", "2"]));
-    for name in ["campaign.json", "results.csv", "summary.json"] {
-        assert_eq!(read(&at("one"), name), read(&at("two"), name), "{name}: 1 thread against 2");
+    for name in OUTPUTS {
+        assert_eq!(read_bytes(&at("one"), name), read_bytes(&at("two"), name), "{name}: 1 thread against 2");
     }
+    assert_parquet_is_the_csv(&at("one"));
     let table = read(&at("one"), "results.csv");
     let rows: Vec<&str> = table.lines().collect();
     assert_eq!(rows.len(), 7, "{table}");
@@ -84,8 +124,8 @@ fn campaign_runs_are_the_same_alone_on_any_thread_count_over_ipc_and_in_shards()
     let merged = at("merged");
     let out = run("gen", &["montecarlo-merge", path(&at("shard2")), path(&at("shard1")), "-o", path(&merged)]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    for name in ["campaign.json", "results.csv", "summary.json"] {
-        assert_eq!(read(&merged, name), read(&at("one"), name), "{name}: shards merged against one run");
+    for name in OUTPUTS {
+        assert_eq!(read_bytes(&merged, name), read_bytes(&at("one"), name), "{name}: shards merged against one run");
     }
     // A shard missing, or one given twice, is refused with the run it concerns.
     let out = run("gen", &["montecarlo-merge", path(&at("shard1")), "-o", path(&at("half"))]);

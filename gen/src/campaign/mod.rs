@@ -199,16 +199,20 @@ impl Campaign<'_> {
     }
 }
 
-/// Writes `campaign.json`, `results.csv` and `summary.json` into `dir` (each file whole or not
+/// Writes `campaign.json`, `results.csv`, `results.parquet` and `summary.json` into `dir` (each file whole or not
 /// at all) and returns the summary.
 pub fn write(dir: &Path, identity: &table::Identity, table: &table::Table) -> Result<summary::Summary, String> {
     let summary = summary::summarize(table, &identity.limits);
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-    let files =
-        [("campaign.json", pretty(identity)?), ("results.csv", table.to_csv()?), ("summary.json", pretty(&summary)?)];
-    for (name, text) in files {
+    let files = [
+        ("campaign.json", pretty(identity)?.into_bytes()),
+        ("results.csv", table.to_csv()?.into_bytes()),
+        ("results.parquet", table.to_parquet()?),
+        ("summary.json", pretty(&summary)?.into_bytes()),
+    ];
+    for (name, bytes) in files {
         let path = dir.join(name);
-        write_atomically(&path, text.as_bytes()).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        write_atomically(&path, &bytes).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
     }
     Ok(summary)
 }

@@ -29,6 +29,28 @@ pub struct Identity {
     pub shard: Option<String>,
 }
 
+/// A column's type in the Parquet file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Integer,
+    Unsigned,
+    Boolean,
+    Text,
+    Double,
+}
+
+impl Kind {
+    fn of(column: &str) -> Self {
+        match column {
+            "run" | "fault_ticks" => Self::Integer,
+            "seed" => Self::Unsigned,
+            "pass" => Self::Boolean,
+            "wind" | "command_digest" | "exceeded" => Self::Text,
+            _ => Self::Double,
+        }
+    }
+}
+
 /// A results table: its columns and, per run, the run index and the row's fields.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Table {
@@ -120,6 +142,80 @@ impl Table {
             w.write_record(row).map_err(|e| e.to_string())?;
         }
         String::from_utf8(w.into_inner().map_err(|e| e.to_string())?).map_err(|e| e.to_string())
+    }
+
+    /// The Parquet file of the table (one row group, uncompressed, the columns typed: `run`,
+    /// `seed` and `fault_ticks` integers, `pass` a boolean, `wind`, `command_digest` and
+    /// `exceeded` text, every other column a double with the CSV's exact value). The bytes
+    /// depend on the rows only, so a merged campaign's file is the single run's.
+    pub fn to_parquet(&self) -> Result<Vec<u8>, String> {
+        use parquet::basic::{ConvertedType, Repetition, Type as Physical};
+        use parquet::data_type::{BoolType, ByteArray, ByteArrayType, DoubleType, Int64Type};
+        use parquet::file::properties::WriterProperties;
+        use parquet::file::writer::SerializedFileWriter;
+        use parquet::schema::types::Type;
+        use std::sync::Arc;
+        let kinds: Vec<Kind> = self.header.iter().map(|h| Kind::of(h)).collect();
+        let fields = self
+            .header
+            .iter()
+            .zip(&kinds)
+            .map(|(name, kind)| {
+                let (physical, converted) = match kind {
+                    Kind::Integer => (Physical::INT64, ConvertedType::NONE),
+                    Kind::Unsigned => (Physical::INT64, ConvertedType::UINT_64),
+                    Kind::Boolean => (Physical::BOOLEAN, ConvertedType::NONE),
+                    Kind::Text => (Physical::BYTE_ARRAY, ConvertedType::UTF8),
+                    Kind::Double => (Physical::DOUBLE, ConvertedType::NONE),
+                };
+                Type::primitive_type_builder(name, physical)
+                    .with_repetition(Repetition::REQUIRED)
+                    .with_converted_type(converted)
+                    .build()
+                    .map(Arc::new)
+            })
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| e.to_string())?;
+        let schema = Type::group_type_builder("results").with_fields(fields).build().map_err(|e| e.to_string())?;
+        let properties = WriterProperties::builder().set_created_by("gen montecarlo".into()).build();
+        let mut writer =
+            SerializedFileWriter::new(Vec::new(), Arc::new(schema), Arc::new(properties)).map_err(|e| e.to_string())?;
+        let mut group = writer.next_row_group().map_err(|e| e.to_string())?;
+        let mut k = 0;
+        while let Some(mut column) = group.next_column().map_err(|e| e.to_string())? {
+            let (name, fields) = (&self.header[k], self.rows.iter().map(|(_, f)| f[k].as_str()));
+            let bad = |v: &str| format!("column `{name}`: `{v}` is not a {:?} value", kinds[k]);
+            let written = match kinds[k] {
+                Kind::Integer => {
+                    let v = fields.map(|f| f.parse::<i64>().map_err(|_| bad(f))).collect::<Result<Vec<_>, _>>()?;
+                    column.typed::<Int64Type>().write_batch(&v, None, None)
+                }
+                Kind::Unsigned => {
+                    // UINT_64 is stored in the INT64 bits.
+                    let v = fields
+                        .map(|f| f.parse::<u64>().map(|u| u as i64).map_err(|_| bad(f)))
+                        .collect::<Result<Vec<_>, _>>()?;
+                    column.typed::<Int64Type>().write_batch(&v, None, None)
+                }
+                Kind::Boolean => {
+                    let v = fields.map(|f| f.parse::<bool>().map_err(|_| bad(f))).collect::<Result<Vec<_>, _>>()?;
+                    column.typed::<BoolType>().write_batch(&v, None, None)
+                }
+                Kind::Text => {
+                    let v: Vec<ByteArray> = fields.map(ByteArray::from).collect();
+                    column.typed::<ByteArrayType>().write_batch(&v, None, None)
+                }
+                Kind::Double => {
+                    let v = fields.map(|f| f.parse::<f64>().map_err(|_| bad(f))).collect::<Result<Vec<_>, _>>()?;
+                    column.typed::<DoubleType>().write_batch(&v, None, None)
+                }
+            };
+            written.map_err(|e| e.to_string())?;
+            column.close().map_err(|e| e.to_string())?;
+            k += 1;
+        }
+        group.close().map_err(|e| e.to_string())?;
+        writer.into_inner().map_err(|e| e.to_string())
     }
 
     /// Reads a table written by `to_csv`; errors name the file and line.
