@@ -17,6 +17,7 @@ command -v qemu-system-arm >/dev/null || need+=(qemu-system-arm)
 command -v python3 >/dev/null || need+=(python3)
 # The cluster engine of the Monte Carlo campaigns (tests/slurm.sh): a single-node Slurm.
 command -v slurmctld >/dev/null || need+=(slurm-wlm)
+command -v chromium >/dev/null || need+=(chromium)
 # Debian's Rust must be as new as the firmware's crates ask (nalgebra 0.35: rustc 1.89); a stale
 # package index offers an older one (bookworm's 1.85), so the index is refreshed before installing.
 debian_rust_min=1.89

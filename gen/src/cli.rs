@@ -133,6 +133,18 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Rebuild a design's `report.html` (margins, Bode and Nichols at every schedule time,
+    /// verification flights), with a campaign's percentiles when given.
+    Report {
+        /// The output directory of `gen design`.
+        design: PathBuf,
+        /// The output directory of a `gen montecarlo` of the same tables.
+        #[arg(long)]
+        campaign: Option<PathBuf>,
+        /// The report file (default: DESIGN/report.html).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
     /// Fly the reference trajectory (baseline attitude loop, calm air) and save its history.
     Trajectory {
         #[command(flatten)]
@@ -416,15 +428,21 @@ pub fn run(cli: &Cli) -> Result<String> {
             std::fs::create_dir_all(output).with_context(|| format!("cannot create {}", output.display()))?;
             let margins = serde_json::to_string_pretty(&outcome.report)? + "\n";
             let flights_json = serde_json::to_string_pretty(&flights)? + "\n";
+            let openloop = serde_json::to_string(&outcome.openloop)? + "\n";
             for (name, bytes) in [
                 ("tables.bin", outcome.tables_bin.as_slice()),
                 ("tables.json", outcome.tables_json.as_bytes()),
                 ("margins.json", margins.as_bytes()),
                 ("flights.json", flights_json.as_bytes()),
+                ("openloop.json", openloop.as_bytes()),
             ] {
                 let path = output.join(name);
                 write_atomically(&path, bytes).with_context(|| format!("cannot write {}", path.display()))?;
             }
+            // The report reads the files just written, as `gen report` does.
+            let report = output.join("report.html");
+            let html = crate::report::html(output, None).map_err(anyhow::Error::msg)?;
+            write_atomically(&report, html.as_bytes()).with_context(|| format!("cannot write {}", report.display()))?;
             let mut text = output_fmt(common.json, &outcome.report, crate::design::MarginsReport::render)?;
             if !common.json {
                 text += "verification flights, fc-core running the tables (seed 1):\n";
@@ -442,7 +460,11 @@ pub fn run(cli: &Cli) -> Result<String> {
                     output.display()
                 );
             }
-            Ok(text + &format!("wrote {} (tables.bin, tables.json, margins.json, flights.json)\n", output.display()))
+            Ok(text
+                + &format!(
+                    "wrote {} (tables.bin, tables.json, margins.json, flights.json, openloop.json, report.html)\n",
+                    output.display()
+                ))
         }
         Command::Montecarlo {
             common,
@@ -478,8 +500,17 @@ pub fn run(cli: &Cli) -> Result<String> {
             Ok(if *json {
                 text
             } else {
-                text + &format!("wrote {} (campaign.json, results.csv, results.parquet, summary.json)\n", output.display())
+                text + &format!(
+                    "wrote {} (campaign.json, results.csv, results.parquet, summary.json)\n",
+                    output.display()
+                )
             })
+        }
+        Command::Report { design, campaign, output } => {
+            let html = crate::report::html(design, campaign.as_deref()).map_err(anyhow::Error::msg)?;
+            let path = output.clone().unwrap_or_else(|| design.join("report.html"));
+            write_atomically(&path, html.as_bytes()).with_context(|| format!("cannot write {}", path.display()))?;
+            Ok(format!("wrote {} ({} kB)\n", path.display(), html.len() / 1000))
         }
         Command::Trajectory { common, output } => {
             let vehicle = load(common)?;

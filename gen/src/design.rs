@@ -75,6 +75,51 @@ pub struct MarginsReport {
     pub dispersed: DispersedReport,
 }
 
+/// `openloop.json`: the open loop of every schedule point and plane, for the report's Bode and
+/// Nichols plots (the loop `verify` judges, broken at the gimbal command).
+#[derive(Debug, Clone, Serialize)]
+pub struct OpenLoopReport {
+    pub vehicle: String,
+    pub points: Vec<OpenLoopPoint>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct OpenLoopPoint {
+    pub time_s: f64,
+    pub pitch: Response,
+    pub yaw: Response,
+}
+
+/// A frequency response: gain in dB and phase in degrees, unwrapped along the frequency from a
+/// start in (-360, 0].
+#[derive(Debug, Clone, Serialize)]
+pub struct Response {
+    pub omega_rad_s: Vec<f64>,
+    pub gain_db: Vec<f64>,
+    pub phase_deg: Vec<f64>,
+}
+
+impl Response {
+    fn new(samples: &[(f64, nalgebra::Complex<f64>)]) -> Self {
+        let mut phase_deg: Vec<f64> = Vec::with_capacity(samples.len());
+        for (_, l) in samples {
+            let raw = l.arg().to_degrees();
+            let p = match phase_deg.last() {
+                // The turn that keeps the phase nearest the previous sample's.
+                Some(&prev) => raw + 360.0 * ((prev - raw) / 360.0).round(),
+                None if raw > 0.0 => raw - 360.0,
+                None => raw,
+            };
+            phase_deg.push(p);
+        }
+        Self {
+            omega_rad_s: samples.iter().map(|s| s.0).collect(),
+            gain_db: samples.iter().map(|s| 20.0 * s.1.norm().log10()).collect(),
+            phase_deg,
+        }
+    }
+}
+
 /// The dispersed Monte Carlo in `margins.json`.
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct DispersedReport {
@@ -152,6 +197,7 @@ pub struct F32Check {
 #[derive(Debug, Clone)]
 pub struct Outcome {
     pub report: MarginsReport,
+    pub openloop: OpenLoopReport,
     pub tables_bin: Vec<u8>,
     pub tables_json: String,
 }
@@ -255,7 +301,29 @@ pub fn run(model: &Model, progress: Progress) -> Result<Outcome, String> {
     report.violations.extend(f32_tables.violations.iter().cloned());
     report.meets_targets = report.violations.is_empty();
     report.f32_tables = f32_tables;
-    Ok(Outcome { report, tables_bin, tables_json })
+    progress("open-loop responses for the report");
+    let openloop = open_loops(model, &schedules, &point_loops, dt)?;
+    Ok(Outcome { report, openloop, tables_bin, tables_json })
+}
+
+/// The open loop of every point and plane (`OpenLoopReport`).
+fn open_loops(
+    model: &Model,
+    schedules: &[PlaneSchedule],
+    loops: &[Vec<PlaneLoop>],
+    dt: f64,
+) -> Result<OpenLoopReport, String> {
+    let points = (0..schedules[0].points.len())
+        .into_par_iter()
+        .map(|i| {
+            let response = |p: usize| -> Result<Response, String> {
+                let k = schedules[p].points[i].controller.lti(dt).map_err(|e| e.to_string())?;
+                Ok(Response::new(&verify::loop_response(&loops[p][i], &k, dt).map_err(|e| e.to_string())?))
+            };
+            Ok(OpenLoopPoint { time_s: schedules[0].points[i].time_s, pitch: response(0)?, yaw: response(1)? })
+        })
+        .collect::<Result<_, String>>()?;
+    Ok(OpenLoopReport { vehicle: model.vehicle.spec.vehicle.name.clone(), points })
 }
 
 /// A plane's controller as the tables carry it (f32, row-major), back in f64 for verification.

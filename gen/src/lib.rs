@@ -6,7 +6,8 @@
 //! and Lyapunov solvers in `linalg`), synthesizes and verifies the gain-scheduled LQR/Kalman
 //! controller with its filters (`synth`), runs the whole design that writes the tables
 //! `fc-core` flies (`design`, closed by the verification flights of `flight`), and flies them
-//! in Monte Carlo campaigns of dispersed vehicles (`campaign`, its statistics in `stats`).
+//! in Monte Carlo campaigns of dispersed vehicles (`campaign`, its statistics in `stats`); the
+//! engineer's HTML report of a design and a campaign is `report`, the SVG figures `plot`.
 //! `cli` is the command line; each command's logic lives in its own module so that tests and
 //! other tools can call it without a process.
 
@@ -19,6 +20,7 @@ pub mod linalg;
 pub mod linearize;
 pub mod lti;
 pub mod plot;
+pub mod report;
 pub mod stats;
 pub mod synth;
 pub mod times;

@@ -151,6 +151,35 @@ pub fn open_loop(plane: &PlaneLoop, controller: &Lti, dt: f64) -> Result<Lti, Lt
     loop_of(&sampled_plant(plane, dt)?, controller)
 }
 
+/// Samples of the open-loop response for plots: log-spaced from 0.05 rad/s to just below the
+/// Nyquist frequency, and each plant mode's resonance at the resolution `verify` judges it with.
+pub const RESPONSE_POINTS: usize = 600;
+
+/// The open loop `L(e^{j w dt})` of `verify` (the same product of plant and controller) at the
+/// plot frequencies: (w rad/s, L), in increasing w.
+pub fn loop_response(
+    plane: &PlaneLoop,
+    controller: &Lti,
+    dt: f64,
+) -> Result<Vec<(f64, nalgebra::Complex<f64>)>, LtiError> {
+    let plant = sampled_plant(plane, dt)?;
+    let mut eval = Evaluator::series(vec![Evaluator::new(&plant), Evaluator::new(controller)], -1.0);
+    let nyquist = std::f64::consts::PI / dt;
+    let (low, high) = (0.05_f64, 0.999 * nyquist);
+    let mut omegas: Vec<f64> =
+        (0..RESPONSE_POINTS).map(|i| low * (high / low).powf(i as f64 / (RESPONSE_POINTS - 1) as f64)).collect();
+    for mode in &plane.modes {
+        let wd = mode.omega_rad_s * (1.0 - mode.zeta * mode.zeta).max(0.0).sqrt();
+        let z = mode.zeta.max(1e-4);
+        omegas.extend(
+            (-32..=32).step_by(2).map(|k| wd * (1.0 + f64::from(k) / 16.0 * z)).filter(|&w| w > low && w < high),
+        );
+    }
+    omegas.sort_by(f64::total_cmp);
+    omegas.dedup();
+    omegas.into_iter().map(|w| Ok((w, eval.at(eval.point(w))?[(0, 0)]))).collect()
+}
+
 /// Verifies a controller on the plane's full-order loop. The loop's response is the product of
 /// the plant's and the controller's (`Evaluator::series`): the controller carries a copy of the
 /// plant's poles, and the connected model's modal form is then nearly defective.

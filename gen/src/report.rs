@@ -1,0 +1,45 @@
+//! The engineer's report: one self-contained HTML file (`report.html`) from a design's output
+//! directory, and from a campaign's when one is given.
+//!
+//! It holds the data as JSON in the page (the margins of every point and midpoint, the open loop
+//! of every point and plane, the verification flights, a campaign's percentiles) and a small
+//! canvas plotter in inline JavaScript: no network at view time, nothing to install. The plots:
+//! margins over the ascent with their targets, the open loop's Bode gain and phase and its
+//! Nichols chart at any schedule time (a time selector, or every time overlaid) with the critical
+//! point and the exclusion zone of the targets. Written by hand: the charting crates draw static
+//! images, and the page must let the engineer pick the time.
+
+use serde_json::{Value, json};
+use std::path::Path;
+
+/// The page with its data; the script reads the JSON in `#data`.
+const TEMPLATE: &str = include_str!("report.html");
+
+/// Reads a JSON file of an output directory; the error names it.
+fn read_json(path: &Path) -> Result<Value, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// The report of the design in `design_dir` (its `margins.json`, `openloop.json` and
+/// `flights.json`), with the campaign in `campaign_dir` when given (its `summary.json`).
+pub fn html(design_dir: &Path, campaign_dir: Option<&Path>) -> Result<String, String> {
+    let margins = read_json(&design_dir.join("margins.json"))?;
+    let openloop = read_json(&design_dir.join("openloop.json"))?;
+    let flights = read_json(&design_dir.join("flights.json"))?;
+    let campaign = campaign_dir.map(|d| read_json(&d.join("summary.json"))).transpose()?;
+    let data = json!({
+        "vehicle": margins["vehicle"],
+        "controller_rate_hz": margins["controller_rate_hz"],
+        "targets": margins["targets"],
+        "meets_targets": margins["meets_targets"],
+        "violations": margins["violations"],
+        "times": margins["times"],
+        "openloop": openloop["points"],
+        "flights": flights,
+        "campaign": campaign,
+    });
+    // Inside a script element only `</` can end it early.
+    let embedded = serde_json::to_string(&data).map_err(|e| e.to_string())?.replace("</", "<\\/");
+    Ok(TEMPLATE.replace("/*DATA*/", &embedded))
+}

@@ -1,0 +1,106 @@
+//! The design report (`report.html` of `gen design`, rebuilt by `gen report`): one
+//! self-contained file holding every schedule time's open loop, and a page that draws and answers
+//! in a browser (headless Chromium, the Debian package the test command installs).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use tests::{example_tables, root, run};
+
+/// The example's design directory (shared by the test binaries).
+fn design_dir() -> &'static Path {
+    example_tables().parent().expect("the design directory")
+}
+
+/// The JSON data the page carries.
+fn embedded_data(html: &str) -> serde_json::Value {
+    let start = html.find(r#"<script id="data" type="application/json">"#).expect("the data element")
+        + r#"<script id="data" type="application/json">"#.len();
+    let end = start + html[start..].find("</script>").expect("the data's end");
+    serde_json::from_str(&html[start..end].replace("<\\/", "</")).expect("the data is JSON")
+}
+
+#[test]
+fn the_report_is_one_self_contained_file_with_every_schedule_time() {
+    let html = std::fs::read_to_string(design_dir().join("report.html")).expect("gen design writes report.html");
+    assert!(html.len() < 20_000_000, "{} bytes", html.len());
+    // Nothing fetched at view time: no external script, style, image or link.
+    for outside in ["http://", "https://", " src=", "<link", "@import"] {
+        assert!(!html.contains(outside), "the page refers outside itself: {outside}");
+    }
+    let data = embedded_data(&html);
+    let margins: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(design_dir().join("margins.json")).unwrap()).unwrap();
+    let points: Vec<f64> = margins["times"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|t| t["kind"] == "point")
+        .map(|t| t["time_s"].as_f64().unwrap())
+        .collect();
+    let open: Vec<&serde_json::Value> = data["openloop"].as_array().unwrap().iter().collect();
+    assert_eq!(open.iter().map(|p| p["time_s"].as_f64().unwrap()).collect::<Vec<_>>(), points);
+    for p in &open {
+        for plane in ["pitch", "yaw"] {
+            let r = &p[plane];
+            let n = r["omega_rad_s"].as_array().unwrap().len();
+            assert!(
+                n >= 600
+                    && r["gain_db"].as_array().unwrap().len() == n
+                    && r["phase_deg"].as_array().unwrap().len() == n
+            );
+            // Unwrapped: no jump of half a turn or more between neighbouring samples.
+            let phase: Vec<f64> = r["phase_deg"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+            assert!(phase.windows(2).all(|w| (w[1] - w[0]).abs() <= 180.0), "t = {}: {plane}", p["time_s"]);
+        }
+    }
+    // `gen report` rebuilds the very page from the directory.
+    let dir = tempfile::tempdir().unwrap();
+    let again = dir.path().join("report.html");
+    let out = run("gen", &["report", design_dir().to_str().unwrap(), "-o", again.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(std::fs::read_to_string(&again).unwrap(), html);
+    // A directory without a design is refused with the file it lacks, and nothing is written.
+    let empty = dir.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    let out = run("gen", &["report", empty.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("margins.json") && err.lines().count() == 1, "{err}");
+    assert!(!empty.join("report.html").exists());
+}
+
+/// Headless Chromium opens the page with `#selftest`: the page checks that every plot is drawn
+/// and that the time selector and the overlay redraw the open loop, and writes its verdict into
+/// the page, which `--dump-dom` prints; the browser's console must hold no error. A screenshot
+/// goes to `target/tests/report.png`.
+#[test]
+fn the_report_draws_and_answers_in_a_browser() {
+    let page = design_dir().join("report.html");
+    let browser = ["chromium", "chromium-browser"]
+        .into_iter()
+        .find(|b| Command::new(b).arg("--version").output().is_ok_and(|o| o.status.success()))
+        .expect("headless Chromium is needed: apt-get install chromium (tests/run.sh does)");
+    let profile = tempfile::tempdir().unwrap();
+    let chromium = |extra: &[&str], url: String| {
+        Command::new(browser)
+            .args(["--headless=new", "--no-sandbox", "--disable-gpu", "--enable-logging=stderr", "--v=0"])
+            .arg(format!("--user-data-dir={}", profile.path().display()))
+            .args(extra)
+            .arg(url)
+            .output()
+            .expect("chromium runs")
+    };
+    let out = chromium(&["--dump-dom"], format!("file://{}#selftest", page.display()));
+    let dom = String::from_utf8_lossy(&out.stdout);
+    let verdict = dom.split("<pre id=\"selftest\">").nth(1).and_then(|s| s.split("</pre>").next()).unwrap_or("");
+    assert!(verdict.starts_with("selftest ok"), "the page says: {verdict:?}");
+    let console = String::from_utf8_lossy(&out.stderr);
+    let errors: Vec<&str> =
+        console.lines().filter(|l| l.contains("CONSOLE") && (l.contains("Uncaught") || l.contains("Error"))).collect();
+    assert!(errors.is_empty(), "console errors: {errors:?}");
+    let shot: PathBuf = root().join("target/tests/report.png");
+    let out = chromium(
+        &["--hide-scrollbars", "--window-size=1150,2000", &format!("--screenshot={}", shot.display())],
+        format!("file://{}", page.display()),
+    );
+    assert!(out.status.success() && shot.is_file(), "{}", String::from_utf8_lossy(&out.stderr));
+}
