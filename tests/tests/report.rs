@@ -1,6 +1,7 @@
-//! The design report (`report.html` of `gen design`, rebuilt by `gen report`): one
-//! self-contained file holding every schedule time's open loop, and a page that draws and answers
-//! in a browser (headless Chromium, the Debian package the test command installs).
+//! The design report (`report.html` of `gen design`, rebuilt by `gen report`, with a campaign's
+//! summary when given): one self-contained file holding every schedule time's open loop, and a
+//! page that draws and answers in a browser (headless Chromium, the Debian package the test
+//! command installs).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -59,6 +60,36 @@ fn the_report_is_one_self_contained_file_with_every_schedule_time() {
     let out = run("gen", &["report", design_dir().to_str().unwrap(), "-o", again.to_str().unwrap()]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert_eq!(std::fs::read_to_string(&again).unwrap(), html);
+    // With a campaign of the same tables, the page carries its summary (runs, percentiles).
+    let campaign = dir.path().join("campaign");
+    let vehicle = tests::example("launcher/kestrel2.toml");
+    let out = run(
+        "gen",
+        &[
+            "montecarlo",
+            vehicle.to_str().unwrap(),
+            "--tables",
+            example_tables().to_str().unwrap(),
+            "--runs",
+            "2",
+            "-o",
+            campaign.to_str().unwrap(),
+            "--allow-failures",
+        ],
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let with = dir.path().join("with-campaign.html");
+    let args = ["report", design_dir().to_str().unwrap(), "--campaign", campaign.to_str().unwrap(), "-o"];
+    let out = run("gen", &[&args[..], &[with.to_str().unwrap()]].concat());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let data = embedded_data(&std::fs::read_to_string(&with).unwrap());
+    assert_eq!(data["campaign"]["runs"], 2);
+    let metrics: Vec<&str> =
+        data["campaign"]["percentiles"].as_array().unwrap().iter().map(|p| p["metric"].as_str().unwrap()).collect();
+    assert!(
+        metrics.contains(&"max_q_alpha_pa_rad") && metrics.contains(&"max_bending_moment_n_m_at_17m"),
+        "{metrics:?}"
+    );
     // A directory without a design is refused with the file it lacks, and nothing is written.
     let empty = dir.path().join("empty");
     std::fs::create_dir(&empty).unwrap();
