@@ -333,10 +333,11 @@ fn hrz_lump(me: &mut [[f64; 4]; 4]) {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn uniform(elements: usize, mass_matrix: MassMatrix, points: Vec<PointMass>) -> Beam {
+    /// A uniform beam, 2 m long, 3 kg/m, EI 1 N m^2, free at both ends.
+    pub(crate) fn uniform(elements: usize, mass_matrix: MassMatrix, points: Vec<PointMass>) -> Beam {
         let xs = [0.0, 2.0];
         Beam::assemble(&BeamSpec {
             x_fore_m: 0.0,

@@ -163,7 +163,6 @@ pub fn bending_moments(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::beam::BeamSpec;
     use crate::vehicle::spec::MassMatrix;
 
     /// A free-free uniform beam pushed sideways at its aft end by F accelerates rigidly; the
@@ -172,22 +171,9 @@ mod tests {
     /// acceleration field exactly, so the cut sums give it to rounding at every node.
     #[test]
     fn a_rigid_uniform_beam_pushed_at_its_end_bends_as_statics_says() {
+        // The beam module's uniform test beam: 2 m, 3 kg/m.
         let (length_m, mass_per_m, force_n) = (2.0, 3.0, 10.0);
-        let beam = Beam::assemble(&BeamSpec {
-            x_fore_m: 0.0,
-            x_aft_m: length_m,
-            elements: 12,
-            stations_m: &[0.0, length_m],
-            mass_per_length_kg_m: &[mass_per_m, mass_per_m],
-            ei_n_m2: &[1.0, 1.0],
-            ga_n: None,
-            point_masses: vec![],
-            line_masses: vec![],
-            mass_matrix: MassMatrix::Consistent,
-            zones: vec![],
-            joints: vec![],
-            axial_load: None,
-        });
+        let beam = crate::beam::tests::uniform(12, MassMatrix::Consistent, vec![]);
         let mass = mass_per_m * length_m;
         let (x_cg, inertia) = (length_m / 2.0, mass * length_m * length_m / 12.0);
         // Translation F / m; rotation (F L / 2) / I, the aft end accelerating most.

@@ -399,8 +399,8 @@ impl<'a> Simulation<'a> {
             let t_s = self.t_us as f64 * 1e-6;
             for (peak, m) in self.summary.bending_moments.iter_mut().zip(&moments) {
                 let squared = m[0] * m[0] + m[1] * m[1];
-                // NaN wins, so a diverged flight's peak is NaN.
-                if squared.is_nan() || squared > peak.max_n_m * peak.max_n_m {
+                // NaN wins, so a diverged flight's peak is NaN, at its first time.
+                if !peak.max_n_m.is_nan() && (squared.is_nan() || squared > peak.max_n_m * peak.max_n_m) {
                     *peak = MomentPeak { max_n_m: squared.sqrt(), time_s: t_s, ..*peak };
                 }
             }

@@ -515,14 +515,18 @@ fn the_rotating_earth_carries_the_vehicle_and_its_air() {
     assert!(v_fix.norm() > 100.0);
 }
 
-/// The example with its first-stage actuator's free play and friction set as given.
-fn compliant_launcher(backlash_deg: f64, friction_n_m: f64) -> Vehicle {
+/// The example with the first occurrence of `old` in its file replaced by `new`.
+fn launcher_edited(old: &str, new: &str) -> Vehicle {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher");
     let text = std::fs::read_to_string(dir.join("kestrel2.toml")).unwrap();
-    let old = "backlash_deg = 0.02\nfriction_n_m = 300.0\n";
-    assert!(text.contains(old), "the example's S1 actuator changed");
+    assert!(text.contains(old), "the example no longer has {old:?}");
+    Vehicle::from_text(&text.replacen(old, new, 1), "kestrel2.toml", &dir).unwrap()
+}
+
+/// The example with its first-stage actuator's free play and friction set as given.
+fn compliant_launcher(backlash_deg: f64, friction_n_m: f64) -> Vehicle {
     let new = format!("backlash_deg = {backlash_deg}\nfriction_n_m = {friction_n_m}\n");
-    Vehicle::from_text(&text.replacen(old, &new, 1), "kestrel2.toml", &dir).unwrap()
+    launcher_edited("backlash_deg = 0.02\nfriction_n_m = 300.0\n", &new)
 }
 
 /// The first-stage nozzle's pitch angle over `duration_s` in vacuum, the rod held at zero and
@@ -611,12 +615,8 @@ fn a_dispersed_vehicle_changes_its_coefficients_as_drawn() {
 /// The example with a bending-moment station at its aft end besides its own (interstage, LOX
 /// tank, intertank).
 fn launcher_with_aft_moment_station() -> Vehicle {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher");
-    let text = std::fs::read_to_string(dir.join("kestrel2.toml")).unwrap();
     let old = "    { station_m = 34.5, limit_n_m = 1.5e6 },\n";
-    assert!(text.contains(old), "the example's bending-moment stations changed");
-    let new = format!("{old}    {{ station_m = 50.0 }},\n");
-    Vehicle::from_text(&text.replacen(old, &new, 1), "kestrel2.toml", &dir).unwrap()
+    launcher_edited(old, &format!("{old}    {{ station_m = 50.0 }},\n"))
 }
 
 /// Force summation at a cut aft of the whole body takes in every load and all the inertia:

@@ -152,7 +152,8 @@ pub fn open_loop(plane: &PlaneLoop, controller: &Lti, dt: f64) -> Result<Lti, Lt
 }
 
 /// Samples of the open-loop response for plots: log-spaced from 0.05 rad/s to just below the
-/// Nyquist frequency, and each plant mode's resonance at the resolution `verify` judges it with.
+/// Nyquist frequency, and across each plant mode's resonance every eighth of its damping ratio
+/// (`resonance`'s span, at half its fine resolution).
 pub const RESPONSE_POINTS: usize = 600;
 
 /// The open loop `L(e^{j w dt})` of `verify` (the same product of plant and controller) at the
@@ -163,17 +164,12 @@ pub fn loop_response(
     dt: f64,
 ) -> Result<Vec<(f64, nalgebra::Complex<f64>)>, LtiError> {
     let plant = sampled_plant(plane, dt)?;
-    let mut eval = Evaluator::series(vec![Evaluator::new(&plant), Evaluator::new(controller)], -1.0);
-    let nyquist = std::f64::consts::PI / dt;
-    let (low, high) = (0.05_f64, 0.999 * nyquist);
+    let mut eval = loop_evaluator(&plant, controller);
+    let (low, high) = (0.05_f64, 0.999 * std::f64::consts::PI / dt);
     let mut omegas: Vec<f64> =
         (0..RESPONSE_POINTS).map(|i| low * (high / low).powf(i as f64 / (RESPONSE_POINTS - 1) as f64)).collect();
     for mode in &plane.modes {
-        let wd = mode.omega_rad_s * (1.0 - mode.zeta * mode.zeta).max(0.0).sqrt();
-        let z = mode.zeta.max(1e-4);
-        omegas.extend(
-            (-32..=32).step_by(2).map(|k| wd * (1.0 + f64::from(k) / 16.0 * z)).filter(|&w| w > low && w < high),
-        );
+        omegas.extend(resonance_omegas(mode, dt, (-32..=32).step_by(2)).filter(|&w| w > low && w < high));
     }
     omegas.sort_by(f64::total_cmp);
     omegas.dedup();
@@ -186,7 +182,7 @@ pub fn loop_response(
 pub fn verify(plane: &PlaneLoop, controller: &Lti, dt: f64, targets: &Targets) -> Result<LoopMargins, LtiError> {
     let plant = sampled_plant(plane, dt)?;
     let l = loop_of(&plant, controller)?;
-    let response = Evaluator::series(vec![Evaluator::new(&plant), Evaluator::new(controller)], -1.0);
+    let response = loop_evaluator(&plant, controller);
     let m = margins::margins_with(&l, response.clone())?;
     let owner = |w: f64| -> Option<usize> {
         plane
@@ -295,11 +291,18 @@ fn resonance(
     dt: f64,
     ks: impl Iterator<Item = i32>,
 ) -> Vec<nalgebra::Complex<f64>> {
+    resonance_omegas(mode, dt, ks).filter_map(|w| eval.at(eval.point(w)).ok().map(|v| v[(0, 0)])).collect()
+}
+
+/// The frequencies `omega_d (1 + k zeta / 16)` of `resonance` below the Nyquist frequency.
+fn resonance_omegas(mode: &PlantMode, dt: f64, ks: impl Iterator<Item = i32>) -> impl Iterator<Item = f64> {
     let nyquist = std::f64::consts::PI / dt;
     let wd = mode.omega_rad_s * (1.0 - mode.zeta * mode.zeta).max(0.0).sqrt();
     let z = mode.zeta.max(1e-4);
-    ks.map(|k| wd * (1.0 + f64::from(k) / 16.0 * z))
-        .filter(|&w| w > 0.0 && w < nyquist)
-        .filter_map(|w| eval.at(eval.point(w)).ok().map(|v| v[(0, 0)]))
-        .collect()
+    ks.map(move |k| wd * (1.0 + f64::from(k) / 16.0 * z)).filter(move |&w| w > 0.0 && w < nyquist)
+}
+
+/// The loop's response as `verify` evaluates it: plant and controller each in its own form.
+fn loop_evaluator(plant: &Lti, controller: &Lti) -> Evaluator {
+    Evaluator::series(vec![Evaluator::new(plant), Evaluator::new(controller)], -1.0)
 }
