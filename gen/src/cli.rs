@@ -421,20 +421,29 @@ pub fn run(cli: &Cli) -> Result<String> {
                 .map_err(anyhow::Error::msg)
                 .with_context(|| common.vehicle.display().to_string())?;
             progress("verification flights with fc-core running the tables");
-            let flights = crate::flight::verify(&model, &outcome.tables_bin, &cases)
+            let (flights, histories): (Vec<_>, Vec<_>) = crate::flight::verify(&model, &outcome.tables_bin, &cases)
                 .map_err(anyhow::Error::msg)
+                .with_context(|| common.vehicle.display().to_string())?
+                .into_iter()
+                .unzip();
+            progress("the vehicle over the ascent, for the report");
+            let view = crate::vehicle_view::view(&model, vehicle.spec.design.bending_modes)
                 .with_context(|| common.vehicle.display().to_string())?;
             bar.finish_and_clear();
             std::fs::create_dir_all(output).with_context(|| format!("cannot create {}", output.display()))?;
             let margins = serde_json::to_string_pretty(&outcome.report)? + "\n";
             let flights_json = serde_json::to_string_pretty(&flights)? + "\n";
             let openloop = serde_json::to_string(&outcome.openloop)? + "\n";
+            let histories = serde_json::to_string(&histories)? + "\n";
+            let view = serde_json::to_string(&view)? + "\n";
             for (name, bytes) in [
                 ("tables.bin", outcome.tables_bin.as_slice()),
                 ("tables.json", outcome.tables_json.as_bytes()),
                 ("margins.json", margins.as_bytes()),
                 ("flights.json", flights_json.as_bytes()),
                 ("openloop.json", openloop.as_bytes()),
+                ("histories.json", histories.as_bytes()),
+                ("vehicle.json", view.as_bytes()),
             ] {
                 let path = output.join(name);
                 write_atomically(&path, bytes).with_context(|| format!("cannot write {}", path.display()))?;
@@ -462,7 +471,7 @@ pub fn run(cli: &Cli) -> Result<String> {
             }
             Ok(text
                 + &format!(
-                    "wrote {} (tables.bin, tables.json, margins.json, flights.json, openloop.json, report.html)\n",
+                    "wrote {} (tables.bin, tables.json, margins.json, flights.json, openloop.json, histories.json, vehicle.json, report.html)\n",
                     output.display()
                 ))
         }

@@ -9,6 +9,7 @@ use fc_core::port::{ControllerPort, Digested};
 use fc_core::table::Table;
 use plant_sim::Model;
 use plant_sim::coefficients::Coefficients;
+use plant_sim::log::LogFile;
 use plant_sim::scenario::Scenario;
 use plant_sim::sim::Simulation;
 use plant_sim::summary::Summary;
@@ -30,12 +31,43 @@ pub struct Flight {
     pub pass: bool,
 }
 
+/// How often a verification flight's history is sampled for the report, us: 20 Hz resolves
+/// the rigid body, the slosh and the first bending mode (the log of `plant-sim run --log` has
+/// every tick).
+pub const HISTORY_PERIOD_US: u64 = 50_000;
+
+/// A verification flight's logged channels (the names of `plant-sim run --log`) every
+/// `HISTORY_PERIOD_US`, column by column, to six significant digits: the report's time
+/// histories and its any-variable plot.
+#[derive(Debug, Clone, Serialize)]
+pub struct History {
+    pub case: String,
+    pub period_s: f64,
+    pub names: Vec<String>,
+    pub columns: Vec<Vec<f64>>,
+}
+
+impl History {
+    fn new(case: &str, log: &LogFile) -> Self {
+        let columns = (0..log.names.len())
+            .map(|k| log.rows.iter().map(|row| crate::vehicle_view::six_digits(row[k])).collect())
+            .collect();
+        Self { case: case.to_owned(), period_s: HISTORY_PERIOD_US as f64 * 1e-6, names: log.names.clone(), columns }
+    }
+}
+
 /// The verification flight's conditions: the first-stage burn through `wind`, noise from `seed`.
 pub fn first_stage(model: &Model, wind: &Wind, seed: u64) -> Scenario {
     let mut scenario = Scenario::nominal(model, model.vehicle.first_stage_end_s());
     scenario.seed = seed;
     scenario.wind = wind.clone();
     scenario
+}
+
+/// fc-core's controller running `tables`, loaded through its validating loader.
+fn controller(tables: &[u8]) -> Result<fc_core::tick::Controller<'_>, String> {
+    let table = Table::load(tables).map_err(|e| format!("the tables do not load: {e:?}"))?;
+    fc_core::tick::Controller::new(table).map_err(|e| format!("{e:?}"))
 }
 
 /// One flight with fc-core running `tables` in this process: the summary and the digest of
@@ -46,9 +78,7 @@ pub fn fly(
     tables: &[u8],
     scenario: Scenario,
 ) -> Result<(Summary, u64), String> {
-    let table = Table::load(tables).map_err(|e| format!("the tables do not load: {e:?}"))?;
-    let mut controller = fc_core::tick::Controller::new(table).map_err(|e| format!("{e:?}"))?;
-    Ok(fly_with(model, coefficients, &mut controller, scenario))
+    Ok(fly_with(model, coefficients, &mut controller(tables)?, scenario))
 }
 
 /// One flight with any controller (in this process or behind a bridge): the summary and the
@@ -59,13 +89,28 @@ pub fn fly_with(
     controller: &mut dyn ControllerPort,
     scenario: Scenario,
 ) -> (Summary, u64) {
-    let mut digested = Digested::new(controller);
-    let summary = Simulation::new(model, coefficients, scenario).run(&mut digested, None);
-    (summary, digested.digest.value())
+    let (summary, digest, _) = fly_logged(model, coefficients, controller, scenario, false);
+    (summary, digest)
 }
 
-/// Flies the first-stage burn with the tables, seed 1, once per case (in parallel).
-pub fn verify(model: &Model, tables: &[u8], cases: &[(String, Wind)]) -> Result<Vec<Flight>, String> {
+/// `fly_with`, with the log of the scenario's log period when `log` is set.
+fn fly_logged(
+    model: &Model,
+    coefficients: &Coefficients,
+    controller: &mut dyn ControllerPort,
+    scenario: Scenario,
+    log: bool,
+) -> (Summary, u64, Option<LogFile>) {
+    let mut digested = Digested::new(controller);
+    let mut sim = Simulation::new(model, coefficients, scenario);
+    let mut file = log.then(|| LogFile::new(sim.channel_names()));
+    let summary = sim.run(&mut digested, file.as_mut());
+    (summary, digested.digest.value(), file)
+}
+
+/// Flies the first-stage burn with the tables, seed 1, once per case (in parallel): each
+/// flight with its history.
+pub fn verify(model: &Model, tables: &[u8], cases: &[(String, Wind)]) -> Result<Vec<(Flight, History)>, String> {
     use rayon::prelude::*;
     let coefficients = Coefficients::new(model, model.vehicle.spec.design.bending_modes).map_err(|e| e.to_string())?;
     let limit = Table::load(tables).map_err(|e| format!("the tables do not load: {e:?}"))?.limits.gimbal_rad;
@@ -73,16 +118,19 @@ pub fn verify(model: &Model, tables: &[u8], cases: &[(String, Wind)]) -> Result<
     cases
         .par_iter()
         .map(|(case, wind)| {
-            let (summary, digest) = fly(model, &coefficients, tables, first_stage(model, wind, 1))?;
+            let mut scenario = first_stage(model, wind, 1);
+            scenario.log_period_us = HISTORY_PERIOD_US;
+            let (summary, digest, log) = fly_logged(model, &coefficients, &mut controller(tables)?, scenario, true);
             let exceeded = summary.exceeded(&model.vehicle.spec.limits, gimbal_limit_deg);
-            Ok(Flight {
+            let flight = Flight {
                 case: case.clone(),
                 command_digest: format!("{digest:016x}"),
                 gimbal_limit_deg,
                 pass: exceeded.is_empty(),
                 exceeded,
                 summary,
-            })
+            };
+            Ok((flight, History::new(case, &log.unwrap_or_default())))
         })
         .collect()
 }

@@ -7,7 +7,8 @@
 //! controller with its filters (`synth`), runs the whole design that writes the tables
 //! `fc-core` flies (`design`, closed by the verification flights of `flight`), and flies them
 //! in Monte Carlo campaigns of dispersed vehicles (`campaign`, its statistics in `stats`); the
-//! engineer's HTML report of a design and a campaign is `report`, the SVG figures `plot`.
+//! engineer's HTML report of a design and a campaign is `report` (the vehicle it draws gathered
+//! by `vehicle_view`), the SVG figures `plot`.
 //! `cli` is the command line; each command's logic lives in its own module so that tests and
 //! other tools can call it without a process.
 
@@ -24,3 +25,4 @@ pub mod report;
 pub mod stats;
 pub mod synth;
 pub mod times;
+pub mod vehicle_view;

@@ -4,10 +4,13 @@
 //! It holds the data as JSON in the page (the margins of every point and midpoint, the open loop
 //! of every point and plane, the verification flights, a campaign's percentiles) and a small
 //! canvas plotter in inline JavaScript: no network at view time, nothing to install. The plots:
-//! margins over the ascent with their targets, the open loop's Bode gain and phase and its
-//! Nichols chart at any schedule time (a time selector, or every time overlaid) with the critical
-//! point and the exclusion zone of the targets. Written by hand: the charting crates draw static
-//! images, and the page must let the engineer pick the time.
+//! the vehicle's side view with its mode shapes and slosh pendulums animated at any flight time;
+//! its mass properties, bending and slosh frequencies over the ascent; margins over the ascent
+//! with their targets, the open loop's Bode gain and phase and its Nichols chart at any schedule
+//! time (a time selector, or every time overlaid) with the critical point and the exclusion zone
+//! of the targets; the verification flights' time histories, any logged variable against any
+//! other, and the flexible vehicle flying them (deformation magnified). Written by hand: the
+//! charting crates draw static images, and the page must let the engineer pick the time.
 
 use serde_json::{Value, json};
 use std::path::Path;
@@ -21,12 +24,15 @@ fn read_json(path: &Path) -> Result<Value, String> {
     serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
 }
 
-/// The report of the design in `design_dir` (its `margins.json`, `openloop.json` and
-/// `flights.json`), with the campaign in `campaign_dir` when given (its `summary.json`).
+/// The report of the design in `design_dir` (its `margins.json`, `openloop.json`,
+/// `flights.json`, `histories.json` and `vehicle.json`), with the campaign in `campaign_dir`
+/// when given (its `summary.json`).
 pub fn html(design_dir: &Path, campaign_dir: Option<&Path>) -> Result<String, String> {
     let margins = read_json(&design_dir.join("margins.json"))?;
     let openloop = read_json(&design_dir.join("openloop.json"))?;
     let flights = read_json(&design_dir.join("flights.json"))?;
+    let histories = read_json(&design_dir.join("histories.json"))?;
+    let vehicle = read_json(&design_dir.join("vehicle.json"))?;
     let campaign = campaign_dir.map(|d| read_json(&d.join("summary.json"))).transpose()?;
     let data = json!({
         "vehicle": margins["vehicle"],
@@ -37,6 +43,8 @@ pub fn html(design_dir: &Path, campaign_dir: Option<&Path>) -> Result<String, St
         "times": margins["times"],
         "openloop": openloop["points"],
         "flights": flights,
+        "histories": histories,
+        "model": vehicle,
         "campaign": campaign,
     });
     // Inside a script element only `</` can end it early.

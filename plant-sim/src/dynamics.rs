@@ -247,6 +247,11 @@ impl Outputs {
     pub fn beta_rad(&self) -> f64 {
         self.air_velocity_body.y.atan2(self.air_velocity_body.x)
     }
+
+    /// Total angle of attack (the pitch and yaw planes' combined), rad: what q-alpha multiplies.
+    pub fn total_alpha_rad(&self) -> f64 {
+        self.alpha_rad().hypot(self.beta_rad())
+    }
 }
 
 /// An engine's load on the body at its gimbal.

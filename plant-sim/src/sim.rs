@@ -252,16 +252,16 @@ impl<'a> Simulation<'a> {
             if self.t_us.is_multiple_of(self.scenario.controller_period_us) {
                 let frame = self.frame();
                 let command = controller.tick(&frame);
+                let error_deg = self.program.reference(self.t_us as f64 * 1e-6).angle_to(&self.attitude()).to_degrees();
                 if !self.on_pad {
                     if command.faults != 0 || command.mode != fc_core::msg::Mode::Nominal {
                         self.summary.fault_ticks += 1;
                     }
-                    let error = self.program.reference(self.t_us as f64 * 1e-6).angle_to(&self.attitude());
-                    self.summary.max_attitude_error_deg = self.summary.max_attitude_error_deg.max(error.to_degrees());
+                    self.summary.max_attitude_error_deg = self.summary.max_attitude_error_deg.max(error_deg);
                 }
                 let log_period = self.scenario.log_period_us.max(self.scenario.controller_period_us);
                 if let Some(log) = log.as_deref_mut().filter(|_| self.t_us.is_multiple_of(log_period)) {
-                    let row = self.record(&frame, &command);
+                    let row = self.record(&frame, &command, error_deg);
                     log.rows.push(row);
                     log.exchanges.push((frame, command));
                 }
@@ -455,7 +455,7 @@ impl<'a> Simulation<'a> {
             s.max_q_mach = out.airspeed_m_s / atmosphere::at_altitude(out.altitude_m).speed_of_sound_m_s;
         }
         if out.dynamic_pressure_pa > 1.0 {
-            let alpha = out.alpha_rad().hypot(out.beta_rad());
+            let alpha = out.total_alpha_rad();
             if out.dynamic_pressure_pa > 1000.0 {
                 s.max_alpha_deg = s.max_alpha_deg.max(alpha.to_degrees());
             }
@@ -611,6 +611,8 @@ impl<'a> Simulation<'a> {
             "mass_kg",
             "cg_station_m",
             "axial_accel_m_s2",
+            "attitude_error_deg",
+            "q_alpha_pa_rad",
         ]
         .iter()
         .map(|s| (*s).to_owned())
@@ -648,8 +650,8 @@ impl<'a> Simulation<'a> {
         names
     }
 
-    /// One log row at the current tick.
-    fn record(&self, frame: &SensorFrame, command: &ActuatorCommand) -> Vec<f64> {
+    /// One log row at the current tick, with the attitude's error from the flight program.
+    fn record(&self, frame: &SensorFrame, command: &ActuatorCommand, attitude_error_deg: f64) -> Vec<f64> {
         let s = &self.state;
         let l = self.dynamics.layout;
         let o = &self.last_outputs;
@@ -678,6 +680,8 @@ impl<'a> Simulation<'a> {
             self.sample.total_mass_kg,
             self.sample.cg_station_m,
             o.specific_force.x,
+            attitude_error_deg,
+            o.dynamic_pressure_pa * o.total_alpha_rad(),
         ];
         row.extend_from_slice(
             &s[l.eta(0)..l.slosh(0)]

@@ -47,6 +47,9 @@ pub struct TankSlosh {
     pub tank: String,
     pub liquid_mass_kg: f64,
     pub liquid_cg_station_m: f64,
+    /// Station of the settled liquid's free surface.
+    pub surface_station_m: f64,
+    /// Depth of the flat-bottom column of the same volume.
     pub depth_m: f64,
     pub pendulums: Vec<Pendulum>,
     pub fixed_mass_kg: f64,
@@ -150,6 +153,7 @@ pub fn analog(tank: &str, s: &SloshInput) -> TankSlosh {
         tank: tank.to_owned(),
         liquid_mass_kg: m,
         liquid_cg_station_m: s.liquid_cg_station_m,
+        surface_station_m: s.surface_station_m,
         depth_m: s.depth_m,
         pendulums,
         fixed_mass_kg,

@@ -99,10 +99,87 @@ fn the_report_is_one_self_contained_file_with_every_schedule_time() {
     assert!(!empty.join("report.html").exists());
 }
 
-/// Headless Chromium opens the page with `#selftest`: the page checks that every plot is drawn
-/// and that the time selector and the overlay redraw the open loop, and writes its verdict into
-/// the page, which `--dump-dom` prints; the browser's console must hold no error. A screenshot
-/// goes to `target/tests/report.png`.
+/// A command's JSON output.
+fn json_of(name: &str, args: &[&str]) -> serde_json::Value {
+    let out = run(name, args);
+    assert!(out.status.success(), "{name} {args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("JSON")
+}
+
+/// `a` equals `b` to the six significant digits the page keeps.
+fn six_digits(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 5e-6 * b.abs().max(1e-12)
+}
+
+/// The page's vehicle and flight histories are the numbers the tools print one at a time:
+/// `gen modes`, `gen slosh` and `gen model` at chosen times, and the log of `plant-sim run` with
+/// the same tables (its channels by name, its values at t = 60 s).
+#[test]
+fn the_report_carries_the_model_and_the_flight_as_the_tools_print_them() {
+    let data = embedded_data(&std::fs::read_to_string(design_dir().join("report.html")).unwrap());
+    let vehicle = tests::example("launcher/kestrel2.toml");
+    let vehicle = vehicle.to_str().unwrap();
+    let history = data["model"]["history"].as_array().unwrap();
+    let at = |t: f64| history.iter().find(|h| h["time_s"].as_f64() == Some(t)).expect("a history entry at t");
+    let num = |v: &serde_json::Value| v.as_f64().unwrap();
+    assert_eq!(num(&history[0]["time_s"]), 0.0);
+    assert!(num(&history[history.len() - 1]["time_s"]) > 140.0, "the history spans the first-stage burn");
+    let modes = json_of("gen", &["modes", vehicle, "--times", "0:120:3", "--json"]);
+    for (i, t) in [0.0, 60.0, 120.0].into_iter().enumerate() {
+        for (k, mode) in modes["modes"].as_array().unwrap().iter().enumerate() {
+            let (page, printed) = (num(&at(t)["modes"][k]["freq_hz"]), num(&mode["freq_hz"][i]));
+            assert!((page - printed).abs() < 1e-9 * printed, "t = {t} mode {}: {page} against {printed}", k + 1);
+        }
+    }
+    let slosh = json_of("gen", &["slosh", vehicle, "--time", "60", "--json"]);
+    let printed: Vec<&serde_json::Value> =
+        slosh["tanks"].as_array().unwrap().iter().flat_map(|t| t["pendulums"].as_array().unwrap()).collect();
+    let page = at(60.0)["pendulums"].as_array().unwrap();
+    assert_eq!(page.len(), printed.len());
+    for (p, q) in page.iter().zip(printed) {
+        for field in ["freq_hz", "mass_kg", "length_m", "hinge_station_m"] {
+            assert_eq!(p[field], q[field], "{field}");
+        }
+    }
+    let model = json_of("gen", &["model", vehicle, "--time", "60", "--json"]);
+    for field in ["mass_kg", "cg_station_m", "pitch_inertia_kg_m2"] {
+        assert_eq!(at(60.0)[field], model["mass"][field], "{field}");
+    }
+    // The calm verification flight's history against plant-sim's log of the same flight.
+    let dir = tempfile::tempdir().unwrap();
+    let (log, csv) = (dir.path().join("flight.bin"), dir.path().join("flight.csv"));
+    let tables = example_tables().to_str().unwrap();
+    let out =
+        run("plant-sim", &["run", vehicle, "--tables", tables, "--duration", "60.5", "--log", log.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = run("plant-sim", &["csv", log.to_str().unwrap(), "-o", csv.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let names: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let flight = &data["histories"][0];
+    assert_eq!(flight["case"], "calm");
+    let page_names: Vec<&str> = flight["names"].as_array().unwrap().iter().map(|n| n.as_str().unwrap()).collect();
+    assert_eq!(page_names, names, "the page's channels are the log's");
+    let row: Vec<f64> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect::<Vec<_>>())
+        .find(|r| r[0] == 60.0)
+        .expect("the log's row at 60 s");
+    let period = num(&flight["period_s"]);
+    let index = (60.0 / period).round() as usize;
+    for (k, name) in names.iter().enumerate() {
+        let page = num(&flight["columns"][k][index]);
+        assert!(six_digits(page, row[k]), "{name} at 60 s: {page} on the page, {} in the log", row[k]);
+    }
+}
+
+/// Headless Chromium opens the page with `#selftest`: the page checks that every plot is drawn,
+/// that the time selectors redraw the open loop, the side view and the flight, that the
+/// animations advance (timers run in the browser's virtual time), and writes its verdict into
+/// the page, which `--dump-dom` prints; the browser's console must hold no error. The
+/// any-variable picker offers exactly the channels of the flight's log. A screenshot goes to
+/// `target/tests/report.png`.
 #[test]
 fn the_report_draws_and_answers_in_a_browser() {
     let page = design_dir().join("report.html");
@@ -120,10 +197,23 @@ fn the_report_draws_and_answers_in_a_browser() {
             .output()
             .expect("chromium runs")
     };
-    let out = chromium(&["--dump-dom"], format!("file://{}#selftest", page.display()));
+    let out = chromium(&["--virtual-time-budget=10000", "--dump-dom"], format!("file://{}#selftest", page.display()));
     let dom = String::from_utf8_lossy(&out.stdout);
     let verdict = dom.split("<pre id=\"selftest\">").nth(1).and_then(|s| s.split("</pre>").next()).unwrap_or("");
     assert!(verdict.starts_with("selftest ok"), "the page says: {verdict:?}");
+    let offered: Vec<&str> = dom
+        .split("<select id=\"yvar\">")
+        .nth(1)
+        .and_then(|s| s.split("</select>").next())
+        .unwrap_or("")
+        .split("<option value=\"")
+        .skip(1)
+        .filter_map(|o| o.split('"').next())
+        .collect();
+    let data = embedded_data(&std::fs::read_to_string(&page).unwrap());
+    let logged: Vec<&str> =
+        data["histories"][0]["names"].as_array().unwrap().iter().filter_map(|n| n.as_str()).collect();
+    assert!(logged.len() > 40 && offered == logged, "the picker offers {offered:?}");
     let console = String::from_utf8_lossy(&out.stderr);
     let errors: Vec<&str> =
         console.lines().filter(|l| l.contains("CONSOLE") && (l.contains("Uncaught") || l.contains("Error"))).collect();
