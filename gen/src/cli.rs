@@ -434,6 +434,7 @@ pub fn run(cli: &Cli) -> Result<String> {
             let margins = serde_json::to_string_pretty(&outcome.report)? + "\n";
             let flights_json = serde_json::to_string_pretty(&flights)? + "\n";
             let openloop = serde_json::to_string(&outcome.openloop)? + "\n";
+            let loops = serde_json::to_string(&outcome.loops)? + "\n";
             let histories = serde_json::to_string(&histories)? + "\n";
             let view = serde_json::to_string(&view)? + "\n";
             for (name, bytes) in [
@@ -442,6 +443,7 @@ pub fn run(cli: &Cli) -> Result<String> {
                 ("margins.json", margins.as_bytes()),
                 ("flights.json", flights_json.as_bytes()),
                 ("openloop.json", openloop.as_bytes()),
+                ("loops.json", loops.as_bytes()),
                 ("histories.json", histories.as_bytes()),
                 ("vehicle.json", view.as_bytes()),
             ] {
@@ -471,7 +473,7 @@ pub fn run(cli: &Cli) -> Result<String> {
             }
             Ok(text
                 + &format!(
-                    "wrote {} (tables.bin, tables.json, margins.json, flights.json, openloop.json, histories.json, vehicle.json, report.html)\n",
+                    "wrote {} (tables.bin, tables.json, margins.json, flights.json, openloop.json, loops.json, histories.json, vehicle.json, report.html)\n",
                     output.display()
                 ))
         }

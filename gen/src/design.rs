@@ -10,6 +10,7 @@ use crate::linearize::{Linearization, Reference, along_reference};
 use crate::lti::Lti;
 use crate::synth::classical::Pd;
 use crate::synth::dispersed::{self, AeroExtreme, Driver, PointDraws};
+use crate::synth::loop_view::{self, PlaneView};
 use crate::synth::lqg::{Noise, PlaneController, Tuning};
 use crate::synth::notch::Biquad;
 use crate::synth::plane::{PlaneLoop, controller_sensors, plane_name};
@@ -90,6 +91,21 @@ pub struct OpenLoopPoint {
     pub yaw: Response,
 }
 
+/// `loops.json`: what the report shows of every point's loop besides the open loop
+/// (`synth::loop_view`).
+#[derive(Debug, Clone, Serialize)]
+pub struct LoopsReport {
+    pub vehicle: String,
+    pub points: Vec<LoopsPoint>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct LoopsPoint {
+    pub time_s: f64,
+    pub pitch: PlaneView,
+    pub yaw: PlaneView,
+}
+
 /// A frequency response: gain in dB and phase in degrees, unwrapped along the frequency from a
 /// start in (-360, 0].
 #[derive(Debug, Clone, Serialize)]
@@ -112,10 +128,11 @@ impl Response {
             };
             phase_deg.push(p);
         }
+        let six = crate::report::six_digits;
         Self {
-            omega_rad_s: samples.iter().map(|s| s.0).collect(),
-            gain_db: samples.iter().map(|s| 20.0 * s.1.norm().log10()).collect(),
-            phase_deg,
+            omega_rad_s: samples.iter().map(|s| six(s.0)).collect(),
+            gain_db: samples.iter().map(|s| six(20.0 * s.1.norm().log10())).collect(),
+            phase_deg: phase_deg.into_iter().map(six).collect(),
         }
     }
 }
@@ -198,6 +215,7 @@ pub struct F32Check {
 pub struct Outcome {
     pub report: MarginsReport,
     pub openloop: OpenLoopReport,
+    pub loops: LoopsReport,
     pub tables_bin: Vec<u8>,
     pub tables_json: String,
 }
@@ -303,7 +321,8 @@ pub fn run(model: &Model, progress: Progress) -> Result<Outcome, String> {
     report.f32_tables = f32_tables;
     progress("open-loop responses for the report");
     let openloop = open_loops(model, &schedules, &point_loops, dt)?;
-    Ok(Outcome { report, openloop, tables_bin, tables_json })
+    let loops = loop_views(model, &schedules, &point_loops, dt)?;
+    Ok(Outcome { report, openloop, loops, tables_bin, tables_json })
 }
 
 /// The open loop of every point and plane (`OpenLoopReport`).
@@ -324,6 +343,27 @@ fn open_loops(
         })
         .collect::<Result<_, String>>()?;
     Ok(OpenLoopReport { vehicle: model.vehicle.spec.vehicle.name.clone(), points })
+}
+
+/// The view of every point's loop (`LoopsReport`).
+fn loop_views(
+    model: &Model,
+    schedules: &[PlaneSchedule],
+    loops: &[Vec<PlaneLoop>],
+    dt: f64,
+) -> Result<LoopsReport, String> {
+    let dispersions = &model.vehicle.spec.dispersions;
+    let points = (0..schedules[0].points.len())
+        .into_par_iter()
+        .map(|i| {
+            let view = |p: usize| {
+                loop_view::plane(&loops[p][i], &schedules[p].points[i].controller, dispersions, dt)
+                    .map_err(|e| format!("t = {} s: {e}", schedules[p].points[i].time_s))
+            };
+            Ok(LoopsPoint { time_s: schedules[0].points[i].time_s, pitch: view(0)?, yaw: view(1)? })
+        })
+        .collect::<Result<_, String>>()?;
+    Ok(LoopsReport { vehicle: model.vehicle.spec.vehicle.name.clone(), points })
 }
 
 /// A plane's controller as the tables carry it (f32, row-major), back in f64 for verification.

@@ -50,7 +50,7 @@ pub struct History {
 impl History {
     fn new(case: &str, log: &LogFile) -> Self {
         let columns = (0..log.names.len())
-            .map(|k| log.rows.iter().map(|row| crate::vehicle_view::six_digits(row[k])).collect())
+            .map(|k| log.rows.iter().map(|row| crate::report::six_digits(row[k])).collect())
             .collect();
         Self { case: case.to_owned(), period_s: HISTORY_PERIOD_US as f64 * 1e-6, names: log.names.clone(), columns }
     }

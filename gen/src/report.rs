@@ -24,12 +24,13 @@ fn read_json(path: &Path) -> Result<Value, String> {
     serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
 }
 
-/// The report of the design in `design_dir` (its `margins.json`, `openloop.json`,
+/// The report of the design in `design_dir` (its `margins.json`, `openloop.json`, `loops.json`,
 /// `flights.json`, `histories.json` and `vehicle.json`), with the campaign in `campaign_dir`
 /// when given (its `summary.json`).
 pub fn html(design_dir: &Path, campaign_dir: Option<&Path>) -> Result<String, String> {
     let margins = read_json(&design_dir.join("margins.json"))?;
     let openloop = read_json(&design_dir.join("openloop.json"))?;
+    let loops = read_json(&design_dir.join("loops.json"))?;
     let flights = read_json(&design_dir.join("flights.json"))?;
     let histories = read_json(&design_dir.join("histories.json"))?;
     let vehicle = read_json(&design_dir.join("vehicle.json"))?;
@@ -42,6 +43,9 @@ pub fn html(design_dir: &Path, campaign_dir: Option<&Path>) -> Result<String, St
         "violations": margins["violations"],
         "times": margins["times"],
         "openloop": openloop["points"],
+        "loops": loops["points"],
+        "sensitivity": margins["sensitivity"],
+        "dispersed_drivers": margins["dispersed"]["drivers"],
         "flights": flights,
         "histories": histories,
         "model": vehicle,
@@ -50,4 +54,10 @@ pub fn html(design_dir: &Path, campaign_dir: Option<&Path>) -> Result<String, St
     // Inside a script element only `</` can end it early.
     let embedded = serde_json::to_string(&data).map_err(|e| e.to_string())?.replace("</", "<\\/");
     Ok(TEMPLATE.replace("/*DATA*/", &embedded))
+}
+
+/// `v` to six significant digits: a shorter JSON number for what the page draws (it computes
+/// nothing from it).
+pub fn six_digits(v: f64) -> f64 {
+    if v.is_finite() { format!("{v:.5e}").parse().unwrap_or(v) } else { v }
 }

@@ -170,7 +170,7 @@ pub fn view(model: &Model, modes: usize) -> Result<VehicleView, ModelError> {
                         freq_hz: m.freq_hz(),
                         damping: modes_history.damping[i][k],
                         tracking_mac: modes_history.tracking_mac[i][k],
-                        shape: m.dofs.iter().step_by(2).map(|&w| six_digits(w)).collect(),
+                        shape: m.dofs.iter().step_by(2).map(|&w| crate::report::six_digits(w)).collect(),
                     })
                     .collect(),
                 liquids: slosh
@@ -205,9 +205,4 @@ pub fn view(model: &Model, modes: usize) -> Result<VehicleView, ModelError> {
         marks: marks.collect(),
         history,
     })
-}
-
-/// `v` to six significant digits (a shorter JSON number; the page draws, it does not compute).
-pub fn six_digits(v: f64) -> f64 {
-    if v.is_finite() { format!("{v:.5e}").parse().unwrap_or(v) } else { v }
 }

@@ -3,6 +3,7 @@
 //! page that draws and answers in a browser (headless Chromium, the Debian package the test
 //! command installs).
 
+use nalgebra::Complex;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use tests::{example_tables, root, run};
@@ -171,6 +172,60 @@ fn the_report_carries_the_model_and_the_flight_as_the_tools_print_them() {
     for (k, name) in names.iter().enumerate() {
         let page = num(&flight["columns"][k][index]);
         assert!(six_digits(page, row[k]), "{name} at 60 s: {page} on the page, {} in the log", row[k]);
+    }
+}
+
+/// The loop's parts on the page are the design's: the filters' response is that of the biquads
+/// `tables.bin` carries (evaluated here from `tables.json`'s f32 coefficients), the modes are the
+/// ones the margins judged (same frequency, their band the dispersions' extremes around it), and
+/// the design model's states are a subset of the plant's order.
+#[test]
+fn the_reports_loop_parts_are_the_tables_filters_and_the_judged_modes() {
+    let data = embedded_data(&std::fs::read_to_string(design_dir().join("report.html")).unwrap());
+    let tables: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(design_dir().join("tables.json")).unwrap()).unwrap();
+    let num = |v: &serde_json::Value| v.as_f64().unwrap();
+    let rate_hz = num(&data["controller_rate_hz"]);
+    let loops = data["loops"].as_array().unwrap();
+    assert_eq!(loops.len(), tables["points"].as_array().unwrap().len());
+    for (point, table) in loops.iter().zip(tables["points"].as_array().unwrap()) {
+        // The tables carry times in f32.
+        assert!((num(&point["time_s"]) - num(&table["time_s"])).abs() < 1e-5);
+        let entry = data["times"].as_array().unwrap().iter().find(|e| e["time_s"] == point["time_s"]).unwrap();
+        for (p, plane) in ["pitch", "yaw"].into_iter().enumerate() {
+            let view = &point[plane];
+            let omega: Vec<f64> = view["omega_rad_s"].as_array().unwrap().iter().map(num).collect();
+            for channel in 0..2 {
+                let sections = table["planes"][p]["filters"][channel].as_array().unwrap();
+                let page = view["filters"][channel]["gain_db"].as_array().unwrap();
+                for (w, shown) in omega.iter().zip(page).step_by(7) {
+                    let z1 = Complex::from_polar(1.0, -w / rate_hz);
+                    let h = sections.iter().fold(Complex::new(1.0, 0.0), |h, s| {
+                        let (b, a) = (&s["b"], &s["a"]);
+                        h * (num(&b[0]) + z1 * num(&b[1]) + z1 * z1 * num(&b[2]))
+                            / (1.0 + z1 * num(&a[0]) + z1 * z1 * num(&a[1]))
+                    });
+                    let gain_db = 20.0 * h.norm().log10();
+                    assert!((num(shown) - gain_db).abs() < 1e-3, "t = {} {plane} at {w} rad/s", point["time_s"]);
+                }
+                for part in ["plant", "design"] {
+                    assert_eq!(view[part][channel]["gain_db"].as_array().unwrap().len(), omega.len());
+                }
+            }
+            assert!(view["design_states"].as_array().unwrap().len() == num(&view["design_order"]) as usize);
+            assert!(num(&view["design_order"]) < num(&view["plant_order"]));
+            let judged = entry[plane]["margins"]["modes"].as_array().unwrap();
+            let modes = view["modes"].as_array().unwrap();
+            assert_eq!(modes.len(), judged.len());
+            for (m, j) in modes.iter().zip(judged) {
+                assert_eq!((&m["name"], &m["omega_rad_s"]), (&j["mode"], &j["omega_rad_s"]));
+                let [lo, hi] = [num(&m["band_rad_s"][0]), num(&m["band_rad_s"][1])];
+                assert!(lo < num(&m["omega_rad_s"]) && num(&m["omega_rad_s"]) < hi);
+                for measure in [&m["controllability"], &m["observability"][0], &m["observability"][1]] {
+                    assert!(num(measure) > 0.0 && num(measure) <= 1.0, "{}: {measure}", m["name"]);
+                }
+            }
+        }
     }
 }
 

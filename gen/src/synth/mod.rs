@@ -3,10 +3,13 @@
 //! plane's loop and design model at one flight time), `lqg` (the controller fc-core runs),
 //! `classical` (the PD baseline), `verify` (margins on the full-order loop against the targets),
 //! `schedule` (tuning scan, tuning path, midpoints), `sensitivity` (parameter errors one at a
-//! time) and `dispersed` (the frequency-domain Monte Carlo of combined dispersions).
+//! time), `dispersed` (the frequency-domain Monte Carlo of combined dispersions) and
+//! `loop_view` (what the report shows of each loop: plant against design model, filters over the modes'
+//! bands, modal controllability and observability).
 
 pub mod classical;
 pub mod dispersed;
+pub mod loop_view;
 pub mod lqg;
 pub mod lqr;
 pub mod notch;

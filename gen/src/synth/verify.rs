@@ -165,15 +165,22 @@ pub fn loop_response(
 ) -> Result<Vec<(f64, nalgebra::Complex<f64>)>, LtiError> {
     let plant = sampled_plant(plane, dt)?;
     let mut eval = loop_evaluator(&plant, controller);
+    let omegas = plot_omegas(plane, dt, RESPONSE_POINTS, 2);
+    omegas.into_iter().map(|w| Ok((w, eval.at(eval.point(w))?[(0, 0)]))).collect()
+}
+
+/// Plot frequencies of a plane's loop, rad/s, increasing: `points` log-spaced from 0.05 rad/s to
+/// the Nyquist frequency, and across every plant mode's resonance (two damping ratios either
+/// side) every `sixteenths` sixteenths of its damping ratio.
+pub fn plot_omegas(plane: &PlaneLoop, dt: f64, points: usize, sixteenths: usize) -> Vec<f64> {
     let (low, high) = (0.05_f64, 0.999 * std::f64::consts::PI / dt);
-    let mut omegas: Vec<f64> =
-        (0..RESPONSE_POINTS).map(|i| low * (high / low).powf(i as f64 / (RESPONSE_POINTS - 1) as f64)).collect();
+    let mut omegas: Vec<f64> = (0..points).map(|i| low * (high / low).powf(i as f64 / (points - 1) as f64)).collect();
     for mode in &plane.modes {
-        omegas.extend(resonance_omegas(mode, dt, (-32..=32).step_by(2)).filter(|&w| w > low && w < high));
+        omegas.extend(resonance_omegas(mode, dt, (-32..=32).step_by(sixteenths)).filter(|&w| w > low && w < high));
     }
     omegas.sort_by(f64::total_cmp);
     omegas.dedup();
-    omegas.into_iter().map(|w| Ok((w, eval.at(eval.point(w))?[(0, 0)]))).collect()
+    omegas
 }
 
 /// Verifies a controller on the plane's full-order loop. The loop's response is the product of
