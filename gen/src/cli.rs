@@ -22,6 +22,9 @@ use std::process::ExitCode;
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
+    /// No progress display on stderr (`--json` implies it).
+    #[arg(long, global = true)]
+    pub quiet: bool,
 }
 
 #[derive(Debug, clap::Args)]
@@ -133,8 +136,9 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Rebuild a design's `report.html` (margins, Bode and Nichols at every schedule time,
-    /// verification flights), with a campaign's percentiles when given.
+    /// Rebuild a design's `report.html` (the vehicle, its modes and slosh, margins, Bode and
+    /// Nichols at every schedule time, the loop's parts, the verification flights), with a
+    /// campaign's percentiles when given.
     Report {
         /// The output directory of `gen design`.
         design: PathBuf,
@@ -144,6 +148,9 @@ pub enum Command {
         /// The report file (default: DESIGN/report.html).
         #[arg(short, long)]
         output: Option<PathBuf>,
+        /// What was written as JSON (`{"file","bytes"}`).
+        #[arg(long)]
+        json: bool,
     },
     /// Fly the reference trajectory (baseline attitude loop, calm air) and save its history.
     Trajectory {
@@ -323,24 +330,34 @@ pub enum LtiCommand {
     },
     /// Continuous LQR: PROBLEM.json with A, B, Q, R and optional N.
     Lqr {
-        /// Problem file.
-        problem: PathBuf,
+        #[command(flatten)]
+        problem: ProblemFile,
     },
     /// Discrete LQR: PROBLEM.json with A, B, Q, R and optional N.
     Dlqr {
-        /// Problem file.
-        problem: PathBuf,
+        #[command(flatten)]
+        problem: ProblemFile,
     },
     /// Continuous steady-state Kalman filter: PROBLEM.json with A, C, G, Qn, Rn.
     Kalman {
-        /// Problem file.
-        problem: PathBuf,
+        #[command(flatten)]
+        problem: ProblemFile,
     },
     /// Discrete steady-state Kalman filter (python-control dlqe convention).
     Dkalman {
-        /// Problem file.
-        problem: PathBuf,
+        #[command(flatten)]
+        problem: ProblemFile,
     },
+}
+
+/// A regulator or estimator problem file.
+#[derive(Debug, clap::Args)]
+pub struct ProblemFile {
+    /// Problem file (JSON).
+    pub problem: PathBuf,
+    /// Accepted for uniformity: the solution is JSON either way.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Entry point of the binary.
@@ -361,12 +378,27 @@ fn title(vehicle: &Vehicle) -> String {
     if vehicle.spec.vehicle.name.is_empty() { vehicle.file.clone() } else { vehicle.spec.vehicle.name.clone() }
 }
 
+/// A spinner on stderr showing the stage a long command is in, hidden with `--quiet` or
+/// `--json` (and, by indicatif, when stderr is not a terminal).
+fn spinner(hidden: bool) -> Result<indicatif::ProgressBar> {
+    if hidden {
+        return Ok(indicatif::ProgressBar::hidden());
+    }
+    let bar = indicatif::ProgressBar::new_spinner();
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{spinner} {elapsed} {msg}").map_err(|e| anyhow::anyhow!("{e}"))?,
+    );
+    bar.enable_steady_tick(std::time::Duration::from_millis(200));
+    Ok(bar)
+}
+
 fn output_fmt<T: Serialize>(json: bool, value: &T, render: impl Fn(&T) -> String) -> Result<String> {
     if json { Ok(serde_json::to_string_pretty(value)? + "\n") } else { Ok(render(value)) }
 }
 
 /// Runs a parsed command and returns what it prints on stdout.
 pub fn run(cli: &Cli) -> Result<String> {
+    let quiet = cli.quiet;
     match &cli.command {
         Command::Model { common, time, count } => {
             let vehicle = load(common)?;
@@ -410,12 +442,7 @@ pub fn run(cli: &Cli) -> Result<String> {
                 cases.push((name, plant_sim::wind::Wind::load(path)?));
             }
             let model = Model::new(&vehicle);
-            let bar = indicatif::ProgressBar::new_spinner();
-            bar.set_style(
-                indicatif::ProgressStyle::with_template("{spinner} {elapsed} {msg}")
-                    .map_err(|e| anyhow::anyhow!("{e}"))?,
-            );
-            bar.enable_steady_tick(std::time::Duration::from_millis(200));
+            let bar = spinner(quiet || common.json)?;
             let progress = |what: &str| bar.set_message(what.to_string());
             let outcome = crate::design::run(&model, &progress)
                 .map_err(anyhow::Error::msg)
@@ -501,6 +528,7 @@ pub fn run(cli: &Cli) -> Result<String> {
             *seed,
             *threads,
             *allow_failures,
+            quiet,
         ),
         Command::MontecarloMerge { shards, output, json } => {
             let parts =
@@ -517,18 +545,26 @@ pub fn run(cli: &Cli) -> Result<String> {
                 )
             })
         }
-        Command::Report { design, campaign, output } => {
+        Command::Report { design, campaign, output, json } => {
             let html = crate::report::html(design, campaign.as_deref()).map_err(anyhow::Error::msg)?;
             let path = output.clone().unwrap_or_else(|| design.join("report.html"));
             write_atomically(&path, html.as_bytes()).with_context(|| format!("cannot write {}", path.display()))?;
+            if *json {
+                return Ok(
+                    serde_json::to_string_pretty(&serde_json::json!({"file": path, "bytes": html.len()}))? + "\n"
+                );
+            }
             Ok(format!("wrote {} ({} kB)\n", path.display(), html.len() / 1000))
         }
         Command::Trajectory { common, output } => {
             let vehicle = load(common)?;
             vehicle.require_engines()?;
             let model = Model::new(&vehicle);
+            let bar = spinner(quiet || common.json)?;
+            bar.set_message("flying the reference trajectory");
             let reference = plant_sim::trajectory::fly(&model, vehicle.spec.design.bending_modes)
                 .with_context(|| common.vehicle.display().to_string())?;
+            bar.finish_and_clear();
             if !reference.summary.finite {
                 anyhow::bail!(
                     "{}: the reference flight diverged at t = {} s",
@@ -557,9 +593,12 @@ pub fn run(cli: &Cli) -> Result<String> {
             };
             let list = when.list()?;
             let modes = modes.unwrap_or(vehicle.spec.design.bending_modes);
+            let bar = spinner(quiet || common.json)?;
+            bar.set_message(format!("linearizing along the reference flight at {} times", list.len()));
             let models = crate::linearize::along_reference(&model, &list, &planes, modes)
                 .with_context(|| common.vehicle.display().to_string())?
                 .models;
+            bar.finish_and_clear();
             let mut written = Vec::new();
             // Build every file first, then write: no partial set on a bad name.
             let mut files = Vec::new();
@@ -575,11 +614,31 @@ pub fn run(cli: &Cli) -> Result<String> {
                 let q = lin.condition.dynamic_pressure_pa;
                 files.push((path, serde_json::to_string_pretty(&sys.to_json())?, sys.order(), *t, q));
             }
-            for (path, text, order, t, q) in files {
-                write_atomically(&path, text.as_bytes()).with_context(|| format!("cannot write {}", path.display()))?;
-                written.push(format!("t = {t} s (q = {q:.0} Pa): {order} states -> {}", path.display()));
+            /// One written model, as `--json` lists it.
+            #[derive(Serialize)]
+            struct Written {
+                time_s: f64,
+                dynamic_pressure_pa: f64,
+                states: usize,
+                file: PathBuf,
             }
-            Ok(written.join("\n") + "\n")
+            for (path, text, states, time_s, dynamic_pressure_pa) in files {
+                write_atomically(&path, text.as_bytes()).with_context(|| format!("cannot write {}", path.display()))?;
+                written.push(Written { time_s, dynamic_pressure_pa, states, file: path });
+            }
+            output_fmt(common.json, &written, |w| {
+                w.iter()
+                    .map(|w| {
+                        format!(
+                            "t = {} s (q = {:.0} Pa): {} states -> {}\n",
+                            w.time_s,
+                            w.dynamic_pressure_pa,
+                            w.states,
+                            w.file.display()
+                        )
+                    })
+                    .collect()
+            })
         }
         Command::Slosh { common, time } => {
             let vehicle = load(common)?;
@@ -604,6 +663,7 @@ fn montecarlo(
     seed: Option<u64>,
     threads: usize,
     allow_failures: bool,
+    quiet: bool,
 ) -> Result<String> {
     let vehicle = load(common)?;
     vehicle.require_engines()?;
@@ -627,8 +687,11 @@ fn montecarlo(
         Some(i) => vec![i],
         None => campaign::shard_indices(runs, shard),
     };
-    let bar =
-        if common.json { indicatif::ProgressBar::hidden() } else { indicatif::ProgressBar::new(indices.len() as u64) };
+    let bar = if common.json || quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(indices.len() as u64)
+    };
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {per_sec}, {eta} left")
             .map_err(|e| anyhow::anyhow!("{e}"))?,
@@ -960,10 +1023,10 @@ fn lti_command(command: &LtiCommand) -> Result<String> {
                 )
             })
         }
-        LtiCommand::Lqr { problem } => solve_json(problem, synth::lqr::lqr),
-        LtiCommand::Dlqr { problem } => solve_json(problem, synth::lqr::dlqr),
-        LtiCommand::Kalman { problem } => solve_json(problem, synth::lqr::kalman),
-        LtiCommand::Dkalman { problem } => solve_json(problem, synth::lqr::dkalman),
+        LtiCommand::Lqr { problem } => solve_json(&problem.problem, synth::lqr::lqr),
+        LtiCommand::Dlqr { problem } => solve_json(&problem.problem, synth::lqr::dlqr),
+        LtiCommand::Kalman { problem } => solve_json(&problem.problem, synth::lqr::kalman),
+        LtiCommand::Dkalman { problem } => solve_json(&problem.problem, synth::lqr::dkalman),
         LtiCommand::Margins { file } => {
             let sys = load_lti(file)?;
             let m = lti::margins::margins(&sys).with_context(|| file.system.display().to_string())?;

@@ -151,8 +151,19 @@ fn linearize_writes_lti_json_that_the_toolbox_reads() {
         "rate_gyro_fwd_pitch_rate_rad_s",
         "-o",
         out.to_str().unwrap(),
+        "--json",
     ]);
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    // `--json` lists what was written.
+    let written: Value = serde_json::from_slice(&run.stdout).unwrap();
+    let listed: Vec<(f64, String)> = written
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| (w["time_s"].as_f64().unwrap(), w["file"].as_str().unwrap().to_owned()))
+        .collect();
+    let file = |t: &str| dir.path().join(format!("lin_t{t}.json")).display().to_string();
+    assert_eq!(listed, vec![(20.0, file("20.0")), (40.0, file("40.0")), (60.0, file("60.0"))]);
     for t in ["20.0", "40.0", "60.0"] {
         let text = std::fs::read_to_string(dir.path().join(format!("lin_t{t}.json"))).unwrap();
         let sys = lvgen::lti::Lti::from_json(&text).unwrap();
@@ -189,6 +200,8 @@ fn lqr_and_kalman_commands_and_their_refusals() {
     let ok = write("di.json", r#"{"A":[[0,1],[0,0]],"B":[[0],[1]],"Q":[[1,0],[0,1]],"R":[[1]]}"#);
     let v = json(&["lti", "lqr", ok.to_str().unwrap()]);
     assert!((v["K"][0][1].as_f64().unwrap() - 3f64.sqrt()).abs() < 1e-11);
+    // The solution is JSON either way; the flag is accepted like everywhere else.
+    assert_eq!(json(&["lti", "lqr", ok.to_str().unwrap(), "--json"]), v);
     assert!(v["residual"].as_f64().unwrap() < 1e-12);
     let kf = write("kf.json", r#"{"A":[[0,1],[0,0]],"C":[[1,0]],"G":[[0],[1]],"Qn":[[1]],"Rn":[[1]]}"#);
     let v = json(&["lti", "kalman", kf.to_str().unwrap()]);

@@ -234,8 +234,23 @@ impl<'a> Simulation<'a> {
     /// Runs to the scenario's end with `controller`, logging every tick into `log` if given; a
     /// controller port that reports a failure (a lost remote link) ends the run there.
     pub fn run(&mut self, controller: &mut dyn ControllerPort, log: Option<&mut LogFile>) -> Summary {
+        self.run_observed(controller, log, &mut |_| {})
+    }
+
+    /// `run`, telling `flown` the flight time reached after every second of it (a progress
+    /// display); the flight is the same step for step.
+    pub fn run_observed(
+        &mut self,
+        controller: &mut dyn ControllerPort,
+        mut log: Option<&mut LogFile>,
+        flown: &mut dyn FnMut(f64),
+    ) -> Summary {
         let end_us = (self.scenario.duration_s * 1e6).round() as u64;
-        self.advance_to(end_us, controller, log);
+        while self.t_us < end_us && self.summary.finite && controller.failure().is_none() {
+            let next_us = (self.t_us / 1_000_000 + 1).saturating_mul(1_000_000).min(end_us);
+            self.advance_to(next_us, controller, log.as_deref_mut());
+            flown(self.t_us as f64 * 1e-6);
+        }
         self.finish()
     }
 

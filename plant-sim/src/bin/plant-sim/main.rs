@@ -7,6 +7,7 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use fc_core::port::{ControllerPort, Digested};
 use hil_bridge::remote::{Bridge, BridgeOptions, Where};
+use indicatif::{ProgressBar, ProgressStyle};
 use plant_sim::baseline::Baseline;
 use plant_sim::coefficients::Coefficients;
 use plant_sim::log::{LogFile, write_atomically};
@@ -23,6 +24,9 @@ use std::process::ExitCode;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// No progress display on stderr (`--json` implies it).
+    #[arg(long, global = true)]
+    quiet: bool,
 }
 
 #[derive(Debug, Subcommand)]
@@ -87,6 +91,9 @@ enum Command {
         /// Output CSV file.
         #[arg(short, long)]
         output: PathBuf,
+        /// What was written as JSON (`{"file","rows","channels"}`).
+        #[arg(long)]
+        json: bool,
     },
 }
 
@@ -95,6 +102,7 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: Cli) -> Result<String> {
+    let quiet = cli.quiet;
     match cli.command {
         Command::Run {
             vehicle,
@@ -181,7 +189,15 @@ fn run(cli: Cli) -> Result<String> {
             let mut log_file = LogFile::new(sim.channel_names());
             let mut recorded = Recorded::new(port, record_frames.is_some());
             let mut digested = Digested::new(&mut recorded);
-            let summary = sim.run(&mut digested, log.as_ref().map(|_| &mut log_file));
+            let bar = if quiet || json { ProgressBar::hidden() } else { ProgressBar::new(duration.ceil() as u64) };
+            bar.set_style(
+                ProgressStyle::with_template("{bar:40} {pos}/{len} s of flight, {eta} left")
+                    .map_err(|e| anyhow::anyhow!("{e}"))?,
+            );
+            let summary = sim.run_observed(&mut digested, log.as_ref().map(|_| &mut log_file), &mut |t_s| {
+                bar.set_position(t_s as u64)
+            });
+            bar.finish_and_clear();
             let command_digest = format!("{:016x}", digested.digest.value());
             let failure = digested.failure().map(|f| f.to_string());
             let stream = recorded.stream.take();
@@ -282,12 +298,17 @@ fn run(cli: Cli) -> Result<String> {
             ))
         }
         Command::Replay(replay) => replay.run(),
-        Command::Csv { log, output } => {
+        Command::Csv { log, output, json } => {
             let bytes = std::fs::read(&log).with_context(|| format!("cannot read {}", log.display()))?;
             let file =
                 LogFile::from_bytes(&bytes).map_err(anyhow::Error::msg).with_context(|| log.display().to_string())?;
             write_atomically(&output, file.to_csv().as_bytes())
                 .with_context(|| format!("cannot write {}", output.display()))?;
+            if json {
+                let written =
+                    serde_json::json!({"file": output, "rows": file.rows.len(), "channels": file.names.len()});
+                return Ok(serde_json::to_string_pretty(&written)? + "\n");
+            }
             Ok(format!("{} rows of {} channels written to {}\n", file.rows.len(), file.names.len(), output.display()))
         }
     }
