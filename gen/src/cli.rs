@@ -378,6 +378,21 @@ fn title(vehicle: &Vehicle) -> String {
     if vehicle.spec.vehicle.name.is_empty() { vehicle.file.clone() } else { vehicle.spec.vehicle.name.clone() }
 }
 
+/// Writes the report of the design in `design` (with a campaign's) to `path`, and its figures as
+/// SVG files into `plots/` beside it: the page's size, the folder and the number of figures.
+fn write_report(
+    design: &std::path::Path,
+    campaign: Option<&std::path::Path>,
+    path: &std::path::Path,
+) -> Result<(usize, PathBuf, usize)> {
+    let data = crate::report::data(design, campaign).map_err(anyhow::Error::msg)?;
+    let html = crate::report::html(&data).map_err(anyhow::Error::msg)?;
+    let plots = path.parent().unwrap_or(std::path::Path::new(".")).join("plots");
+    let figures = crate::figures::write_all(&data, &plots)?;
+    write_atomically(path, html.as_bytes()).with_context(|| format!("cannot write {}", path.display()))?;
+    Ok((html.len(), plots, figures))
+}
+
 /// A spinner on stderr showing the stage a long command is in, hidden with `--quiet` or
 /// `--json` (and, by indicatif, when stderr is not a terminal).
 fn spinner(hidden: bool) -> Result<indicatif::ProgressBar> {
@@ -478,9 +493,7 @@ pub fn run(cli: &Cli) -> Result<String> {
                 write_atomically(&path, bytes).with_context(|| format!("cannot write {}", path.display()))?;
             }
             // The report reads the files just written, as `gen report` does.
-            let report = output.join("report.html");
-            let html = crate::report::html(output, None).map_err(anyhow::Error::msg)?;
-            write_atomically(&report, html.as_bytes()).with_context(|| format!("cannot write {}", report.display()))?;
+            write_report(output, None, &output.join("report.html"))?;
             let mut text = output_fmt(common.json, &outcome.report, crate::design::MarginsReport::render)?;
             if !common.json {
                 text += "verification flights, fc-core running the tables (seed 1):\n";
@@ -500,7 +513,7 @@ pub fn run(cli: &Cli) -> Result<String> {
             }
             Ok(text
                 + &format!(
-                    "wrote {} (tables.bin, tables.json, margins.json, flights.json, openloop.json, loops.json, histories.json, vehicle.json, report.html)\n",
+                    "wrote {} (tables.bin, tables.json, margins.json, flights.json, openloop.json, loops.json, histories.json, vehicle.json, report.html, plots/)\n",
                     output.display()
                 ))
         }
@@ -546,15 +559,13 @@ pub fn run(cli: &Cli) -> Result<String> {
             })
         }
         Command::Report { design, campaign, output, json } => {
-            let html = crate::report::html(design, campaign.as_deref()).map_err(anyhow::Error::msg)?;
             let path = output.clone().unwrap_or_else(|| design.join("report.html"));
-            write_atomically(&path, html.as_bytes()).with_context(|| format!("cannot write {}", path.display()))?;
+            let (bytes, plots, figures) = write_report(design, campaign.as_deref(), &path)?;
             if *json {
-                return Ok(
-                    serde_json::to_string_pretty(&serde_json::json!({"file": path, "bytes": html.len()}))? + "\n"
-                );
+                let written = serde_json::json!({"file": path, "bytes": bytes, "plots": plots, "figures": figures});
+                return Ok(serde_json::to_string_pretty(&written)? + "\n");
             }
-            Ok(format!("wrote {} ({} kB)\n", path.display(), html.len() / 1000))
+            Ok(format!("wrote {} ({} kB) and {figures} figures in {}\n", path.display(), bytes / 1000, plots.display()))
         }
         Command::Trajectory { common, output } => {
             let vehicle = load(common)?;

@@ -8,13 +8,14 @@
 //! `fc-core` flies (`design`, closed by the verification flights of `flight`), and flies them
 //! in Monte Carlo campaigns of dispersed vehicles (`campaign`, its statistics in `stats`); the
 //! engineer's HTML report of a design and a campaign is `report` (the vehicle it draws gathered
-//! by `vehicle_view`), the SVG figures `plot`.
+//! by `vehicle_view`), its plots as SVG files `figures`, the line charts `plot`.
 //! `cli` is the command line; each command's logic lives in its own module so that tests and
 //! other tools can call it without a process.
 
 pub mod campaign;
 pub mod cli;
 pub mod design;
+pub mod figures;
 pub mod flight;
 pub mod inspect;
 pub mod linalg;

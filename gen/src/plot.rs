@@ -1,111 +1,198 @@
-//! SVG figures of the model: mode shapes along the body and mode frequencies over flight time.
+//! SVG figures: line charts (a linear or logarithmic x axis, solid and dashed curves, target
+//! lines), the mode shapes and frequencies of `gen modes --plot`, and the report's plots as
+//! files (`figures`).
 //!
 //! Drawn with plotters' SVG backend (text stays text, no fonts needed). Files are written to a
 //! temporary name beside the target and renamed, so a failed run leaves no half-written figure.
 
 use crate::inspect::{ModesReport, ModesTable};
 use anyhow::{Context, Result};
+use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::prelude::*;
 use std::ops::Range;
 use std::path::Path;
 
-const COLORS: [RGBColor; 6] = [
+const COLORS: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
     RGBColor(148, 103, 189),
     RGBColor(255, 127, 14),
     RGBColor(23, 190, 207),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
 ];
 
-/// One labelled curve.
-struct Curve {
-    label: String,
-    points: Vec<(f64, f64)>,
+/// One curve: broken where a value is not finite.
+#[derive(Debug, Clone, Default)]
+pub struct Curve {
+    /// In the legend when given.
+    pub label: Option<String>,
+    pub points: Vec<(f64, f64)>,
+    pub dashed: bool,
+    /// Index into the palette.
+    pub color: usize,
 }
 
-/// Axis titles of a figure.
-struct Axes<'a> {
-    caption: String,
-    x: &'a str,
-    y: &'a str,
+/// A line chart.
+#[derive(Debug, Clone, Default)]
+pub struct Figure {
+    pub caption: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub log_x: bool,
+    /// Axis ranges (default: the curves' extent).
+    pub x_range: Option<Range<f64>>,
+    pub y_range: Option<Range<f64>>,
+    /// Horizontal target lines, dotted red.
+    pub targets: Vec<f64>,
+    pub curves: Vec<Curve>,
 }
 
 /// Smallest range holding every finite value (widened when they are all equal).
 fn range(values: impl Iterator<Item = f64>) -> Range<f64> {
     let (lo, hi) =
         values.filter(|v| v.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
-    if lo < hi { lo..hi } else { (lo - 1.0)..(lo + 1.0) }
+    if lo < hi {
+        lo..hi
+    } else if lo.is_finite() {
+        (lo - 1.0)..(lo + 1.0)
+    } else {
+        0.0..1.0
+    }
 }
 
-/// Draws the curves and writes the figure to `path` through a temporary file.
-fn line_chart(path: &Path, axes: &Axes, x: Range<f64>, y: Range<f64>, curves: &[Curve]) -> Result<()> {
-    let mut svg = String::new();
+impl Figure {
+    /// Writes the figure to `path` (900 x 480 px) through a temporary file.
+    pub fn write(&self, path: &Path) -> Result<()> {
+        let positive = |v: &f64| !self.log_x || *v > 0.0;
+        let x = self.x_range.clone().unwrap_or_else(|| {
+            range(self.curves.iter().flat_map(|c| c.points.iter().map(|p| p.0)).filter(|v| positive(v)))
+        });
+        let y = self.y_range.clone().unwrap_or_else(|| {
+            let r = range(
+                self.curves
+                    .iter()
+                    .flat_map(|c| c.points.iter().filter(|p| positive(&p.0)).map(|p| p.1))
+                    .chain(self.targets.iter().copied()),
+            );
+            let pad = 0.05 * (r.end - r.start);
+            (r.start - pad)..(r.end + pad)
+        });
+        let mut svg = String::new();
+        if self.log_x {
+            self.draw(&mut svg, x.log_scale(), y)?;
+        } else {
+            self.draw(&mut svg, x, y)?;
+        }
+        plant_sim::log::write_atomically(path, svg.as_bytes())
+            .with_context(|| format!("cannot write {}", path.display()))
+    }
+
+    fn draw<X>(&self, svg: &mut String, x: X, y: Range<f64>) -> Result<()>
+    where
+        X: AsRangedCoord<Value = f64>,
+        X::CoordDescType: ValueFormatter<f64>,
     {
-        let root = SVGBackend::with_string(&mut svg, (900, 480)).into_drawing_area();
+        let root = SVGBackend::with_string(svg, (900, 480)).into_drawing_area();
         root.fill(&WHITE)?;
         let mut chart = ChartBuilder::on(&root)
-            .caption(&axes.caption, ("sans-serif", 20))
+            .caption(&self.caption, ("sans-serif", 20))
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(70)
-            .build_cartesian_2d(x, y)?;
-        chart.configure_mesh().x_desc(axes.x).y_desc(axes.y).draw()?;
-        for (k, curve) in curves.iter().enumerate() {
-            let color = COLORS[k % COLORS.len()];
-            chart
-                .draw_series(LineSeries::new(curve.points.iter().copied(), color.stroke_width(2)))?
-                .label(&curve.label)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+            .build_cartesian_2d(x, y.clone())?;
+        chart.configure_mesh().x_desc(&self.x_label).y_desc(&self.y_label).draw()?;
+        let (x_lo, x_hi) = {
+            let r = chart.x_range();
+            (r.start, r.end)
+        };
+        for &target in &self.targets {
+            let red = RGBColor(179, 38, 30);
+            chart.draw_series(DashedLineSeries::new([(x_lo, target), (x_hi, target)], 4, 4, red.stroke_width(1)))?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()?;
+        let mut labelled = false;
+        for curve in &self.curves {
+            let color = COLORS[curve.color % COLORS.len()];
+            let style = color.stroke_width(2);
+            // Pieces between points that cannot be drawn: non-finite, a non-positive x on a log
+            // axis, outside a range the figure fixes.
+            let inside = |p: &(f64, f64)| {
+                p.1.is_finite()
+                    && p.0.is_finite()
+                    && (!self.log_x || p.0 > 0.0)
+                    && self.y_range.as_ref().is_none_or(|r| r.contains(&p.1))
+                    && self.x_range.as_ref().is_none_or(|r| r.contains(&p.0))
+            };
+            let pieces: Vec<Vec<(f64, f64)>> =
+                curve.points.split(|p| !inside(p)).filter(|piece| piece.len() > 1).map(<[_]>::to_vec).collect();
+            for (k, piece) in pieces.into_iter().enumerate() {
+                let drawn = if curve.dashed {
+                    chart.draw_series(DashedLineSeries::new(piece, 6, 4, style))?
+                } else {
+                    chart.draw_series(LineSeries::new(piece, style))?
+                };
+                if let (0, Some(label)) = (k, &curve.label) {
+                    labelled = true;
+                    drawn.label(label).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+                }
+            }
+        }
+        if labelled {
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()?;
+        }
         root.present()?;
+        Ok(())
     }
-    plant_sim::log::write_atomically(path, svg.as_bytes()).with_context(|| format!("cannot write {}", path.display()))
 }
 
 /// Translation of each mode against station.
 pub fn mode_shapes(report: &ModesReport, title: &str, path: &Path) -> Result<()> {
-    let curves: Vec<Curve> = report
-        .modes
-        .iter()
-        .map(|m| Curve {
-            label: format!("mode {}: {:.3} Hz", m.index, m.freq_hz),
-            points: m.stations_m.iter().copied().zip(m.shape.iter().copied()).collect(),
-        })
-        .collect();
-    let x = range(curves.iter().flat_map(|c| c.points.iter().map(|p| p.0)));
-    let y = range(curves.iter().flat_map(|c| c.points.iter().map(|p| p.1)));
-    let pad = 0.1 * (y.end - y.start);
-    let axes = Axes {
+    Figure {
         caption: format!("{title}: bending modes at t = {} s", report.time_s),
-        x: "station x from the nose [m]",
-        y: "translation [1/sqrt(kg)]",
-    };
-    line_chart(path, &axes, x, (y.start - pad)..(y.end + pad), &curves)
+        x_label: "station x from the nose [m]".into(),
+        y_label: "translation [1/sqrt(kg)]".into(),
+        curves: report
+            .modes
+            .iter()
+            .enumerate()
+            .map(|(k, m)| Curve {
+                label: Some(format!("mode {}: {:.3} Hz", m.index, m.freq_hz)),
+                points: m.stations_m.iter().copied().zip(m.shape.iter().copied()).collect(),
+                color: k,
+                ..Curve::default()
+            })
+            .collect(),
+        ..Figure::default()
+    }
+    .write(path)
 }
 
 /// Frequency of each tracked mode against flight time.
 pub fn frequencies(table: &ModesTable, title: &str, path: &Path) -> Result<()> {
-    let curves: Vec<Curve> = table
-        .modes
-        .iter()
-        .map(|m| Curve {
-            label: format!("mode {}", m.index),
-            points: table.times_s.iter().copied().zip(m.freq_hz.iter().copied()).collect(),
-        })
-        .collect();
-    let x = range(table.times_s.iter().copied());
-    let top = range(curves.iter().flat_map(|c| c.points.iter().map(|p| p.1))).end;
-    let axes = Axes {
+    let top = range(table.modes.iter().flat_map(|m| m.freq_hz.iter().copied())).end;
+    Figure {
         caption: format!("{title}: bending frequencies over flight time"),
-        x: "flight time [s]",
-        y: "frequency [Hz]",
-    };
-    line_chart(path, &axes, x, 0.0..(1.1 * top), &curves)
+        x_label: "flight time [s]".into(),
+        y_label: "frequency [Hz]".into(),
+        y_range: Some(0.0..(1.1 * top)),
+        curves: table
+            .modes
+            .iter()
+            .enumerate()
+            .map(|(k, m)| Curve {
+                label: Some(format!("mode {}", m.index)),
+                points: table.times_s.iter().copied().zip(m.freq_hz.iter().copied()).collect(),
+                color: k,
+                ..Curve::default()
+            })
+            .collect(),
+        ..Figure::default()
+    }
+    .write(path)
 }

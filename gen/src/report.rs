@@ -24,10 +24,10 @@ fn read_json(path: &Path) -> Result<Value, String> {
     serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
 }
 
-/// The report of the design in `design_dir` (its `margins.json`, `openloop.json`, `loops.json`,
-/// `flights.json`, `histories.json` and `vehicle.json`), with the campaign in `campaign_dir`
-/// when given (its `summary.json`).
-pub fn html(design_dir: &Path, campaign_dir: Option<&Path>) -> Result<String, String> {
+/// The data of the report of the design in `design_dir` (its `margins.json`, `openloop.json`,
+/// `loops.json`, `flights.json`, `histories.json` and `vehicle.json`), with the campaign in
+/// `campaign_dir` when given (its `summary.json`): what the page plots, and `figures` too.
+pub fn data(design_dir: &Path, campaign_dir: Option<&Path>) -> Result<Value, String> {
     let margins = read_json(&design_dir.join("margins.json"))?;
     let openloop = read_json(&design_dir.join("openloop.json"))?;
     let loops = read_json(&design_dir.join("loops.json"))?;
@@ -35,7 +35,7 @@ pub fn html(design_dir: &Path, campaign_dir: Option<&Path>) -> Result<String, St
     let histories = read_json(&design_dir.join("histories.json"))?;
     let vehicle = read_json(&design_dir.join("vehicle.json"))?;
     let campaign = campaign_dir.map(|d| read_json(&d.join("summary.json"))).transpose()?;
-    let data = json!({
+    Ok(json!({
         "vehicle": margins["vehicle"],
         "controller_rate_hz": margins["controller_rate_hz"],
         "targets": margins["targets"],
@@ -50,9 +50,13 @@ pub fn html(design_dir: &Path, campaign_dir: Option<&Path>) -> Result<String, St
         "histories": histories,
         "model": vehicle,
         "campaign": campaign,
-    });
+    }))
+}
+
+/// The page of the report's `data`.
+pub fn html(data: &Value) -> Result<String, String> {
     // Inside a script element only `</` can end it early.
-    let embedded = serde_json::to_string(&data).map_err(|e| e.to_string())?.replace("</", "<\\/");
+    let embedded = serde_json::to_string(data).map_err(|e| e.to_string())?.replace("</", "<\\/");
     Ok(TEMPLATE.replace("/*DATA*/", &embedded))
 }
 

@@ -100,6 +100,43 @@ fn the_report_is_one_self_contained_file_with_every_schedule_time() {
     assert!(!empty.join("report.html").exists());
 }
 
+/// `plots/` beside the report holds every plot of the page as an SVG file: the margins, the
+/// vehicle's histories, both planes' open loop overlaid and at each schedule time, each flight's
+/// time histories; a Bode file draws the point's response whole (one polyline with every
+/// frequency).
+#[test]
+fn the_reports_plots_are_svg_files_beside_it() {
+    let plots = design_dir().join("plots");
+    let data = embedded_data(&std::fs::read_to_string(design_dir().join("report.html")).unwrap());
+    let points = data["openloop"].as_array().unwrap();
+    let flights = data["histories"].as_array().unwrap().len();
+    let mut files: Vec<String> = std::fs::read_dir(&plots)
+        .expect("gen design writes plots/")
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    files.sort();
+    assert_eq!(files.len(), 3 + 5 + 2 * (2 + 3 * points.len()) + 7 * flights, "{files:?}");
+    for name in
+        ["margins_rigid_phase.svg", "bending_frequencies.svg", "bode_gain_yaw_all.svg", "flight_calm_q_alpha.svg"]
+    {
+        assert!(files.contains(&name.to_string()), "{name} in {files:?}");
+    }
+    for name in &files {
+        let svg = std::fs::read_to_string(plots.join(name)).unwrap();
+        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"), "{name}");
+        assert!(svg.contains("<polyline"), "{name} draws no curve");
+    }
+    let first = points[0]["time_s"].as_f64().unwrap();
+    let svg = std::fs::read_to_string(plots.join(format!("bode_gain_pitch_t{first:.2}.svg"))).unwrap();
+    let drawn: Vec<usize> = svg
+        .split("<polyline")
+        .skip(1)
+        .map(|p| p.split("points=\"").nth(1).unwrap().split('"').next().unwrap().split_whitespace().count())
+        .collect();
+    let samples = points[0]["pitch"]["omega_rad_s"].as_array().unwrap().len();
+    assert!(drawn.contains(&samples), "a polyline of {samples} points among {drawn:?}");
+}
+
 /// A command's JSON output.
 fn json_of(name: &str, args: &[&str]) -> serde_json::Value {
     let out = run(name, args);

@@ -1,0 +1,339 @@
+//! The report's plots as SVG files (`OUTDIR/plots` of `gen design` and `gen report`), for papers
+//! and reviews: drawn from the very data the page carries (`report::data`), so a file and the
+//! page's plot show the same numbers.
+//!
+//! Files: the margins over the ascent (`margins_*.svg`), the vehicle's mass properties and
+//! frequencies over the burn, both planes' open loop at every schedule time overlaid
+//! (`bode_*_all.svg`) and at each time (`bode_gain_*`, `bode_phase_*`, `nichols_*` with the
+//! time in the name), and the verification flights' time histories (`flight_<case>_*.svg`).
+
+use crate::plot::{Curve, Figure};
+use anyhow::{Context, Result};
+use serde_json::Value;
+use std::path::Path;
+
+/// The numbers of a JSON array (null where one is not a number).
+fn numbers(v: &Value) -> Vec<f64> {
+    v.as_array().map_or_else(Vec::new, |a| a.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect())
+}
+
+fn number(v: &Value) -> f64 {
+    v.as_f64().unwrap_or(f64::NAN)
+}
+
+/// A file name's safe form of a case or time.
+fn slug(text: &str) -> String {
+    text.chars().map(|c| if c.is_ascii_alphanumeric() || c == '.' || c == '-' { c } else { '_' }).collect()
+}
+
+const PLANES: [&str; 2] = ["pitch", "yaw"];
+
+/// Writes every figure of the report's `data` into `dir` (created if missing); returns how many.
+pub fn write_all(data: &Value, dir: &Path) -> Result<usize> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let vehicle = data["vehicle"].as_str().unwrap_or("vehicle");
+    let mut figures: Vec<(String, Figure)> = Vec::new();
+    figures.extend(margins(data, vehicle));
+    figures.extend(vehicle_history(data, vehicle));
+    figures.extend(open_loops(data, vehicle));
+    figures.extend(flights(data, vehicle));
+    for (name, figure) in &figures {
+        figure.write(&dir.join(name))?;
+    }
+    Ok(figures.len())
+}
+
+/// Rigid gain and phase margins and the worst flexible slack over the ascent, both planes.
+fn margins(data: &Value, vehicle: &str) -> Vec<(String, Figure)> {
+    let times = data["times"].as_array().cloned().unwrap_or_default();
+    let t: Vec<f64> = times.iter().map(|e| number(&e["time_s"])).collect();
+    let targets = &data["targets"];
+    let curves = |value: &dyn Fn(&Value) -> f64| -> Vec<Curve> {
+        PLANES
+            .iter()
+            .enumerate()
+            .map(|(k, plane)| Curve {
+                label: Some((*plane).into()),
+                points: t.iter().copied().zip(times.iter().map(|e| value(&e[*plane]["margins"]))).collect(),
+                dashed: k == 1,
+                color: k,
+            })
+            .collect()
+    };
+    let worst_slack = |m: &Value| {
+        m["modes"]
+            .as_array()
+            .map_or(f64::NAN, |modes| modes.iter().map(|x| number(&x["slack"])).fold(f64::INFINITY, f64::min))
+    };
+    let gm = number(&targets["rigid_gain_margin_db"]);
+    let figure = |caption: &str, y: &str, targets: Vec<f64>, curves: Vec<Curve>| Figure {
+        caption: format!("{vehicle}: {caption}"),
+        x_label: "flight time [s]".into(),
+        y_label: y.into(),
+        targets,
+        curves,
+        ..Figure::default()
+    };
+    vec![
+        (
+            "margins_rigid_gain.svg".into(),
+            figure("rigid gain margin", "dB", vec![gm, -gm], curves(&|m| number(&m["rigid_gain_margin_db"]))),
+        ),
+        (
+            "margins_rigid_phase.svg".into(),
+            figure(
+                "rigid phase margin",
+                "deg",
+                vec![number(&targets["rigid_phase_margin_deg"])],
+                curves(&|m| number(&m["rigid_phase_margin_deg"])),
+            ),
+        ),
+        (
+            "margins_flexible_slack.svg".into(),
+            figure("worst flexible-mode slack over its target", "dB or deg", vec![0.0], curves(&worst_slack)),
+        ),
+    ]
+}
+
+/// Mass, centre of mass, inertia, bending and slosh frequencies over the burn.
+fn vehicle_history(data: &Value, vehicle: &str) -> Vec<(String, Figure)> {
+    let history = data["model"]["history"].as_array().cloned().unwrap_or_default();
+    let t: Vec<f64> = history.iter().map(|h| number(&h["time_s"])).collect();
+    let series = |label: Option<String>, color: usize, f: &dyn Fn(&Value) -> f64| Curve {
+        label,
+        points: t.iter().copied().zip(history.iter().map(f)).collect(),
+        color,
+        ..Curve::default()
+    };
+    let figure = |caption: &str, y: &str, curves: Vec<Curve>| Figure {
+        caption: format!("{vehicle}: {caption}"),
+        x_label: "flight time [s]".into(),
+        y_label: y.into(),
+        curves,
+        ..Figure::default()
+    };
+    let modes = history.first().and_then(|h| h["modes"].as_array()).map_or(0, Vec::len);
+    let bending = (0..modes)
+        .map(|k| series(Some(format!("mode {}", k + 1)), k, &|h: &Value| number(&h["modes"][k]["freq_hz"])))
+        .collect();
+    let mut pendulums: Vec<(String, usize)> = Vec::new();
+    for h in &history {
+        for p in h["pendulums"].as_array().into_iter().flatten() {
+            let key = (p["tank"].as_str().unwrap_or("").to_owned(), p["harmonic"].as_u64().unwrap_or(1) as usize);
+            if !pendulums.contains(&key) {
+                pendulums.push(key);
+            }
+        }
+    }
+    let slosh = pendulums
+        .iter()
+        .enumerate()
+        .map(|(k, (tank, harmonic))| {
+            series(Some(format!("{tank} {harmonic}")), k, &|h: &Value| {
+                h["pendulums"]
+                    .as_array()
+                    .into_iter()
+                    .flatten()
+                    .find(|p| p["tank"] == tank.as_str() && p["harmonic"] == *harmonic)
+                    .map_or(f64::NAN, |p| number(&p["freq_hz"]))
+            })
+        })
+        .collect();
+    vec![
+        ("mass.svg".into(), figure("mass", "t", vec![series(None, 0, &|h| number(&h["mass_kg"]) / 1000.0)])),
+        (
+            "centre_of_mass.svg".into(),
+            figure("centre of mass station", "m from the nose", vec![series(None, 0, &|h| number(&h["cg_station_m"]))]),
+        ),
+        (
+            "pitch_inertia.svg".into(),
+            figure(
+                "pitch inertia about the centre of mass",
+                "10^6 kg m^2",
+                vec![series(None, 0, &|h| number(&h["pitch_inertia_kg_m2"]) / 1e6)],
+            ),
+        ),
+        ("bending_frequencies.svg".into(), figure("bending frequencies", "Hz", bending)),
+        ("slosh_frequencies.svg".into(), figure("slosh pendulum frequencies", "Hz", slosh)),
+    ]
+}
+
+/// Both planes' open loop: every time overlaid, and each time's Bode gain, phase and Nichols.
+fn open_loops(data: &Value, vehicle: &str) -> Vec<(String, Figure)> {
+    let points = data["openloop"].as_array().cloned().unwrap_or_default();
+    let nyquist = std::f64::consts::PI * number(&data["controller_rate_hz"]);
+    let targets = &data["targets"];
+    let bode = |caption: String, y: &str, curves: Vec<Curve>, targets: Vec<f64>| Figure {
+        caption,
+        x_label: "frequency [rad/s]".into(),
+        y_label: y.into(),
+        log_x: true,
+        x_range: Some(0.05..nyquist),
+        targets,
+        curves,
+        ..Figure::default()
+    };
+    let curve = |r: &Value, field: &str, color: usize, label: Option<String>| Curve {
+        label,
+        points: numbers(&r["omega_rad_s"]).into_iter().zip(numbers(&r[field])).collect(),
+        color,
+        ..Curve::default()
+    };
+    let gain_targets = vec![0.0, -number(&targets["flex_attenuation_db"])];
+    let mut out = Vec::new();
+    for plane in PLANES {
+        for (field, y, what) in [("gain_db", "dB", "gain"), ("phase_deg", "deg", "phase")] {
+            let curves = points
+                .iter()
+                .enumerate()
+                .map(|(k, p)| {
+                    curve(&p[plane], field, k, (k % 10 == 0).then(|| format!("t = {:.1} s", number(&p["time_s"]))))
+                })
+                .collect();
+            let targets = if what == "gain" { gain_targets.clone() } else { Vec::new() };
+            out.push((
+                format!("bode_{what}_{plane}_all.svg"),
+                bode(format!("{vehicle}, {plane}: open-loop {what} at every schedule time"), y, curves, targets),
+            ));
+        }
+        for p in &points {
+            let t = number(&p["time_s"]);
+            let tag = slug(&format!("{plane}_t{t:.2}"));
+            let r = &p[plane];
+            out.push((
+                format!("bode_gain_{tag}.svg"),
+                bode(
+                    format!("{vehicle}, {plane}, t = {t:.2} s: open-loop gain"),
+                    "dB",
+                    vec![curve(r, "gain_db", 0, None)],
+                    gain_targets.clone(),
+                ),
+            ));
+            out.push((
+                format!("bode_phase_{tag}.svg"),
+                bode(
+                    format!("{vehicle}, {plane}, t = {t:.2} s: open-loop phase"),
+                    "deg",
+                    vec![curve(r, "phase_deg", 0, None)],
+                    Vec::new(),
+                ),
+            ));
+            // Phase modulo 360 into (-360, 0], broken where it wraps.
+            let mut points = Vec::new();
+            let mut previous: Option<f64> = None;
+            for (phase, gain) in numbers(&r["phase_deg"]).into_iter().zip(numbers(&r["gain_db"])) {
+                let wrapped = phase - 360.0 * (phase / 360.0).ceil();
+                if previous.is_some_and(|p| (wrapped - p).abs() > 90.0) {
+                    points.push((f64::NAN, f64::NAN));
+                }
+                points.push((wrapped, gain));
+                previous = Some(wrapped);
+            }
+            out.push((
+                format!("nichols_{tag}.svg"),
+                Figure {
+                    caption: format!("{vehicle}, {plane}, t = {t:.2} s: Nichols chart"),
+                    x_label: "phase [deg, modulo 360]".into(),
+                    y_label: "gain [dB]".into(),
+                    x_range: Some(-360.0..0.0),
+                    y_range: Some(-60.0..60.0),
+                    targets: vec![0.0],
+                    curves: vec![Curve { points, ..Curve::default() }],
+                    ..Figure::default()
+                },
+            ));
+        }
+    }
+    out
+}
+
+/// Each verification flight's time histories.
+fn flights(data: &Value, vehicle: &str) -> Vec<(String, Figure)> {
+    let mut out = Vec::new();
+    for h in data["histories"].as_array().into_iter().flatten() {
+        let case = h["case"].as_str().unwrap_or("flight");
+        let names: Vec<&str> = h["names"].as_array().into_iter().flatten().filter_map(Value::as_str).collect();
+        let column = |name: &str| names.iter().position(|n| *n == name).map(|k| numbers(&h["columns"][k]));
+        let Some(t) = column("t_s") else { continue };
+        let q = column("dynamic_pressure_pa").unwrap_or_default();
+        let line = |name: &str, color: usize, dashed: bool, scale: f64, aloft_only: bool| Curve {
+            label: Some(name.into()),
+            points: t
+                .iter()
+                .copied()
+                .zip(column(name).unwrap_or_default())
+                .enumerate()
+                .map(|(i, (x, y))| {
+                    (x, if aloft_only && q.get(i).is_none_or(|q| *q <= 1000.0) { f64::NAN } else { y * scale })
+                })
+                .collect(),
+            dashed,
+            color,
+        };
+        // The pitch channels of a family and their yaw twins, dashed (a pair that stays zero, an
+        // engine that does not burn, left out).
+        let moving = |name: &str| column(name).is_some_and(|c| c.iter().any(|v| *v != 0.0));
+        let planes = |pitch: &str, yaw: &str, scale: f64| -> Vec<Curve> {
+            names
+                .iter()
+                .filter_map(|n| n.strip_prefix(pitch))
+                .filter(|suffix| moving(&format!("{pitch}{suffix}")) || moving(&format!("{yaw}{suffix}")))
+                .enumerate()
+                .flat_map(|(k, suffix)| {
+                    [
+                        line(&format!("{pitch}{suffix}"), k, false, scale, false),
+                        line(&format!("{yaw}{suffix}"), k, true, scale, false),
+                    ]
+                })
+                .collect()
+        };
+        let figure = |what: &str, y: &str, curves: Vec<Curve>| Figure {
+            caption: format!("{vehicle}, {case}: {what}"),
+            x_label: "flight time [s]".into(),
+            y_label: y.into(),
+            curves,
+            ..Figure::default()
+        };
+        let rad_to_deg = 180.0 / std::f64::consts::PI;
+        let slug = slug(case);
+        out.extend([
+            (
+                format!("flight_{slug}_attitude_error.svg"),
+                figure("attitude error", "deg", vec![line("attitude_error_deg", 0, false, 1.0, false)]),
+            ),
+            (
+                format!("flight_{slug}_alpha.svg"),
+                figure(
+                    "angle of attack and sideslip (where q > 1 kPa)",
+                    "deg",
+                    vec![line("alpha_deg", 0, false, 1.0, true), line("beta_deg", 1, true, 1.0, true)],
+                ),
+            ),
+            (
+                format!("flight_{slug}_q_alpha.svg"),
+                figure("q-alpha", "Pa rad", vec![line("q_alpha_pa_rad", 0, false, 1.0, false)]),
+            ),
+            (
+                format!("flight_{slug}_gimbal.svg"),
+                figure("gimbal angle", "deg", planes("gimbal_pitch_rad_", "gimbal_yaw_rad_", rad_to_deg)),
+            ),
+            (
+                format!("flight_{slug}_bending.svg"),
+                figure("bending mode coordinates", "kg^0.5 m", planes("eta_pitch_", "eta_yaw_", 1.0)),
+            ),
+            (
+                format!("flight_{slug}_slosh.svg"),
+                figure("slosh bob displacement", "m", planes("slosh_z_m_", "slosh_y_m_", 1.0)),
+            ),
+            (
+                format!("flight_{slug}_bending_moment.svg"),
+                figure(
+                    "bending moment at each cut",
+                    "MN m",
+                    planes("bending_moment_pitch_n_m_at_", "bending_moment_yaw_n_m_at_", 1e-6),
+                ),
+            ),
+        ]);
+    }
+    out
+}
