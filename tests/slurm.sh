@@ -97,7 +97,7 @@ done
 echo "ok: a $runs-run campaign as a $shards-task job array (job $array) and its merge (job $merge)"
 
 "$gen" montecarlo "$vehicle" --tables "$tables" --runs "$runs" --wind "$wind" -o "$dir/local" --allow-failures >/dev/null
-for f in campaign.json results.csv results.parquet summary.json; do
+for f in campaign.json results.csv results.parquet envelopes.csv summary.json; do
   cmp -s "$dir/local/$f" "$dir/mc/campaign/$f" || fail "$f: the cluster's merged campaign differs from the local run"
 done
-echo "ok: the merged campaign is byte-identical to the local run (campaign.json, results.csv, results.parquet, summary.json)"
+echo "ok: the merged campaign is byte-identical to the local run (campaign.json, results.csv, results.parquet, envelopes.csv, summary.json)"

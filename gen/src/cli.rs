@@ -546,14 +546,14 @@ pub fn run(cli: &Cli) -> Result<String> {
         Command::MontecarloMerge { shards, output, json } => {
             let parts =
                 shards.iter().map(|d| campaign::read(d)).collect::<Result<Vec<_>, _>>().map_err(anyhow::Error::msg)?;
-            let (identity, table) = campaign::table::merge(parts).map_err(anyhow::Error::msg)?;
-            let summary = campaign::write(output, &identity, &table).map_err(anyhow::Error::msg)?;
+            let (identity, results) = campaign::merge(parts).map_err(anyhow::Error::msg)?;
+            let summary = campaign::write(output, &identity, &results).map_err(anyhow::Error::msg)?;
             let text = output_fmt(*json, &summary, campaign::summary::Summary::render)?;
             Ok(if *json {
                 text
             } else {
                 text + &format!(
-                    "wrote {} (campaign.json, results.csv, results.parquet, summary.json)\n",
+                    "wrote {} (campaign.json, results.csv, results.parquet, envelopes.csv, summary.json)\n",
                     output.display()
                 )
             })
@@ -716,14 +716,14 @@ fn montecarlo(
         Some(i) => campaign::table::Identity { shard: Some(format!("run {i}")), ..identity },
         None => identity,
     };
-    let table = campaign::table::Table::from_runs(&c, &flown);
-    let summary = campaign::write(output, &identity, &table).map_err(anyhow::Error::msg)?;
+    let results = campaign::Results::from_runs(&c, &flown);
+    let summary = campaign::write(output, &identity, &results).map_err(anyhow::Error::msg)?;
     let mut text = output_fmt(common.json, &summary, campaign::summary::Summary::render)?;
     if !common.json {
         let used = if threads == 0 { rayon::current_num_threads() } else { threads };
         let rate = flown.len() as f64 / wall_s;
         text += &format!(
-            "flown in {wall_s:.1} s on {used} threads: {rate:.2} runs/s, {:.2} s per run per thread\nwrote {} (campaign.json, results.csv, results.parquet, summary.json)\n",
+            "flown in {wall_s:.1} s on {used} threads: {rate:.2} runs/s, {:.2} s per run per thread\nwrote {} (campaign.json, results.csv, results.parquet, envelopes.csv, summary.json)\n",
             used as f64 / rate,
             output.display()
         );

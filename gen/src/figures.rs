@@ -5,7 +5,8 @@
 //! Files: the margins over the ascent (`margins_*.svg`), the vehicle's mass properties and
 //! frequencies over the burn, both planes' open loop at every schedule time overlaid
 //! (`bode_*_all.svg`) and at each time (`bode_gain_*`, `bode_phase_*`, `nichols_*` with the
-//! time in the name), and the verification flights' time histories (`flight_<case>_*.svg`).
+//! time in the name), the verification flights' time histories (`flight_<case>_*.svg`), and with
+//! a campaign its envelopes (`campaign_envelope_*.svg`).
 
 use crate::plot::{Curve, Figure};
 use anyhow::{Context, Result};
@@ -37,6 +38,7 @@ pub fn write_all(data: &Value, dir: &Path) -> Result<usize> {
     figures.extend(vehicle_history(data, vehicle));
     figures.extend(open_loops(data, vehicle));
     figures.extend(flights(data, vehicle));
+    figures.extend(envelopes(data, vehicle));
     for (name, figure) in &figures {
         figure.write(&dir.join(name))?;
     }
@@ -336,4 +338,54 @@ fn flights(data: &Value, vehicle: &str) -> Vec<(String, Figure)> {
         ]);
     }
     out
+}
+
+/// A campaign's envelopes, one figure per quantity (none without a campaign).
+fn envelopes(data: &Value, vehicle: &str) -> Vec<(String, Figure)> {
+    let campaign = &data["campaign"];
+    let envelopes = &campaign["envelopes"];
+    let t = numbers(&envelopes["time_s"]);
+    let limit = |quantity: &str| {
+        campaign["percentiles"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .find(|p| p["metric"] == format!("max_{quantity}").as_str())
+            .and_then(|p| p["limit"].as_f64())
+    };
+    envelopes["bands"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .map(|band| {
+            let quantity = band["quantity"].as_str().unwrap_or("quantity");
+            let scale = if quantity.starts_with("bending_moment") { 1e-6 } else { 1.0 };
+            let level = |field: &str, label: &str, color: usize, dashed: bool| Curve {
+                label: Some(label.into()),
+                points: t.iter().copied().zip(numbers(&band[field]).into_iter().map(|v| v * scale)).collect(),
+                dashed,
+                color,
+            };
+            (
+                format!("campaign_envelope_{}.svg", slug(quantity)),
+                Figure {
+                    caption: format!("{vehicle}: {} over {} runs", quantity.replace('_', " "), campaign["runs"]),
+                    x_label: "flight time [s]".into(),
+                    y_label: match quantity {
+                        q if q.starts_with("bending_moment") => "MN m".into(),
+                        q if q.ends_with("_pa_rad") => "Pa rad".into(),
+                        q => q.rsplit('_').next().unwrap_or("").into(),
+                    },
+                    targets: limit(quantity).map(|l| l * scale).into_iter().collect(),
+                    curves: vec![
+                        level("p50", "median", 0, false),
+                        level("p95", "95 %", 2, false),
+                        level("p99_73", "99.73 %", 1, false),
+                        level("max", "largest", 3, true),
+                    ],
+                    ..Figure::default()
+                },
+            )
+        })
+        .collect()
 }

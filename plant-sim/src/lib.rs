@@ -26,6 +26,7 @@ pub mod dispersion;
 pub mod dynamics;
 pub mod eigen;
 pub mod engine;
+pub mod envelope;
 pub mod error;
 pub mod exit;
 pub mod geometry;

@@ -18,6 +18,7 @@ use crate::dynamics::{
     Compliance, DEFAULT_LOAD_DAMPING, Dynamics, EngineData, Layout, OMEGA_EARTH_RAD_S, Outputs, StepInputs,
 };
 use crate::engine;
+use crate::envelope::Envelope;
 use crate::gravity::R_EARTH_M;
 use crate::integrate::Rk4;
 use crate::log::LogFile;
@@ -205,6 +206,7 @@ impl<'a> Simulation<'a> {
                     .iter()
                     .map(|b| MomentPeak { station_m: b.station_m, ..MomentPeak::default() })
                     .collect(),
+                envelope: Envelope::new(&v.spec.limits.bending_moment.iter().map(|b| b.station_m).collect::<Vec<_>>()),
                 ..Summary::default()
             },
             peaks2: [0.0; 4],
@@ -273,6 +275,7 @@ impl<'a> Simulation<'a> {
                         self.summary.fault_ticks += 1;
                     }
                     self.summary.max_attitude_error_deg = self.summary.max_attitude_error_deg.max(error_deg);
+                    self.record_envelope(error_deg);
                 }
                 let log_period = self.scenario.log_period_us.max(self.scenario.controller_period_us);
                 if let Some(log) = log.as_deref_mut().filter(|_| self.t_us.is_multiple_of(log_period)) {
@@ -454,6 +457,24 @@ impl<'a> Simulation<'a> {
             let eta_dot = [&self.state[l.eta_dot(0)..l.eta_dot(0) + n], &self.state[l.eta_dot(1)..l.eta_dot(1) + n]];
             self.ringing.record(self.t_us as f64 * 1e-6, eta_dot, &self.sample.omega_rad_s, &self.sample.damping);
         }
+    }
+
+    /// This tick's values into the envelope (`envelope::Envelope`'s quantities).
+    fn record_envelope(&mut self, attitude_error_deg: f64) {
+        let o = &self.last_outputs;
+        let q = o.dynamic_pressure_pa;
+        let alpha = o.total_alpha_rad();
+        let l = self.dynamics.layout;
+        let x = &self.state;
+        let gimbal = (0..l.engines).map(|e| l.actuator(e)).map(|a| x[a].hypot(x[a + 2])).fold(0.0, f64::max);
+        let fixed = [
+            attitude_error_deg,
+            if q > 1000.0 { alpha.to_degrees() } else { 0.0 },
+            if q > 1.0 { q * alpha } else { 0.0 },
+            gimbal.to_degrees(),
+        ];
+        let moments = self.moments.iter().map(|m| m[0].hypot(m[1]));
+        self.summary.envelope.record(self.t_us as f64 * 1e-6, fixed.into_iter().chain(moments));
     }
 
     fn track_peaks(&mut self, out: &Outputs) {

@@ -32,6 +32,9 @@ pub struct Summary {
     /// The bending moment's peak at each of the vehicle file's stations (`loads`), after
     /// lift-off.
     pub bending_moments: Vec<MomentPeak>,
+    /// The per-second peaks for a campaign's envelope plots (not in the JSON summary).
+    #[serde(skip)]
+    pub envelope: crate::envelope::Envelope,
 }
 
 /// The largest bending moment at a station (both planes combined) and when it occurred.

@@ -38,7 +38,54 @@ fn read_bytes(dir: &Path, name: &str) -> Vec<u8> {
 }
 
 /// The files a campaign writes.
-const OUTPUTS: [&str; 4] = ["campaign.json", "results.csv", "results.parquet", "summary.json"];
+const OUTPUTS: [&str; 5] = ["campaign.json", "results.csv", "results.parquet", "envelopes.csv", "summary.json"];
+
+/// Each run's envelope agrees with its peaks in `results.csv`: the attitude error, taken at the
+/// same controller ticks, has the same largest value (to the envelope's six digits); the gimbal, whose peak the run takes at
+/// every plant step, peaks in the envelope at most that and within 2 % of it. Every run has every
+/// quantity, and the summary's bands lie in order (median <= 95 % <= 99.73 % <= largest).
+fn assert_envelopes_follow_the_runs(dir: &Path) {
+    let table = read(dir, "results.csv");
+    let mut lines = table.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let column = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let runs: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let envelopes = read(dir, "envelopes.csv");
+    let peak = |run: usize, quantity: &str| -> f64 {
+        let row = envelopes
+            .lines()
+            .skip(1)
+            .find(|l| l.starts_with(&format!("{run},{quantity},")))
+            .unwrap_or_else(|| panic!("run {run} has no {quantity}"));
+        row.split(',').skip(2).filter(|f| !f.is_empty()).map(|f| f.parse::<f64>().unwrap()).fold(0.0, f64::max)
+    };
+    for row in &runs {
+        let run: usize = row[0].parse().unwrap();
+        let attitude: f64 = row[column("max_attitude_error_deg")].parse().unwrap();
+        let enveloped = peak(run, "attitude_error_deg");
+        assert!((enveloped - attitude).abs() <= 5e-6 * attitude, "run {run}: {enveloped} against {attitude}");
+        let gimbal: f64 = row[column("max_gimbal_deg")].parse().unwrap();
+        let enveloped = peak(run, "gimbal_deg");
+        assert!(
+            enveloped <= gimbal * (1.0 + 5e-6) && enveloped >= 0.98 * gimbal,
+            "run {run}: {enveloped} against {gimbal}"
+        );
+        for quantity in ["alpha_deg", "q_alpha_pa_rad", "bending_moment_n_m_at_26m"] {
+            assert!(peak(run, quantity) > 0.0, "run {run}: {quantity}");
+        }
+    }
+    let summary: serde_json::Value = serde_json::from_str(&read(dir, "summary.json")).unwrap();
+    let bands = summary["envelopes"]["bands"].as_array().unwrap();
+    assert_eq!(bands.len(), 4 + 3, "four quantities and three stations");
+    for band in bands {
+        let level = |k: &str| band[k].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect::<Vec<_>>();
+        let (p50, p95, p99, max) = (level("p50"), level("p95"), level("p99_73"), level("max"));
+        assert_eq!(p50.len(), summary["envelopes"]["time_s"].as_array().unwrap().len());
+        for k in 0..p50.len() {
+            assert!(p50[k] <= p95[k] && p95[k] <= p99[k] && p99[k] <= max[k], "{}: bin {k}", band["quantity"]);
+        }
+    }
+}
 
 /// Every field of `results.parquet`, read by the parquet crate's record reader, is the CSV's
 /// field: the same columns, the integers and booleans as written, the doubles bit for bit.
@@ -84,6 +131,7 @@ fn campaign_runs_are_the_same_alone_on_any_thread_count_over_ipc_and_in_shards()
         assert_eq!(read_bytes(&at("one"), name), read_bytes(&at("two"), name), "{name}: 1 thread against 2");
     }
     assert_parquet_is_the_csv(&at("one"));
+    assert_envelopes_follow_the_runs(&at("one"));
     let table = read(&at("one"), "results.csv");
     let rows: Vec<&str> = table.lines().collect();
     assert_eq!(rows.len(), 7, "{table}");

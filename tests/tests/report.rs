@@ -13,6 +13,37 @@ fn design_dir() -> &'static Path {
     example_tables().parent().expect("the design directory")
 }
 
+/// A report of the example's design with a 2-run campaign of its tables (built once per test
+/// process, in a folder of its own).
+fn campaign_report() -> &'static Path {
+    static REPORT: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    REPORT.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap().keep();
+        let campaign = dir.join("campaign");
+        let vehicle = tests::example("launcher/kestrel2.toml");
+        let out = run(
+            "gen",
+            &[
+                "montecarlo",
+                vehicle.to_str().unwrap(),
+                "--tables",
+                example_tables().to_str().unwrap(),
+                "--runs",
+                "2",
+                "-o",
+                campaign.to_str().unwrap(),
+                "--allow-failures",
+            ],
+        );
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let with = dir.join("with-campaign.html");
+        let args = ["report", design_dir().to_str().unwrap(), "--campaign", campaign.to_str().unwrap(), "-o"];
+        let out = run("gen", &[&args[..], &[with.to_str().unwrap()]].concat());
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        with
+    })
+}
+
 /// The JSON data the page carries.
 fn embedded_data(html: &str) -> serde_json::Value {
     let start = html.find(r#"<script id="data" type="application/json">"#).expect("the data element")
@@ -61,30 +92,18 @@ fn the_report_is_one_self_contained_file_with_every_schedule_time() {
     let out = run("gen", &["report", design_dir().to_str().unwrap(), "-o", again.to_str().unwrap()]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert_eq!(std::fs::read_to_string(&again).unwrap(), html);
-    // With a campaign of the same tables, the page carries its summary (runs, percentiles).
-    let campaign = dir.path().join("campaign");
-    let vehicle = tests::example("launcher/kestrel2.toml");
-    let out = run(
-        "gen",
-        &[
-            "montecarlo",
-            vehicle.to_str().unwrap(),
-            "--tables",
-            example_tables().to_str().unwrap(),
-            "--runs",
-            "2",
-            "-o",
-            campaign.to_str().unwrap(),
-            "--allow-failures",
-        ],
-    );
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let with = dir.path().join("with-campaign.html");
-    let args = ["report", design_dir().to_str().unwrap(), "--campaign", campaign.to_str().unwrap(), "-o"];
-    let out = run("gen", &[&args[..], &[with.to_str().unwrap()]].concat());
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let data = embedded_data(&std::fs::read_to_string(&with).unwrap());
+    // With a campaign of the same tables, the page carries its summary (runs, percentiles,
+    // envelopes) and `plots/` beside it the envelopes' figures.
+    let with = campaign_report();
+    let data = embedded_data(&std::fs::read_to_string(with).unwrap());
     assert_eq!(data["campaign"]["runs"], 2);
+    let bands = data["campaign"]["envelopes"]["bands"].as_array().unwrap();
+    assert_eq!(bands.len(), 7, "four quantities and the three stations' moments");
+    for band in bands {
+        let figure =
+            with.with_file_name("plots").join(format!("campaign_envelope_{}.svg", band["quantity"].as_str().unwrap()));
+        assert!(figure.is_file(), "{}", figure.display());
+    }
     let metrics: Vec<&str> =
         data["campaign"]["percentiles"].as_array().unwrap().iter().map(|p| p["metric"].as_str().unwrap()).collect();
     assert!(
@@ -310,6 +329,17 @@ fn the_report_draws_and_answers_in_a_browser() {
     let errors: Vec<&str> =
         console.lines().filter(|l| l.contains("CONSOLE") && (l.contains("Uncaught") || l.contains("Error"))).collect();
     assert!(errors.is_empty(), "console errors: {errors:?}");
+    // With a campaign, its envelope plots are drawn too (the selftest checks every canvas).
+    let out = chromium(
+        &["--virtual-time-budget=10000", "--dump-dom"],
+        format!("file://{}#selftest", campaign_report().display()),
+    );
+    let dom = String::from_utf8_lossy(&out.stdout);
+    let verdict = dom.split("<pre id=\"selftest\">").nth(1).and_then(|s| s.split("</pre>").next()).unwrap_or("");
+    assert!(
+        verdict.starts_with("selftest ok") && dom.contains("id=\"envelope_q_alpha_pa_rad\""),
+        "with a campaign: {verdict:?}"
+    );
     let shot: PathBuf = root().join("target/tests/report.png");
     let out = chromium(
         &["--hide-scrollbars", "--window-size=1150,2000", &format!("--screenshot={}", shot.display())],

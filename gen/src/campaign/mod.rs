@@ -9,9 +9,11 @@
 //! (`--shard K/M`, merged by `table::merge`) with the same result. The bending modes are solved
 //! once for the campaign (`ModeGrid`); each run builds its dispersed coefficients from them.
 //!
-//! `table` is the results table (one CSV row per run) and its shards; `summary` the campaign's
-//! percentiles, failing runs and the ranking of the parameters that drive the limits.
+//! `table` is the results table (one CSV row per run) and its shards; `envelopes` every run's
+//! per-second peaks and their percentiles over time; `summary` the campaign's percentiles,
+//! failing runs and the ranking of the parameters that drive the limits.
 
+pub mod envelopes;
 pub mod summary;
 pub mod table;
 
@@ -199,15 +201,31 @@ impl Campaign<'_> {
     }
 }
 
-/// Writes `campaign.json`, `results.csv`, `results.parquet` and `summary.json` into `dir` (each file whole or not
-/// at all) and returns the summary.
-pub fn write(dir: &Path, identity: &table::Identity, table: &table::Table) -> Result<summary::Summary, String> {
-    let summary = summary::summarize(table, &identity.limits);
+/// A campaign's results: the table and the runs' envelopes.
+#[derive(Debug, Clone)]
+pub struct Results {
+    pub table: table::Table,
+    pub envelopes: envelopes::Envelopes,
+}
+
+impl Results {
+    pub fn from_runs(campaign: &Campaign, runs: &[Run]) -> Self {
+        Self { table: table::Table::from_runs(campaign, runs), envelopes: envelopes::Envelopes::from_runs(runs) }
+    }
+}
+
+/// Writes `campaign.json`, `results.csv`, `results.parquet`, `envelopes.csv` and `summary.json`
+/// into `dir` (each file whole or not at all) and returns the summary.
+pub fn write(dir: &Path, identity: &table::Identity, results: &Results) -> Result<summary::Summary, String> {
+    let table = &results.table;
+    let mut summary = summary::summarize(table, &identity.limits);
+    summary.envelopes = results.envelopes.bands();
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     let files = [
         ("campaign.json", pretty(identity)?.into_bytes()),
         ("results.csv", table.to_csv()?.into_bytes()),
         ("results.parquet", table.to_parquet()?),
+        ("envelopes.csv", results.envelopes.to_csv()?.into_bytes()),
         ("summary.json", pretty(&summary)?.into_bytes()),
     ];
     for (name, bytes) in files {
@@ -221,12 +239,20 @@ fn pretty<T: serde::Serialize>(value: &T) -> Result<String, String> {
     serde_json::to_string_pretty(value).map(|t| t + "\n").map_err(|e| e.to_string())
 }
 
-/// Reads a campaign directory's identity and table.
-pub fn read(dir: &Path) -> Result<(table::Identity, table::Table), String> {
+/// Reads a campaign directory's identity and results.
+pub fn read(dir: &Path) -> Result<(table::Identity, Results), String> {
     let path = dir.join("campaign.json");
     let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
     let identity = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-    Ok((identity, table::Table::read(&dir.join("results.csv"))?))
+    let table = table::Table::read(&dir.join("results.csv"))?;
+    Ok((identity, Results { table, envelopes: envelopes::Envelopes::read(&dir.join("envelopes.csv"))? }))
+}
+
+/// The shards' results merged into the whole campaign's (`table::merge`, `Envelopes::merge`).
+pub fn merge(parts: Vec<(table::Identity, Results)>) -> Result<(table::Identity, Results), String> {
+    let (tables, envelopes): (Vec<_>, Vec<_>) = parts.into_iter().map(|(id, r)| ((id, r.table), r.envelopes)).unzip();
+    let (identity, table) = table::merge(tables)?;
+    Ok((identity, Results { table, envelopes: envelopes::Envelopes::merge(envelopes) }))
 }
 
 /// `K/M` of `--shard`: the runs i with i mod M == K - 1.

@@ -80,6 +80,8 @@ pub struct Summary {
     /// Per limited metric, its parameters by |correlation|.
     pub ranking_per_limit: Vec<(String, Vec<Driver>)>,
     pub failing: Vec<FailingRun>,
+    /// Each envelope quantity's percentiles across the runs, second by second (`envelopes`).
+    pub envelopes: super::envelopes::Bands,
 }
 
 /// Parameters ordered by |rank correlation| with `y` (the larger first; ties in column order).
@@ -145,7 +147,16 @@ pub fn summarize(table: &Table, limits: &Limits) -> Summary {
             parameters: ranked.iter().map(|(name, values)| (name.to_string(), values[k])).collect(),
         })
         .collect::<Vec<_>>();
-    Summary { runs, failed: failing.len(), percentiles, ranked_against, ranking, ranking_per_limit, failing }
+    Summary {
+        runs,
+        failed: failing.len(),
+        percentiles,
+        ranked_against,
+        ranking,
+        ranking_per_limit,
+        failing,
+        envelopes: super::envelopes::Bands::default(),
+    }
 }
 
 /// Failing runs the text lists (the JSON has all).
