@@ -5,8 +5,9 @@
 //! Files: the margins over the ascent (`margins_*.svg`), the vehicle's mass properties and
 //! frequencies over the burn, both planes' open loop at every schedule time overlaid
 //! (`bode_*_all.svg`) and at each time (`bode_gain_*`, `bode_phase_*`, `nichols_*` with the
-//! time in the name), the verification flights' time histories (`flight_<case>_*.svg`), and with
-//! a campaign its envelopes (`campaign_envelope_*.svg`).
+//! critical point and the rigid targets' exclusion zone, the time in the name), the
+//! verification flights' time histories (`flight_<case>_*.svg`), and with a campaign its
+//! envelopes (`campaign_envelope_*.svg`).
 
 use crate::plot::{Curve, Figure};
 use anyhow::{Context, Result};
@@ -182,6 +183,8 @@ fn open_loops(data: &Value, vehicle: &str) -> Vec<(String, Figure)> {
         ..Curve::default()
     };
     let gain_targets = vec![0.0, -number(&targets["flex_attenuation_db"])];
+    // The rigid targets' exclusion zone around the critical point.
+    let (gm, pm) = (number(&targets["rigid_gain_margin_db"]), number(&targets["rigid_phase_margin_deg"]));
     let mut out = Vec::new();
     for plane in PLANES {
         for (field, y, what) in [("gain_db", "dB", "gain"), ("phase_deg", "deg", "phase")] {
@@ -240,6 +243,8 @@ fn open_loops(data: &Value, vehicle: &str) -> Vec<(String, Figure)> {
                     x_range: Some(-360.0..0.0),
                     y_range: Some(-60.0..60.0),
                     targets: vec![0.0],
+                    zones: vec![((-180.0 - pm)..(-180.0 + pm), (-gm)..gm)],
+                    marks: vec![(-180.0, 0.0)],
                     curves: vec![Curve { points, ..Curve::default() }],
                     ..Figure::default()
                 },

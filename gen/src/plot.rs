@@ -46,6 +46,10 @@ pub struct Figure {
     pub y_range: Option<Range<f64>>,
     /// Horizontal target lines, dotted red.
     pub targets: Vec<f64>,
+    /// Shaded regions (x range, y range), light red: an exclusion zone.
+    pub zones: Vec<(Range<f64>, Range<f64>)>,
+    /// Marked points, a red cross each: the critical point.
+    pub marks: Vec<(f64, f64)>,
     pub curves: Vec<Curve>,
 }
 
@@ -107,8 +111,14 @@ impl Figure {
             let r = chart.x_range();
             (r.start, r.end)
         };
+        let red = RGBColor(179, 38, 30);
+        for (zx, zy) in &self.zones {
+            chart.draw_series([Rectangle::new([(zx.start, zy.start), (zx.end, zy.end)], red.mix(0.12).filled())])?;
+        }
+        for &(mx, my) in &self.marks {
+            chart.draw_series([Cross::new((mx, my), 6, red.stroke_width(2))])?;
+        }
         for &target in &self.targets {
-            let red = RGBColor(179, 38, 30);
             chart.draw_series(DashedLineSeries::new([(x_lo, target), (x_hi, target)], 4, 4, red.stroke_width(1)))?;
         }
         let mut labelled = false;
