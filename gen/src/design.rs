@@ -8,6 +8,7 @@
 
 use crate::linearize::{Linearization, Reference, along_reference};
 use crate::lti::Lti;
+use crate::lti::freqresp::unwrapped_phase_deg;
 use crate::synth::classical::Pd;
 use crate::synth::dispersed::{self, AeroExtreme, Driver, PointDraws};
 use crate::synth::loop_view::{self, PlaneView};
@@ -76,35 +77,26 @@ pub struct MarginsReport {
     pub dispersed: DispersedReport,
 }
 
-/// `openloop.json`: the open loop of every schedule point and plane, for the report's Bode and
-/// Nichols plots (the loop `verify` judges, broken at the gimbal command).
+/// Something of each schedule point's two planes, for the report: `openloop.json` (`Response`:
+/// the open loop `verify` judges, broken at the gimbal command, for the Bode and Nichols plots)
+/// and `loops.json` (`PlaneView`: the loop's parts, `synth::loop_view`).
 #[derive(Debug, Clone, Serialize)]
-pub struct OpenLoopReport {
+pub struct PointsReport<T> {
     pub vehicle: String,
-    pub points: Vec<OpenLoopPoint>,
+    pub points: Vec<PointPlanes<T>>,
 }
 
 #[derive(Debug, Clone, Serialize)]
-pub struct OpenLoopPoint {
+pub struct PointPlanes<T> {
     pub time_s: f64,
-    pub pitch: Response,
-    pub yaw: Response,
+    pub pitch: T,
+    pub yaw: T,
 }
 
-/// `loops.json`: what the report shows of every point's loop besides the open loop
-/// (`synth::loop_view`).
-#[derive(Debug, Clone, Serialize)]
-pub struct LoopsReport {
-    pub vehicle: String,
-    pub points: Vec<LoopsPoint>,
-}
-
-#[derive(Debug, Clone, Serialize)]
-pub struct LoopsPoint {
-    pub time_s: f64,
-    pub pitch: PlaneView,
-    pub yaw: PlaneView,
-}
+/// `openloop.json`.
+pub type OpenLoopReport = PointsReport<Response>;
+/// `loops.json`.
+pub type LoopsReport = PointsReport<PlaneView>;
 
 /// A frequency response: gain in dB and phase in degrees, unwrapped along the frequency from a
 /// start in (-360, 0].
@@ -117,17 +109,9 @@ pub struct Response {
 
 impl Response {
     fn new(samples: &[(f64, nalgebra::Complex<f64>)]) -> Self {
-        let mut phase_deg: Vec<f64> = Vec::with_capacity(samples.len());
-        for (_, l) in samples {
-            let raw = l.arg().to_degrees();
-            let p = match phase_deg.last() {
-                // The turn that keeps the phase nearest the previous sample's.
-                Some(&prev) => raw + 360.0 * ((prev - raw) / 360.0).round(),
-                None if raw > 0.0 => raw - 360.0,
-                None => raw,
-            };
-            phase_deg.push(p);
-        }
+        // Starting in (-360, 0].
+        let phase_deg =
+            unwrapped_phase_deg(samples.iter().map(|s| &s.1), |raw| if raw > 0.0 { raw - 360.0 } else { raw });
         let six = crate::report::six_digits;
         Self {
             omega_rad_s: samples.iter().map(|s| six(s.0)).collect(),
@@ -325,6 +309,19 @@ pub fn run(model: &Model, progress: Progress) -> Result<Outcome, String> {
     Ok(Outcome { report, openloop, loops, tables_bin, tables_json })
 }
 
+/// `of(plane, point)` for both planes (0 pitch, 1 yaw) at every schedule point, in parallel.
+fn per_point<T: Send>(
+    model: &Model,
+    schedules: &[PlaneSchedule],
+    of: impl Fn(usize, usize) -> Result<T, String> + Sync,
+) -> Result<PointsReport<T>, String> {
+    let points = (0..schedules[0].points.len())
+        .into_par_iter()
+        .map(|i| Ok(PointPlanes { time_s: schedules[0].points[i].time_s, pitch: of(0, i)?, yaw: of(1, i)? }))
+        .collect::<Result<_, String>>()?;
+    Ok(PointsReport { vehicle: model.vehicle.spec.vehicle.name.clone(), points })
+}
+
 /// The open loop of every point and plane (`OpenLoopReport`).
 fn open_loops(
     model: &Model,
@@ -332,17 +329,10 @@ fn open_loops(
     loops: &[Vec<PlaneLoop>],
     dt: f64,
 ) -> Result<OpenLoopReport, String> {
-    let points = (0..schedules[0].points.len())
-        .into_par_iter()
-        .map(|i| {
-            let response = |p: usize| -> Result<Response, String> {
-                let k = schedules[p].points[i].controller.lti(dt).map_err(|e| e.to_string())?;
-                Ok(Response::new(&verify::loop_response(&loops[p][i], &k, dt).map_err(|e| e.to_string())?))
-            };
-            Ok(OpenLoopPoint { time_s: schedules[0].points[i].time_s, pitch: response(0)?, yaw: response(1)? })
-        })
-        .collect::<Result<_, String>>()?;
-    Ok(OpenLoopReport { vehicle: model.vehicle.spec.vehicle.name.clone(), points })
+    per_point(model, schedules, |p, i| {
+        let k = schedules[p].points[i].controller.lti(dt).map_err(|e| e.to_string())?;
+        Ok(Response::new(&verify::loop_response(&loops[p][i], &k, dt).map_err(|e| e.to_string())?))
+    })
 }
 
 /// The view of every point's loop (`LoopsReport`).
@@ -353,17 +343,10 @@ fn loop_views(
     dt: f64,
 ) -> Result<LoopsReport, String> {
     let dispersions = &model.vehicle.spec.dispersions;
-    let points = (0..schedules[0].points.len())
-        .into_par_iter()
-        .map(|i| {
-            let view = |p: usize| {
-                loop_view::plane(&loops[p][i], &schedules[p].points[i].controller, dispersions, dt)
-                    .map_err(|e| format!("t = {} s: {e}", schedules[p].points[i].time_s))
-            };
-            Ok(LoopsPoint { time_s: schedules[0].points[i].time_s, pitch: view(0)?, yaw: view(1)? })
-        })
-        .collect::<Result<_, String>>()?;
-    Ok(LoopsReport { vehicle: model.vehicle.spec.vehicle.name.clone(), points })
+    per_point(model, schedules, |p, i| {
+        loop_view::plane(&loops[p][i], &schedules[p].points[i].controller, dispersions, dt)
+            .map_err(|e| format!("t = {} s: {e}", schedules[p].points[i].time_s))
+    })
 }
 
 /// A plane's controller as the tables carry it (f32, row-major), back in f64 for verification.

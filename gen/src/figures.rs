@@ -70,12 +70,8 @@ fn margins(data: &Value, vehicle: &str) -> Vec<(String, Figure)> {
     };
     let gm = number(&targets["rigid_gain_margin_db"]);
     let figure = |caption: &str, y: &str, targets: Vec<f64>, curves: Vec<Curve>| Figure {
-        caption: format!("{vehicle}: {caption}"),
-        x_label: "flight time [s]".into(),
-        y_label: y.into(),
         targets,
-        curves,
-        ..Figure::default()
+        ..Figure::against_time(format!("{vehicle}: {caption}"), y, curves)
     };
     vec![
         (
@@ -108,13 +104,8 @@ fn vehicle_history(data: &Value, vehicle: &str) -> Vec<(String, Figure)> {
         color,
         ..Curve::default()
     };
-    let figure = |caption: &str, y: &str, curves: Vec<Curve>| Figure {
-        caption: format!("{vehicle}: {caption}"),
-        x_label: "flight time [s]".into(),
-        y_label: y.into(),
-        curves,
-        ..Figure::default()
-    };
+    let figure =
+        |caption: &str, y: &str, curves: Vec<Curve>| Figure::against_time(format!("{vehicle}: {caption}"), y, curves);
     let modes = history.first().and_then(|h| h["modes"].as_array()).map_or(0, Vec::len);
     let bending = (0..modes)
         .map(|k| series(Some(format!("mode {}", k + 1)), k, &|h: &Value| number(&h["modes"][k]["freq_hz"])))
@@ -294,12 +285,8 @@ fn flights(data: &Value, vehicle: &str) -> Vec<(String, Figure)> {
                 })
                 .collect()
         };
-        let figure = |what: &str, y: &str, curves: Vec<Curve>| Figure {
-            caption: format!("{vehicle}, {case}: {what}"),
-            x_label: "flight time [s]".into(),
-            y_label: y.into(),
-            curves,
-            ..Figure::default()
+        let figure = |what: &str, y: &str, curves: Vec<Curve>| {
+            Figure::against_time(format!("{vehicle}, {case}: {what}"), y, curves)
         };
         let rad_to_deg = 180.0 / std::f64::consts::PI;
         let slug = slug(case);
@@ -371,26 +358,23 @@ fn envelopes(data: &Value, vehicle: &str) -> Vec<(String, Figure)> {
                 dashed,
                 color,
             };
-            (
-                format!("campaign_envelope_{}.svg", slug(quantity)),
-                Figure {
-                    caption: format!("{vehicle}: {} over {} runs", quantity.replace('_', " "), campaign["runs"]),
-                    x_label: "flight time [s]".into(),
-                    y_label: match quantity {
-                        q if q.starts_with("bending_moment") => "MN m".into(),
-                        q if q.ends_with("_pa_rad") => "Pa rad".into(),
-                        q => q.rsplit('_').next().unwrap_or("").into(),
-                    },
-                    targets: limit(quantity).map(|l| l * scale).into_iter().collect(),
-                    curves: vec![
-                        level("p50", "median", 0, false),
-                        level("p95", "95 %", 2, false),
-                        level("p99_73", "99.73 %", 1, false),
-                        level("max", "largest", 3, true),
-                    ],
-                    ..Figure::default()
-                },
-            )
+            let unit = match quantity {
+                q if q.starts_with("bending_moment") => "MN m",
+                q if q.ends_with("_pa_rad") => "Pa rad",
+                q => q.rsplit('_').next().unwrap_or(""),
+            };
+            let curves = vec![
+                level("p50", "median", 0, false),
+                level("p95", "95 %", 2, false),
+                level("p99_73", "99.73 %", 1, false),
+                level("max", "largest", 3, true),
+            ];
+            let caption = format!("{vehicle}: {} over {} runs", quantity.replace('_', " "), campaign["runs"]);
+            let figure = Figure {
+                targets: limit(quantity).map(|l| l * scale).into_iter().collect(),
+                ..Figure::against_time(caption, unit, curves)
+            };
+            (format!("campaign_envelope_{}.svg", slug(quantity)), figure)
         })
         .collect()
 }

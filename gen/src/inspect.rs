@@ -88,7 +88,8 @@ pub fn modes_report(model: &Model, t_s: f64, count: usize) -> Result<ModesReport
     Ok(ModesReport { time_s: t_s, modes: shapes(&history, 0) })
 }
 
-fn shapes(history: &ModeHistory, at: usize) -> Vec<ModeShape> {
+/// The modes of `history` at its `at`-th time, sampled at the beam nodes.
+pub(crate) fn shapes(history: &ModeHistory, at: usize) -> Vec<ModeShape> {
     let set = &history.sets[at];
     set.modes
         .iter()

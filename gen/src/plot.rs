@@ -67,6 +67,11 @@ fn range(values: impl Iterator<Item = f64>) -> Range<f64> {
 }
 
 impl Figure {
+    /// A figure of `curves` against flight time.
+    pub fn against_time(caption: String, y_label: &str, curves: Vec<Curve>) -> Self {
+        Self { caption, x_label: "flight time [s]".into(), y_label: y_label.into(), curves, ..Self::default() }
+    }
+
     /// Writes the figure to `path` (900 x 480 px) through a temporary file.
     pub fn write(&self, path: &Path) -> Result<()> {
         let positive = |v: &f64| !self.log_x || *v > 0.0;
@@ -186,23 +191,17 @@ pub fn mode_shapes(report: &ModesReport, title: &str, path: &Path) -> Result<()>
 /// Frequency of each tracked mode against flight time.
 pub fn frequencies(table: &ModesTable, title: &str, path: &Path) -> Result<()> {
     let top = range(table.modes.iter().flat_map(|m| m.freq_hz.iter().copied())).end;
-    Figure {
-        caption: format!("{title}: bending frequencies over flight time"),
-        x_label: "flight time [s]".into(),
-        y_label: "frequency [Hz]".into(),
-        y_range: Some(0.0..(1.1 * top)),
-        curves: table
-            .modes
-            .iter()
-            .enumerate()
-            .map(|(k, m)| Curve {
-                label: Some(format!("mode {}", m.index)),
-                points: table.times_s.iter().copied().zip(m.freq_hz.iter().copied()).collect(),
-                color: k,
-                ..Curve::default()
-            })
-            .collect(),
-        ..Figure::default()
-    }
-    .write(path)
+    let curves = table
+        .modes
+        .iter()
+        .enumerate()
+        .map(|(k, m)| Curve {
+            label: Some(format!("mode {}", m.index)),
+            points: table.times_s.iter().copied().zip(m.freq_hz.iter().copied()).collect(),
+            color: k,
+            ..Curve::default()
+        })
+        .collect();
+    let caption = format!("{title}: bending frequencies over flight time");
+    Figure { y_range: Some(0.0..(1.1 * top)), ..Figure::against_time(caption, "frequency [Hz]", curves) }.write(path)
 }

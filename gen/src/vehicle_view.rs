@@ -3,10 +3,10 @@
 //! `VIEW_STEP_S`, its mass properties, its bending modes (frequency, damping, tracking MAC and
 //! shape at the beam nodes) and each tank's liquid and slosh pendulums.
 //!
-//! The numbers are the model's own (`Model::mass`, `Model::modes` tracked from lift-off,
-//! `Model::slosh`), as `gen model`, `gen modes` and `gen slosh` print them at one time; this
-//! file gathers them over the ascent so the page can plot their histories and animate the mode
-//! shapes and pendulums at any time.
+//! The numbers are the model's own (`Model::mass`, `Model::modes` tracked from lift-off and read
+//! by `inspect::shapes`, `Model::slosh`), as `gen model`, `gen modes` and `gen slosh` print them
+//! at one time; this file gathers them over the ascent so the page can plot their histories and
+//! animate the mode shapes and pendulums at any time.
 
 use plant_sim::vehicle::spec::SensorKind;
 use plant_sim::{Model, ModelError};
@@ -101,7 +101,7 @@ pub struct VehicleView {
 
 /// The flight times of the histories: every `VIEW_STEP_S` from lift-off to just before the end
 /// of the first-stage burn (at the separation itself the second stage flies alone).
-pub fn times_s(model: &Model) -> Vec<f64> {
+fn times_s(model: &Model) -> Vec<f64> {
     let end_s = model.vehicle.first_stage_end_s();
     (0..).map(|k| k as f64 * VIEW_STEP_S).take_while(|&t| t < end_s).collect()
 }
@@ -153,7 +153,7 @@ pub fn view(model: &Model, modes: usize) -> Result<VehicleView, ModelError> {
         .enumerate()
         .map(|(i, &t)| {
             let mass = model.mass(t);
-            let set = &modes_history.sets[i];
+            let shapes = crate::inspect::shapes(&modes_history, i);
             let slosh = model.slosh(t);
             ModelAt {
                 time_s: t,
@@ -161,16 +161,14 @@ pub fn view(model: &Model, modes: usize) -> Result<VehicleView, ModelError> {
                 cg_station_m: mass.cg_station_m,
                 pitch_inertia_kg_m2: mass.pitch_inertia_kg_m2,
                 propellant_kg: mass.propellant_kg,
-                node_station_m: set.beam.nodes_m.clone(),
-                modes: set
-                    .modes
-                    .iter()
-                    .enumerate()
-                    .map(|(k, m)| ModeAt {
-                        freq_hz: m.freq_hz(),
-                        damping: modes_history.damping[i][k],
-                        tracking_mac: modes_history.tracking_mac[i][k],
-                        shape: m.dofs.iter().step_by(2).map(|&w| crate::report::six_digits(w)).collect(),
+                node_station_m: modes_history.sets[i].beam.nodes_m.clone(),
+                modes: shapes
+                    .into_iter()
+                    .map(|m| ModeAt {
+                        freq_hz: m.freq_hz,
+                        damping: m.damping,
+                        tracking_mac: m.tracking_mac,
+                        shape: m.shape.into_iter().map(crate::report::six_digits).collect(),
                     })
                     .collect(),
                 liquids: slosh

@@ -15,6 +15,20 @@ use super::{Lti, LtiError};
 use faer::linalg::solvers::Solve;
 use nalgebra::{Complex, DMatrix};
 
+/// The phase of each response value in degrees, unwrapped along them: each takes the turn that
+/// keeps it nearest the one before; the first is `first` of its principal value (in (-180, 180]).
+pub fn unwrapped_phase_deg<'a>(values: impl IntoIterator<Item = &'a Complex<f64>>, first: fn(f64) -> f64) -> Vec<f64> {
+    let mut out: Vec<f64> = Vec::new();
+    for v in values {
+        let raw = v.arg().to_degrees();
+        out.push(match out.last() {
+            Some(&prev) => raw + 360.0 * ((prev - raw) / 360.0).round(),
+            None => first(raw),
+        });
+    }
+    out
+}
+
 /// Largest eigenvector-matrix condition number for which the modal form is used.
 pub const MODAL_CONDITION_LIMIT: f64 = 1e7;
 

@@ -16,7 +16,7 @@ use super::plane::{ModeKind, PlaneLoop, PlantMode};
 use super::sensitivity::Parameter;
 use super::verify;
 use crate::lti::ctrb::{self, Kind};
-use crate::lti::freqresp::Evaluator;
+use crate::lti::freqresp::{Evaluator, unwrapped_phase_deg};
 use crate::lti::{Lti, LtiError};
 use crate::report::six_digits;
 use nalgebra::Complex;
@@ -36,16 +36,10 @@ pub struct Channel {
 
 impl Channel {
     fn new(values: &[Complex<f64>]) -> Self {
-        let mut phase_deg: Vec<f64> = Vec::with_capacity(values.len());
-        for v in values {
-            let raw = v.arg().to_degrees();
-            let p = match phase_deg.last() {
-                Some(&prev) => raw + 360.0 * ((prev - raw) / 360.0).round(),
-                None => raw,
-            };
-            phase_deg.push(six_digits(p));
+        Self {
+            gain_db: values.iter().map(|v| six_digits(20.0 * v.norm().log10())).collect(),
+            phase_deg: unwrapped_phase_deg(values, |raw| raw).into_iter().map(six_digits).collect(),
         }
-        Self { gain_db: values.iter().map(|v| six_digits(20.0 * v.norm().log10())).collect(), phase_deg }
     }
 }
 
