@@ -225,15 +225,32 @@ fn operating_point(lin: &Linearization, plane: Plane, burning: &[bool]) -> ([f64
     ([lin.attitude_error_rad[axis], rate], u)
 }
 
-/// Runs the whole design.
-pub fn run(model: &Model, progress: Progress) -> Result<Outcome, String> {
+/// The controller synthesized along the reference flight, before any study of it: each plane's
+/// schedule (pitch, yaw), the full-order loops at its points, and the guidance program the
+/// tables carry.
+pub struct Synthesis {
+    pub schedules: Vec<PlaneSchedule>,
+    pub loops: Vec<Vec<PlaneLoop>>,
+    pub program_times_s: Vec<f64>,
+    pub program_elevation_rad: Vec<f64>,
+}
+
+/// Both planes' full-order loops along the reference flight, before any controller: at the
+/// schedule points and at the midpoints, with the program the tables carry.
+pub struct Loops {
+    /// Per plane (pitch, yaw).
+    pub points: Vec<Vec<PlaneLoop>>,
+    pub midpoints: Vec<Vec<PlaneLoop>>,
+    /// The operating point of each plane's schedule points: measurements and command.
+    references: Vec<Vec<([f64; 2], f64)>>,
+    pub program_times_s: Vec<f64>,
+    pub program_elevation_rad: Vec<f64>,
+}
+
+/// Linearizes along the reference flight at every schedule point and midpoint, both planes.
+pub fn plane_loops(model: &Model, progress: Progress) -> Result<Loops, String> {
     let v = model.vehicle;
     v.require_engines().map_err(|e| e.to_string())?;
-    let noise = noise(model)?;
-    let d = &v.spec.design;
-    let dt = 1.0 / d.controller_rate_hz;
-    let targets = Targets::from(d);
-    let dispersed_targets = Targets::dispersed(d);
     let times = v.schedule_times_s();
     if times.len() < 2 {
         return Err(format!("{}: design.schedule_times_s needs at least two points", v.file));
@@ -243,36 +260,77 @@ pub fn run(model: &Model, progress: Progress) -> Result<Outcome, String> {
     all_times.sort_by(f64::total_cmp);
     progress("linearizing along the reference flight");
     let Reference { models, program_times_s, program_elevation_rad } =
-        along_reference(model, &all_times, &[Plane::Pitch, Plane::Yaw], d.bending_modes).map_err(|e| e.to_string())?;
+        along_reference(model, &all_times, &[Plane::Pitch, Plane::Yaw], v.spec.design.bending_modes)
+            .map_err(|e| e.to_string())?;
     let at = |t: f64| models.iter().find(|m| m.time_s == t).ok_or_else(|| format!("no linear model at {t} s"));
-    let extremes = v.spec.dispersions.extremes();
-    let mut schedules = Vec::new();
-    let mut sensitivities = Vec::new();
-    let mut point_loops = Vec::new();
+    let (mut points, mut midpoints, mut references) = (Vec::new(), Vec::new(), Vec::new());
     for plane in [Plane::Pitch, Plane::Yaw] {
         let loops_at = |ts: &[f64]| -> Result<Vec<PlaneLoop>, String> {
             ts.iter().map(|&t| PlaneLoop::new(v, &at(t)?.system, plane, &model.burn.burning_at(t), t)).collect()
         };
+        points.push(loops_at(&times)?);
+        midpoints.push(loops_at(&mids)?);
+        references.push(
+            times
+                .iter()
+                .map(|&t| Ok(operating_point(at(t)?, plane, &model.burn.burning_at(t))))
+                .collect::<Result<_, String>>()?,
+        );
+    }
+    Ok(Loops { points, midpoints, references, program_times_s, program_elevation_rad })
+}
+
+/// Designs both planes' schedules with their filters on `loops`, verified at every point and
+/// midpoint: what `gen design` and `gen trade` share.
+pub fn synthesize(model: &Model, loops: Loops, progress: Progress) -> Result<Synthesis, String> {
+    let v = model.vehicle;
+    let noise = noise(model)?;
+    let d = &v.spec.design;
+    let dt = 1.0 / d.controller_rate_hz;
+    let targets = Targets::from(d);
+    let times = v.schedule_times_s();
+    let mut schedules = Vec::new();
+    for (p, plane) in [Plane::Pitch, Plane::Yaw].into_iter().enumerate() {
         progress(&format!("designing and verifying {} points, {} plane", times.len(), plane_name(plane)));
-        let loops = loops_at(&times)?;
         let bending_spread = v.spec.dispersions.of(Parameter::BendingFrequency).extremes();
-        let filters = schedule::point_filters(&loops, d.notched_bending_modes, bending_spread, dt)
+        let filters = schedule::point_filters(&loops.points[p], d.notched_bending_modes, bending_spread, dt)
             .map_err(|e| format!("{}: {e}", v.file))?;
         let specs: Vec<PointSpec> = times
             .iter()
             .zip(filters)
-            .map(|(&t, filters)| {
-                let reference = operating_point(at(t)?, plane, &model.burn.burning_at(t));
-                Ok(PointSpec { time_s: t, reference, filters })
-            })
-            .collect::<Result<_, String>>()?;
-        let schedule = schedule::design(&loops, &loops_at(&mids)?, &specs, dt, noise, &targets)
+            .zip(&loops.references[p])
+            .map(|((&t, filters), &reference)| PointSpec { time_s: t, reference, filters })
+            .collect();
+        let schedule = schedule::design(&loops.points[p], &loops.midpoints[p], &specs, dt, noise, &targets)
             .map_err(|e| format!("{}, {} plane: {e}", v.file, plane_name(plane)))?;
+        schedules.push(schedule);
+    }
+    Ok(Synthesis {
+        schedules,
+        loops: loops.points,
+        program_times_s: loops.program_times_s,
+        program_elevation_rad: loops.program_elevation_rad,
+    })
+}
+
+/// Runs the whole design.
+pub fn run(model: &Model, progress: Progress) -> Result<Outcome, String> {
+    let v = model.vehicle;
+    let synthesis = synthesize(model, plane_loops(model, progress)?, progress)?;
+    let (schedules, point_loops) = (&synthesis.schedules, &synthesis.loops);
+    let d = &v.spec.design;
+    let dt = 1.0 / d.controller_rate_hz;
+    let targets = Targets::from(d);
+    let dispersed_targets = Targets::dispersed(d);
+    let times = v.schedule_times_s();
+    let extremes = v.spec.dispersions.extremes();
+    let mut sensitivities = Vec::new();
+    for ((plane, schedule), loops) in [Plane::Pitch, Plane::Yaw].into_iter().zip(schedules).zip(point_loops) {
         progress(&format!("parameter sensitivity, {} plane", plane_name(plane)));
         let cases: Vec<Vec<Sensitivity>> = schedule
             .points
             .par_iter()
-            .zip(&loops)
+            .zip(loops)
             .map(|(p, l)| {
                 sensitivity::at_point(
                     l,
@@ -286,26 +344,24 @@ pub fn run(model: &Model, progress: Progress) -> Result<Outcome, String> {
             .collect::<Result<_, _>>()
             .map_err(|e| format!("{}, {} plane: sensitivity: {e}", v.file, plane_name(plane)))?;
         sensitivities.extend(cases.into_iter().flatten());
-        schedules.push(schedule);
-        point_loops.push(loops);
     }
     progress("aerodynamic sensitivity: the vehicle flown again with changed normal force");
-    let (aero_cases, aero_extremes) = aero_sensitivity(model, &times, &schedules, &extremes, dt, &dispersed_targets)?;
+    let (aero_cases, aero_extremes) = aero_sensitivity(model, &times, schedules, &extremes, dt, &dispersed_targets)?;
     sensitivities.extend(aero_cases);
     sensitivities.sort_by(|a, b| a.worst_slack.total_cmp(&b.worst_slack));
     progress("dispersed Monte Carlo: every parameter drawn at once");
-    let dispersed = monte_carlo(model, &point_loops, &schedules, &aero_extremes, dt)?;
-    let (tables_bin, tables_json) = tables(model, &schedules, &program_times_s, &program_elevation_rad)?;
+    let dispersed = monte_carlo(model, point_loops, schedules, &aero_extremes, dt)?;
+    let (tables_bin, tables_json) = tables(model, &synthesis)?;
     progress("the f32 tables verified again");
-    let f32_tables = verify_tables(&tables_bin, &schedules, &point_loops, dt, &targets)?;
-    let mut report = margins_report(model, &targets, &schedules, sensitivities);
+    let f32_tables = verify_tables(&tables_bin, schedules, point_loops, dt, &targets)?;
+    let mut report = margins_report(model, &targets, schedules, sensitivities);
     report.dispersed = dispersed;
     report.violations.extend(f32_tables.violations.iter().cloned());
     report.meets_targets = report.violations.is_empty();
     report.f32_tables = f32_tables;
     progress("open-loop responses for the report");
-    let openloop = open_loops(model, &schedules, &point_loops, dt)?;
-    let loops = loop_views(model, &schedules, &point_loops, dt)?;
+    let openloop = open_loops(model, schedules, point_loops, dt)?;
+    let loops = loop_views(model, schedules, point_loops, dt)?;
     Ok(Outcome { report, openloop, loops, tables_bin, tables_json })
 }
 
@@ -578,13 +634,11 @@ struct TablesMirror<'a> {
     points: Vec<Point>,
 }
 
-fn tables(
-    model: &Model,
-    s: &[PlaneSchedule],
-    program_times_s: &[f64],
-    program_elevation_rad: &[f64],
-) -> Result<(Vec<u8>, String), String> {
+/// `tables.bin` and its mirror `tables.json` of a synthesis.
+pub fn tables(model: &Model, synthesis: &Synthesis) -> Result<(Vec<u8>, String), String> {
     let v = model.vehicle;
+    let (s, program_times_s, program_elevation_rad) =
+        (&synthesis.schedules, &synthesis.program_times_s, &synthesis.program_elevation_rad);
     let points: Vec<Point> = (0..s[0].points.len())
         .map(|i| {
             Ok(Point {
