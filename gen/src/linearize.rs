@@ -57,6 +57,12 @@ pub fn along_reference(
     let mut out = Vec::with_capacity(times.len());
     for &t in &times {
         let (frame, command) = sim.advance_to((t * 1e6).round() as u64, &mut controller, None);
+        if let Some(e) = sim.saturated_actuator() {
+            return Err(ModelError::ReferenceSaturated {
+                time_s: t,
+                engine: model.vehicle.spec.engines[e].name.clone(),
+            });
+        }
         let lin = sim.linearize(planes);
         let system = Lti {
             a: lin.a,

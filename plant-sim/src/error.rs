@@ -48,4 +48,8 @@ pub enum ModelError {
     TooManyModes { requested: usize, available: usize },
     #[error("flight time {time_s} s is outside the vehicle's life (0 to {end_s} s)")]
     TimeOutOfRange { time_s: f64, end_s: f64 },
+    #[error(
+        "the reference flight holds `{engine}`'s actuator at its rate or position limit at t = {time_s:.2} s: the baseline attitude loop, which reads the vehicle's gyro, does not hold this vehicle (a gyro where a bending mode's slope is large?), and a linear model there is of the limiter, not of the vehicle"
+    )]
+    ReferenceSaturated { time_s: f64, engine: String },
 }

@@ -67,6 +67,19 @@ enum Input {
 const VORTEX_STEP_N: f64 = 1e3;
 
 impl Simulation<'_> {
+    /// The first burning engine whose actuator is at its rate limit or against a stop in either
+    /// plane: there the linear model is of the saturated actuator (a limiter's difference
+    /// quotient), not of the free vehicle.
+    pub fn saturated_actuator(&self) -> Option<usize> {
+        let t_s = self.t_us as f64 * 1e-6;
+        let l = self.dynamics.layout;
+        self.dynamics.engines.iter().enumerate().position(|(e, data)| {
+            let x = &self.state[l.actuator(e)..l.actuator(e) + 4];
+            self.model.burn.burning(e, t_s)
+                && [0, 2].iter().any(|&k| x[k].abs() >= data.limit_rad || x[k + 1].abs() >= data.rate_limit_rad_s)
+        })
+    }
+
     /// The linear model of the given planes at the current time. A compliant actuator's free
     /// play and bearing friction are not linearizable (a dead zone has no slope at rest, a
     /// Coulomb torque no small-signal value): the model keeps its spring and damping only.
