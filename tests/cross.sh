@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# fc-core on the flight processors: cross-builds fc-core for the Cortex-M4F/M7, M3 and M33 targets,
+# fc-core on the flight processors: cross-builds fc-core for the Cortex-M33 target (the firmware
+# builds it for the M4F/M7 and M3 targets below),
 # builds the firmware (fc-core/firmware/) for QEMU's mps2-an386 (M4F) and mps2-an385 (M3) with the example's
 # tables embedded, runs its semihosting self-test on the frames of a recorded closed-loop flight, and
 # checks that the emulated processors command bit for bit what the host commanded (the digests).
@@ -19,7 +20,8 @@ vehicle=examples/launcher/kestrel2.toml
 wind=examples/wind/design-wind.toml
 # The firmware boards: target, QEMU machine, CPU.
 boards=("thumbv7em-none-eabihf mps2-an386 cortex-m4" "thumbv7m-none-eabi mps2-an385 cortex-m3")
-library_targets=(thumbv7em-none-eabihf thumbv7m-none-eabi thumbv8m.main-none-eabihf)
+# fc-core alone for the targets no firmware is built for (the firmware builds it for its own).
+library_targets=(thumbv8m.main-none-eabihf)
 
 # Cargo for a Cortex-M target: prints the command prefix (rustup's cargo when the target is
 # installed, Debian's otherwise).
