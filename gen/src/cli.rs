@@ -188,6 +188,14 @@ pub enum Command {
         #[command(subcommand)]
         command: LtiCommand,
     },
+    /// Trade studies: the controller designed again (as `gen design` does, without its
+    /// dispersion studies) for each changed vehicle and its tables flown; writes
+    /// `trade-STUDY.json` into the output directory, which `gen report` shows when it is the
+    /// design's.
+    Trade {
+        #[command(subcommand)]
+        study: TradeCommand,
+    },
     /// Slosh pendulum analog of every tank at one flight time.
     Slosh {
         #[command(flatten)]
@@ -196,6 +204,63 @@ pub enum Command {
         #[arg(long, default_value_t = 0.0)]
         time: f64,
     },
+}
+
+#[derive(Debug, Subcommand)]
+pub enum TradeCommand {
+    /// The INS and rate gyro moved along the body: each mode's slope and side of the rigid body
+    /// against station, and the margins and flight at each station.
+    Sensor {
+        #[command(flatten)]
+        trade: TradeArgs,
+        /// A sensor to move (repeat for several; default: the INS and the rate gyro the
+        /// controller measures with, moved together).
+        #[arg(long)]
+        sensor: Vec<String>,
+        /// Stations to put them at, m from the nose: `5,9.3,20`.
+        #[arg(long, value_delimiter = ',', required = true)]
+        stations: Vec<f64>,
+    },
+    /// Actuator bandwidth and gimbal rate limit swept (every pair): margins and gimbal demand.
+    Actuator {
+        #[command(flatten)]
+        trade: TradeArgs,
+        /// An engine whose actuator changes (repeat; default: every engine burning at the first
+        /// schedule time).
+        #[arg(long)]
+        engine: Vec<String>,
+        /// Actuator bandwidths, Hz: `4,6,8` (default: the filed one).
+        #[arg(long, value_delimiter = ',')]
+        bandwidth_hz: Vec<f64>,
+        /// Gimbal rate limits, deg/s (default: the filed one).
+        #[arg(long, value_delimiter = ',')]
+        rate_limit_deg_s: Vec<f64>,
+    },
+    /// Flight programs compared (every pair of vertical rise and pitch kick): max q, max
+    /// q-alpha and margins.
+    Program {
+        #[command(flatten)]
+        trade: TradeArgs,
+        /// Vertical rise before the kick, s (default: the filed one).
+        #[arg(long, value_delimiter = ',')]
+        vertical_rise_s: Vec<f64>,
+        /// Pitch kick angles, deg (default: the filed one).
+        #[arg(long, value_delimiter = ',')]
+        pitch_kick_deg: Vec<f64>,
+    },
+}
+
+/// What every trade study takes.
+#[derive(Debug, clap::Args)]
+pub struct TradeArgs {
+    #[command(flatten)]
+    pub common: Common,
+    /// Output directory (created if missing); a design's, to show the study in its report.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Wind file the cases' tables fly through (default: calm air).
+    #[arg(long)]
+    pub wind: Option<PathBuf>,
 }
 
 /// One flight time or a range of them.
@@ -453,8 +518,7 @@ pub fn run(cli: &Cli) -> Result<String> {
             }
             let mut cases = vec![("calm".to_string(), plant_sim::wind::Wind::default())];
             if let Some(path) = wind {
-                let name = path.file_name().map_or("wind".into(), |n| n.to_string_lossy().into_owned());
-                cases.push((name, plant_sim::wind::Wind::load(path)?));
+                cases.push((wind_name(path), plant_sim::wind::Wind::load(path)?));
             }
             let model = Model::new(&vehicle);
             let bar = spinner(quiet || common.json)?;
@@ -651,6 +715,7 @@ pub fn run(cli: &Cli) -> Result<String> {
                     .collect()
             })
         }
+        Command::Trade { study } => trade(study, quiet),
         Command::Slosh { common, time } => {
             let vehicle = load(common)?;
             let model = Model::new(&vehicle);
@@ -658,6 +723,60 @@ pub fn run(cli: &Cli) -> Result<String> {
             output_fmt(common.json, &report, inspect::SloshReport::render)
         }
     }
+}
+
+/// `gen trade`.
+fn trade(study: &TradeCommand, quiet: bool) -> Result<String> {
+    use crate::trade::{StudyKind, variants};
+    let (args, kind) = match study {
+        TradeCommand::Sensor { trade, .. } => (trade, StudyKind::Sensor),
+        TradeCommand::Actuator { trade, .. } => (trade, StudyKind::Actuator),
+        TradeCommand::Program { trade, .. } => (trade, StudyKind::Program),
+    };
+    let vehicle = load(&args.common)?;
+    let grid = match study {
+        TradeCommand::Sensor { sensor, stations, .. } => variants::sensor(&vehicle, sensor, stations),
+        TradeCommand::Actuator { engine, bandwidth_hz, rate_limit_deg_s, .. } => {
+            variants::actuator(&vehicle, engine, bandwidth_hz, rate_limit_deg_s)
+        }
+        TradeCommand::Program { vertical_rise_s, pitch_kick_deg, .. } => {
+            variants::program(&vehicle, vertical_rise_s, pitch_kick_deg)
+        }
+    }
+    .map_err(anyhow::Error::msg)?;
+    let wind = match &args.wind {
+        Some(path) => (wind_name(path), plant_sim::wind::Wind::load(path)?),
+        None => ("calm".to_string(), plant_sim::wind::Wind::default()),
+    };
+    let bar = if quiet || args.common.json {
+        indicatif::ProgressBar::hidden()
+    } else {
+        let bar = indicatif::ProgressBar::new(grid.variants.len() as u64 + 1);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} designs and flights, {elapsed} (eta {eta})")
+                .map_err(|e| anyhow::anyhow!("{e}"))?,
+        );
+        bar
+    };
+    let result = crate::trade::run(&vehicle, kind, grid, wind, &|| bar.inc(1))
+        .map_err(anyhow::Error::msg)
+        .with_context(|| args.common.vehicle.display().to_string())?;
+    bar.finish_and_clear();
+    std::fs::create_dir_all(&args.output).with_context(|| format!("cannot create {}", args.output.display()))?;
+    let path = args.output.join(format!("trade-{}.json", kind.name()));
+    let json = serde_json::to_string_pretty(&result)? + "\n";
+    write_atomically(&path, json.as_bytes()).with_context(|| format!("cannot write {}", path.display()))?;
+    let text = output_fmt(args.common.json, &result, crate::trade::Trade::render)?;
+    Ok(if args.common.json {
+        text
+    } else {
+        text + &format!("wrote {} (`gen report` shows it when the directory is a design's)\n", path.display())
+    })
+}
+
+/// A wind file's name as flights are labelled with it.
+fn wind_name(path: &std::path::Path) -> String {
+    path.file_name().map_or("wind".into(), |n| n.to_string_lossy().into_owned())
 }
 
 /// `gen montecarlo`.
@@ -687,8 +806,7 @@ fn montecarlo(
     let shard = shard.map(campaign::parse_shard).transpose().map_err(anyhow::Error::msg)?;
     let mut winds = Vec::new();
     for path in wind_files {
-        let name = path.file_name().map_or("wind".into(), |n| n.to_string_lossy().into_owned());
-        winds.push((name, plant_sim::wind::Wind::load(path)?));
+        winds.push((wind_name(path), plant_sim::wind::Wind::load(path)?));
     }
     let model = Model::new(&vehicle);
     let c = campaign::Campaign::new(&model, tables, controller, winds, seed)

@@ -6,8 +6,8 @@
 //! frequencies over the burn, both planes' open loop at every schedule time overlaid
 //! (`bode_*_all.svg`) and at each time (`bode_gain_*`, `bode_phase_*`, `nichols_*` with the
 //! critical point and the rigid targets' exclusion zone, the time in the name), the
-//! verification flights' time histories (`flight_<case>_*.svg`), and with a campaign its
-//! envelopes (`campaign_envelope_*.svg`).
+//! verification flights' time histories (`flight_<case>_*.svg`), the trade studies of `gen trade`
+//! (`trade_<study>_*.svg`), and with a campaign its envelopes (`campaign_envelope_*.svg`).
 
 use crate::plot::{Curve, Figure};
 use anyhow::{Context, Result};
@@ -40,6 +40,9 @@ pub fn write_all(data: &Value, dir: &Path) -> Result<usize> {
     figures.extend(open_loops(data, vehicle));
     figures.extend(flights(data, vehicle));
     figures.extend(envelopes(data, vehicle));
+    for trade in data["trades"].as_array().into_iter().flatten() {
+        figures.extend(trade_figures(trade, vehicle));
+    }
     for (name, figure) in &figures {
         figure.write(&dir.join(name))?;
     }
@@ -377,4 +380,140 @@ fn envelopes(data: &Value, vehicle: &str) -> Vec<(String, Figure)> {
             (format!("campaign_envelope_{}.svg", slug(quantity)), figure)
         })
         .collect()
+}
+
+/// The flight peaks each study plots besides its margins: (field, scale, caption, unit).
+fn trade_flight(study: &str) -> &'static [(&'static str, f64, &'static str, &'static str)] {
+    match study {
+        "actuator" => &[
+            ("max_gimbal_rate_deg_s", 1.0, "max gimbal rate", "deg/s"),
+            ("max_gimbal_deg", 1.0, "max gimbal angle", "deg"),
+        ],
+        "program" => &[
+            ("max_dynamic_pressure_pa", 1e-3, "max dynamic pressure", "kPa"),
+            ("max_q_alpha_pa_rad", 1.0, "max q-alpha", "Pa rad"),
+        ],
+        _ => &[],
+    }
+}
+
+/// A trade study's figures, as the page draws them: the margins against the first parameter
+/// (one curve per value of the second; redesigned solid, the filed controller dashed), the
+/// flight's peaks, and for the sensor study each mode's gain relative to the rigid body along the
+/// body at every schedule time.
+fn trade_figures(trade: &Value, vehicle: &str) -> Vec<(String, Figure)> {
+    let study = trade["study"].as_str().unwrap_or("study");
+    let parameters: Vec<String> =
+        trade["parameters"].as_array().into_iter().flatten().map(|p| p.as_str().unwrap_or("").to_owned()).collect();
+    let x_label = parameters.first().cloned().unwrap_or_default();
+    let mut cases: Vec<&Value> = trade["cases"].as_array().into_iter().flatten().collect();
+    if !cases.iter().any(|c| c["values"] == trade["baseline"]["values"]) {
+        cases.push(&trade["baseline"]);
+    }
+    cases.sort_by(|a, b| number(&a["values"][0]).total_cmp(&number(&b["values"][0])));
+    // The second parameter's values (NaN alone for a one-parameter study).
+    let mut seconds: Vec<f64> = cases.iter().map(|c| number(&c["values"][1])).collect();
+    seconds.sort_by(f64::total_cmp);
+    seconds.dedup_by(|a, b| a == b || (a.is_nan() && b.is_nan()));
+    let flex_target = |w: &Value| {
+        let t = &trade["targets"];
+        number(if w["stabilization"] == "gain" { &t["flex_attenuation_db"] } else { &t["flex_phase_margin_deg"] })
+    };
+    // One curve per value of the second parameter (or one), of `y` of each case's `evaluation`.
+    let curves = |y: &dyn Fn(&Value) -> f64, evaluation: &str, dashed: bool, color: usize| -> Vec<Curve> {
+        seconds
+            .iter()
+            .enumerate()
+            .map(|(k, &second)| Curve {
+                label: (!dashed && second.is_finite())
+                    .then(|| format!("{} {second}", parameters.get(1).map_or("", String::as_str))),
+                points: cases
+                    .iter()
+                    .filter(|c| {
+                        let v = number(&c["values"][1]);
+                        (v == second || (v.is_nan() && second.is_nan())) && c[evaluation].is_object()
+                    })
+                    .map(|c| (number(&c["values"][0]), y(&c[evaluation])))
+                    .collect(),
+                dashed,
+                color: color + k,
+            })
+            .collect()
+    };
+    let figure = |caption: String, y: &str, curves: Vec<Curve>| Figure {
+        caption,
+        x_label: x_label.clone(),
+        y_label: y.into(),
+        curves,
+        ..Figure::default()
+    };
+    let mut out = Vec::new();
+    if study == "sensor" {
+        let modes: Vec<&str> = trade["baseline"]["redesigned"]["margins"]["modes"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .filter_map(|m| m["mode"].as_str())
+            .collect();
+        let mut all = Vec::new();
+        for (k, mode) in modes.iter().enumerate() {
+            let slack = |e: &Value| {
+                e["margins"]["modes"]
+                    .as_array()
+                    .into_iter()
+                    .flatten()
+                    .find(|w| w["mode"] == *mode)
+                    .map_or(f64::NAN, |w| number(&w["slack"]) / flex_target(w))
+            };
+            let mut solid = curves(&slack, "redesigned", false, k);
+            solid[0].label = Some((*mode).into());
+            all.extend(solid);
+            all.extend(curves(&slack, "as_designed", true, k));
+        }
+        let caption =
+            format!("{vehicle}: each mode's worst slack against the sensor station (filed controller dashed)");
+        out.push((
+            "trade_sensor_modes.svg".to_string(),
+            Figure { targets: vec![0.0], ..figure(caption, "slack / target", all) },
+        ));
+        let slopes = &trade["slopes"];
+        let stations = numbers(&slopes["stations_m"]);
+        for (i, t) in numbers(&slopes["times_s"]).into_iter().enumerate() {
+            let curves = slopes["modes"]
+                .as_array()
+                .into_iter()
+                .flatten()
+                .enumerate()
+                .map(|(k, m)| Curve {
+                    label: Some(format!("bending {} ({:.2} Hz)", m["index"], number(&m["freq_hz"][i]))),
+                    points: stations.iter().copied().zip(numbers(&m["relative_gain"][i])).collect(),
+                    dashed: false,
+                    color: k,
+                })
+                .collect();
+            let caption = format!("{vehicle}: each mode's gain relative to the rigid body at a gyro, t = {t:.2} s");
+            out.push((
+                format!("trade_sensor_gain_{}s.svg", slug(&format!("{t:.2}"))),
+                Figure {
+                    targets: vec![0.0],
+                    x_label: "station from the nose [m]".into(),
+                    ..figure(caption, "g_k (above 0: in phase)", curves)
+                },
+            ));
+        }
+    } else {
+        let slack = |e: &Value| number(&e["margins"]["worst_slack"]);
+        let all = [curves(&slack, "redesigned", false, 0), curves(&slack, "as_designed", true, 0)].concat();
+        let caption = format!("{vehicle}: worst slack over every target (filed controller dashed)");
+        out.push((
+            format!("trade_{study}_slack.svg"),
+            Figure { targets: vec![0.0], ..figure(caption, "slack / target", all) },
+        ));
+        for &(field, scale, caption, unit) in trade_flight(study) {
+            let y = |e: &Value| number(&e["flight"][field]) * scale;
+            let all = [curves(&y, "redesigned", false, 0), curves(&y, "as_designed", true, 0)].concat();
+            out.push((format!("trade_{study}_{field}.svg"), figure(format!("{vehicle}: {caption}"), unit, all)));
+        }
+    }
+    out
 }

@@ -6,7 +6,8 @@
 //! and Lyapunov solvers in `linalg`), synthesizes and verifies the gain-scheduled LQR/Kalman
 //! controller with its filters (`synth`), runs the whole design that writes the tables
 //! `fc-core` flies (`design`, closed by the verification flights of `flight`), and flies them
-//! in Monte Carlo campaigns of dispersed vehicles (`campaign`, its statistics in `stats`); the
+//! in Monte Carlo campaigns of dispersed vehicles (`campaign`, its statistics in `stats`), and
+//! designs again for changed sensor stations, actuators and flight programs (`trade`); the
 //! engineer's HTML report of a design and a campaign is `report` (the vehicle it draws gathered
 //! by `vehicle_view`), its plots as SVG files `figures`, the line charts `plot`.
 //! `cli` is the command line; each command's logic lives in its own module so that tests and
@@ -26,4 +27,5 @@ pub mod report;
 pub mod stats;
 pub mod synth;
 pub mod times;
+pub mod trade;
 pub mod vehicle_view;

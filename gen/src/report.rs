@@ -9,9 +9,11 @@
 //! with their targets, the open loop's Bode gain and phase and its Nichols chart at any schedule
 //! time (a time selector, or every time overlaid) with the critical point and the exclusion zone
 //! of the targets; the verification flights' time histories, any logged variable against any
-//! other, and the flexible vehicle flying them (deformation magnified). Written by hand: the
+//! other, and the flexible vehicle flying them (deformation magnified); the trade studies of
+//! `gen trade` found beside the design, and a campaign's envelopes. Written by hand: the
 //! charting crates draw static images, and the page must let the engineer pick the time.
 
+use crate::trade::StudyKind;
 use serde_json::{Value, json};
 use std::path::Path;
 
@@ -25,8 +27,9 @@ fn read_json(path: &Path) -> Result<Value, String> {
 }
 
 /// The data of the report of the design in `design_dir` (its `margins.json`, `openloop.json`,
-/// `loops.json`, `flights.json`, `histories.json` and `vehicle.json`), with the campaign in
-/// `campaign_dir` when given (its `summary.json`): what the page plots, and `figures` too.
+/// `loops.json`, `flights.json`, `histories.json` and `vehicle.json`, and the `trade-STUDY.json`
+/// of `gen trade` found there), with the campaign in `campaign_dir` when given (its
+/// `summary.json`): what the page plots, and `figures` too.
 pub fn data(design_dir: &Path, campaign_dir: Option<&Path>) -> Result<Value, String> {
     let margins = read_json(&design_dir.join("margins.json"))?;
     let openloop = read_json(&design_dir.join("openloop.json"))?;
@@ -35,6 +38,12 @@ pub fn data(design_dir: &Path, campaign_dir: Option<&Path>) -> Result<Value, Str
     let histories = read_json(&design_dir.join("histories.json"))?;
     let vehicle = read_json(&design_dir.join("vehicle.json"))?;
     let campaign = campaign_dir.map(|d| read_json(&d.join("summary.json"))).transpose()?;
+    let trades = StudyKind::ALL
+        .into_iter()
+        .map(|k| design_dir.join(format!("trade-{}.json", k.name())))
+        .filter(|p| p.exists())
+        .map(|p| read_json(&p))
+        .collect::<Result<Vec<_>, _>>()?;
     Ok(json!({
         "vehicle": margins["vehicle"],
         "controller_rate_hz": margins["controller_rate_hz"],
@@ -50,6 +59,7 @@ pub fn data(design_dir: &Path, campaign_dir: Option<&Path>) -> Result<Value, Str
         "histories": histories,
         "model": vehicle,
         "campaign": campaign,
+        "trades": trades,
     }))
 }
 

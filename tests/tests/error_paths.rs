@@ -200,7 +200,36 @@ fn gen_design_replaces_each_output_whole() {
     let outputs: Vec<_> = names.iter().map(|n| dir.path().join(n)).collect();
     let vehicle = example("launcher/kestrel2.toml");
     replaced_whole(&outputs.iter().map(|p| p.as_path()).collect::<Vec<_>>(), || {
-        let out = run("gen", &["design", vehicle.to_str().unwrap(), "-o", dir.path().to_str().unwrap()]);
+        // Without the dispersed Monte Carlo: what is checked is how the files are replaced.
+        let out =
+            run("gen", &["design", vehicle.to_str().unwrap(), "-o", dir.path().to_str().unwrap(), "--draws", "0"]);
         assert!(out.status.success(), "{}", stderr(&out));
     });
+}
+
+/// A trade study's grid the vehicle file could not hold is refused before any design, in one
+/// line naming the option and the value, and no output directory is made.
+#[test]
+fn trade_studies_refuse_values_the_vehicle_could_not_hold() {
+    let vehicle = example("launcher/kestrel2.toml");
+    let v = vehicle.to_str().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("trade");
+    let o = out_dir.to_str().unwrap();
+    for (args, parts) in [
+        (&["sensor", v, "--stations", "60", "-o", o][..], &["--stations", "60 m", "outside the body", "50 m"][..]),
+        (
+            &["sensor", v, "--stations", "20", "--sensor", "lateral accelerometer", "-o", o],
+            &["--sensor", "`lateral accelerometer`", "not one the controller measures with", "INS"],
+        ),
+        (&["sensor", v, "--stations", "20", "--sensor", "star tracker", "-o", o], &["kestrel2.toml", "`star tracker`"]),
+        (&["actuator", v, "-o", o], &["--bandwidth-hz or --rate-limit-deg-s"]),
+        (&["actuator", v, "--bandwidth-hz", "0", "-o", o], &["--bandwidth-hz", "0 must be positive"]),
+        (&["actuator", v, "--rate-limit-deg-s", "10", "--engine", "S3", "-o", o], &["--engine", "`S3`"]),
+        (&["program", v, "--pitch-kick-deg", "95", "-o", o], &["--pitch-kick-deg", "95", "below 90"]),
+    ] {
+        let out = run("gen", &[&["trade"][..], args].concat());
+        fails_in_one_line(&out, parts);
+        assert!(!out_dir.exists(), "{args:?} made {o}");
+    }
 }

@@ -13,14 +13,37 @@ fn design_dir() -> &'static Path {
     example_tables().parent().expect("the design directory")
 }
 
-/// A report of the example's design with a 2-run campaign of its tables (built once per test
-/// process, in a folder of its own).
-fn campaign_report() -> &'static Path {
+/// A copy of the example's design with a sensor trade study beside it (`gen trade sensor`,
+/// the gyro and INS at 30 m), and its report with a 2-run campaign of its tables (built once per
+/// test process, in a folder of its own): the page with every section.
+fn full_report() -> &'static Path {
     static REPORT: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
     REPORT.get_or_init(|| {
         let dir = tempfile::tempdir().unwrap().keep();
-        let campaign = dir.join("campaign");
+        let design = dir.join("design");
+        std::fs::create_dir(&design).unwrap();
+        for entry in std::fs::read_dir(design_dir()).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "json" || e == "bin") {
+                std::fs::copy(&path, design.join(path.file_name().unwrap())).unwrap();
+            }
+        }
         let vehicle = tests::example("launcher/kestrel2.toml");
+        let out = run(
+            "gen",
+            &[
+                "trade",
+                "sensor",
+                vehicle.to_str().unwrap(),
+                "--stations",
+                "30",
+                "-o",
+                design.to_str().unwrap(),
+                "--quiet",
+            ],
+        );
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let campaign = dir.join("campaign");
         let out = run(
             "gen",
             &[
@@ -37,7 +60,7 @@ fn campaign_report() -> &'static Path {
         );
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         let with = dir.join("with-campaign.html");
-        let args = ["report", design_dir().to_str().unwrap(), "--campaign", campaign.to_str().unwrap(), "-o"];
+        let args = ["report", design.to_str().unwrap(), "--campaign", campaign.to_str().unwrap(), "-o"];
         let out = run("gen", &[&args[..], &[with.to_str().unwrap()]].concat());
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         with
@@ -94,7 +117,7 @@ fn the_report_is_one_self_contained_file_with_every_schedule_time() {
     assert_eq!(std::fs::read_to_string(&again).unwrap(), html);
     // With a campaign of the same tables, the page carries its summary (runs, percentiles,
     // envelopes) and `plots/` beside it the envelopes' figures.
-    let with = campaign_report();
+    let with = full_report();
     let data = embedded_data(&std::fs::read_to_string(with).unwrap());
     assert_eq!(data["campaign"]["runs"], 2);
     let bands = data["campaign"]["envelopes"]["bands"].as_array().unwrap();
@@ -329,16 +352,19 @@ fn the_report_draws_and_answers_in_a_browser() {
     let errors: Vec<&str> =
         console.lines().filter(|l| l.contains("CONSOLE") && (l.contains("Uncaught") || l.contains("Error"))).collect();
     assert!(errors.is_empty(), "console errors: {errors:?}");
-    // With a campaign, its envelope plots are drawn too (the selftest checks every canvas).
+    // With a campaign and a trade study, their plots are drawn too (the selftest checks every
+    // canvas, and that the trade's time selector redraws the modes' gains along the body).
     let out = chromium(
         &["--virtual-time-budget=10000", "--dump-dom"],
-        format!("file://{}#selftest", campaign_report().display()),
+        format!("file://{}#selftest", full_report().display()),
     );
     let dom = String::from_utf8_lossy(&out.stdout);
     let verdict = dom.split("<pre id=\"selftest\">").nth(1).and_then(|s| s.split("</pre>").next()).unwrap_or("");
     assert!(
-        verdict.starts_with("selftest ok") && dom.contains("id=\"envelope_q_alpha_pa_rad\""),
-        "with a campaign: {verdict:?}"
+        verdict.starts_with("selftest ok")
+            && dom.contains("id=\"envelope_q_alpha_pa_rad\"")
+            && dom.contains("id=\"trade_sensor_gain\""),
+        "with a campaign and a trade: {verdict:?}"
     );
     let shot: PathBuf = root().join("target/tests/report.png");
     let out = chromium(
@@ -346,4 +372,94 @@ fn the_report_draws_and_answers_in_a_browser() {
         format!("file://{}", page.display()),
     );
     assert!(out.status.success() && shot.is_file(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+/// `gen trade` designs each changed vehicle as `gen design` does: the filed vehicle's case has
+/// `margins.json`'s worst margins (the rigid ones and each mode's, over every time and plane) and
+/// `flights.json`'s calm flight (the same tables fly the same air). The moved sensors' case is
+/// judged both ways: designed again at every point and midpoint, and with the filed controller
+/// at the points. The modes' slopes the study reports at the filed gyro station are those the
+/// linearized plant's gyro reads (`gen linearize`: its output row on the modal rates, through
+/// the plant's own sensor model).
+#[test]
+fn a_trade_study_designs_as_gen_design_does_and_reads_the_slopes_the_plant_flies() {
+    let dir = full_report().parent().unwrap().join("design");
+    let trade: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("trade-sensor.json")).unwrap()).unwrap();
+    let margins: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(design_dir().join("margins.json")).unwrap()).unwrap();
+    let num = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::INFINITY);
+    let (mut gm, mut pm) = (f64::INFINITY, f64::INFINITY);
+    let mut modes: Vec<(String, f64, f64)> = Vec::new();
+    for t in margins["times"].as_array().unwrap() {
+        for plane in ["pitch", "yaw"] {
+            let m = &t[plane]["margins"];
+            gm = gm.min(num(&m["rigid_gain_margin_db"]).abs());
+            pm = pm.min(num(&m["rigid_phase_margin_deg"]));
+            for mode in m["modes"].as_array().unwrap() {
+                let (name, slack, margin) = (mode["mode"].as_str().unwrap(), num(&mode["slack"]), num(&mode["margin"]));
+                match modes.iter_mut().find(|w| w.0 == name) {
+                    Some(w) if w.1 > slack => *w = (name.into(), slack, margin),
+                    Some(_) => {}
+                    None => modes.push((name.into(), slack, margin)),
+                }
+            }
+        }
+    }
+    let filed = &trade["baseline"]["redesigned"];
+    assert_eq!(num(&filed["margins"]["rigid_gain_margin_db"]), gm);
+    assert_eq!(num(&filed["margins"]["rigid_phase_margin_deg"]), pm);
+    let judged = filed["margins"]["modes"].as_array().unwrap();
+    assert_eq!(judged.len(), modes.len());
+    for (name, slack, margin) in &modes {
+        let w = judged.iter().find(|w| w["mode"] == name.as_str()).unwrap_or_else(|| panic!("{name}"));
+        assert_eq!((num(&w["slack"]), num(&w["margin"])), (*slack, *margin), "{name}");
+    }
+    let flights: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(design_dir().join("flights.json")).unwrap()).unwrap();
+    let calm = &flights[0]["summary"];
+    for peak in ["max_dynamic_pressure_pa", "max_q_alpha_pa_rad", "max_gimbal_deg", "max_attitude_error_deg"] {
+        assert_eq!(num(&filed["flight"][peak]), num(&calm[peak]), "{peak}");
+    }
+    let points = margins["times"].as_array().unwrap().iter().filter(|t| t["kind"] == "point").count();
+    let moved = &trade["cases"][0];
+    assert_eq!(moved["values"][0], 30.0);
+    assert_eq!(moved["redesigned"]["margins"]["loops"], 2 * margins["times"].as_array().unwrap().len());
+    assert_eq!(moved["as_designed"]["margins"]["loops"], 2 * points);
+
+    let slopes = &trade["slopes"];
+    let times = slopes["times_s"].as_array().unwrap();
+    let k = times.len() / 2;
+    let t = num(&times[k]);
+    let station = slopes["stations_m"].as_array().unwrap().iter().position(|x| num(x) == 9.3).expect("9.3 m listed");
+    let lti = tempfile::tempdir().unwrap();
+    let file = lti.path().join("lin.json");
+    let vehicle = tests::example("launcher/kestrel2.toml");
+    let out = run(
+        "gen",
+        &[
+            "linearize",
+            vehicle.to_str().unwrap(),
+            "--time",
+            &t.to_string(),
+            "--outputs",
+            "rate_gyro_fwd_pitch_rate_rad_s",
+            "-o",
+            file.to_str().unwrap(),
+            "--quiet",
+        ],
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let lin: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    let states: Vec<&str> = lin["states"].as_array().unwrap().iter().map(|s| s.as_str().unwrap()).collect();
+    for mode in slopes["modes"].as_array().unwrap() {
+        let index = mode["index"].as_u64().unwrap();
+        let column = states.iter().position(|s| *s == format!("eta_dot_pitch_{index}")).unwrap();
+        let read = num(&lin["C"][0][column]);
+        let reported = num(&mode["slope"][k][station]);
+        assert!(
+            (reported.abs() - read.abs()).abs() <= 1e-5 * read.abs(),
+            "bending {index} at t = {t} s: slope {reported} against the gyro's {read}"
+        );
+    }
 }
