@@ -379,8 +379,8 @@ fn the_report_draws_and_answers_in_a_browser() {
 /// `flights.json`'s calm flight (the same tables fly the same air). The moved sensors' case is
 /// judged both ways: designed again at every point and midpoint, and with the filed controller
 /// at the points. The modes' slopes the study reports at the filed gyro station are those the
-/// linearized plant's gyro reads (`gen linearize`: its output row on the modal rates, through
-/// the plant's own sensor model).
+/// linearized plant's gyro reads, sign included (`gen linearize`: its output row on the modal
+/// rates, through the plant's own sensor model).
 #[test]
 fn a_trade_study_designs_as_gen_design_does_and_reads_the_slopes_the_plant_flies() {
     let dir = full_report().parent().unwrap().join("design");
@@ -458,7 +458,11 @@ fn a_trade_study_designs_as_gen_design_does_and_reads_the_slopes_the_plant_flies
         let read = num(&lin["C"][0][column]);
         let reported = num(&mode["slope"][k][station]);
         assert!(
-            (reported.abs() - read.abs()).abs() <= 1e-5 * read.abs(),
+            // Six digits in the JSON, and the plant's coefficients interpolated between modes
+            // solved on its own time grid: 1.4e-5 to 8.8e-5 apart at 75.5 s (mode 1 to 4), with
+            // the same signs (both track the modes from lift-off); a station 0.5 m off is
+            // several per cent.
+            (reported - read).abs() <= 3e-4 * read.abs(),
             "bending {index} at t = {t} s: slope {reported} against the gyro's {read}"
         );
     }
