@@ -756,6 +756,7 @@ fn trade(study: &TradeCommand, quiet: bool) -> Result<String> {
             indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} designs and flights, {elapsed} (eta {eta})")
                 .map_err(|e| anyhow::anyhow!("{e}"))?,
         );
+        bar.enable_steady_tick(std::time::Duration::from_millis(500));
         bar
     };
     let result = crate::trade::run(&vehicle, kind, grid, wind, &|| bar.inc(1))

@@ -1,13 +1,16 @@
 //! `gen trade`: what moves the margins. Each study changes one thing of the vehicle over a grid
 //! of values (the sensors' station, the actuators' bandwidth and rate limit, the flight program's
 //! pitch kick), designs the controller again for every changed vehicle as `gen design` does
-//! (`design::synthesize`: the reference flight, the linearizations, both planes' schedules with
-//! their filters, verified at every point and midpoint), flies its tables through the chosen wind,
+//! (`design::plane_loops`: the reference flight and the linearizations; `design::synthesize`:
+//! both planes' schedules with their filters, verified at every point and midpoint; without the
+//! design's dispersion studies), flies its tables through the chosen wind,
 //! and records per case the rigid margins, each mode's worst margin with how it is stabilized, the
 //! targets missed and the flight's peaks (max q, q-alpha, gimbal angle and rate, attitude error).
 //! Where the filed controller still applies (the sensor and actuator studies: same program, same
 //! states) it is verified on each changed vehicle too, at the schedule points: what happens if the
-//! hardware moves and the tables do not.
+//! hardware moves and the tables do not. A vehicle without a design (no linear model along its
+//! reference flight, or no controller meeting the synthesis) is a result, not an error: the case
+//! says why, and the filed tables are still flown on it.
 //!
 //! The sensor study adds each mode's slope along the body at every schedule time and the side of
 //! the rigid body it acts on (`sensor`). Results go to `trade-STUDY.json`, which `gen report`
