@@ -293,6 +293,21 @@ impl Beam {
         out
     }
 
+    /// Mass, centre of mass and pitch inertia about it, through the mass matrix (the one the
+    /// modes are normalized with).
+    pub fn rigid_properties(&self) -> (f64, f64, f64) {
+        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+        let [translation, about_nose] = self.rigid_modes(0.0);
+        let mut mt = vec![0.0; translation.len()];
+        self.m.mul(&translation, &mut mt);
+        let mass = dot(&mt, &translation);
+        let cg = dot(&mt, &about_nose) / mass;
+        let [_, rotation] = self.rigid_modes(cg);
+        let mut mr = vec![0.0; rotation.len()];
+        self.m.mul(&rotation, &mut mr);
+        (mass, cg, dot(&mr, &rotation))
+    }
+
     /// The two rigid-body motions as DOF vectors: translation and rotation about `x_ref`.
     pub fn rigid_modes(&self, x_ref_m: f64) -> [Vec<f64>; 2] {
         let translation = self.nodes_m.iter().flat_map(|_| [1.0, 0.0]).collect();

@@ -310,16 +310,7 @@ fn sample(
     let beam = &set.beam;
     let n = set.modes.len();
     // Body mass properties from the beam's own mass matrix.
-    let [translation, about_nose] = beam.rigid_modes(0.0);
-    let mut mt = vec![0.0; translation.len()];
-    beam.m.mul(&translation, &mut mt);
-    let mass: f64 = mt.iter().zip(&translation).map(|(a, b)| a * b).sum();
-    let first: f64 = mt.iter().zip(&about_nose).map(|(a, b)| a * b).sum();
-    let cg = first / mass;
-    let [_, rotation] = beam.rigid_modes(cg);
-    let mut mr = vec![0.0; rotation.len()];
-    beam.m.mul(&rotation, &mut mr);
-    let pitch_inertia: f64 = mr.iter().zip(&rotation).map(|(a, b)| a * b).sum();
+    let (mass, cg, pitch_inertia) = beam.rigid_properties();
     let full = model.mass(t_s);
     let roll = roll_inertia(model, t_s).max(1e-6 * pitch_inertia);
     // Slosh pendulums, with measured-frequency ratios.

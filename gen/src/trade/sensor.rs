@@ -16,8 +16,8 @@
 //! (the tail-wags-dog force) and the aerodynamics are left out of this picture; the study's
 //! margins have them.
 //!
-//! Mass, centre of mass and inertia come from the beam's own mass matrix, the one the modes are
-//! normalized with.
+//! Mass, centre of mass and inertia come from the beam's own mass matrix
+//! (`Beam::rigid_properties`, as the plant's coefficients take them).
 
 use crate::report::six_digits;
 use plant_sim::Model;
@@ -49,25 +49,9 @@ pub struct ModeSlopes {
     pub relative_gain: Vec<Vec<f64>>,
 }
 
-/// Mass, centre of mass and inertia about it of the beam, through its mass matrix.
-fn rigid_properties(set: &ModeSet) -> (f64, f64, f64) {
-    let beam = &set.beam;
-    let [t, r] = beam.rigid_modes(0.0);
-    let apply = |v: &[f64]| {
-        let mut out = vec![0.0; v.len()];
-        beam.m.mul(v, &mut out);
-        out
-    };
-    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-    let (mt, mr) = (apply(&t), apply(&r));
-    let mass = dot(&t, &mt);
-    let cg = dot(&r, &mt) / mass;
-    (mass, cg, dot(&r, &mr) - mass * cg * cg)
-}
-
 /// `g_k(x_s)` of mode `k` of `set`, the force at `gimbal_m`.
 pub fn relative_gain(set: &ModeSet, k: usize, gimbal_m: f64, sensor_m: f64) -> f64 {
-    let (_, cg, inertia) = rigid_properties(set);
+    let (_, cg, inertia) = set.beam.rigid_properties();
     let dofs = &set.modes[k].dofs;
     let (at_gimbal, _) = set.beam.interpolate(dofs, gimbal_m);
     let (_, slope) = set.beam.interpolate(dofs, sensor_m);
@@ -94,7 +78,7 @@ pub fn slopes(model: &Model, count: usize, also_m: &[f64]) -> Result<Slopes, Mod
             v.spec.engines[e].gimbal_station_m
         })
         .collect();
-    let cg_station_m = history.sets.iter().map(|s| six_digits(rigid_properties(s).1)).collect();
+    let cg_station_m = history.sets.iter().map(|s| six_digits(s.beam.rigid_properties().1)).collect();
     let modes = (0..count)
         .map(|k| {
             let per_time = |f: &dyn Fn(&ModeSet, f64, f64) -> f64| -> Vec<Vec<f64>> {
