@@ -81,10 +81,13 @@ fn mix(x: f64, y: f64, f: f64) -> f64 {
     x + f * (y - x)
 }
 
-/// `x + f (y - x)` elementwise into `out`, reusing its buffer.
+/// `x + f (y - x)` elementwise into `out`, reusing its buffer (sized once: a flight calls this
+/// every step, and a plain loop over equal lengths is what the compiler vectorizes).
 fn mix_vec(x: &[f64], y: &[f64], f: f64, out: &mut Vec<f64>) {
-    out.clear();
-    out.extend(x.iter().zip(y).map(|(p, q)| p + f * (q - p)));
+    out.resize(x.len(), 0.0);
+    for ((o, p), q) in out.iter_mut().zip(x).zip(y) {
+        *o = p + f * (q - p);
+    }
 }
 
 impl AeroSums {
@@ -95,8 +98,10 @@ impl AeroSums {
         out.s1 = sum(c[0].s1, c[1].s1, c[2].s1, c[3].s1);
         out.s2 = sum(c[0].s2, c[1].s2, c[2].s2, c[3].s2);
         let vec = |x: [&[f64]; 4], o: &mut Vec<f64>| {
-            o.clear();
-            o.extend(x[0].iter().zip(x[1]).zip(x[2]).zip(x[3]).map(|(((a, b), c), d)| sum(*a, *b, *c, *d)));
+            o.resize(x[0].len(), 0.0);
+            for ((((o, a), b), c), d) in o.iter_mut().zip(x[0]).zip(x[1]).zip(x[2]).zip(x[3]) {
+                *o = sum(*a, *b, *c, *d);
+            }
         };
         vec([&c[0].p, &c[1].p, &c[2].p, &c[3].p], &mut out.p);
         vec([&c[0].px, &c[1].px, &c[2].px, &c[3].px], &mut out.px);
@@ -124,14 +129,16 @@ impl Sample {
         mix_vec(&self.phi, &other.phi, &mut out.phi);
         mix_vec(&self.slope, &other.slope, &mut out.slope);
         mix_vec(&self.cuts, &other.cuts, &mut out.cuts);
-        out.pendulums.clear();
-        out.pendulums.extend(self.pendulums.iter().zip(&other.pendulums).map(|(a, b)| PendulumData {
-            mass_kg: mix(a.mass_kg, b.mass_kg),
-            hinge_station_m: mix(a.hinge_station_m, b.hinge_station_m),
-            bob_station_m: mix(a.bob_station_m, b.bob_station_m),
-            omega2_per_g: mix(a.omega2_per_g, b.omega2_per_g),
-            damping: mix(a.damping, b.damping),
-        }));
+        out.pendulums.resize(self.pendulums.len(), PendulumData::default());
+        for ((o, a), b) in out.pendulums.iter_mut().zip(&self.pendulums).zip(&other.pendulums) {
+            *o = PendulumData {
+                mass_kg: mix(a.mass_kg, b.mass_kg),
+                hinge_station_m: mix(a.hinge_station_m, b.hinge_station_m),
+                bob_station_m: mix(a.bob_station_m, b.bob_station_m),
+                omega2_per_g: mix(a.omega2_per_g, b.omega2_per_g),
+                damping: mix(a.damping, b.damping),
+            };
+        }
     }
 }
 

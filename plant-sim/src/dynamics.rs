@@ -323,13 +323,55 @@ fn actuator(e: &EngineData, cmd: f64, delta: f64, rate: f64) -> (f64, f64) {
     (d_delta, accel)
 }
 
+/// `self.$method::<N>(args)` with `N` the layout's modes per plane where the derivative is compiled
+/// for that count (its loops unrolled and bounds-checked once: a flight evaluates it four times a
+/// step), else the general code (`N = 0`). Both give the same bits (tested).
+macro_rules! for_modes {
+    ($self:ident . $method:ident ( $($arg:expr),* )) => {
+        match $self.layout.modes {
+            2 => $self.$method::<2>($($arg),*),
+            3 => $self.$method::<3>($($arg),*),
+            4 => $self.$method::<4>($($arg),*),
+            5 => $self.$method::<5>($($arg),*),
+            6 => $self.$method::<6>($($arg),*),
+            _ => $self.$method::<0>($($arg),*),
+        }
+    };
+}
+
 impl Dynamics<'_> {
+    /// Whether engine e is not firing, with its gimbal (and nozzle) at rest and not commanded (an
+    /// upper stage's while the one below burns): then it loads nothing and moves not, every term
+    /// of its load and motion being zero.
+    #[inline]
+    pub(crate) fn engine_at_rest(&self, e: usize, u: &StepInputs, x: &[f64]) -> bool {
+        let (l, a) = (self.layout, self.layout.actuator(e));
+        let still = |states: &[f64]| states.iter().all(|v| *v == 0.0);
+        u.thrust_n[e] == 0.0
+            && u.gimbal_cmd_rad[e] == [0.0; 2]
+            && still(&x[a..a + 4])
+            && l.nozzle(e).is_none_or(|nz| still(&x[nz..nz + 4]))
+    }
+
     /// Engine e's force (body axes, at its gimbal) and its reaction moment, from the state and
     /// the derivative's thrust-angle accelerations: thrust along the nozzle and the bent axis,
     /// and the engine's inertial reaction to its gimbal acceleration.
-    #[inline]
     pub(crate) fn engine_load(&self, c: &Sample, e: usize, thrust_n: f64, x: &[f64], dx: &[f64]) -> EngineLoad {
-        let (l, eng, n) = (self.layout, &self.engines[e], self.layout.modes);
+        for_modes!(self.engine_load_with(c, e, thrust_n, x, dx))
+    }
+
+    /// [`Self::engine_load`] for `N` modes per plane (0: any number).
+    #[inline(always)]
+    fn engine_load_with<const N: usize>(
+        &self,
+        c: &Sample,
+        e: usize,
+        thrust_n: f64,
+        x: &[f64],
+        dx: &[f64],
+    ) -> EngineLoad {
+        let (l, eng) = (self.layout, &self.engines[e]);
+        let n = if N == 0 { l.modes } else { N };
         let k = self.coefficients.point(Point::Gimbal(e)) * n;
         let (ph, sl) = (&c.phi[k..k + n], &c.slope[k..k + n]);
         let eta = [&x[l.eta(0)..l.eta(0) + n], &x[l.eta(1)..l.eta(1) + n]];
@@ -352,8 +394,14 @@ impl Dynamics<'_> {
 
     /// Writes the time derivative of `x` into `dx` and returns the side outputs.
     pub fn derivative(&self, c: &Sample, u: &StepInputs, x: &[f64], dx: &mut [f64]) -> Outputs {
+        for_modes!(self.derivative_with(c, u, x, dx))
+    }
+
+    /// The derivative for `N` modes per plane (0: any number, `layout.modes`).
+    #[inline(always)]
+    fn derivative_with<const N: usize>(&self, c: &Sample, u: &StepInputs, x: &[f64], dx: &mut [f64]) -> Outputs {
         let l = self.layout;
-        let n = l.modes;
+        let n = if N == 0 { l.modes } else { N };
         let co = self.coefficients;
         let r = Vector3::new(x[0], x[1], x[2]);
         let v = Vector3::new(x[3], x[4], x[5]);
@@ -378,6 +426,11 @@ impl Dynamics<'_> {
         for (e, eng) in self.engines.iter().enumerate() {
             let a = l.actuator(e);
             let cmd = u.gimbal_cmd_rad[e];
+            if self.engine_at_rest(e, u, x) {
+                dx[a..a + 4].fill(0.0);
+                dx[l.nozzle(e).map_or(a..a, |nz| nz..nz + 4)].fill(0.0);
+                continue;
+            }
             let (d_p, mut dd_p) = actuator(eng, cmd[0], x[a], x[a + 1]);
             let (d_y, mut dd_y) = actuator(eng, cmd[1], x[a + 2], x[a + 3]);
             dx[a] = d_p;
@@ -397,7 +450,8 @@ impl Dynamics<'_> {
             let g = Point::Gimbal(e);
             let (ph, sl) = (phi(g), slope(g));
             let xi = x_cg - eng.gimbal_station_m;
-            let EngineLoad { force: f, moment: m_r, deflection_m } = self.engine_load(c, e, u.thrust_n[e], x, dx);
+            let EngineLoad { force: f, moment: m_r, deflection_m } =
+                self.engine_load_with::<N>(c, e, u.thrust_n[e], x, dx);
             let arm = Vector3::new(xi, deflection_m[1], deflection_m[0]);
             force += f;
             moment += arm.cross(&f) + m_r;
@@ -491,23 +545,26 @@ impl Dynamics<'_> {
         let g_star = f_axial.max(0.0);
 
         // Slosh hinge forces.
+        // Pendulum j's state is `slosh[4 j..]`, its hinge's and bob's mode values `bobs[2 n j..]`.
+        let slosh = l.slosh(0)..l.slosh(l.pendulums);
+        let bobs = &c.phi[co.point(Point::Hinge(0)) * n..][..2 * n * l.pendulums];
         let mut spring = [[0.0; 2]; MAX_PENDULUMS];
-        for (j, p) in c.pendulums.iter().enumerate().take(l.pendulums) {
+        for ((p, y), (ph, sp)) in
+            c.pendulums.iter().zip(x[slosh.clone()].chunks_exact(4)).zip(bobs.chunks_exact(2 * n).zip(&mut spring))
+        {
             if p.mass_kg <= 0.0 {
                 continue;
             }
-            let s = l.slosh(j);
-            let [fz, fy] = hinge_force(p, g_star, &x[s..s + 4]);
-            spring[j] = [fz, fy];
+            let [fz, fy] = hinge_force(p, g_star, y);
+            *sp = [fz, fy];
             let xi = x_cg - p.hinge_station_m;
             force.z += fz;
             force.y += fy;
             moment.y -= xi * fz;
             moment.z += xi * fy;
-            let ph = phi(Point::Hinge(j));
-            for k in 0..n {
-                qz[k] += fz * ph[k];
-                qy[k] += fy * ph[k];
+            for ((gz, gy), ph) in qz.iter_mut().zip(qy.iter_mut()).zip(&ph[..n]) {
+                *gz += fz * ph;
+                *gy += fy * ph;
             }
         }
 
@@ -557,21 +614,60 @@ impl Dynamics<'_> {
         }
 
         // Pendulum bobs: driven by the lateral specific force of the body point at the bob.
-        for (j, p) in c.pendulums.iter().enumerate().take(l.pendulums) {
-            let s = l.slosh(j);
+        let pendulums = c.pendulums.iter().zip(x[slosh.clone()].chunks_exact(4)).zip(dx[slosh].chunks_exact_mut(4));
+        for (((p, y), d), (ph, sp)) in pendulums.zip(bobs.chunks_exact(2 * n).zip(&spring)) {
             if p.mass_kg <= 0.0 {
-                dx[s..s + 4].fill(0.0);
+                d.fill(0.0);
                 continue;
             }
             let xi = x_cg - p.bob_station_m;
-            let ph = phi(Point::Bob(j));
+            let ph = &ph[n..];
             let f_z = f_cg.z - w_dot.y * xi + w.x * w.z * xi + dot(ph, &eta_ddot[0][..n]);
             let f_y = f_cg.y + w_dot.z * xi + w.x * w.y * xi + dot(ph, &eta_ddot[1][..n]);
-            dx[s] = x[s + 1];
-            dx[s + 1] = -spring[j][0] / p.mass_kg - f_z;
-            dx[s + 2] = x[s + 3];
-            dx[s + 3] = -spring[j][1] / p.mass_kg - f_y;
+            d[0] = y[1];
+            d[1] = -sp[0] / p.mass_kg - f_z;
+            d[2] = y[3];
+            d[3] = -sp[1] / p.mass_kg - f_y;
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::baseline::Baseline;
+    use crate::coefficients::Coefficients;
+    use crate::scenario::Scenario;
+    use crate::sim::Simulation;
+    use crate::{Model, Vehicle};
+
+    /// The derivative compiled for a mode count and the general code are the same arithmetic:
+    /// on the example flown to 60 s with every state disturbed, their derivatives and outputs
+    /// agree bit for bit, for a specialized count and one that is not.
+    #[test]
+    fn the_derivative_for_a_mode_count_is_the_general_one_bit_for_bit() {
+        let v =
+            Vehicle::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher/kestrel2.toml"))
+                .unwrap();
+        let model = Model::new(&v);
+        for modes in [3, 4, 7] {
+            let co = Coefficients::new(&model, modes).unwrap();
+            let mut scenario = Scenario::nominal(&model, 61.0);
+            scenario.sensor_noise = false;
+            let mut controller = Baseline::new(&model, &co, scenario.controller_period_us as f64 * 1e-6);
+            let mut sim = Simulation::new(&model, &co, scenario);
+            sim.advance_to(60_000_000, &mut controller, None);
+            sim.prepare();
+            // Every state moved off the flight a little (the quaternion's norm does not matter).
+            let x: Vec<f64> = sim.state.iter().enumerate().map(|(i, v)| v + 1e-3 * ((i as f64) * 0.7).sin()).collect();
+            let (d, c, u) = (&sim.dynamics, &sim.sample, &sim.inputs);
+            let (mut general, mut specialized) = (vec![0.0; x.len()], vec![0.0; x.len()]);
+            let out_general = d.derivative_with::<0>(c, u, &x, &mut general);
+            let out_specialized = d.derivative(c, u, &x, &mut specialized);
+            assert!(general.iter().any(|v| *v != 0.0));
+            let bits = |v: &[f64]| v.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&general), bits(&specialized), "{modes} modes");
+            assert_eq!(out_general, out_specialized, "{modes} modes");
+        }
     }
 }

@@ -32,8 +32,9 @@ impl Rk4 {
             *t = xi + h * k;
         }
         f(&self.tmp, k4);
-        for (i, xi) in x.iter_mut().enumerate() {
-            *xi += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        let sixth = h / 6.0;
+        for ((((xi, a), b), c), d) in x.iter_mut().zip(k1.iter()).zip(k2.iter()).zip(k3.iter()).zip(k4.iter()) {
+            *xi += sixth * (a + 2.0 * b + 2.0 * c + d);
         }
     }
 }

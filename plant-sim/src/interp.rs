@@ -25,7 +25,11 @@ pub fn linear(xs: &[f64], ys: &[f64], x: f64) -> f64 {
     if ys.len() == 1 {
         return ys[0];
     }
-    let (i, f) = locate(xs, x);
+    at(ys, locate(xs, x))
+}
+
+/// `ys` at a place found by [`locate`] (one search serves every column of a table).
+pub fn at(ys: &[f64], (i, f): (usize, f64)) -> f64 {
     ys[i] + f * (ys[i + 1] - ys[i])
 }
 

@@ -105,9 +105,10 @@ pub fn bending_moments(
     // The hinge forces, once for every cut.
     let g_star = f.x.max(0.0);
     let mut hinges = [(0.0, [0.0; 2]); MAX_PENDULUMS];
-    for (j, p) in c.pendulums.iter().enumerate().take(l.pendulums) {
+    let slosh = &x[l.slosh(0)..l.slosh(l.pendulums)];
+    for ((p, y), h) in c.pendulums.iter().zip(slosh.chunks_exact(4)).zip(&mut hinges) {
         if p.mass_kg > 0.0 {
-            hinges[j] = (p.hinge_station_m, hinge_force(p, g_star, &x[l.slosh(j)..l.slosh(j) + 4]));
+            *h = (p.hinge_station_m, hinge_force(p, g_star, y));
         }
     }
     let hinges = &hinges[..l.pendulums];
@@ -145,7 +146,7 @@ pub fn bending_moments(
     // load computed once.
     for (e, eng) in d.engines.iter().enumerate() {
         let x_g = eng.gimbal_station_m;
-        if !(0..moments.len()).any(|i| x_g < station(i)) {
+        if d.engine_at_rest(e, u, x) || !(0..moments.len()).any(|i| x_g < station(i)) {
             continue;
         }
         let load = d.engine_load(c, e, u.thrust_n[e], x, dx);

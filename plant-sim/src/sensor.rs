@@ -74,6 +74,8 @@ impl AntiAlias {
 /// One sensor's state: filters, latest samples waiting for their delay.
 #[derive(Debug, Clone)]
 struct Channel {
+    /// Sample period, us (kept: the plant asks every step whether a sensor samples).
+    period_us: u64,
     anti_alias: Option<AntiAlias>,
     filtered: Reading,
     started: bool,
@@ -151,6 +153,7 @@ impl Sensors {
         let channels = specs
             .iter()
             .map(|s| Channel {
+                period_us: period_us(s),
                 anti_alias: s.anti_alias_hz.map(|f| AntiAlias::new(f, plant_step_s)),
                 filtered: [0.0; 3],
                 started: false,
@@ -177,12 +180,17 @@ impl Sensors {
 
     /// Whether any sensor samples at `t_us` (the caller then computes the truth).
     pub fn samples_at(&self, t_us: u64) -> bool {
-        self.specs.iter().any(|s| t_us.is_multiple_of(period_us(s)))
+        self.channels.iter().any(|c| t_us.is_multiple_of(c.period_us))
     }
 
     /// Whether sensor i samples at `t_us`.
     pub fn sampling(&self, i: usize, t_us: u64) -> bool {
-        t_us.is_multiple_of(period_us(&self.specs[i]))
+        t_us.is_multiple_of(self.channels[i].period_us)
+    }
+
+    /// Whether sensor i's true signal is read at `t_us`: it samples, or its analog filter advances.
+    pub fn reads_signal(&self, i: usize, t_us: u64) -> bool {
+        self.channels[i].anti_alias.is_some() || self.sampling(i, t_us)
     }
 
     /// Samples every sensor whose instant `t_us` is, from its true signal: the low-pass is
@@ -190,7 +198,7 @@ impl Sensors {
     /// the reading is queued for delivery `delay_s` later.
     pub fn sample(&mut self, t_us: u64, truth: &[Truth]) {
         for ((spec, ch), tr) in self.specs.iter().zip(self.channels.iter_mut()).zip(truth) {
-            let period = period_us(spec);
+            let period = ch.period_us;
             if !t_us.is_multiple_of(period) {
                 continue;
             }

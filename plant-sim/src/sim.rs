@@ -441,7 +441,7 @@ impl<'a> Simulation<'a> {
         self.turbulence.step(out.airspeed_m_s, h);
         let (analog, sampling) = (self.sensors.has_anti_alias(), self.sensors.samples_at(self.t_us));
         if analog || sampling {
-            let truth = self.truth();
+            let truth = self.truth(sampling);
             if analog {
                 self.sensors.advance_anti_alias(&truth);
             }
@@ -529,17 +529,21 @@ impl<'a> Simulation<'a> {
         (&self.sample.phi[k..k + n], &self.sample.slope[k..k + n])
     }
 
-    /// The true signal of every sensor at the current state, in the reused buffer.
-    fn truth(&mut self) -> Vec<Truth> {
+    /// The true signal of every sensor at the current state, in the reused buffer; the attitudes
+    /// only when a sensor samples now (between samples the analog filters need the signals alone).
+    fn truth(&mut self, sampling: bool) -> Vec<Truth> {
         let mut out = std::mem::take(&mut self.truth);
         let l = self.dynamics.layout;
         let n = l.modes;
         let t_us = self.t_us;
         // An accelerometer needs the accelerations: one more derivative, where it samples now or
         // has an analog filter to advance every step.
-        let needs_accel = self.sensors.specs.iter().enumerate().any(|(i, s)| {
-            s.kind == SensorKind::Accelerometer && (self.sensors.sampling(i, t_us) || s.anti_alias_hz.is_some())
-        });
+        let needs_accel = self
+            .sensors
+            .specs
+            .iter()
+            .enumerate()
+            .any(|(i, s)| s.kind == SensorKind::Accelerometer && self.sensors.reads_signal(i, t_us));
         let outputs = if needs_accel {
             self.dynamics.derivative(&self.sample, &self.inputs, &self.state, &mut self.scratch)
         } else {
@@ -552,7 +556,7 @@ impl<'a> Simulation<'a> {
         let eta = [&s[l.eta(0)..l.eta(0) + n], &s[l.eta(1)..l.eta(1) + n]];
         let eta_dot = [&s[l.eta_dot(0)..l.eta_dot(0) + n], &s[l.eta_dot(1)..l.eta_dot(1) + n]];
         let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-        let attitude = self.attitude();
+        let attitude = if sampling { self.attitude() } else { UnitQuaternion::identity() };
         let w = Vector3::new(s[10], s[11], s[12]);
         let x_cg = self.sample.cg_station_m;
         out.clear();
@@ -560,8 +564,10 @@ impl<'a> Simulation<'a> {
             let spec = &self.sensors.specs[i];
             let (phi, slope) = self.modal(Point::Sensor(i));
             // The sensor's axes: the body's, turned by the local slope of the bent structure.
-            let local = UnitQuaternion::from_scaled_axis(Vector3::new(0.0, dot(slope, eta[0]), -dot(slope, eta[1])));
+            let turned =
+                || UnitQuaternion::from_scaled_axis(Vector3::new(0.0, dot(slope, eta[0]), -dot(slope, eta[1])));
             let signal = match spec.kind {
+                _ if !self.sensors.reads_signal(i, t_us) => [0.0; 3],
                 SensorKind::Ins => [0.0; 3],
                 SensorKind::RateGyro => [w.x, w.y + dot(slope, eta_dot[0]), w.z - dot(slope, eta_dot[1])],
                 SensorKind::Accelerometer => {
@@ -576,11 +582,11 @@ impl<'a> Simulation<'a> {
                         f.y + wd.z * xi + w.x * w.y * xi + dot(phi, eta_ddot[1]),
                         f.z - wd.y * xi + w.x * w.z * xi + dot(phi, eta_ddot[0]),
                     );
-                    let read = local.inverse() * point;
+                    let read = turned().inverse() * point;
                     [0.0, read.y, read.z]
                 }
             };
-            Truth { attitude: attitude * local, signal }
+            Truth { attitude: if sampling { attitude * turned() } else { attitude }, signal }
         }));
         out
     }
@@ -785,7 +791,7 @@ mod tests {
             let read = |sim: &mut Simulation, d: f64| {
                 sim.state = state.clone();
                 sim.state[l.eta(0)] += d;
-                sim.truth()[accel].signal[2]
+                sim.truth(true)[accel].signal[2]
             };
             let h = 1e-4;
             let truth = (read(sim, h) - read(sim, -h)) / (2.0 * h);
