@@ -21,6 +21,7 @@ use crate::error::ModelError;
 use crate::interp;
 use crate::model::{ModeHistory, Model};
 use crate::vehicle::Vehicle;
+use rayon::prelude::*;
 
 /// Strip sums of one c_n distribution (see module doc), N modes.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -248,11 +249,13 @@ impl Coefficients {
             // The strips change with the stage's length only: once per stage and Mach number.
             let t0 = history.times_s[0];
             let strips: Vec<Vec<Strip>> = out.machs.iter().map(|&mach| model.strips(t0, mach)).collect();
-            let samples = history
-                .times_s
-                .iter()
-                .enumerate()
-                .map(|(i, &t)| sample(model, &strips, t, &history.sets[i], &history.damping[i], &out.pendulum_labels))
+            // Each grid time on its own, in parallel (collected in order).
+            let samples = (0..history.times_s.len())
+                .into_par_iter()
+                .map(|i| {
+                    let t = history.times_s[i];
+                    sample(model, &strips, t, &history.sets[i], &history.damping[i], &out.pendulum_labels)
+                })
                 .collect();
             out.stages.push(samples);
         }

@@ -22,6 +22,7 @@ use crate::tank::{self, Liquid};
 use crate::updating::{self, ModeMatch, Update};
 use crate::vehicle::spec::{Bottom, NormalForce, SloshModel, Tank};
 use crate::vehicle::{Vehicle, density_kg_m3, kinematic_viscosity_m2_s};
+use rayon::prelude::*;
 use serde::Serialize;
 
 /// Largest flight-time step between two mode solutions that are matched by MAC.
@@ -102,8 +103,12 @@ pub struct ModeHistory {
 impl<'v> Model<'v> {
     pub fn new(vehicle: &'v Vehicle) -> Self {
         let burn = Burn::new(vehicle);
-        let ascent = Ascent::fly(vehicle, &burn, vehicle.end_time_s());
-        let slosh_tables = vehicle.spec.tanks.iter().map(slosh_table).collect();
+        // The reference ascent and each tank's slosh table (the larger part of a model's set-up)
+        // are independent: solved side by side.
+        let (ascent, slosh_tables) = rayon::join(
+            || Ascent::fly(vehicle, &burn, vehicle.end_time_s()),
+            || vehicle.spec.tanks.par_iter().map(slosh_table).collect(),
+        );
         let st = &vehicle.spec.structure;
         let stiffness = Stiffness {
             zone_factors: st.zones.iter().map(|z| z.ei_factor).collect(),
@@ -348,29 +353,47 @@ impl<'v> Model<'v> {
         }
         wanted.sort_by(f64::total_cmp);
         wanted.dedup();
-        // Walk each stage from its start through the wanted times at steps <= TRACK_STEP_S;
+        // Walk each stage from its start through the wanted times at steps <= TRACK_STEP_S. The
+        // eigen-solves along the walk are independent (tracking only pairs their modes), so they
+        // are planned, solved in parallel, and tracked in order after: the same result on any
+        // number of threads.
+        let mut walks: Vec<(f64, bool, Vec<f64>)> = Vec::new();
+        for (i, &t) in wanted.iter().enumerate() {
+            let start = self.stage_start_s(t);
+            let (mut t_now, mut times) = match i.checked_sub(1).map(|p| wanted[p]) {
+                Some(tp) if self.stage_start_s(tp) == start => (tp, Vec::new()),
+                _ => (start, vec![start]),
+            };
+            let restarts = !times.is_empty();
+            while t_now < t {
+                t_now = (t_now + TRACK_STEP_S).min(t);
+                times.push(t_now);
+            }
+            walks.push((t, restarts, times));
+        }
+        let planned: Vec<f64> = walks.iter().flat_map(|(_, _, times)| times.iter().copied()).collect();
+        let mut solutions = planned.par_iter().map(|&t| self.solve_at(t, count)).collect::<Vec<_>>().into_iter();
         // `worst` is the smallest step-to-step MAC since the previous wanted time.
         let mut solved: Vec<(f64, ModeSet, Vec<f64>)> = Vec::new();
-        let mut walk: Option<(f64, ModeSet)> = None;
-        for &t in &wanted {
-            let start = self.stage_start_s(t);
-            let (mut t_now, mut set) = match walk.take() {
-                Some((tp, set)) if self.stage_start_s(tp) == start => (tp, set),
+        let mut walk: Option<ModeSet> = None;
+        for (t, restarts, times) in walks {
+            let mut steps = solutions.by_ref().take(times.len()).collect::<Result<Vec<_>, _>>()?.into_iter();
+            let mut set = match (walk.take(), restarts) {
+                (Some(set), false) => set,
                 _ => {
-                    let mut set = self.solve_at(start, count)?;
+                    let Some(mut set) = steps.next() else { unreachable!("a restart solves at its start") };
                     set.modes.truncate(count);
-                    (start, set)
+                    set
                 }
             };
             let mut worst: Vec<f64> = vec![1.0; set.modes.len()];
-            while t_now < t {
-                t_now = (t_now + TRACK_STEP_S).min(t);
-                let (next, macs) = modes::track(&set, self.solve_at(t_now, count)?, count);
+            for next in steps {
+                let (next, macs) = modes::track(&set, next, count);
                 worst.iter_mut().zip(&macs).for_each(|(w, m)| *w = w.min(*m));
                 set = next;
             }
             solved.push((t, set.clone(), worst));
-            walk = Some((t, set));
+            walk = Some(set);
         }
         let base_damping = self.vehicle.spec.structure.modal_damping.unwrap_or(DEFAULT_MODAL_DAMPING);
         let mut out =

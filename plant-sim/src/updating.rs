@@ -19,6 +19,7 @@ use crate::error::ModelError;
 use crate::model::{Model, Stiffness};
 use crate::modes::{self, ModeSet};
 use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
 use serde::Serialize;
 
 /// Weight of a shape residual against a frequency's relative error.
@@ -169,11 +170,19 @@ fn solve(model: &Model, free: &[(usize, bool)]) -> Result<(Stiffness, Update), M
     for _ in 0..ITERATIONS {
         iterations += 1;
         let r = DVector::from_column_slice(&current.residuals);
+        // The Jacobian's columns by forward differences, each an independent solve (in parallel).
+        let shifted = (0..p.len())
+            .into_par_iter()
+            .map(|c| {
+                let mut q = p.clone();
+                q[c] += STEP;
+                eval(&q)
+            })
+            .collect::<Vec<_>>()
+            .into_iter()
+            .collect::<Result<Vec<_>, _>>()?;
         let mut j = DMatrix::zeros(r.len(), p.len());
-        for c in 0..p.len() {
-            let mut q = p.clone();
-            q[c] += STEP;
-            let shifted = eval(&q)?;
+        for (c, shifted) in shifted.iter().enumerate() {
             for (row, (a, b)) in shifted.residuals.iter().zip(&current.residuals).enumerate() {
                 j[(row, c)] = (a - b) / STEP;
             }
