@@ -72,13 +72,16 @@ fn variant(edit: impl Fn(&str) -> String) -> tempfile::TempDir {
     dir
 }
 
+/// The vehicle file's text with three schedule points. The exit-status tests below check how a
+/// missed target and a failed flight are reported, and a 20 dB target no tuning meets costs 104 s
+/// over the example's 31 points against 17 s over three.
+fn short_schedule(text: &str) -> String {
+    assert!(text.contains("[design]\n"), "the example has a [design] table");
+    text.replacen("[design]\n", "[design]\nschedule_times_s = [1.0, 60.0, 120.0]\n", 1)
+}
+
 /// `gen design kestrel2.toml -o out` in a variant's folder, without the dispersed Monte Carlo
 /// (what these runs check does not depend on it; the example's run has it).
-///
-/// The exit-status tests below also give the variant three schedule points (`SHORT_SCHEDULE`):
-/// what they check is how a missed target and a failed flight are reported, and a 20 dB target
-/// no tuning meets costs 104 s over the example's 31 points against 17 s over three.
-const SHORT_SCHEDULE: &str = "[design]\nschedule_times_s = [1.0, 60.0, 120.0]\n";
 fn design_variant(dir: &Path, extra: &[&str]) -> Output {
     Command::new(gen_program())
         .current_dir(dir)
@@ -245,9 +248,11 @@ fn the_example_meets_its_targets_at_every_point_and_midpoint() {
 #[test]
 fn a_design_that_misses_its_targets_and_a_flight_that_fails_exit_1() {
     let dir = variant(|text| {
-        text.replacen("rigid_gain_margin_db = 6.0", "rigid_gain_margin_db = 20.0", 1)
-            .replacen("q_alpha_pa_rad = 4000.0", "q_alpha_pa_rad = 100.0", 1)
-            .replacen("[design]\n", SHORT_SCHEDULE, 1)
+        short_schedule(&text.replacen("rigid_gain_margin_db = 6.0", "rigid_gain_margin_db = 20.0", 1).replacen(
+            "q_alpha_pa_rad = 4000.0",
+            "q_alpha_pa_rad = 100.0",
+            1,
+        ))
     });
     let out = design_variant(dir.path(), &[]);
     assert_eq!(out.status.code(), Some(1));
@@ -279,9 +284,7 @@ fn a_design_that_misses_its_targets_and_a_flight_that_fails_exit_1() {
 /// stays on record.
 #[test]
 fn allow_violations_accepts_a_failed_flight_on_record() {
-    let dir = variant(|text| {
-        text.replacen("q_alpha_pa_rad = 4000.0", "q_alpha_pa_rad = 100.0", 1).replacen("[design]\n", SHORT_SCHEDULE, 1)
-    });
+    let dir = variant(|text| short_schedule(&text.replacen("q_alpha_pa_rad = 4000.0", "q_alpha_pa_rad = 100.0", 1)));
     let out = design_variant(dir.path(), &["--allow-violations"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let flights = json(&dir.path().join("out/flights.json"));

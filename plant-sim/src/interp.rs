@@ -22,14 +22,15 @@ pub fn locate(xs: &[f64], x: f64) -> (usize, f64) {
 
 /// Linear interpolation of `ys(xs)` at `x`, clamped to the end values.
 pub fn linear(xs: &[f64], ys: &[f64], x: f64) -> f64 {
-    if ys.len() == 1 {
-        return ys[0];
-    }
     at(ys, locate(xs, x))
 }
 
-/// `ys` at a place found by [`locate`] (one search serves every column of a table).
+/// `ys` at a place found by [`locate`] (one search serves every column of a table); a
+/// single-row table is constant.
 pub fn at(ys: &[f64], (i, f): (usize, f64)) -> f64 {
+    if ys.len() == 1 {
+        return ys[0];
+    }
     ys[i] + f * (ys[i + 1] - ys[i])
 }
 

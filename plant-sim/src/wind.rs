@@ -127,14 +127,12 @@ impl Wind {
 
     /// Steady wind plus gusts at altitude h: (east, north) in m/s.
     pub fn steady_en_m_s(&self, altitude_m: f64) -> (f64, f64) {
-        let (mut e, mut n) = match self.altitude_m.len() {
-            0 => (0.0, 0.0),
-            1 => (self.east_m_s[0], self.north_m_s[0]),
-            _ => {
-                // One search for both components (the plant asks three times a step).
-                let place = interp::locate(&self.altitude_m, altitude_m);
-                (interp::at(&self.east_m_s, place), interp::at(&self.north_m_s, place))
-            }
+        let (mut e, mut n) = if self.altitude_m.is_empty() {
+            (0.0, 0.0)
+        } else {
+            // One search for both components (the plant asks three times a step).
+            let place = interp::locate(&self.altitude_m, altitude_m);
+            (interp::at(&self.east_m_s, place), interp::at(&self.north_m_s, place))
         };
         for g in &self.gusts {
             let d = altitude_m - g.altitude_m;
