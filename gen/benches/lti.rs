@@ -37,9 +37,9 @@ fn flexible_model(n: usize, inputs: usize, outputs: usize) -> Lti {
         c: c * &t_inv,
         d: DMatrix::zeros(outputs, inputs),
         dt: None,
-        states: (0..n).map(|i| format!("x{i}")).collect(),
-        inputs: (0..inputs).map(|i| format!("u{i}")).collect(),
-        outputs: (0..outputs).map(|i| format!("y{i}")).collect(),
+        states: (0..n).map(|i| format!("x{i}").into()).collect(),
+        inputs: (0..inputs).map(|i| format!("u{i}").into()).collect(),
+        outputs: (0..outputs).map(|i| format!("y{i}").into()).collect(),
     }
 }
 

@@ -45,9 +45,9 @@ fn main() {
         c: c2,
         d: DMatrix::zeros(1, 1),
         dt: None,
-        states: vec![String::new(); n2],
-        inputs: vec![String::new()],
-        outputs: vec![String::new()],
+        states: vec!["".into(); n2],
+        inputs: vec!["".into()],
+        outputs: vec!["".into()],
     };
     let t_bt = best(3, || {
         std::hint::black_box(

@@ -951,7 +951,7 @@ fn lti_command(command: &LtiCommand) -> Result<String> {
     match command {
         LtiCommand::Poles { file } => {
             let sys = load_lti(file)?;
-            let roots = show::roots(&sys.poles(), sys.dt);
+            let roots = show::roots(&lti::poles(&sys), sys.dt);
             output_fmt(file.json, &roots, |r| show::roots_table("poles", r))
         }
         LtiCommand::Zeros { file } => {
@@ -975,8 +975,8 @@ fn lti_command(command: &LtiCommand) -> Result<String> {
                 .iter()
                 .flat_map(|out| {
                     sys.inputs.iter().map(move |inp| Channel {
-                        output: out.clone(),
-                        input: inp.clone(),
+                        output: out.to_string(),
+                        input: inp.to_string(),
                         re: vec![],
                         im: vec![],
                         magnitude_db: vec![],
@@ -1071,8 +1071,15 @@ fn lti_command(command: &LtiCommand) -> Result<String> {
                     } else {
                         lti::partition::Drop::Residualize
                     };
+                    // A name no state has stays unmatched, and keep_states names it.
+                    let keep: Vec<lti::Signal> = (keep.iter())
+                        .map(|k| {
+                            lti::position_of(&sys.states, k)
+                                .map_or_else(|| k.as_str().into(), |i| sys.states[i].clone())
+                        })
+                        .collect();
                     (
-                        lti::partition::keep_states(&sys, keep, how).with_context(context)?,
+                        lti::partition::keep_states(&sys, &keep, how).with_context(context)?,
                         "no a-priori bound".to_string(),
                     )
                 }

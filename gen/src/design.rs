@@ -629,7 +629,7 @@ fn gains(c: &PlaneController) -> Result<PlaneGains, String> {
 struct TablesMirror<'a> {
     header: &'a table::Header,
     limits: &'a Limits,
-    states: &'a [String],
+    states: &'a [crate::lti::Signal],
     program: Vec<ProgramPoint>,
     points: Vec<Point>,
 }

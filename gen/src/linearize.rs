@@ -4,7 +4,7 @@
 //! once; at each requested time the simulation's own derivative is linearized
 //! (`plant_sim::linearize`), so the models describe exactly what the verification flights fly.
 
-use crate::lti::Lti;
+use crate::lti::{Lti, Signal, joined, position_of};
 use fc_core::msg::{ActuatorCommand, SensorFrame};
 use nalgebra::{Quaternion, UnitQuaternion};
 use plant_sim::baseline::Baseline;
@@ -90,17 +90,12 @@ pub fn along_reference(
 
 /// Keeps only the named inputs and outputs (all when a list is empty); unknown names are errors.
 pub fn select(sys: &Lti, inputs: &[String], outputs: &[String]) -> Result<Lti, String> {
-    let pick = |names: &[String], want: &[String], what: &str| -> Result<Vec<usize>, String> {
+    let pick = |names: &[Signal], want: &[String], what: &str| -> Result<Vec<usize>, String> {
         if want.is_empty() {
             return Ok((0..names.len()).collect());
         }
         want.iter()
-            .map(|w| {
-                names
-                    .iter()
-                    .position(|n| n == w)
-                    .ok_or_else(|| format!("no {what} named `{w}` (have {})", names.join(", ")))
-            })
+            .map(|w| position_of(names, w).ok_or_else(|| format!("no {what} named `{w}` (have {})", joined(names))))
             .collect()
     };
     let i = pick(&sys.inputs, inputs, "input")?;

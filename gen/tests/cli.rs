@@ -167,11 +167,8 @@ fn linearize_writes_lti_json_that_the_toolbox_reads() {
     for t in ["20.0", "40.0", "60.0"] {
         let text = std::fs::read_to_string(dir.path().join(format!("lin_t{t}.json"))).unwrap();
         let sys = lvgen::lti::Lti::from_json(&text).unwrap();
-        assert_eq!(sys.outputs, vec!["rate_gyro_fwd_pitch_rate_rad_s".to_string()]);
-        assert!(
-            sys.states.contains(&"theta_pitch_rad".to_string())
-                && sys.inputs.contains(&"wind_alpha_pitch_rad".to_string())
-        );
+        assert_eq!(sys.outputs, vec!["rate_gyro_fwd_pitch_rate_rad_s".into()]);
+        assert!(sys.states.contains(&"theta_pitch_rad".into()) && sys.inputs.contains(&"wind_alpha_pitch_rad".into()));
     }
     // The toolbox runs on it.
     let poles = json(&["lti", "poles", dir.path().join("lin_t60.0.json").to_str().unwrap(), "--json"]);
@@ -270,7 +267,7 @@ fn residualize_named_states_of_a_linearized_model() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let reduced = lvgen::lti::Lti::from_json(&String::from_utf8_lossy(&out.stdout)).unwrap();
     assert_eq!(reduced.order(), 8);
-    assert_eq!(reduced.states[0], "theta_pitch_rad");
+    assert_eq!(reduced.states[0], "theta_pitch_rad".into());
     // Residualizing the drift (an integrator) is refused by name.
     let out = gen_cmd(&[
         "lti",

@@ -89,7 +89,7 @@ fn flexible_loop(with_notch: bool) -> Lti {
         c,
         d: DMatrix::zeros(1, 1),
         dt: None,
-        states: (1..=n).map(|i| format!("x{i}")).collect(),
+        states: (1..=n).map(|i| format!("x{i}").into()).collect(),
         inputs: vec!["delta_cmd".into()],
         outputs: vec!["delta_fb".into()],
     }

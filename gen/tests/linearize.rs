@@ -23,20 +23,21 @@
 //! (0.5 ms later) in the simulation.
 
 use lvgen::linearize::along_reference;
+use lvgen::lti::{Signal, poles, position_of};
 use plant_sim::coefficients::{AeroSums, Coefficients, Sample};
 use plant_sim::linearize::Plane;
 use plant_sim::{Model, Vehicle, aero, atmosphere, engine};
 use std::path::Path;
 
 fn entry(sys: &lvgen::lti::Lti, row: &str, col: &str) -> f64 {
-    let r = sys.states.iter().position(|s| s == row).unwrap_or_else(|| panic!("no state {row}"));
-    let c = sys.states.iter().position(|s| s == col).unwrap_or_else(|| panic!("no state {col}"));
+    let r = position_of(&sys.states, row).unwrap_or_else(|| panic!("no state {row}"));
+    let c = position_of(&sys.states, col).unwrap_or_else(|| panic!("no state {col}"));
     sys.a[(r, c)]
 }
 
 fn input(sys: &lvgen::lti::Lti, row: &str, col: &str) -> f64 {
-    let r = sys.states.iter().position(|s| s == row).unwrap();
-    let c = sys.inputs.iter().position(|s| s == col).unwrap_or_else(|| panic!("no input {col}"));
+    let r = position_of(&sys.states, row).unwrap();
+    let c = position_of(&sys.inputs, col).unwrap_or_else(|| panic!("no input {col}"));
     sys.b[(r, c)]
 }
 
@@ -153,8 +154,8 @@ fn linearized_rigid_root_is_the_divergence_of_the_model() {
     let t_s = 60.0;
     let lin = &along_reference(&model, &[t_s], &[Plane::Pitch], 4).unwrap().models[0];
     let unstable: Vec<f64> =
-        lin.system.poles().iter().filter(|p| p.re > 0.1 && p.im.abs() < 1e-9).map(|p| p.re).collect();
-    assert_eq!(unstable.len(), 1, "{:?}", lin.system.poles());
+        poles(&lin.system).iter().filter(|p| p.re > 0.1 && p.im.abs() < 1e-9).map(|p| p.re).collect();
+    assert_eq!(unstable.len(), 1, "{:?}", poles(&lin.system));
     let aero = model.aero(t_s).unwrap();
     let flight = model.flight(t_s);
     let mass = model.mass(t_s);
@@ -195,9 +196,9 @@ fn estimator_for_the_sampled_design_model_is_accepted() {
         &["INS_pitch_rad".to_string(), "rate_gyro_fwd_pitch_rate_rad_s".to_string()],
     )
     .unwrap();
-    let no_drift: Vec<String> = sensors.states.iter().filter(|s| !s.starts_with("drift_")).cloned().collect();
+    let no_drift: Vec<Signal> = sensors.states.iter().filter(|s| !matches!(s, Signal::Drift(_))).cloned().collect();
     let truncated = keep_states(&sensors, &no_drift, Drop::Truncate).unwrap();
-    let keep: Vec<String> = [
+    let keep: Vec<Signal> = [
         "theta_pitch_rad",
         "rate_pitch_rad_s",
         "v_pitch_m_s",
@@ -205,7 +206,7 @@ fn estimator_for_the_sampled_design_model_is_accepted() {
         "gimbal_rate_pitch_rad_s_S1_engine_cluster",
     ]
     .iter()
-    .map(|s| s.to_string())
+    .map(|s| truncated.states[position_of(&truncated.states, s).unwrap()].clone())
     .collect();
     let design = c2d(&keep_states(&truncated, &keep, Drop::Residualize).unwrap(), 0.01, 1).unwrap();
     let n = design.order();
@@ -240,8 +241,7 @@ fn a_compliant_actuator_adds_its_load_resonance_to_the_linear_model() {
     close(-entry(sys, rate, angle), omega * omega, "k / I_g", 30.0);
     close(-entry(sys, rate, rate), 2.0 * zeta * omega, "c / I_g", 30.0);
     close(entry(sys, rate, "gimbal_pitch_rad_S1_engine_cluster"), omega * omega, "the rod's pull", 30.0);
-    let pole = sys
-        .poles()
+    let pole = poles(sys)
         .into_iter()
         .min_by(|a, b| {
             let d = |p: &nalgebra::Complex<f64>| (p.re + zeta * omega).hypot(p.im - omega * (1.0 - zeta * zeta).sqrt());

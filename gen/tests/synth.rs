@@ -3,7 +3,7 @@
 //! changes of the sensitivity study and the mode classification of the verification.
 
 use lvgen::lti::freqresp::Evaluator;
-use lvgen::lti::{Lti, margins, sorted_eigenvalues};
+use lvgen::lti::{Lti, Part, Signal, margins, sorted_eigenvalues};
 use lvgen::synth::classical::Pd;
 use lvgen::synth::lqg::{self, Noise, Tuning};
 use lvgen::synth::notch::{Biquad, cascade_at};
@@ -46,11 +46,11 @@ fn the_design_model_keeps_the_named_physical_states() {
     // Attitude, rate, velocity, four pendulums (each with its rate), the S1 actuator's rod and
     // its compliant nozzle (each with its rate).
     assert_eq!(s.len(), 15, "{s:?}");
-    assert_eq!(s.iter().filter(|x| x.starts_with("nozzle")).count(), 2, "{s:?}");
-    assert_eq!(&s[..3], ["theta_pitch_rad", "rate_pitch_rad_s", "v_pitch_m_s"]);
-    assert_eq!(s.iter().filter(|x| x.starts_with("slosh_pitch_m_")).count(), 4);
-    assert!(s.iter().all(|x| !x.contains("S2_vacuum_engine") && !x.starts_with("eta")));
-    assert!(!pl.plant.states.iter().any(|x| x.starts_with("drift")));
+    assert_eq!(s.iter().filter(|x| matches!(x, Signal::Nozzle { .. })).count(), 2, "{s:?}");
+    assert_eq!(&s[..3], [Signal::Attitude(Plane::Pitch), Signal::Rate(Plane::Pitch), Signal::Velocity(Plane::Pitch)]);
+    assert_eq!(s.iter().filter(|x| matches!(x, Signal::Slosh { plane: Plane::Pitch, rate: false, .. })).count(), 4);
+    assert!(s.iter().all(|x| !x.to_string().contains("S2_vacuum_engine") && !matches!(x, Signal::Bending { .. })));
+    assert!(!pl.plant.states.iter().any(|x| matches!(x, Signal::Drift(_))));
     let bending: Vec<&str> = pl.modes.iter().filter(|m| m.kind == ModeKind::Bending).map(|m| m.name.as_str()).collect();
     assert_eq!(bending, ["bending 1", "bending 2", "bending 3", "bending 4"]);
     // Residualized bending keeps the low-frequency response: at 0.05 rad/s the attitude
@@ -131,8 +131,12 @@ fn rigid(mu_a: f64, mu_c: f64, tau: f64) -> Lti {
         c: DMatrix::from_row_slice(2, 3, &[1.0, 0.0, 0.0, 0.0, 1.0, 0.0]),
         d: DMatrix::zeros(2, 2),
         dt: None,
-        states: vec!["theta_pitch_rad".into(), "rate_pitch_rad_s".into(), "gimbal_pitch_rad_E".into()],
-        inputs: vec!["gimbal_cmd_pitch_rad".into(), "wind_alpha_pitch_rad".into()],
+        states: vec![
+            Signal::Attitude(Plane::Pitch),
+            Signal::Rate(Plane::Pitch),
+            Signal::Gimbal { plane: Plane::Pitch, engine: Part::new(0, "E"), rate: false },
+        ],
+        inputs: vec![Signal::GimbalCommand { plane: Plane::Pitch, engine: None }, Signal::WindAlpha(Plane::Pitch)],
         outputs: vec!["INS_pitch_rad".into(), "gyro_pitch_rate_rad_s".into()],
     }
 }
@@ -164,9 +168,11 @@ fn parameter_changes_act_on_the_named_terms() {
         c: DMatrix::zeros(1, 4),
         d: DMatrix::zeros(1, 1),
         dt: None,
-        states: ["eta_pitch_1", "eta_dot_pitch_1", "slosh_pitch_m_T_1", "slosh_dot_pitch_m_s_T_1"]
-            .map(String::from)
-            .to_vec(),
+        states: [false, true]
+            .map(|rate| Signal::Bending { plane: Plane::Pitch, mode: 1, rate })
+            .into_iter()
+            .chain([false, true].map(|rate| Signal::Slosh { plane: Plane::Pitch, tank: "T".into(), harmonic: 1, rate }))
+            .collect(),
         inputs: vec!["u".into()],
         outputs: vec!["y".into()],
     };
@@ -197,9 +203,10 @@ fn parameter_changes_act_on_the_named_terms() {
         c: DMatrix::zeros(1, 4),
         d: DMatrix::zeros(1, 1),
         dt: None,
-        states: ["theta_pitch_rad", "rate_pitch_rad_s", "gimbal_pitch_rad_E", "gimbal_rate_pitch_rad_s_E"]
-            .map(String::from)
-            .to_vec(),
+        states: [Signal::Attitude(Plane::Pitch), Signal::Rate(Plane::Pitch)]
+            .into_iter()
+            .chain([false, true].map(|rate| Signal::Gimbal { plane: Plane::Pitch, engine: Part::new(0, "E"), rate }))
+            .collect(),
         inputs: vec!["u".into()],
         outputs: vec!["y".into()],
     };
@@ -291,7 +298,15 @@ fn the_loop_plant_sees_through_the_sensors_filters() {
         .collect();
     let (flown, unfiltered) = (&loops[0], &loops[1]);
     assert_eq!(flown.design.order(), unfiltered.design.order());
-    assert_eq!(flown.plant.states.iter().filter(|s| s.starts_with("sensor_pitch_rate_gyro_fwd")).count(), 3);
+    assert_eq!(
+        flown
+            .plant
+            .states
+            .iter()
+            .filter(|s| matches!(s, Signal::SensorFilter { sensor, .. } if sensor.label == "rate_gyro_fwd"))
+            .count(),
+        3
+    );
     for omega in [2.0, 15.0, 60.0, 300.0] {
         let g = |l: &PlaneLoop| Evaluator::new(&l.plant).at(Complex::new(0.0, omega)).unwrap();
         let (a, b) = (g(flown), g(unfiltered));

@@ -9,7 +9,8 @@
 //! Mach-dependent from linearized supersonic theory in `aero_supersonic`) in the
 //! US 1976 atmosphere (`atmosphere`) and inverse-square gravity (`gravity`); the flight
 //! condition along the flight program (`ascent`); wind, gusts (`wind`) and Dryden or von Kármán
-//! turbulence (`turbulence`). `gen` linearizes this very model and the
+//! turbulence (`turbulence`). `gen` linearizes this very model (`linearize`, into the
+//! state-space type with typed signals of `state_space`, which `gen`'s LTI toolbox shares) and the
 //! closed-loop simulation flies it, so there is one source of truth for the physics.
 //! Units are SI, angles radians; stations x are measured from the nose tip, positive aft.
 
@@ -48,6 +49,7 @@ pub mod sensor;
 pub mod sim;
 pub mod slosh;
 pub mod slosh_fem;
+pub mod state_space;
 pub mod summary;
 pub mod table;
 pub mod tank;

@@ -21,6 +21,7 @@
 use crate::coefficients::Point;
 use crate::dynamics::Layout;
 use crate::sim::Simulation;
+use crate::state_space::{Lti, Part, Signal};
 use crate::vehicle::spec::SensorKind;
 use nalgebra::{DMatrix, Quaternion, UnitQuaternion, Vector3};
 
@@ -29,18 +30,6 @@ use nalgebra::{DMatrix, Quaternion, UnitQuaternion, Vector3};
 pub enum Plane {
     Pitch,
     Yaw,
-}
-
-/// A linear model with names (the LTI JSON of the toolbox).
-#[derive(Debug, Clone, PartialEq)]
-pub struct LinearModel {
-    pub a: DMatrix<f64>,
-    pub b: DMatrix<f64>,
-    pub c: DMatrix<f64>,
-    pub d: DMatrix<f64>,
-    pub states: Vec<String>,
-    pub inputs: Vec<String>,
-    pub outputs: Vec<String>,
 }
 
 /// What a perturbation coordinate moves in the full state.
@@ -83,7 +72,7 @@ impl Simulation<'_> {
     /// The linear model of the given planes at the current time. A compliant actuator's free
     /// play and bearing friction are not linearizable (a dead zone has no slope at rest, a
     /// Coulomb torque no small-signal value): the model keeps its spring and damping only.
-    pub fn linearize(&mut self, planes: &[Plane]) -> LinearModel {
+    pub fn linearize(&mut self, planes: &[Plane]) -> Lti {
         let nonlinear = self.dynamics.engines.clone();
         for c in self.dynamics.engines.iter_mut().filter_map(|e| e.compliance.as_mut()) {
             c.backlash_rad = 0.0;
@@ -94,71 +83,60 @@ impl Simulation<'_> {
         model
     }
 
-    fn linearize_smooth(&mut self, planes: &[Plane]) -> LinearModel {
+    fn linearize_smooth(&mut self, planes: &[Plane]) -> Lti {
         self.prepare();
         let l: Layout = self.dynamics.layout;
         let x0 = self.state.clone();
         let q0 = UnitQuaternion::from_quaternion(Quaternion::new(x0[6], x0[7], x0[8], x0[9]));
         let speed = self.last_outputs.airspeed_m_s.max(1.0);
-        let engine_names: Vec<String> =
-            self.model.vehicle.spec.engines.iter().map(|e| e.name.replace(' ', "_")).collect();
+        let spec = &self.model.vehicle.spec;
+        let engines: Vec<Part> = spec.engines.iter().enumerate().map(|(e, en)| Part::new(e, &en.name)).collect();
         let labels = self.dynamics.coefficients.pendulum_labels.clone();
-        let mut coords: Vec<(String, Coordinate, f64)> = Vec::new();
-        let mut inputs: Vec<(String, Input)> = Vec::new();
+        let mut coords: Vec<(Signal, Coordinate, f64)> = Vec::new();
+        let mut inputs: Vec<(Signal, Input)> = Vec::new();
         for &plane in planes {
-            let (axis, rate, lateral, p, slosh, act, name) = match plane {
-                Plane::Pitch => (Vector3::y(), 11, Vector3::z(), 0, 0, 0, "pitch"),
-                Plane::Yaw => (Vector3::z(), 12, Vector3::y(), 1, 2, 2, "yaw"),
+            let (axis, rate, lateral, p, slosh, act) = match plane {
+                Plane::Pitch => (Vector3::y(), 11, Vector3::z(), 0, 0, 0),
+                Plane::Yaw => (Vector3::z(), 12, Vector3::y(), 1, 2, 2),
             };
             let dir = q0 * lateral;
-            coords.push((format!("theta_{name}_rad"), Coordinate::Rotation(axis), 1e-3));
-            coords.push((format!("rate_{name}_rad_s"), Coordinate::Rate(rate), 1e-3));
-            coords.push((format!("v_{name}_m_s"), Coordinate::Velocity(dir), 1e-3 * speed));
-            coords.push((format!("drift_{name}_m"), Coordinate::Position(dir), 1.0));
+            coords.push((Signal::Attitude(plane), Coordinate::Rotation(axis), 1e-3));
+            coords.push((Signal::Rate(plane), Coordinate::Rate(rate), 1e-3));
+            coords.push((Signal::Velocity(plane), Coordinate::Velocity(dir), 1e-3 * speed));
+            coords.push((Signal::Drift(plane), Coordinate::Position(dir), 1.0));
             for k in 0..l.modes {
-                coords.push((format!("eta_{name}_{}", k + 1), Coordinate::State(l.eta(p) + k), 1e-2));
-                coords.push((format!("eta_dot_{name}_{}", k + 1), Coordinate::State(l.eta_dot(p) + k), 1e-1));
+                let mode = |rate| Signal::Bending { plane, mode: k + 1, rate };
+                coords.push((mode(false), Coordinate::State(l.eta(p) + k), 1e-2));
+                coords.push((mode(true), Coordinate::State(l.eta_dot(p) + k), 1e-1));
             }
             for (j, (tank, h)) in labels.iter().enumerate() {
-                let label = tank.replace(' ', "_");
-                coords.push((format!("slosh_{name}_m_{label}_{h}"), Coordinate::State(l.slosh(j) + slosh), 1e-2));
-                coords.push((
-                    format!("slosh_dot_{name}_m_s_{label}_{h}"),
-                    Coordinate::State(l.slosh(j) + slosh + 1),
-                    1e-2,
-                ));
+                let pendulum = |rate| Signal::Slosh { plane, tank: tank.replace(' ', "_"), harmonic: *h, rate };
+                coords.push((pendulum(false), Coordinate::State(l.slosh(j) + slosh), 1e-2));
+                coords.push((pendulum(true), Coordinate::State(l.slosh(j) + slosh + 1), 1e-2));
             }
-            for (e, en) in engine_names.iter().enumerate() {
-                coords.push((format!("gimbal_{name}_rad_{en}"), Coordinate::State(l.actuator(e) + act), 1e-3));
-                coords.push((
-                    format!("gimbal_rate_{name}_rad_s_{en}"),
-                    Coordinate::State(l.actuator(e) + act + 1),
-                    1e-2,
-                ));
+            for (e, engine) in engines.iter().enumerate() {
+                let gimbal = |rate| Signal::Gimbal { plane, engine: engine.clone(), rate };
+                coords.push((gimbal(false), Coordinate::State(l.actuator(e) + act), 1e-3));
+                coords.push((gimbal(true), Coordinate::State(l.actuator(e) + act + 1), 1e-2));
                 if let Some(nz) = l.nozzle(e) {
-                    coords.push((format!("nozzle_{name}_rad_{en}"), Coordinate::State(nz + act), 1e-3));
-                    coords.push((format!("nozzle_rate_{name}_rad_s_{en}"), Coordinate::State(nz + act + 1), 1e-2));
+                    let nozzle = |rate| Signal::Nozzle { plane, engine: engine.clone(), rate };
+                    coords.push((nozzle(false), Coordinate::State(nz + act), 1e-3));
+                    coords.push((nozzle(true), Coordinate::State(nz + act + 1), 1e-2));
                 }
-                inputs.push((format!("gimbal_cmd_{name}_rad_{en}"), Input::Gimbal(e, p)));
+                inputs.push((Signal::GimbalCommand { plane, engine: Some(engine.clone()) }, Input::Gimbal(e, p)));
             }
-            inputs.push((format!("wind_alpha_{name}_rad"), Input::WindAlpha(dir * -speed)));
-            for (i, load) in self.model.vehicle.spec.aero.vortex_loads.iter().enumerate() {
-                inputs.push((format!("vortex_{name}_n_{}", load.name.replace(' ', "_")), Input::Vortex(i, p)));
+            inputs.push((Signal::WindAlpha(plane), Input::WindAlpha(dir * -speed)));
+            for (i, load) in spec.aero.vortex_loads.iter().enumerate() {
+                inputs.push((Signal::Vortex { plane, load: Part::new(i, &load.name) }, Input::Vortex(i, p)));
             }
         }
-        let sensors = self.model.vehicle.spec.sensors.clone();
-        let mut output_names: Vec<String> = Vec::new();
+        let sensors = spec.sensors.clone();
+        let mut output_names: Vec<Signal> = Vec::new();
         for &plane in planes {
-            let name = if plane == Plane::Pitch { "pitch" } else { "yaw" };
-            for s in &sensors {
-                let label = s.name.replace(' ', "_");
-                output_names.push(match s.kind {
-                    SensorKind::Ins => format!("{label}_{name}_rad"),
-                    SensorKind::RateGyro => format!("{label}_{name}_rate_rad_s"),
-                    SensorKind::Accelerometer => format!("{label}_{name}_accel_m_s2"),
-                });
+            for (i, s) in sensors.iter().enumerate() {
+                output_names.push(Signal::Measurement { plane, sensor: Part::new(i, &s.name), kind: s.kind });
             }
-            output_names.push(format!("alpha_{name}_rad"));
+            output_names.push(Signal::AngleOfAttack(plane));
         }
         let n = coords.len();
         let mut dx = vec![0.0; x0.len()];
@@ -275,11 +253,12 @@ impl Simulation<'_> {
                 _ => {}
             }
         }
-        LinearModel {
+        Lti {
             a,
             b,
             c,
             d,
+            dt: None,
             states: coords.into_iter().map(|c| c.0).collect(),
             inputs: inputs.into_iter().map(|i| i.0).collect(),
             outputs: output_names,

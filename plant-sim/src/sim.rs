@@ -759,6 +759,7 @@ mod tests {
     use super::*;
     use crate::baseline::Baseline;
     use crate::linearize::Plane;
+    use crate::state_space::Signal;
     use crate::{Model, Vehicle};
 
     /// The example, its first stage flown to `t_s` by the baseline controller without noise.
@@ -795,8 +796,14 @@ mod tests {
             };
             let h = 1e-4;
             let truth = (read(sim, h) - read(sim, -h)) / (2.0 * h);
-            let row = lin.outputs.iter().position(|o| o.ends_with("accel_m_s2")).unwrap();
-            let col = lin.states.iter().position(|s| s == "eta_pitch_1").unwrap();
+            let row = (lin.outputs.iter())
+                .position(|o| matches!(o, Signal::Measurement { kind: SensorKind::Accelerometer, .. }))
+                .unwrap();
+            let col = lin
+                .states
+                .iter()
+                .position(|s| *s == Signal::Bending { plane: Plane::Pitch, mode: 1, rate: false })
+                .unwrap();
             let linear = lin.c[(row, col)];
             // Measured 1.5e-9 relative (the two difference steps; without the slope term 1.4 %).
             assert!((linear / truth - 1.0).abs() < 1e-7, "linear {linear} vs truth {truth}");

@@ -53,7 +53,7 @@ pub fn c2d(sys: &Lti, dt: f64, delay_samples: usize) -> Result<Lti, LtiError> {
         let mut states = out.states.clone();
         for s in 1..=delay_samples {
             for u in &sys.inputs {
-                states.push(format!("{u}_delay{s}"));
+                states.push(format!("{u}_delay{s}").into());
             }
         }
         let d = DMatrix::zeros(out.d.nrows(), out.d.ncols());

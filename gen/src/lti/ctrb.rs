@@ -13,7 +13,7 @@
 //! free, unlike the PBH measure, which a 20 Hz mode's `omega^2` in A dilutes) is below `WEAK_TOL`.
 //! Observability is the dual: the same on `(A^T, C^T)`.
 
-use super::{Lti, LtiError};
+use super::{Lti, LtiError, joined, poles, position_of};
 use crate::linalg::lyapunov;
 use crate::linalg::pbh::{Pbh, to_complex};
 use nalgebra::{Complex, DMatrix};
@@ -76,9 +76,9 @@ pub fn report(sys: &Lti, kind: Kind, channels: &[String]) -> Result<Report, LtiE
         channels
             .iter()
             .map(|c| {
-                names.iter().position(|n| n == c).ok_or_else(|| LtiError::Field {
+                position_of(names, c).ok_or_else(|| LtiError::Field {
                     field: if kind == Kind::Controllability { "--inputs".into() } else { "--outputs".into() },
-                    reason: format!("no channel named `{c}` (have {})", names.join(", ")),
+                    reason: format!("no channel named `{c}` (have {})", joined(names)),
                 })
             })
             .collect::<Result<_, _>>()?
@@ -94,7 +94,7 @@ pub fn report(sys: &Lti, kind: Kind, channels: &[String]) -> Result<Report, LtiE
     let ac = to_complex(&a);
     let bc = to_complex(&b);
     let mut modes = Vec::new();
-    for lambda in sys.poles() {
+    for lambda in poles(sys) {
         let shifted = DMatrix::<Complex<f64>>::identity(n, n) * lambda - &ac;
         let pbh = measure.measure(lambda);
         // Left eigenvector: the right singular vector of (lambda I - A)^H for its smallest value.
@@ -159,7 +159,7 @@ pub fn report(sys: &Lti, kind: Kind, channels: &[String]) -> Result<Report, LtiE
     });
     Ok(Report {
         kind: if kind == Kind::Controllability { "controllability" } else { "observability" },
-        channels: picked.iter().map(|&i| names[i].clone()).collect(),
+        channels: picked.iter().map(|&i| names[i].to_string()).collect(),
         tolerances: Tolerances { uncontrollable: UNCONTROLLABLE_TOL, weak: WEAK_TOL },
         kalman_rank,
         order: n,
@@ -189,7 +189,7 @@ mod tests {
             c,
             d: DMatrix::zeros(1, 1),
             dt: None,
-            states: (1..=4).map(|i| format!("x{i}")).collect(),
+            states: (1..=4).map(|i| format!("x{i}").into()).collect(),
             inputs: vec!["u".into()],
             outputs: vec!["y".into()],
         }

@@ -27,7 +27,7 @@ pub fn flexible_pitch(n_modes: usize) -> Lti {
         c: DMatrix::zeros(1, n),
         d: DMatrix::zeros(1, 1),
         dt: None,
-        states: (0..n).map(|i| format!("x{i}")).collect(),
+        states: (0..n).map(|i| format!("x{i}").into()).collect(),
         inputs: vec!["u".into()],
         outputs: vec!["y".into()],
     }

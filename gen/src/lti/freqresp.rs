@@ -337,9 +337,9 @@ mod tests {
         let (a, b, c) = (m(a), m(b), m(c));
         let d = DMatrix::zeros(c.nrows(), b.ncols());
         Lti {
-            states: vec![String::new(); a.nrows()],
-            inputs: vec![String::new(); b.ncols()],
-            outputs: vec![String::new(); c.nrows()],
+            states: vec!["".into(); a.nrows()],
+            inputs: vec!["".into(); b.ncols()],
+            outputs: vec!["".into(); c.nrows()],
             a,
             b,
             c,

@@ -45,7 +45,7 @@ const GRID_POINTS: usize = 4000;
 
 /// The frequency grid: log-spaced over the poles' range, plus points around lightly damped poles.
 pub fn grid(sys: &Lti) -> Vec<f64> {
-    let poles = sys.poles();
+    let poles = super::poles(sys);
     let to_s = |p: Complex<f64>| match sys.dt {
         None => p,
         Some(dt) => p.ln() / dt,
@@ -129,7 +129,7 @@ pub fn margins_with(sys: &Lti, mut eval: Evaluator) -> Result<Margins, LtiError>
     }
     let a_cl = &sys.a - &sys.b * (&sys.c / (1.0 + d));
     let cl = sorted_eigenvalues(&a_cl);
-    let stable = Lti::is_stable(&cl, sys.dt);
+    let stable = super::is_stable(&cl, sys.dt);
     let mut l = |w: f64| -> Result<Complex<f64>, LtiError> {
         let s = eval.point(w);
         Ok(eval.at(s)?[(0, 0)])

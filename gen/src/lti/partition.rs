@@ -11,7 +11,7 @@
 //! reduced this way at neighbouring schedule points share their states, which gain interpolation
 //! needs.
 
-use super::{Lti, LtiError};
+use super::{Lti, LtiError, Signal, joined};
 use nalgebra::DMatrix;
 
 /// How the dropped states leave.
@@ -22,7 +22,7 @@ pub enum Drop {
 }
 
 /// Reduces `sys` to the states named in `keep` (in the model's order).
-pub fn keep_states(sys: &Lti, keep: &[String], how: Drop) -> Result<Lti, LtiError> {
+pub fn keep_states(sys: &Lti, keep: &[Signal], how: Drop) -> Result<Lti, LtiError> {
     for k in keep {
         if !sys.states.contains(k) {
             return Err(LtiError::Field { field: "--keep".into(), reason: format!("no state named `{k}`") });
@@ -36,7 +36,7 @@ pub fn keep_states(sys: &Lti, keep: &[String], how: Drop) -> Result<Lti, LtiErro
     let all_in: Vec<usize> = (0..sys.b.ncols()).collect();
     let all_out: Vec<usize> = (0..sys.c.nrows()).collect();
     let (a11, b1, c1) = (pick(&sys.a, &kept, &kept), pick(&sys.b, &kept, &all_in), pick(&sys.c, &all_out, &kept));
-    let states: Vec<String> = kept.iter().map(|&i| sys.states[i].clone()).collect();
+    let states: Vec<Signal> = kept.iter().map(|&i| sys.states[i].clone()).collect();
     let (a, b, c, d) = match how {
         Drop::Truncate => (a11, b1, c1, sys.d.clone()),
         Drop::Residualize => {
@@ -47,10 +47,10 @@ pub fn keep_states(sys: &Lti, keep: &[String], how: Drop) -> Result<Lti, LtiErro
                 let svd = a22.clone().svd(false, false);
                 let (smax, smin) = (svd.singular_values.max(), svd.singular_values.min());
                 if smin <= 1e-10 * smax.max(1e-300) {
-                    let names: Vec<&str> = dropped.iter().map(|&i| sys.states[i].as_str()).collect();
+                    let names: Vec<Signal> = dropped.iter().map(|&i| sys.states[i].clone()).collect();
                     return Err(LtiError::Unsupported(format!(
                         "cannot residualize {}: the dropped block is singular (rigid-body or integrator states); keep them",
-                        names.join(", ")
+                        joined(&names)
                     )));
                 }
                 let inv =
@@ -68,7 +68,7 @@ pub fn keep_states(sys: &Lti, keep: &[String], how: Drop) -> Result<Lti, LtiErro
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModeBlock {
     pub omega_rad_s: f64,
-    pub states: Vec<String>,
+    pub states: Vec<Signal>,
 }
 
 /// The real modal form: A block diagonal with a 1x1 block per real eigenvalue and a
@@ -98,7 +98,8 @@ pub fn modal_form(sys: &Lti) -> Result<(Lti, Vec<ModeBlock>), LtiError> {
             for r in 0..n {
                 t[(r, col)] = u[(r, k)].re;
             }
-            blocks.push(ModeBlock { omega_rad_s: lam.norm(), states: vec![format!("mode{}", blocks.len() + 1)] });
+            blocks
+                .push(ModeBlock { omega_rad_s: lam.norm(), states: vec![format!("mode{}", blocks.len() + 1).into()] });
             col += 1;
         } else {
             // Its conjugate partner is consumed with it.
@@ -114,7 +115,7 @@ pub fn modal_form(sys: &Lti) -> Result<(Lti, Vec<ModeBlock>), LtiError> {
             let id = blocks.len() + 1;
             blocks.push(ModeBlock {
                 omega_rad_s: lam.norm(),
-                states: vec![format!("mode{id}_re"), format!("mode{id}_im")],
+                states: vec![format!("mode{id}_re").into(), format!("mode{id}_im").into()],
             });
             col += 2;
         }
@@ -188,7 +189,7 @@ mod tests {
 
     #[test]
     fn residualizing_the_fast_mode_keeps_its_static_gain() {
-        let keep = vec!["theta".to_string(), "q".to_string()];
+        let keep: Vec<Signal> = vec!["theta".into(), "q".into()];
         let r = keep_states(&model(), &keep, Drop::Residualize).unwrap();
         assert_eq!(r.states, keep);
         // The mode's static response to u is 2500/2500 = 1: it becomes feedthrough D = 1.
@@ -216,10 +217,10 @@ mod tests {
 
     #[test]
     fn rigid_states_are_not_residualized() {
-        let keep = vec!["eta".to_string(), "eta_dot".to_string()];
+        let keep: Vec<Signal> = vec!["eta".into(), "eta_dot".into()];
         let e = keep_states(&model(), &keep, Drop::Residualize).unwrap_err();
         assert!(e.to_string().contains("cannot residualize theta, q"), "{e}");
-        let e = keep_states(&model(), &["nope".to_string()], Drop::Truncate).unwrap_err();
+        let e = keep_states(&model(), &["nope".into()], Drop::Truncate).unwrap_err();
         assert!(e.to_string().contains("no state named `nope`"), "{e}");
     }
 }

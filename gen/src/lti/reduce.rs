@@ -12,7 +12,7 @@
 //! (the spectral projector `(I - sign(A))/2` spans the stable invariant subspace) and kept
 //! exactly, while only the stable part is reduced.
 
-use super::{Lti, LtiError, sorted_eigenvalues};
+use super::{Lti, LtiError, Signal, sorted_eigenvalues};
 use crate::linalg::lyapunov;
 use nalgebra::DMatrix;
 use serde::Serialize;
@@ -95,7 +95,7 @@ fn split(sys: &Lti) -> Result<(Lti, Lti), LtiError> {
         c: c.view((0, r0), (c.nrows(), len)).into_owned(),
         d,
         dt: sys.dt,
-        states: (0..len).map(|i| format!("x{}", r0 + i + 1)).collect(),
+        states: (0..len).map(|i| format!("x{}", r0 + i + 1).into()).collect(),
         inputs: sys.inputs.clone(),
         outputs: sys.outputs.clone(),
     };
@@ -211,8 +211,8 @@ pub fn reduce(sys: &Lti, method: Method, order: usize) -> Result<Reduced, LtiErr
     let mut cr = DMatrix::zeros(p, n);
     cr.view_mut((0, 0), (p, r)).copy_from(&c);
     cr.view_mut((0, r), (p, nu)).copy_from(&unstable.c);
-    let mut states: Vec<String> = (1..=r).map(|i| format!("balanced{i}")).collect();
-    states.extend((1..=nu).map(|i| format!("unstable{i}")));
+    let mut states: Vec<Signal> = (1..=r).map(|i| format!("balanced{i}").into()).collect();
+    states.extend((1..=nu).map(|i| format!("unstable{i}").into()));
     let system =
         Lti { a: ar, b: br, c: cr, d, dt: None, states, inputs: sys.inputs.clone(), outputs: sys.outputs.clone() };
     Ok(Reduced { error_bound: 2.0 * s.iter().skip(r).sum::<f64>(), hsv: s, system, unstable_states: nu })
@@ -229,7 +229,7 @@ mod tests {
             c: DMatrix::from_row_slice(1, n, c),
             d: DMatrix::from_element(1, 1, d),
             dt: None,
-            states: (0..n).map(|i| format!("x{i}")).collect(),
+            states: (0..n).map(|i| format!("x{i}").into()).collect(),
             inputs: vec!["u".into()],
             outputs: vec!["y".into()],
         }

@@ -14,7 +14,7 @@ use super::notch::cascade;
 use super::plane::PlaneLoop;
 use super::verify::{LoopMargins, Targets, verify};
 use crate::lti::connect::{diag, series};
-use crate::lti::{Lti, LtiError};
+use crate::lti::{Lti, LtiError, Signal};
 use nalgebra::DMatrix;
 use serde::Serialize;
 
@@ -33,18 +33,17 @@ pub struct Pd {
 impl Pd {
     /// Gains from the design model's rigid terms.
     pub fn place(design: &Lti, wn: f64) -> Result<Self, LtiError> {
-        let find = |prefix: &str| design.states.iter().position(|s| s.starts_with(prefix));
-        let (Some(theta), Some(rate)) = (find("theta_"), find("rate_")) else {
+        let find = |role: fn(&Signal) -> bool| design.states.iter().position(role);
+        let (Some(theta), Some(rate)) =
+            (find(|s| matches!(s, Signal::Attitude(_))), find(|s| matches!(s, Signal::Rate(_))))
+        else {
             return Err(LtiError::Unsupported("the design model has no attitude and rate".into()));
         };
         let mu_alpha = design.a[(rate, theta)];
         // At low frequency the gimbal (and a compliant actuator's nozzle) follows its command,
         // and the engine's inertia reaction to the command (the direct term in B) and to the
         // angles cancel: the static control moment is the sum of all of them.
-        let angle = |s: &str| {
-            (s.starts_with("gimbal_") && !s.starts_with("gimbal_rate_"))
-                || (s.starts_with("nozzle_") && !s.starts_with("nozzle_rate_"))
-        };
+        let angle = |s: &Signal| matches!(s, Signal::Gimbal { rate: false, .. } | Signal::Nozzle { rate: false, .. });
         let mu_c: f64 =
             (0..design.order()).filter(|&j| angle(&design.states[j])).map(|j| design.a[(rate, j)]).sum::<f64>()
                 + design.b[(rate, 0)];

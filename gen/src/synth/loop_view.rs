@@ -17,7 +17,7 @@ use super::sensitivity::Parameter;
 use super::verify;
 use crate::lti::ctrb::{self, Kind};
 use crate::lti::freqresp::{Evaluator, unwrapped_phase_deg};
-use crate::lti::{Lti, LtiError};
+use crate::lti::{Lti, LtiError, Signal};
 use crate::report::six_digits;
 use nalgebra::Complex;
 use plant_sim::dispersion::Dispersions;
@@ -70,7 +70,7 @@ pub struct PlaneView {
     pub filters: [Channel; 2],
     pub plant_order: usize,
     pub design_order: usize,
-    pub design_states: Vec<String>,
+    pub design_states: Vec<Signal>,
     pub modes: Vec<ModeView>,
 }
 
@@ -96,13 +96,13 @@ pub fn plane(
         .filters
         .each_ref()
         .map(|sections| Channel::new(&omegas.iter().map(|&w| cascade_at(sections, w, dt)).collect::<Vec<_>>()));
-    let input = [plane.plant.inputs[0].clone()];
+    let input = [plane.plant.inputs[0].to_string()];
     let ctrb = ctrb::report(&plane.plant, Kind::Controllability, &input)?;
     let obsv = plane
         .plant
         .outputs
         .iter()
-        .map(|o| ctrb::report(&plane.plant, Kind::Observability, std::slice::from_ref(o)))
+        .map(|o| ctrb::report(&plane.plant, Kind::Observability, &[o.to_string()]))
         .collect::<Result<Vec<_>, _>>()?;
     let spread = |kind: ModeKind| {
         dispersions

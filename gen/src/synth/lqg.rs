@@ -28,7 +28,7 @@ use super::notch::cascade;
 use super::plane::PlaneLoop;
 use crate::lti::c2d::c2d;
 use crate::lti::connect::{diag, series};
-use crate::lti::{Lti, LtiError};
+use crate::lti::{Lti, LtiError, Signal};
 use nalgebra::DMatrix;
 
 /// Attitude error that weighs as much as `DELTA_SCALE_RAD` of gimbal.
@@ -67,7 +67,7 @@ pub struct PlaneController {
     /// Measurements and command on the reference flight.
     pub y_ref: [f64; 2],
     pub u_ref: f64,
-    pub states: Vec<String>,
+    pub states: Vec<Signal>,
 }
 
 /// Sensor noise of the two channels (standard deviations).
@@ -103,19 +103,18 @@ pub fn design(
     let bw = d.b.columns(1, 1).into_owned();
     let mut q = DMatrix::zeros(n, n);
     for (i, s) in d.states.iter().enumerate() {
-        if s.starts_with("theta_") {
-            q[(i, i)] = THETA_SCALE_RAD.powi(-2);
-        } else if s.starts_with("rate_") {
-            q[(i, i)] = RATE_SCALE_RAD_S.powi(-2);
-        } else if s.starts_with("v_") {
-            q[(i, i)] = tuning.velocity_weight * VELOCITY_SCALE_M_S.powi(-2);
+        match s {
+            Signal::Attitude(_) => q[(i, i)] = THETA_SCALE_RAD.powi(-2),
+            Signal::Rate(_) => q[(i, i)] = RATE_SCALE_RAD_S.powi(-2),
+            Signal::Velocity(_) => q[(i, i)] = tuning.velocity_weight * VELOCITY_SCALE_M_S.powi(-2),
+            _ => {}
         }
     }
     let r = DMatrix::from_element(1, 1, tuning.rho / (DELTA_SCALE_RAD * DELTA_SCALE_RAD));
     let k = dlqr_gain(&d.a, &bu, &q, &r).map_err(|e| SynthError::Field("LQR".into(), e.to_string()))?;
     let mut w = &bw * bw.transpose() * WIND_ALPHA_RAD.powi(2) + &bu * bu.transpose() * COMMAND_NOISE_RAD.powi(2);
     for (i, s) in d.states.iter().enumerate() {
-        if s.starts_with("slosh_dot") {
+        if matches!(s, Signal::Slosh { rate: true, .. }) {
             w[(i, i)] += tuning.slosh_rate_noise_m_s.powi(2);
         }
     }
@@ -151,7 +150,7 @@ impl PlaneController {
             c: -&self.k,
             d: DMatrix::zeros(1, 2),
             dt: Some(dt),
-            states: self.states.iter().map(|s| format!("{s}_estimate")).collect(),
+            states: self.states.iter().map(|s| format!("{s}_estimate").into()).collect(),
             inputs: vec!["attitude".into(), "rate".into()],
             outputs: vec!["command".into()],
         };

@@ -94,8 +94,8 @@ pub fn cascade(sections: &[Biquad], dt: f64, name: &str) -> Lti {
         d: DMatrix::from_element(1, 1, 1.0),
         dt: Some(dt),
         states: Vec::new(),
-        inputs: vec![name.to_string()],
-        outputs: vec![name.to_string()],
+        inputs: vec![name.into()],
+        outputs: vec![name.into()],
     };
     sections.iter().enumerate().fold(unit, |acc, (k, q)| {
         let [b0, b1, b2] = q.b;
@@ -106,9 +106,9 @@ pub fn cascade(sections: &[Biquad], dt: f64, name: &str) -> Lti {
             c: DMatrix::from_row_slice(1, 2, &[b1 - b0 * a1, b2 - b0 * a2]),
             d: DMatrix::from_element(1, 1, b0),
             dt: Some(dt),
-            states: vec![format!("{name}_filter{}_w1", k + 1), format!("{name}_filter{}_w2", k + 1)],
-            inputs: vec![name.to_string()],
-            outputs: vec![name.to_string()],
+            states: vec![format!("{name}_filter{}_w1", k + 1).into(), format!("{name}_filter{}_w2", k + 1).into()],
+            inputs: vec![name.into()],
+            outputs: vec![name.into()],
         };
         // Both have one input and one output, sampled at dt: the connection cannot fail.
         series(&acc, &section).unwrap_or(acc)

@@ -14,21 +14,14 @@
 //! Because the coordinates are physical, design models at neighbouring schedule points share
 //! their states and the gains interpolate meaningfully.
 
-use crate::lti::Lti;
 use crate::lti::connect::{diag, series};
 use crate::lti::partition::{Drop, keep_states};
+use crate::lti::{FilterStage, Lti, Part, Signal, poles};
 use nalgebra::DMatrix;
 use plant_sim::linearize::Plane;
+pub use plant_sim::state_space::plane_name;
 use plant_sim::vehicle::Vehicle;
 use plant_sim::vehicle::spec::{Sensor, SensorKind};
-
-/// Name of a plane in the linearization's names.
-pub fn plane_name(plane: Plane) -> &'static str {
-    match plane {
-        Plane::Pitch => "pitch",
-        Plane::Yaw => "yaw",
-    }
-}
 
 /// A lightly damped mode of the loop plant.
 #[derive(Debug, Clone, PartialEq)]
@@ -61,11 +54,16 @@ pub struct PlaneLoop {
 
 /// The controller's sensors: the first INS (attitude) and the first rate gyro.
 pub fn controller_sensors(v: &Vehicle) -> Result<[&Sensor; 2], String> {
+    Ok(controller_sensor_indices(v)?.map(|i| &v.spec.sensors[i]))
+}
+
+/// Where the controller's sensors are in `[[sensors]]`.
+fn controller_sensor_indices(v: &Vehicle) -> Result<[usize; 2], String> {
     let find = |kind: SensorKind, what: &str| {
         v.spec
             .sensors
             .iter()
-            .find(|s| s.kind == kind)
+            .position(|s| s.kind == kind)
             .ok_or_else(|| format!("{}: the controller needs an {what} in [[sensors]]", v.file))
     };
     Ok([find(SensorKind::Ins, "attitude sensor (kind = \"ins\")")?, find(SensorKind::RateGyro, "rate gyro")?])
@@ -75,22 +73,27 @@ impl PlaneLoop {
     /// Extracts the plane's loop from a linearization (of one or both planes) at flight time t.
     pub fn new(v: &Vehicle, sys: &Lti, plane: Plane, burning: &[bool], t_s: f64) -> Result<Self, String> {
         let p = plane_name(plane);
-        let engines: Vec<String> = v.spec.engines.iter().map(|e| e.name.replace(' ', "_")).collect();
-        let active: Vec<&String> = engines.iter().zip(burning).filter(|(_, b)| **b).map(|(n, _)| n).collect();
+        let active: Vec<Part> = (v.spec.engines.iter().enumerate().zip(burning))
+            .filter(|(_, b)| **b)
+            .map(|((e, engine), _)| Part::new(e, &engine.name))
+            .collect();
         if active.is_empty() {
             return Err(format!("{}: no engine burns at t = {t_s} s: nothing to steer with", v.file));
         }
-        let [ins, gyro] = controller_sensors(v)?.map(|s| s.name.replace(' ', "_"));
-        let index = |names: &[String], want: &str| {
-            names.iter().position(|n| n == want).ok_or_else(|| format!("linear model has no `{want}`"))
+        let sensors = controller_sensor_indices(v)?;
+        let index = |signals: &[Signal], want: Signal| {
+            signals.iter().position(|s| *s == want).ok_or_else(|| format!("linear model has no `{want}`"))
         };
-        let tag = format!("_{p}_");
-        let rows: Vec<usize> = (0..sys.order()).filter(|&i| sys.states[i].contains(&tag)).collect();
-        let cols: Vec<usize> =
-            active.iter().map(|e| index(&sys.inputs, &format!("gimbal_cmd_{p}_rad_{e}"))).collect::<Result<_, _>>()?;
-        let outs =
-            [index(&sys.outputs, &format!("{ins}_{p}_rad"))?, index(&sys.outputs, &format!("{gyro}_{p}_rate_rad_s"))?];
-        let wind = index(&sys.inputs, &format!("wind_alpha_{p}_rad"))?;
+        let rows: Vec<usize> = (0..sys.order()).filter(|&i| sys.states[i].plane() == Some(plane)).collect();
+        let cols: Vec<usize> = (active.iter())
+            .map(|e| index(&sys.inputs, Signal::GimbalCommand { plane, engine: Some(e.clone()) }))
+            .collect::<Result<_, _>>()?;
+        let [ins, gyro] = sensors.map(|i| {
+            let sensor = &v.spec.sensors[i];
+            Signal::Measurement { plane, sensor: Part::new(i, &sensor.name), kind: sensor.kind }
+        });
+        let outs = [index(&sys.outputs, ins)?, index(&sys.outputs, gyro)?];
+        let wind = index(&sys.inputs, Signal::WindAlpha(plane))?;
         // Column 0: the command to every burning engine; column 1: the wind.
         let input = |m: &DMatrix<f64>, r: usize, k: usize| {
             if k == 0 { cols.iter().map(|&c| m[(r, c)]).sum::<f64>() } else { m[(r, wind)] }
@@ -102,22 +105,22 @@ impl PlaneLoop {
             d: DMatrix::from_fn(2, 2, |i, k| input(&sys.d, outs[i], k)),
             dt: None,
             states: rows.iter().map(|&i| sys.states[i].clone()).collect(),
-            inputs: vec![format!("gimbal_cmd_{p}_rad"), format!("wind_alpha_{p}_rad")],
+            inputs: vec![Signal::GimbalCommand { plane, engine: None }, Signal::WindAlpha(plane)],
             outputs: outs.iter().map(|&i| sys.outputs[i].clone()).collect(),
         };
         let err = |e: crate::lti::LtiError| format!("t = {t_s} s, {p}: design model: {e}");
-        let plant = series(&plant, &diag(&controller_sensors(v)?.map(|s| sensor_channel(s, p)))).map_err(err)?;
-        let named = |keep: &dyn Fn(&str) -> bool| plant.states.iter().filter(|s| keep(s)).cloned().collect::<Vec<_>>();
-        let controlled = |s: &str| {
-            s.starts_with("theta_")
-                || s.starts_with("rate_")
-                || s.starts_with("v_")
-                || (s.starts_with("slosh") && s.ends_with("_1"))
-                || active
-                    .iter()
-                    .any(|e| (s.starts_with("gimbal") || s.starts_with("nozzle")) && s.ends_with(e.as_str()))
+        let channels =
+            sensors.map(|i| sensor_channel(Part::new(i, &v.spec.sensors[i].name), &v.spec.sensors[i], plane));
+        let plant = series(&plant, &diag(&channels)).map_err(err)?;
+        let named =
+            |keep: &dyn Fn(&Signal) -> bool| plant.states.iter().filter(|s| keep(s)).cloned().collect::<Vec<_>>();
+        let controlled = |s: &Signal| match s {
+            Signal::Attitude(_) | Signal::Rate(_) | Signal::Velocity(_) => true,
+            Signal::Slosh { harmonic, .. } => *harmonic == 1,
+            Signal::Gimbal { engine, .. } | Signal::Nozzle { engine, .. } => active.contains(engine),
+            _ => false,
         };
-        let flexible = |s: &str| s.starts_with("eta_") || s.starts_with("sensor_");
+        let flexible = |s: &Signal| matches!(s, Signal::Bending { .. } | Signal::SensorFilter { .. });
         let without_drift =
             keep_states(&plant, &named(&|s| controlled(s) || flexible(s)), Drop::Truncate).map_err(err)?;
         let design = keep_states(&without_drift, &named(&controlled), Drop::Residualize).map_err(err)?;
@@ -138,8 +141,9 @@ impl PlaneLoop {
 /// navigation solution). The plant runs that low-pass at the sensor's sample rate, many times the
 /// loop's frequencies; here it is the continuous lag it discretizes. Unit gain at rest: the
 /// design model residualizes these states.
-fn sensor_channel(sensor: &Sensor, plane: &str) -> Lti {
-    let label = format!("sensor_{plane}_{}", sensor.name.replace(' ', "_"));
+fn sensor_channel(part: Part, sensor: &Sensor, plane: Plane) -> Lti {
+    let state = |stage| Signal::SensorFilter { plane, sensor: part.clone(), stage };
+    let raw = || vec![Signal::from(sensor.name.as_str())];
     let mut stages = Vec::new();
     if let Some(f_hz) = sensor.anti_alias_hz {
         let w = std::f64::consts::TAU * f_hz;
@@ -149,9 +153,9 @@ fn sensor_channel(sensor: &Sensor, plane: &str) -> Lti {
             c: DMatrix::from_row_slice(1, 2, &[1.0, 0.0]),
             d: DMatrix::zeros(1, 1),
             dt: None,
-            states: vec![format!("{label}_anti_alias"), format!("{label}_anti_alias_rate")],
-            inputs: vec![sensor.name.clone()],
-            outputs: vec![sensor.name.clone()],
+            states: vec![state(FilterStage::AntiAlias), state(FilterStage::AntiAliasRate)],
+            inputs: raw(),
+            outputs: raw(),
         });
     }
     if sensor.kind != SensorKind::Ins {
@@ -162,9 +166,9 @@ fn sensor_channel(sensor: &Sensor, plane: &str) -> Lti {
             c: DMatrix::from_element(1, 1, 1.0),
             d: DMatrix::zeros(1, 1),
             dt: None,
-            states: vec![format!("{label}_bandwidth")],
-            inputs: vec![sensor.name.clone()],
-            outputs: vec![sensor.name.clone()],
+            states: vec![state(FilterStage::Bandwidth)],
+            inputs: raw(),
+            outputs: raw(),
         });
     }
     let through = Lti {
@@ -174,8 +178,8 @@ fn sensor_channel(sensor: &Sensor, plane: &str) -> Lti {
         d: DMatrix::from_element(1, 1, 1.0),
         dt: None,
         states: Vec::new(),
-        inputs: vec![sensor.name.clone()],
-        outputs: vec![sensor.name.clone()],
+        inputs: raw(),
+        outputs: raw(),
     };
     stages.iter().fold(through, |chain, stage| series(&chain, stage).expect("one input, one output"))
 }
@@ -183,25 +187,23 @@ fn sensor_channel(sensor: &Sensor, plane: &str) -> Lti {
 /// The lightly damped modes: each oscillator of the model (a bending or slosh coordinate and its
 /// rate) gives its uncoupled frequency, and the coupled eigenvalue nearest to it carries its name.
 fn plant_modes(plant: &Lti) -> Vec<PlantMode> {
-    let poles: Vec<_> = plant.poles().into_iter().filter(|p| p.im > 0.0).collect();
+    let poles: Vec<_> = poles(plant).into_iter().filter(|p| p.im > 0.0).collect();
     let mut taken = vec![false; poles.len()];
     let mut modes = Vec::new();
     for (i, s) in plant.states.iter().enumerate() {
-        let (kind, name) = if let Some(k) = s.strip_prefix("eta_").and_then(|r| r.rsplit('_').next()) {
-            if s.starts_with("eta_dot") {
-                continue;
-            }
-            (ModeKind::Bending, format!("bending {k}"))
-        } else if let Some(rest) = s.strip_prefix("slosh_").filter(|_| !s.starts_with("slosh_dot")) {
-            // slosh_<plane>_m_<tank>_<harmonic>
-            let label = rest.split_once("_m_").map_or(rest, |(_, l)| l);
-            let (tank, h) = label.rsplit_once('_').unwrap_or((label, "1"));
-            (ModeKind::Slosh, format!("slosh {tank} {h}"))
-        } else {
-            continue;
+        let (kind, name) = match s {
+            Signal::Bending { mode, rate: false, .. } => (ModeKind::Bending, format!("bending {mode}")),
+            Signal::Slosh { tank, harmonic, rate: false, .. } => (ModeKind::Slosh, format!("slosh {tank} {harmonic}")),
+            _ => continue,
         };
-        let Some(rate) = plant.states.get(i + 1) else { continue };
-        if !rate.contains("dot") {
+        let rate_follows = match (s, plant.states.get(i + 1)) {
+            (Signal::Bending { mode, .. }, Some(Signal::Bending { mode: m, rate: true, .. })) => mode == m,
+            (Signal::Slosh { tank, harmonic, .. }, Some(Signal::Slosh { tank: t, harmonic: h, rate: true, .. })) => {
+                tank == t && harmonic == h
+            }
+            _ => false,
+        };
+        if !rate_follows {
             continue;
         }
         let stiffness = -plant.a[(i + 1, i)];

@@ -24,7 +24,7 @@
 use super::lqg::PlaneController;
 use super::plane::PlaneLoop;
 use super::verify::{Targets, verify};
-use crate::lti::{Lti, LtiError};
+use crate::lti::{Lti, LtiError, Signal};
 use plant_sim::model::AeroError;
 use serde::Serialize;
 
@@ -66,42 +66,44 @@ pub fn perturb(plant: &Lti, parameter: Parameter, factor: f64) -> Lti {
     let mut p = plant.clone();
     let n = p.order();
     // Oscillator pairs (coordinate, its rate) of a kind.
-    let pairs = |prefix: &str, rate: &str| -> Vec<usize> {
+    let pairs = |kind: fn(&Signal) -> bool| -> Vec<usize> {
         (0..n.saturating_sub(1))
-            .filter(|&i| {
-                plant.states[i].starts_with(prefix)
-                    && !plant.states[i].starts_with(rate)
-                    && plant.states[i + 1].starts_with(rate)
-            })
+            .filter(|&i| kind(&plant.states[i]) && plant.states[i].rate().as_ref() == Some(&plant.states[i + 1]))
             .collect()
     };
+    let bending = |s: &Signal| matches!(s, Signal::Bending { .. });
+    let slosh = |s: &Signal| matches!(s, Signal::Slosh { .. });
     match parameter {
         Parameter::BendingFrequency => {
-            for i in pairs("eta_", "eta_dot") {
+            for i in pairs(bending) {
                 p.a[(i + 1, i)] *= factor * factor;
             }
         }
         Parameter::ModalDamping => {
-            for i in pairs("eta_", "eta_dot") {
+            for i in pairs(bending) {
                 p.a[(i + 1, i + 1)] *= factor;
             }
         }
         Parameter::SloshFrequency => {
-            for i in pairs("slosh_", "slosh_dot") {
+            for i in pairs(slosh) {
                 p.a[(i + 1, i)] *= factor * factor;
             }
         }
         Parameter::SloshDamping => {
-            for i in pairs("slosh_", "slosh_dot") {
+            for i in pairs(slosh) {
                 p.a[(i + 1, i + 1)] *= factor;
             }
         }
         Parameter::CnAlpha | Parameter::CenterOfPressure => {}
         Parameter::ActuatorBandwidth | Parameter::Thrust => {
-            for g in pairs("gimbal_", "gimbal_rate_") {
-                let nozzle = plant.states[g]
-                    .strip_prefix("gimbal_")
-                    .and_then(|rest| plant.states.iter().position(|s| s.strip_prefix("nozzle_") == Some(rest)));
+            for g in pairs(|s| matches!(s, Signal::Gimbal { .. })) {
+                let nozzle = match &plant.states[g] {
+                    Signal::Gimbal { plane, engine, .. } => {
+                        let of = Signal::Nozzle { plane: *plane, engine: engine.clone(), rate: false };
+                        plant.states.iter().position(|s| *s == of)
+                    }
+                    _ => None,
+                };
                 if let Some(nz) = nozzle {
                     perturb_compliant(&mut p, parameter, factor, g, nz);
                     continue;
