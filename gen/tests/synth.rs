@@ -29,6 +29,30 @@ fn pitch_loop_at(t: f64) -> (Vehicle, PlaneLoop) {
     (v, pl)
 }
 
+/// Roles, not names: an idle engine whose name ends with the burning engine's name (which the
+/// suffix matching of state names this replaced took for the burning one) stays out of the
+/// design model, and the loop is the nominal one.
+#[test]
+fn an_idle_engine_named_like_the_burning_one_stays_out_of_the_design_model() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher");
+    let text = std::fs::read_to_string(dir.join("kestrel2.toml")).unwrap();
+    assert!(text.contains("\"S2 vacuum engine\"") && text.contains("\"S1 engine cluster\""));
+    let v = Vehicle::from_text(&text.replace("S2 vacuum engine", "upper S1 engine cluster"), "kestrel2.toml", &dir)
+        .unwrap();
+    let idle = v.spec.engines.iter().position(|e| e.name == "upper S1 engine cluster").unwrap();
+    let model = Model::new(&v);
+    assert!(!model.burn.burning_at(60.0)[idle]);
+    let lin = lvgen::linearize::along_reference(&model, &[60.0], &[Plane::Pitch], 4).unwrap();
+    let pl = PlaneLoop::new(&v, &lin.models[0].system, Plane::Pitch, &model.burn.burning_at(60.0), 60.0).unwrap();
+    let (_, nominal) = pitch_loop_at(60.0);
+    assert_eq!(pl.design.order(), nominal.design.order(), "{:?}", pl.design.states);
+    assert!(pl.design.states.iter().all(|s| !matches!(
+        s,
+        Signal::Gimbal { engine, .. } | Signal::Nozzle { engine, .. } if engine.index == idle
+    )));
+    assert_eq!(pl.design.a, nominal.design.a);
+}
+
 /// Matches two eigenvalue lists one to one within `tol` (relative to 1).
 fn same_spectrum(mut a: Vec<Complex<f64>>, mut b: Vec<Complex<f64>>, tol: f64) {
     assert_eq!(a.len(), b.len());
