@@ -112,8 +112,12 @@ impl Modal {
 #[derive(Debug, Clone)]
 pub struct Evaluator {
     modal: Option<Modal>,
-    h: DMatrix<f64>,
-    bq: DMatrix<f64>,
+    /// `-H` row-major (zero below the subdiagonal) and `Q^T B` row-major, complex: each
+    /// evaluation starts from copies of them.
+    minus_h: Vec<Complex<f64>>,
+    bq: Vec<Complex<f64>>,
+    order: usize,
+    inputs: usize,
     cq: DMatrix<f64>,
     d: DMatrix<f64>,
     pub dt: Option<f64>,
@@ -162,9 +166,17 @@ impl Evaluator {
         let cq = &sys.c * &q;
         let scale = h.iter().fold(0.0_f64, |m, v| m.max(v.abs())).max(1.0);
         let m = sys.b.ncols();
+        let minus_h = (0..n * n)
+            .map(|k| {
+                let (i, j) = (k / n, k % n);
+                Complex::new(if j + 1 < i { 0.0 } else { -h[(i, j)] }, 0.0)
+            })
+            .collect();
         Self {
-            h,
-            bq,
+            minus_h,
+            bq: (0..n * m).map(|k| Complex::new(bq[(k / m, k % m)], 0.0)).collect(),
+            order: n,
+            inputs: m,
             cq,
             d: sys.d.clone(),
             dt: sys.dt,
@@ -216,7 +228,7 @@ impl Evaluator {
 
     fn empty(sys: &Lti) -> Self {
         Self {
-            bq: DMatrix::zeros(0, sys.b.ncols()),
+            inputs: sys.b.ncols(),
             cq: DMatrix::zeros(sys.c.nrows(), 0),
             d: sys.d.clone(),
             dt: sys.dt,
@@ -227,8 +239,10 @@ impl Evaluator {
     fn empty_chain() -> Self {
         Self {
             modal: None,
-            h: DMatrix::zeros(0, 0),
-            bq: DMatrix::zeros(0, 0),
+            minus_h: Vec::new(),
+            bq: Vec::new(),
+            order: 0,
+            inputs: 0,
             cq: DMatrix::zeros(0, 0),
             d: DMatrix::zeros(0, 0),
             dt: None,
@@ -260,23 +274,15 @@ impl Evaluator {
             }
             return Ok(g * Complex::new(self.gain, 0.0));
         }
-        let n = self.h.nrows();
-        let m = self.bq.ncols();
+        let (n, m) = (self.order, self.inputs);
         let p = self.cq.nrows();
         let w = &mut self.work;
+        w.copy_from_slice(&self.minus_h);
         for i in 0..n {
-            for j in 0..n {
-                let v = if j + 1 < i { 0.0 } else { -self.h[(i, j)] };
-                w[i * n + j] = Complex::new(v, 0.0);
-            }
             w[i * n + i] += s;
         }
         let r = &mut self.rhs;
-        for i in 0..n {
-            for k in 0..m {
-                r[i * m + k] = Complex::new(self.bq[(i, k)], 0.0);
-            }
-        }
+        r.copy_from_slice(&self.bq);
         // Squared magnitudes throughout: no square root (hypot) per element.
         let tiny = (1e-14 * (self.scale + s.norm())).powi(2);
         // Eliminate the subdiagonal: rows k and k+1 only.
