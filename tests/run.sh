@@ -21,7 +21,8 @@ command -v chromium >/dev/null || need+=(chromium)
 # Debian's Rust must be as new as the firmware's crates ask (nalgebra 0.35: rustc 1.89); a stale
 # package index offers an older one (bookworm's 1.85), so the index is refreshed before installing.
 debian_rust_min=1.89
-debian_rust=$(/usr/bin/rustc --version 2>/dev/null | awk '{print $2}')
+# (No Debian rustc at all on a fresh machine: under pipefail the pipeline's 127 would stop the run.)
+debian_rust=$(/usr/bin/rustc --version 2>/dev/null | awk '{print $2}' || true)
 debian_rust_ok() {
   [ -n "$debian_rust" ] && [ -d /usr/lib/rustlib/src/rust/library ] &&
     [ "$(printf '%s\n' "$debian_rust_min" "$debian_rust" | sort -V | head -1)" = "$debian_rust_min" ]
