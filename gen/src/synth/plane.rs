@@ -196,13 +196,7 @@ fn plant_modes(plant: &Lti) -> Vec<PlantMode> {
             Signal::Slosh { tank, harmonic, rate: false, .. } => (ModeKind::Slosh, format!("slosh {tank} {harmonic}")),
             _ => continue,
         };
-        let rate_follows = match (s, plant.states.get(i + 1)) {
-            (Signal::Bending { mode, .. }, Some(Signal::Bending { mode: m, rate: true, .. })) => mode == m,
-            (Signal::Slosh { tank, harmonic, .. }, Some(Signal::Slosh { tank: t, harmonic: h, rate: true, .. })) => {
-                tank == t && harmonic == h
-            }
-            _ => false,
-        };
+        let rate_follows = plant.states.get(i + 1) == s.rate().as_ref();
         if !rate_follows {
             continue;
         }
