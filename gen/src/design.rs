@@ -6,11 +6,11 @@
 //! the tables fc-core runs. Everything is computed before anything is written; the files are then
 //! written atomically, so a failed run leaves no partial set.
 
-use crate::linearize::{Linearization, Reference, along_reference};
+use crate::linearize::{Linearization, Reference, along_reference, along_reference_on};
 use crate::lti::Lti;
 use crate::lti::freqresp::unwrapped_phase_deg;
 use crate::synth::classical::Pd;
-use crate::synth::dispersed::{self, AeroExtreme, Driver, PointDraws};
+use crate::synth::dispersed::{self, Driver, FlownExtreme, PointDraws};
 use crate::synth::loop_view::{self, PlaneView};
 use crate::synth::lqg::{Noise, PlaneController, Tuning};
 use crate::synth::notch::Biquad;
@@ -22,6 +22,8 @@ use fc_core::filter::Coefficients;
 use fc_core::msg::MAX_GYROS;
 use fc_core::table::{self, Limits, PlaneGains, Point, ProgramPoint};
 use plant_sim::Model;
+use plant_sim::coefficients::ModeGrid;
+use plant_sim::dispersion::{dispersed_coefficients, dispersed_model};
 use plant_sim::linearize::Plane;
 use plant_sim::vehicle::spec::SensorKind;
 use rayon::prelude::*;
@@ -345,12 +347,12 @@ pub fn run(model: &Model, progress: Progress) -> Result<Outcome, String> {
             .map_err(|e| format!("{}, {} plane: sensitivity: {e}", v.file, plane_name(plane)))?;
         sensitivities.extend(cases.into_iter().flatten());
     }
-    progress("aerodynamic sensitivity: the vehicle flown again with changed normal force");
-    let (aero_cases, aero_extremes) = aero_sensitivity(model, &times, schedules, &extremes, dt, &dispersed_targets)?;
-    sensitivities.extend(aero_cases);
+    progress("the vehicle flown again with changed aerodynamics, slosh masses and inertia");
+    let (flown_cases, flown_extremes) = flown_again(model, &times, schedules, &extremes, dt, &dispersed_targets)?;
+    sensitivities.extend(flown_cases);
     sensitivities.sort_by(|a, b| a.worst_slack.total_cmp(&b.worst_slack));
     progress("dispersed Monte Carlo: every parameter drawn at once");
-    let dispersed = monte_carlo(model, point_loops, schedules, &aero_extremes, dt)?;
+    let dispersed = monte_carlo(model, point_loops, schedules, &flown_extremes, dt)?;
     let (tables_bin, tables_json) = tables(model, &synthesis)?;
     progress("the f32 tables verified again");
     let f32_tables = verify_tables(&tables_bin, schedules, point_loops, dt, &targets)?;
@@ -471,26 +473,32 @@ fn verify_tables(
     })
 }
 
-/// The aerodynamic cases of the sensitivity study: per case the vehicle is flown and linearized
-/// again at the schedule points with the changed normal force, and each point's controller is
-/// verified on that plant. The changed plants are kept for the dispersed Monte Carlo.
-fn aero_sensitivity(
+/// The cases of the sensitivity study that act through many terms of the linear model
+/// (`Parameter::is_flown_again`): per case the vehicle with that one parameter changed
+/// (`plant_sim::dispersion`, the definition a campaign's flights use) is flown and linearized
+/// again at the schedule points, and each point's controller is verified on that plant. The
+/// changed plants are kept for the dispersed Monte Carlo. The modes are solved once: the
+/// parameters do not change the structure.
+fn flown_again(
     model: &Model,
     times: &[f64],
     schedules: &[PlaneSchedule],
     extremes: &[(Parameter, f64)],
     dt: f64,
     targets: &Targets,
-) -> Result<(Vec<Sensitivity>, Vec<AeroExtreme>), String> {
+) -> Result<(Vec<Sensitivity>, Vec<FlownExtreme>), String> {
     let v = model.vehicle;
-    let aero: Vec<(Parameter, f64)> = extremes.iter().copied().filter(|(p, _)| p.is_aerodynamic()).collect();
-    let per_case = aero
+    let flown: Vec<(Parameter, f64)> = extremes.iter().copied().filter(|(p, _)| p.is_flown_again()).collect();
+    let grid = ModeGrid::new(model, v.spec.design.bending_modes).map_err(|e| format!("{}: {e}", v.file))?;
+    let per_case = flown
         .par_iter()
         .map(|&(parameter, factor)| {
-            let mut changed = model.clone();
-            changed.aero_error = sensitivity::aero_error(parameter, factor);
-            let lin = along_reference(&changed, times, &[Plane::Pitch, Plane::Yaw], v.spec.design.bending_modes)
-                .map_err(|e| e.to_string())?;
+            let mut values = Parameter::ALL.map(Parameter::nominal);
+            values[parameter.index()] = factor;
+            let coefficients = dispersed_coefficients(model, &grid, &values);
+            let lin =
+                along_reference_on(&dispersed_model(model, &values), &coefficients, times, &[Plane::Pitch, Plane::Yaw])
+                    .map_err(|e| e.to_string())?;
             let mut out = Vec::new();
             let mut loops: [Vec<PlaneLoop>; 2] = [Vec::new(), Vec::new()];
             for ((plane, schedule), plane_loops) in
@@ -503,11 +511,11 @@ fn aero_sensitivity(
                     plane_loops.push(l);
                 }
             }
-            Ok((out, AeroExtreme { parameter, value: factor, loops }))
+            Ok((out, FlownExtreme { parameter, value: factor, loops }))
         })
         .collect::<Result<Vec<_>, String>>()
-        .map_err(|e| format!("{}: aerodynamic sensitivity: {e}", v.file))?;
-    let (cases, extremes): (Vec<Vec<Sensitivity>>, Vec<AeroExtreme>) = per_case.into_iter().unzip();
+        .map_err(|e| format!("{}: sensitivity of the vehicle flown again: {e}", v.file))?;
+    let (cases, extremes): (Vec<Vec<Sensitivity>>, Vec<FlownExtreme>) = per_case.into_iter().unzip();
     Ok((cases.into_iter().flatten().collect(), extremes))
 }
 
@@ -516,7 +524,7 @@ fn monte_carlo(
     model: &Model,
     point_loops: &[Vec<PlaneLoop>],
     schedules: &[PlaneSchedule],
-    aero: &[AeroExtreme],
+    flown: &[FlownExtreme],
     dt: f64,
 ) -> Result<DispersedReport, String> {
     let v = model.vehicle;
@@ -528,7 +536,7 @@ fn monte_carlo(
         .map(|&(p, i)| {
             let point = &schedules[p].points[i];
             let extremes: Vec<(Parameter, f64, &Lti)> =
-                aero.iter().map(|a| (a.parameter, a.value, &a.loops[p][i].plant)).collect();
+                flown.iter().map(|a| (a.parameter, a.value, &a.loops[p][i].plant)).collect();
             let draws = dispersed::values(d, i, p);
             let plane = plane_name([Plane::Pitch, Plane::Yaw][p]);
             dispersed::at_point(&point_loops[p][i], &extremes, &point.controller, dt, &targets, &draws)

@@ -43,17 +43,27 @@ pub fn along_reference(
     planes: &[Plane],
     modes: usize,
 ) -> Result<Reference, ModelError> {
+    along_reference_on(model, &Coefficients::new(model, modes)?, times_s, planes)
+}
+
+/// [`along_reference`] of the vehicle with the given coefficients (a dispersed vehicle's, on
+/// modes solved once).
+pub fn along_reference_on(
+    model: &Model,
+    coefficients: &Coefficients,
+    times_s: &[f64],
+    planes: &[Plane],
+) -> Result<Reference, ModelError> {
     let mut times = times_s.to_vec();
     times.sort_by(f64::total_cmp);
     for &t in &times {
         model.check_time(t)?;
     }
-    let coefficients = Coefficients::new(model, modes)?;
     let mut scenario = Scenario::nominal(model, times.last().copied().unwrap_or(0.0));
     scenario.sensor_noise = false;
     let period = scenario.controller_period_us;
-    let mut controller = Baseline::new(model, &coefficients, period as f64 * 1e-6);
-    let mut sim = Simulation::new(model, &coefficients, scenario);
+    let mut controller = Baseline::new(model, coefficients, period as f64 * 1e-6);
+    let mut sim = Simulation::new(model, coefficients, scenario);
     let mut out = Vec::with_capacity(times.len());
     for &t in &times {
         let (frame, command) = sim.advance_to((t * 1e6).round() as u64, &mut controller, None);

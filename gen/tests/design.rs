@@ -179,14 +179,18 @@ fn margins_cover_every_point_and_midpoint_of_both_planes() {
     }
     assert_eq!(m["violations"].as_array().unwrap().len(), listed);
     assert_eq!(m["meets_targets"].as_bool().unwrap(), listed == 0);
-    // 31 points x 2 planes x 13 cases (the dispersions' extremes), worst first.
+    // 31 points x 2 planes x 17 cases (the dispersions' extremes: both of eight parameters, the
+    // lower of the two damping factors and the actuator bandwidth), worst first; 8 of them flown
+    // again (both extremes of the normal-force slope, the centre of pressure, the slosh masses
+    // and the inertia).
     let s = m["sensitivity"].as_array().unwrap();
-    assert_eq!(s.len(), 31 * 2 * 13);
-    let aero = s.iter().filter(|c| c["parameter"] == "cn_alpha" || c["parameter"] == "center_of_pressure").count();
-    assert_eq!(aero, 31 * 2 * 4);
+    assert_eq!(s.len(), 31 * 2 * 17);
+    let flown = ["cn_alpha", "center_of_pressure", "slosh_mass", "inertia"];
+    let flown = s.iter().filter(|c| flown.iter().any(|f| c["parameter"] == *f)).count();
+    assert_eq!(flown, 31 * 2 * 8);
     let slack: Vec<f64> = s.iter().map(|c| c["worst_slack"].as_f64().unwrap()).collect();
     assert!(slack.windows(2).all(|w| w[0] <= w[1]));
-    // The dispersed Monte Carlo: every point and plane, the run's draws of 8 parameters each,
+    // The dispersed Monte Carlo: every point and plane, the run's draws of 10 parameters each,
     // and every parameter ranked.
     let d = &m["dispersed"];
     let points = d["points"].as_array().unwrap();
@@ -194,9 +198,9 @@ fn margins_cover_every_point_and_midpoint_of_both_planes() {
     for p in points {
         let draws = p["draws"].as_array().unwrap();
         assert_eq!(draws.len(), DRAWS);
-        assert!(draws.iter().all(|x| x["values"].as_array().unwrap().len() == 8 && x["worst_slack"].is_number()));
+        assert!(draws.iter().all(|x| x["values"].as_array().unwrap().len() == 10 && x["worst_slack"].is_number()));
     }
-    assert_eq!(d["drivers"].as_array().unwrap().len(), 8);
+    assert_eq!(d["drivers"].as_array().unwrap().len(), 10);
 }
 
 /// A second run, on one thread where the first had two (the parallel loops over points,

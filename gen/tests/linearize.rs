@@ -22,7 +22,7 @@
 //! late in the burn), the central-difference error and the coefficients being taken at mid-step
 //! (0.5 ms later) in the simulation.
 
-use lvgen::linearize::along_reference;
+use lvgen::linearize::{along_reference, along_reference_on};
 use lvgen::lti::{Signal, poles, position_of};
 use plant_sim::coefficients::{AeroSums, Coefficients, Sample};
 use plant_sim::linearize::Plane;
@@ -52,11 +52,39 @@ fn numeric_linearization_matches_the_analytic_pitch_plane_model() {
     let model = Model::new(&v);
     let times = [30.0, 60.0, 100.0];
     let lins = along_reference(&model, &times, &[Plane::Pitch], 4).unwrap().models;
-    let co = Coefficients::new(&model, 4).unwrap();
+    matches_the_analytic_model(&model, &Coefficients::new(&model, 4).unwrap(), &lins);
+}
+
+/// The vehicle flown again with dispersed slosh masses, inertia and normal force (what `gen
+/// design` does for the parameters that act through many terms) is linearized to the analytic
+/// model of its own coefficients: the dispersion means exactly the pendulum masses, the inertia
+/// and the strips the analytic model reads.
+#[test]
+fn a_vehicle_flown_again_with_dispersed_coefficients_matches_the_analytic_model() {
+    use plant_sim::coefficients::ModeGrid;
+    use plant_sim::dispersion::{Parameter, dispersed_coefficients, dispersed_model};
+    let v = Vehicle::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher/kestrel2.toml")).unwrap();
+    let model = Model::new(&v);
+    let mut values = Parameter::ALL.map(Parameter::nominal);
+    for (p, x) in [(Parameter::SloshMass, 1.2), (Parameter::Inertia, 0.85), (Parameter::CnAlpha, 1.1)] {
+        values[p.index()] = x;
+    }
+    values[Parameter::CenterOfPressure.index()] = 0.3;
+    let co = dispersed_coefficients(&model, &ModeGrid::new(&model, 4).unwrap(), &values);
+    let dispersed = dispersed_model(&model, &values);
+    let lins = along_reference_on(&dispersed, &co, &[30.0, 60.0, 100.0], &[Plane::Pitch]).unwrap().models;
+    // A linearization on the nominal coefficients would miss the inertia's 15 % by far more
+    // than the 5e-4 tolerance.
+    matches_the_analytic_model(&dispersed, &co, &lins);
+}
+
+/// Asserts `lins` (pitch-plane models of `model` flown on `co`) against the analytic model.
+fn matches_the_analytic_model(model: &Model, co: &Coefficients, lins: &[lvgen::linearize::Linearization]) {
+    let v = model.vehicle;
     let engine_index = 1; // the first-stage cluster
     let eng = &v.spec.engines[engine_index];
     let en = eng.name.replace(' ', "_");
-    for lin in &lins {
+    for lin in lins {
         let t = lin.time_s;
         let sys = &lin.system;
         let cond = lin.condition;
@@ -71,7 +99,7 @@ fn numeric_linearization_matches_the_analytic_pitch_plane_model() {
         let s1 = x_cg * sums.s0 - sums.s1;
         let s2 = x_cg * x_cg * sums.s0 - 2.0 * x_cg * sums.s1 + sums.s2;
         let thrust = engine::thrust_at_pressure_n(
-            model.burn.thrust_vac_n(&v, engine_index, t + 0.0005),
+            model.burn.thrust_vac_n(v, engine_index, t + 0.0005),
             eng.exit_area_m2,
             air.pressure_pa,
         );

@@ -356,12 +356,10 @@ fn the_dispersed_monte_carlo_is_reproducible_and_ranks_what_breaks_it() {
     let text = std::fs::read_to_string(&path).unwrap();
     let off = |p: &str| format!("{p} = {{ distribution = \"uniform\", low = 1.0, high = 1.0 }}\n");
     let table = format!(
-        "[dispersions]\nseed = 7\ndraws = 24\nbending_frequency = {{ distribution = \"uniform\", low = 0.3, high = 1.0 }}\n{}{}{}{}{}center_of_pressure_m = {{ distribution = \"uniform\", low = 0.0, high = 0.0 }}\n",
-        off("modal_damping"),
-        off("slosh_damping"),
-        off("actuator_bandwidth"),
-        off("thrust"),
-        off("cn_alpha"),
+        "[dispersions]\nseed = 7\ndraws = 24\nbending_frequency = {{ distribution = \"uniform\", low = 0.3, high = 1.0 }}\n{}center_of_pressure_m = {{ distribution = \"uniform\", low = 0.0, high = 0.0 }}\n",
+        ["modal_damping", "slosh_damping", "slosh_mass", "actuator_bandwidth", "thrust", "inertia", "cn_alpha"]
+            .map(off)
+            .concat(),
     );
     // The example's own table out, this one in.
     let (before, after) = text.split_once("[dispersions]\n").unwrap();

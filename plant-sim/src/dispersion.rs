@@ -6,14 +6,16 @@
 //! the centre of pressure, a shift in metres aft (nominal 0). Defaults, from launch-vehicle
 //! practice before flight (the anchors; Frosch & Vallely, *Saturn AS-501/S-IC flight
 //! control system design*, J. Spacecraft 4, 1967, carried similar bands): bending frequencies
-//! +-20 %, modal and slosh damping down to half, slosh frequencies +-10 %, actuator bandwidth down
-//! to 70 %, thrust +-5 % (a truncated normal of sigma 1/60), normal-force slope +-20 % and centre
-//! of pressure +-0.5 m. A distribution whose bounds are both nominal switches its parameter off.
+//! +-20 %, modal and slosh damping down to half, slosh frequencies and masses +-10 %, actuator
+//! bandwidth down to 70 %, thrust +-5 % (a truncated normal of sigma 1/60), pitch and yaw inertia
+//! +-10 %, normal-force slope +-20 % and centre of pressure +-0.5 m. A distribution whose bounds
+//! are both nominal switches its parameter off.
 //! A flight campaign (`gen montecarlo`) also draws what only a flight has ([`FlightParameter`]),
 //! and flies each draw on [`dispersed_coefficients`] with a `scenario::Perturbation`.
 
 use crate::coefficients::{Coefficients, ModeGrid};
 use crate::model::{AeroError, Model};
+use crate::vehicle::spec::SensorKind;
 use rand::Rng;
 use rand_distr::{Distribution as _, StandardNormal, StandardUniform};
 use serde::{Deserialize, Serialize};
@@ -106,22 +108,33 @@ pub enum Parameter {
     ModalDamping,
     SloshFrequency,
     SloshDamping,
+    /// Every pendulum's mass (the part of the liquid that sloshes; the rest of the vehicle is
+    /// unchanged).
+    SloshMass,
     ActuatorBandwidth,
     Thrust,
+    /// The pitch and yaw moment of inertia.
+    Inertia,
     /// Normal-force slope of every strip.
     CnAlpha,
     /// Centre of pressure moved aft, metres.
     CenterOfPressure,
 }
 
+/// A value for every design parameter, in the order of [`Parameter::ALL`].
+pub type Values = [f64; Parameter::COUNT];
+
 impl Parameter {
-    pub const ALL: [Self; 8] = [
+    pub const COUNT: usize = 10;
+    pub const ALL: [Self; Self::COUNT] = [
         Self::BendingFrequency,
         Self::ModalDamping,
         Self::SloshFrequency,
         Self::SloshDamping,
+        Self::SloshMass,
         Self::ActuatorBandwidth,
         Self::Thrust,
+        Self::Inertia,
         Self::CnAlpha,
         Self::CenterOfPressure,
     ];
@@ -136,9 +149,12 @@ impl Parameter {
         if self == Self::CenterOfPressure { 0.0 } else { 1.0 }
     }
 
-    /// Whether changing it changes the distributed aerodynamics (the vehicle flown again).
-    pub fn is_aerodynamic(self) -> bool {
-        matches!(self, Self::CnAlpha | Self::CenterOfPressure)
+    /// Whether it acts on the vehicle's coefficients through many terms of a linear model
+    /// (the distributed normal force, the pendulums' masses, the inertia): `gen design` flies
+    /// and linearizes the vehicle again on [`dispersed_coefficients`] for it, where the others
+    /// change a few known terms of the linear model.
+    pub fn is_flown_again(self) -> bool {
+        matches!(self, Self::SloshMass | Self::Inertia | Self::CnAlpha | Self::CenterOfPressure)
     }
 
     /// Its field in `[dispersions]`.
@@ -148,8 +164,10 @@ impl Parameter {
             Self::ModalDamping => "modal_damping",
             Self::SloshFrequency => "slosh_frequency",
             Self::SloshDamping => "slosh_damping",
+            Self::SloshMass => "slosh_mass",
             Self::ActuatorBandwidth => "actuator_bandwidth",
             Self::Thrust => "thrust",
+            Self::Inertia => "inertia",
             Self::CnAlpha => "cn_alpha",
             Self::CenterOfPressure => "center_of_pressure_m",
         }
@@ -160,7 +178,7 @@ impl Parameter {
         match self {
             Self::BendingFrequency | Self::CnAlpha => uniform(0.8, 1.2),
             Self::ModalDamping | Self::SloshDamping => uniform(0.5, 1.0),
-            Self::SloshFrequency => uniform(0.9, 1.1),
+            Self::SloshFrequency | Self::SloshMass | Self::Inertia => uniform(0.9, 1.1),
             Self::ActuatorBandwidth => uniform(0.7, 1.0),
             Self::Thrust => Distribution::TruncatedNormal { mean: 1.0, sigma: 1.0 / 60.0, low: 0.95, high: 1.05 },
             Self::CenterOfPressure => uniform(-0.5, 0.5),
@@ -170,19 +188,57 @@ impl Parameter {
 
 /// A dispersed parameter that only a flight has (the linear models of `gen design` do not see
 /// it): a factor on the drag coefficient, the gimbal rate limit and the campaign wind's speeds
-/// (steady profile and gusts), and a thrust misalignment in degrees added per engine and plane.
+/// (steady profile and gusts), a shift in metres of every gust's altitude, a factor on every
+/// sensor's noise, a thrust misalignment in degrees added per engine and plane, and a bias added
+/// per sensor of each kind (degrees for an INS, deg/s for a rate gyro, m/s^2 for an
+/// accelerometer).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FlightParameter {
     DragCoefficient,
     GimbalRateLimit,
     WindSpeed,
+    GustAltitude,
+    SensorNoise,
     ThrustMisalignment,
+    InsBias,
+    RateGyroBias,
+    AccelerometerBias,
 }
 
 impl FlightParameter {
-    pub const ALL: [Self; 4] =
-        [Self::DragCoefficient, Self::GimbalRateLimit, Self::WindSpeed, Self::ThrustMisalignment];
+    pub const ALL: [Self; 9] = [
+        Self::DragCoefficient,
+        Self::GimbalRateLimit,
+        Self::WindSpeed,
+        Self::GustAltitude,
+        Self::SensorNoise,
+        Self::ThrustMisalignment,
+        Self::InsBias,
+        Self::RateGyroBias,
+        Self::AccelerometerBias,
+    ];
+
+    /// The bias of a sensor kind, and the factor from the bias's unit to the sensor's (rad,
+    /// rad/s, m/s^2).
+    pub fn bias_of(kind: SensorKind) -> (Self, f64) {
+        match kind {
+            SensorKind::Ins => (Self::InsBias, 1f64.to_radians()),
+            SensorKind::RateGyro => (Self::RateGyroBias, 1f64.to_radians()),
+            SensorKind::Accelerometer => (Self::AccelerometerBias, 1.0),
+        }
+    }
+
+    /// Whether it is a factor (must stay positive, or at least 0 where `may_reach_zero`), not an
+    /// added amount.
+    fn is_factor(self) -> bool {
+        matches!(self, Self::DragCoefficient | Self::GimbalRateLimit | Self::WindSpeed | Self::SensorNoise)
+    }
+
+    /// Whether a factor may reach 0 (calm air, perfect sensors).
+    fn may_reach_zero(self) -> bool {
+        matches!(self, Self::WindSpeed | Self::SensorNoise)
+    }
 
     /// Its field in `[dispersions]`.
     pub fn field(self) -> &'static str {
@@ -190,22 +246,41 @@ impl FlightParameter {
             Self::DragCoefficient => "drag_coefficient",
             Self::GimbalRateLimit => "gimbal_rate_limit",
             Self::WindSpeed => "wind_speed",
+            Self::GustAltitude => "gust_altitude_m",
+            Self::SensorNoise => "sensor_noise",
             Self::ThrustMisalignment => "thrust_misalignment_deg",
+            Self::InsBias => "ins_bias_deg",
+            Self::RateGyroBias => "rate_gyro_bias_deg_s",
+            Self::AccelerometerBias => "accelerometer_bias_m_s2",
         }
     }
 
     /// Defaults: drag +-10 %, the rate limit down to 90 %, the wind anywhere from calm to the
-    /// campaign profile (a design profile is an envelope), misalignment 0.25 deg at 3 sigma (a
-    /// common TVC alignment requirement).
+    /// campaign profile (a design profile is an envelope), each gust anywhere within 2 km of its
+    /// file's altitude (a design gust sits where the vehicle is most sensitive; which altitude
+    /// that is, is what the campaign asks), the sensors' noise +-20 % of their data sheets',
+    /// misalignment 0.25 deg at 3 sigma (a common TVC alignment requirement), and biases at 3
+    /// sigma of 0.15 deg (an INS's alignment and drift over an ascent), 0.03 deg/s (a
+    /// launch-vehicle rate gyro assembly) and 0.03 m/s^2 (an accelerometer of about 1 mg
+    /// sigma).
     fn default_distribution(self) -> Distribution {
         let uniform = |low, high| Distribution::Uniform { low, high };
         match self {
             Self::DragCoefficient => uniform(0.9, 1.1),
             Self::GimbalRateLimit => uniform(0.9, 1.0),
             Self::WindSpeed => uniform(0.0, 1.0),
-            Self::ThrustMisalignment => Distribution::Normal { mean: 0.0, sigma: 0.25 / NORMAL_EXTREME_SIGMAS },
+            Self::GustAltitude => uniform(-2000.0, 2000.0),
+            Self::SensorNoise => uniform(0.8, 1.2),
+            Self::ThrustMisalignment => at_three_sigma(0.25),
+            Self::InsBias => at_three_sigma(0.15),
+            Self::RateGyroBias | Self::AccelerometerBias => at_three_sigma(0.03),
         }
     }
+}
+
+/// A zero-mean normal distribution with `extreme` at 3 sigma.
+fn at_three_sigma(extreme: f64) -> Distribution {
+    Distribution::Normal { mean: 0.0, sigma: extreme / NORMAL_EXTREME_SIGMAS }
 }
 
 /// The `[dispersions]` table.
@@ -222,14 +297,21 @@ pub struct Dispersions {
     modal_damping: Option<Distribution>,
     slosh_frequency: Option<Distribution>,
     slosh_damping: Option<Distribution>,
+    slosh_mass: Option<Distribution>,
     actuator_bandwidth: Option<Distribution>,
     thrust: Option<Distribution>,
+    inertia: Option<Distribution>,
     cn_alpha: Option<Distribution>,
     center_of_pressure_m: Option<Distribution>,
     drag_coefficient: Option<Distribution>,
     gimbal_rate_limit: Option<Distribution>,
     wind_speed: Option<Distribution>,
+    gust_altitude_m: Option<Distribution>,
+    sensor_noise: Option<Distribution>,
     thrust_misalignment_deg: Option<Distribution>,
+    ins_bias_deg: Option<Distribution>,
+    rate_gyro_bias_deg_s: Option<Distribution>,
+    accelerometer_bias_m_s2: Option<Distribution>,
 }
 
 fn default_seed() -> u64 {
@@ -249,14 +331,21 @@ impl Default for Dispersions {
             modal_damping: None,
             slosh_frequency: None,
             slosh_damping: None,
+            slosh_mass: None,
             actuator_bandwidth: None,
             thrust: None,
+            inertia: None,
             cn_alpha: None,
             center_of_pressure_m: None,
             drag_coefficient: None,
             gimbal_rate_limit: None,
             wind_speed: None,
+            gust_altitude_m: None,
+            sensor_noise: None,
             thrust_misalignment_deg: None,
+            ins_bias_deg: None,
+            rate_gyro_bias_deg_s: None,
+            accelerometer_bias_m_s2: None,
         }
     }
 }
@@ -269,8 +358,10 @@ impl Dispersions {
             Parameter::ModalDamping => self.modal_damping,
             Parameter::SloshFrequency => self.slosh_frequency,
             Parameter::SloshDamping => self.slosh_damping,
+            Parameter::SloshMass => self.slosh_mass,
             Parameter::ActuatorBandwidth => self.actuator_bandwidth,
             Parameter::Thrust => self.thrust,
+            Parameter::Inertia => self.inertia,
             Parameter::CnAlpha => self.cn_alpha,
             Parameter::CenterOfPressure => self.center_of_pressure_m,
         };
@@ -283,7 +374,12 @@ impl Dispersions {
             FlightParameter::DragCoefficient => self.drag_coefficient,
             FlightParameter::GimbalRateLimit => self.gimbal_rate_limit,
             FlightParameter::WindSpeed => self.wind_speed,
+            FlightParameter::GustAltitude => self.gust_altitude_m,
+            FlightParameter::SensorNoise => self.sensor_noise,
             FlightParameter::ThrustMisalignment => self.thrust_misalignment_deg,
+            FlightParameter::InsBias => self.ins_bias_deg,
+            FlightParameter::RateGyroBias => self.rate_gyro_bias_deg_s,
+            FlightParameter::AccelerometerBias => self.accelerometer_bias_m_s2,
         };
         given.unwrap_or_else(|| p.default_distribution())
     }
@@ -301,7 +397,7 @@ impl Dispersions {
     }
 
     /// One combined draw of every parameter, in the order of [`Parameter::ALL`].
-    pub fn draw(&self, rng: &mut impl Rng) -> [f64; 8] {
+    pub fn draw(&self, rng: &mut impl Rng) -> Values {
         Parameter::ALL.map(|p| self.of(p).sample(rng))
     }
 
@@ -309,10 +405,8 @@ impl Dispersions {
     pub fn problem(&self) -> Option<(String, String)> {
         // (field, distribution, lowest value allowed, whether it must stay above it).
         let design = Parameter::ALL.iter().map(|&p| (p.field(), self.of(p), p != Parameter::CenterOfPressure, true));
-        let flight = FlightParameter::ALL.iter().map(|&p| {
-            let strict = p != FlightParameter::WindSpeed;
-            (p.field(), self.of_flight(p), p != FlightParameter::ThrustMisalignment, strict)
-        });
+        let flight =
+            FlightParameter::ALL.iter().map(|&p| (p.field(), self.of_flight(p), p.is_factor(), !p.may_reach_zero()));
         design.chain(flight).find_map(|(name, d, is_factor, strict)| {
             let field = format!("dispersions.{name}");
             if let Some(why) = d.problem() {
@@ -328,25 +422,38 @@ impl Dispersions {
     }
 }
 
-/// The coefficients of `model`'s vehicle with the dispersed design parameters `values` (in the
-/// order of [`Parameter::ALL`]) on the modes of `grid`: the distributed normal force changed as
-/// `gen design`'s study changes it (every strip's slope scaled, every strip moved aft), then
-/// every sample's bending frequencies and damping and its pendulums' frequencies and damping
-/// scaled. Thrust and the actuator act in the flight (`scenario::Perturbation`).
-pub fn dispersed_coefficients(model: &Model, grid: &ModeGrid, values: &[f64; 8]) -> Coefficients {
-    let value = |p: Parameter| values[p.index()];
+/// `model` with the dispersed distributed normal force of `values` (every strip's slope scaled,
+/// every strip moved aft): what the vehicle's own aerodynamics (its strips, the baseline
+/// controller's gains) see of a draw.
+pub fn dispersed_model<'v>(model: &Model<'v>, values: &Values) -> Model<'v> {
     let mut dispersed = model.clone();
-    dispersed.aero_error =
-        AeroError { cn_alpha_factor: value(Parameter::CnAlpha), x_shift_m: value(Parameter::CenterOfPressure) };
-    let mut c = Coefficients::from_modes(&dispersed, grid);
+    dispersed.aero_error = AeroError {
+        cn_alpha_factor: values[Parameter::CnAlpha.index()],
+        x_shift_m: values[Parameter::CenterOfPressure.index()],
+    };
+    dispersed
+}
+
+/// The coefficients of `model`'s vehicle with the dispersed design parameters `values` on the
+/// modes of `grid`: the distributed normal force of [`dispersed_model`], then every sample's
+/// bending frequencies and damping, its pendulums' frequencies, damping and masses and its
+/// pitch and yaw inertia scaled. The distributed mass (the bending-moment cuts' inertia sums,
+/// the mode shapes) stays the nominal vehicle's. Thrust and the actuator act in the flight
+/// (`scenario::Perturbation`).
+pub fn dispersed_coefficients(model: &Model, grid: &ModeGrid, values: &Values) -> Coefficients {
+    let value = |p: Parameter| values[p.index()];
+    let mut c = Coefficients::from_modes(&dispersed_model(model, values), grid);
     let (bending, modal_damping) = (value(Parameter::BendingFrequency), value(Parameter::ModalDamping));
     let (slosh, slosh_damping) = (value(Parameter::SloshFrequency), value(Parameter::SloshDamping));
+    let (slosh_mass, inertia) = (value(Parameter::SloshMass), value(Parameter::Inertia));
     for sample in c.stages.iter_mut().flatten() {
         sample.omega_rad_s.iter_mut().for_each(|w| *w *= bending);
         sample.damping.iter_mut().for_each(|z| *z *= modal_damping);
+        sample.pitch_inertia_kg_m2 *= inertia;
         for p in &mut sample.pendulums {
             p.omega2_per_g *= slosh * slosh;
             p.damping *= slosh_damping;
+            p.mass_kg *= slosh_mass;
         }
     }
     c
@@ -362,10 +469,11 @@ mod tests {
     fn the_defaults_are_the_documented_bands() {
         let d = Dispersions::default();
         let cases = d.extremes();
-        assert_eq!(cases.len(), 13, "{cases:?}");
+        assert_eq!(cases.len(), 17, "{cases:?}");
         assert_eq!(cases[0], (Parameter::BendingFrequency, 1.2));
         assert!(cases.contains(&(Parameter::ModalDamping, 0.5)) && !cases.contains(&(Parameter::ModalDamping, 1.0)));
         assert!(cases.contains(&(Parameter::Thrust, 0.95)) && cases.contains(&(Parameter::CenterOfPressure, -0.5)));
+        assert_eq!(d.of_flight(FlightParameter::GustAltitude).extremes(), [-2000.0, 2000.0]);
         assert_eq!(d.problem(), None);
     }
 

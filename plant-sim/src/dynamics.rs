@@ -635,20 +635,18 @@ impl Dynamics<'_> {
 
 #[cfg(test)]
 mod tests {
+    use crate::Model;
     use crate::baseline::Baseline;
     use crate::coefficients::Coefficients;
     use crate::scenario::Scenario;
     use crate::sim::Simulation;
-    use crate::{Model, Vehicle};
 
     /// The derivative compiled for a mode count and the general code are the same arithmetic:
     /// on the example flown to 60 s with every state disturbed, their derivatives and outputs
     /// agree bit for bit, for a specialized count and one that is not.
     #[test]
     fn the_derivative_for_a_mode_count_is_the_general_one_bit_for_bit() {
-        let v =
-            Vehicle::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher/kestrel2.toml"))
-                .unwrap();
+        let v = crate::example_vehicle();
         let model = Model::new(&v);
         for modes in [3, 4, 7] {
             let co = Coefficients::new(&model, modes).unwrap();

@@ -62,3 +62,9 @@ pub mod wind;
 pub use error::{InputError, ModelError};
 pub use model::Model;
 pub use vehicle::Vehicle;
+
+/// The shipped example launcher, for the unit tests that fly it.
+#[cfg(test)]
+pub(crate) fn example_vehicle() -> Vehicle {
+    Vehicle::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher/kestrel2.toml")).unwrap()
+}

@@ -36,6 +36,10 @@ pub struct Perturbation {
     pub drag_factor: f64,
     /// Added to each engine's thrust misalignment, (pitch, yaw) deg; empty: none.
     pub misalignment_deg: Vec<[f64; 2]>,
+    /// Every sensor's noise standard deviation.
+    pub sensor_noise_factor: f64,
+    /// Added to each sensor's bias, in its unit (rad, rad/s, m/s^2); empty: none.
+    pub sensor_bias: Vec<f64>,
 }
 
 impl Default for Perturbation {
@@ -46,6 +50,8 @@ impl Default for Perturbation {
             gimbal_rate_limit_factor: 1.0,
             drag_factor: 1.0,
             misalignment_deg: Vec::new(),
+            sensor_noise_factor: 1.0,
+            sensor_bias: Vec::new(),
         }
     }
 }

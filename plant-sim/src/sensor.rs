@@ -227,8 +227,10 @@ impl Sensors {
                 }
                 reading[k] = v;
             }
-            // INS noise is a small rotation.
-            let attitude = tr.attitude * UnitQuaternion::from_scaled_axis(Vector3::new(noise[0], noise[1], noise[2]));
+            // An INS's bias and noise are a small rotation (the bias the same angle about each
+            // body axis, as a gyro's is the same rate on each).
+            let error = Vector3::new(noise[0], noise[1], noise[2]).add_scalar(spec.bias);
+            let attitude = tr.attitude * UnitQuaternion::from_scaled_axis(error);
             let due = t_us + (spec.delay_s * 1e6).round() as u64;
             ch.pending.push_back((due, reading, attitude));
         }

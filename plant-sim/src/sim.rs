@@ -29,7 +29,7 @@ use crate::scenario::Scenario;
 use crate::sensor::{Sensors, Truth};
 use crate::summary::{MomentPeak, Summary};
 use crate::turbulence::TurbulenceState;
-use crate::vehicle::spec::SensorKind;
+use crate::vehicle::spec::{Sensor, SensorKind};
 use fc_core::msg::{ActuatorCommand, MAX_ACCELEROMETERS, MAX_ENGINES, MAX_GYROS, SensorFrame, valid};
 use fc_core::port::ControllerPort;
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
@@ -170,8 +170,19 @@ impl<'a> Simulation<'a> {
             vortex_force_n: vec![[0.0; 2]; v.spec.aero.vortex_loads.len()],
         };
         let ringing = Monitor::new(layout.modes, (RINGING_DECIMATION * scenario.plant_step_us) as f64 * 1e-6);
+        let dispersed_sensors: Vec<Sensor> = v
+            .spec
+            .sensors
+            .iter()
+            .enumerate()
+            .map(|(i, s)| Sensor {
+                noise_std: perturbation.sensor_noise_factor * s.noise_std,
+                bias: s.bias + perturbation.sensor_bias.get(i).copied().unwrap_or(0.0),
+                ..s.clone()
+            })
+            .collect();
         let sensors = Sensors::new(
-            &v.spec.sensors,
+            &dispersed_sensors,
             scenario.plant_step_us as f64 * 1e-6,
             scenario.seed,
             scenario.sensor_noise,
@@ -780,9 +791,7 @@ mod tests {
         // The sensor's true reading (read along its bent axes) and the linear model's output
         // row are two codes for one quantity: a small bending deflection must move both alike,
         // the axial specific force times the local slope included.
-        let v =
-            Vehicle::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher/kestrel2.toml"))
-                .unwrap();
+        let v = crate::example_vehicle();
         let accel = v.spec.sensors.iter().position(|s| s.kind == SensorKind::Accelerometer).unwrap();
         example_at(&v, 60.0, |sim| {
             let lin = sim.linearize(&[Plane::Pitch]);
@@ -808,6 +817,56 @@ mod tests {
             // Measured 1.5e-9 relative (the two difference steps; without the slope term 1.4 %).
             assert!((linear / truth - 1.0).abs() < 1e-7, "linear {linear} vs truth {truth}");
         });
+    }
+
+    /// A campaign's sensor dispersion reaches the frames: in the first frame with readings
+    /// (before the readings could steer the vehicle apart) each reading is the nominal one plus the added bias
+    /// (an INS's as a rotation of that angle about each axis), and the noise scales with its
+    /// factor (the same stream, so twice the deviation from the noise-free reading).
+    #[test]
+    fn a_dispersed_sensor_reads_its_added_bias_and_its_scaled_noise() {
+        use crate::scenario::Perturbation;
+        let v = crate::example_vehicle();
+        let model = Model::new(&v);
+        let co = Coefficients::new(&model, 2).unwrap();
+        let frame = |noise: bool, perturbation: Perturbation| {
+            let mut scenario = Scenario::nominal(&model, 1.0);
+            (scenario.sensor_noise, scenario.perturbation) = (noise, perturbation);
+            let mut controller = Baseline::new(&model, &co, scenario.controller_period_us as f64 * 1e-6);
+            // The second tick's frame: the first frame is empty and its command (the same in
+            // every run) is the only one that has acted.
+            let second_tick_us = scenario.controller_period_us + 1;
+            Simulation::new(&model, &co, scenario).advance_to(second_tick_us, &mut controller, None).0
+        };
+        let kinds: Vec<SensorKind> = v.spec.sensors.iter().map(|s| s.kind).collect();
+        assert_eq!(kinds, [SensorKind::Ins, SensorKind::RateGyro, SensorKind::RateGyro, SensorKind::Accelerometer]);
+        let bias = vec![2e-3, 1e-3, -3e-3, 0.05];
+        let (clean, biased) = (
+            frame(false, Perturbation::default()),
+            frame(false, Perturbation { sensor_bias: bias.clone(), ..Default::default() }),
+        );
+        let close = |a: f32, b: f32, want: f64| ((f64::from(a) - f64::from(b)) - want).abs() < 1e-6;
+        for (g, b) in [(0, bias[1]), (1, bias[2])] {
+            assert!((0..3).all(|k| close(biased.gyro_rad_s[g][k], clean.gyro_rad_s[g][k], b)), "gyro {g}");
+        }
+        assert!((0..2).all(|k| close(biased.accel_m_s2[0][k], clean.accel_m_s2[0][k], bias[3])));
+        let q = |f: &SensorFrame| {
+            let [w, x, y, z] = f.attitude.map(f64::from);
+            UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z))
+        };
+        let error = (q(&clean).inverse() * q(&biased)).scaled_axis();
+        assert!((error - Vector3::repeat(bias[0])).norm() < 1e-6, "INS {error}");
+        // Noise x2: twice the noisy frame's deviation from the clean one (f32 rounding aside).
+        let noisy = |factor: f64| frame(true, Perturbation { sensor_noise_factor: factor, ..Default::default() });
+        let (once, twice) = (noisy(1.0), noisy(2.0));
+        for k in 0..3 {
+            let d1 = f64::from(once.gyro_rad_s[0][k]) - f64::from(clean.gyro_rad_s[0][k]);
+            assert!(
+                d1.abs() > 1e-5 && close(twice.gyro_rad_s[0][k], clean.gyro_rad_s[0][k], 2.0 * d1),
+                "axis {k}: {d1}"
+            );
+        }
+        assert_eq!(noisy(0.0), clean);
     }
 
     #[test]

@@ -61,6 +61,13 @@ impl Wind {
         w
     }
 
+    /// The same wind with every gust's centre `shift_m` higher (a campaign's gust-altitude
+    /// dispersion).
+    pub fn with_gusts_raised(mut self, shift_m: f64) -> Self {
+        self.gusts.iter_mut().for_each(|g| g.altitude_m += shift_m);
+        self
+    }
+
     /// Reads a wind file; errors name the file, field or CSV line.
     pub fn load(path: &Path) -> Result<Self, InputError> {
         let file = path.display().to_string();
@@ -162,5 +169,9 @@ mod tests {
         assert!((e - 10.0).abs() < 1e-12 && n.abs() < 1e-12);
         assert!((wind.steady_en_m_s(1050.0).0 - 5.0).abs() < 1e-12);
         assert_eq!(wind.steady_en_m_s(1101.0), (0.0, 0.0));
+        // Raised 600 m, the same gust 600 m higher, and nothing where it was.
+        let raised = wind.with_gusts_raised(600.0);
+        assert!((raised.steady_en_m_s(1650.0).0 - 5.0).abs() < 1e-12);
+        assert_eq!(raised.steady_en_m_s(1000.0), (0.0, 0.0));
     }
 }

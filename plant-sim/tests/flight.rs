@@ -589,9 +589,10 @@ fn a_dispersed_vehicle_changes_its_coefficients_as_drawn() {
     let grid = ModeGrid::new(&model, 2).unwrap();
     let nominal = Coefficients::new(&model, 2).unwrap();
     assert_eq!(dispersed_coefficients(&model, &grid, &Parameter::ALL.map(Parameter::nominal)).stages, nominal.stages);
-    // Bending x1.1, modal damping x0.5, slosh x0.9, slosh damping x0.7, C_N_alpha x1.2, centre of
-    // pressure 0.5 m aft; thrust and the actuator act in the flight, not here.
-    let values = [1.1, 0.5, 0.9, 0.7, 0.8, 1.05, 1.2, 0.5];
+    // Bending x1.1, modal damping x0.5, slosh x0.9, slosh damping x0.7, slosh mass x1.1, inertia
+    // x0.9, C_N_alpha x1.2, centre of pressure 0.5 m aft; thrust and the actuator act in the
+    // flight, not here.
+    let values = [1.1, 0.5, 0.9, 0.7, 1.1, 0.8, 1.05, 0.9, 1.2, 0.5];
     let d = dispersed_coefficients(&model, &grid, &values);
     for (a, b) in nominal.stages.iter().flatten().zip(d.stages.iter().flatten()) {
         for (w0, w) in a.omega_rad_s.iter().zip(&b.omega_rad_s) {
@@ -602,8 +603,11 @@ fn a_dispersed_vehicle_changes_its_coefficients_as_drawn() {
             assert!(
                 (p.omega2_per_g / p0.omega2_per_g - 0.81).abs() < 1e-12 && (p.damping - 0.7 * p0.damping).abs() < 1e-15
             );
+            assert!((p.mass_kg / p0.mass_kg - 1.1).abs() < 1e-12 && p.hinge_station_m == p0.hinge_station_m);
         }
+        assert!((b.pitch_inertia_kg_m2 / a.pitch_inertia_kg_m2 - 0.9).abs() < 1e-12);
         assert_eq!((a.phi.clone(), a.body_mass_kg), (b.phi.clone(), b.body_mass_kg));
+        assert_eq!((a.cg_station_m, a.roll_inertia_kg_m2), (b.cg_station_m, b.roll_inertia_kg_m2));
         // Every strip's slope x1.2 and moved 0.5 m aft: sum c_n x gains 0.5 sum c_n, exactly.
         for (s0, s) in a.aero.iter().zip(&b.aero) {
             assert!((s.s0 - 1.2 * s0.s0).abs() <= 1e-12 * s0.s0.abs());

@@ -92,16 +92,16 @@ fn assert_envelopes_follow_the_runs(dir: &Path) {
 fn assert_parquet_is_the_csv(dir: &Path) {
     use parquet::file::reader::SerializedFileReader;
     use parquet::record::Field;
-    let csv = read(dir, "results.csv");
-    let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let text = read(dir, "results.csv");
+    let mut reader = csv::Reader::from_reader(text.as_bytes());
+    let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
     let file = std::fs::File::open(dir.join("results.parquet")).unwrap();
     let rows: Vec<_> = SerializedFileReader::try_from(file).unwrap().into_iter().map(Result::unwrap).collect();
-    let csv_rows: Vec<&str> = lines.collect();
+    // Read as CSV: a failing run's `exceeded` text holds commas, quoted.
+    let csv_rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
     assert_eq!(rows.len(), csv_rows.len());
-    for (row, line) in rows.iter().zip(csv_rows) {
-        // The `exceeded` text may hold commas; it is the last column and empty in these runs.
-        let fields: Vec<&str> = line.split(',').collect();
+    for (row, record) in rows.iter().zip(&csv_rows) {
+        let fields: Vec<&str> = record.iter().collect();
         let columns: Vec<_> = row.get_column_iter().collect();
         assert_eq!(columns.len(), header.len());
         for ((name, field), (want_name, text)) in columns.into_iter().zip(header.iter().zip(&fields)) {
@@ -124,9 +124,13 @@ fn campaign_runs_are_the_same_alone_on_any_thread_count_over_ipc_and_in_shards()
     let dir = tempfile::tempdir().unwrap();
     let vehicle = example("launcher/kestrel2.toml");
     let at = |name: &str| -> PathBuf { dir.path().join(name) };
-    let ok = |o: std::process::Output| assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    ok(campaign(&vehicle, "6", &at("one"), &["--threads", "1"]));
-    ok(campaign(&vehicle, "6", &at("two"), &["--threads", "2"]));
+    // A run that fails its limits (the dispersions may draw one) must agree bit for bit as well.
+    let fly = |out: &Path, extra: &[&str]| {
+        let o = campaign(&vehicle, "6", out, &[extra, &["--allow-failures"]].concat());
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    fly(&at("one"), &["--threads", "1"]);
+    fly(&at("two"), &["--threads", "2"]);
     for name in OUTPUTS {
         assert_eq!(read_bytes(&at("one"), name), read_bytes(&at("two"), name), "{name}: 1 thread against 2");
     }
@@ -136,8 +140,9 @@ fn campaign_runs_are_the_same_alone_on_any_thread_count_over_ipc_and_in_shards()
     let rows: Vec<&str> = table.lines().collect();
     assert_eq!(rows.len(), 7, "{table}");
     // Every run flew its own draw and noise: no two command streams alike.
-    let digests: std::collections::HashSet<&str> =
-        rows[1..].iter().map(|r| r.split(',').nth_back(1).unwrap()).collect();
+    let mut reader = csv::Reader::from_reader(table.as_bytes());
+    let digest = reader.headers().unwrap().iter().position(|h| h == "command_digest").unwrap();
+    let digests: std::collections::HashSet<String> = reader.records().map(|r| r.unwrap()[digest].to_string()).collect();
     assert_eq!(digests.len(), 6, "{table}");
     // Each station of the vehicle's `[limits] bending_moment` has its peak and time per run, and
     // its percentiles beside the vehicle file's allowable.
@@ -157,17 +162,17 @@ fn campaign_runs_are_the_same_alone_on_any_thread_count_over_ipc_and_in_shards()
     assert_eq!(interstage["limit"].as_f64(), Some(1.2e6));
     assert!(interstage["p50"].as_f64().unwrap() > 1e4, "{interstage}");
 
-    ok(campaign(&vehicle, "6", &at("alone"), &["--run", "4"]));
+    fly(&at("alone"), &["--run", "4"]);
     let alone = read(&at("alone"), "results.csv");
     assert_eq!(alone.lines().nth(1), Some(rows[5]), "run 4 alone against run 4 in the campaign");
 
     // The controller over iceoryx2, a hil-bridge process per run: the same rows.
-    ok(campaign(&vehicle, "6", &at("ipc"), &["--shard", "3/3", "--controller", "ipc"]));
+    fly(&at("ipc"), &["--shard", "3/3", "--controller", "ipc"]);
     let ipc = read(&at("ipc"), "results.csv");
     assert_eq!(ipc.lines().skip(1).collect::<Vec<_>>(), [rows[3], rows[6]], "runs 2 and 5 over iceoryx2");
 
-    ok(campaign(&vehicle, "6", &at("shard1"), &["--shard", "1/2"]));
-    ok(campaign(&vehicle, "6", &at("shard2"), &["--shard", "2/2"]));
+    fly(&at("shard1"), &["--shard", "1/2"]);
+    fly(&at("shard2"), &["--shard", "2/2"]);
     assert_eq!(read(&at("shard2"), "results.csv").lines().count(), 4);
     let merged = at("merged");
     let out = run("gen", &["montecarlo-merge", path(&at("shard2")), path(&at("shard1")), "-o", path(&merged)]);

@@ -22,7 +22,7 @@ use fc_core::msg::Control;
 use hil_bridge::remote::{Bridge, BridgeOptions, Where};
 use plant_sim::Model;
 use plant_sim::coefficients::ModeGrid;
-use plant_sim::dispersion::{Dispersions, FlightParameter, Parameter, dispersed_coefficients};
+use plant_sim::dispersion::{Dispersions, FlightParameter, Parameter, Values, dispersed_coefficients};
 use plant_sim::log::write_atomically;
 use plant_sim::scenario::Perturbation;
 use plant_sim::summary::Summary;
@@ -36,19 +36,28 @@ use std::path::{Path, PathBuf};
 pub const CAMPAIGN_STREAM: u64 = 1 << 32;
 
 /// The flight-only parameters drawn as one value per run (the misalignment is drawn per engine
-/// and plane).
-pub const SCALAR_FLIGHT_PARAMETERS: [FlightParameter; 3] =
-    [FlightParameter::DragCoefficient, FlightParameter::GimbalRateLimit, FlightParameter::WindSpeed];
+/// and plane, the biases per sensor).
+pub const SCALAR_FLIGHT_PARAMETERS: [FlightParameter; 5] = [
+    FlightParameter::DragCoefficient,
+    FlightParameter::GimbalRateLimit,
+    FlightParameter::WindSpeed,
+    FlightParameter::GustAltitude,
+    FlightParameter::SensorNoise,
+];
 
 /// What one run draws.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunDraw {
     /// The design's parameters, in the order of `Parameter::ALL`.
-    pub design: [f64; 8],
-    /// Drag, gimbal rate limit and wind speed factors (`SCALAR_FLIGHT_PARAMETERS`).
-    pub flight: [f64; 3],
+    pub design: Values,
+    /// Drag, gimbal rate limit and wind speed factors, the gusts' altitude shift (m) and the
+    /// sensors' noise factor (`SCALAR_FLIGHT_PARAMETERS`).
+    pub flight: [f64; 5],
     /// Per engine, the added thrust misalignment (pitch, yaw), deg.
     pub misalignment_deg: Vec<[f64; 2]>,
+    /// Per sensor, the added bias in its kind's parameter unit (deg, deg/s, m/s^2:
+    /// `FlightParameter::bias_of`).
+    pub sensor_bias: Vec<f64>,
     /// Index of the campaign wind flown (0 when the campaign has none: calm air).
     pub wind: usize,
     /// Seed of the run's sensor noise and turbulence.
@@ -126,8 +135,11 @@ impl<'m> Campaign<'m> {
         let misalignment_deg = (0..self.model.vehicle.spec.engines.len())
             .map(|_| [misalignment.sample(&mut rng), misalignment.sample(&mut rng)])
             .collect();
+        let sensor_bias = (self.model.vehicle.spec.sensors.iter())
+            .map(|s| d.of_flight(FlightParameter::bias_of(s.kind).0).sample(&mut rng))
+            .collect();
         let wind = if self.winds.len() > 1 { rng.random_range(0..self.winds.len()) } else { 0 };
-        RunDraw { design, flight, misalignment_deg, wind, seed: rng.next_u64() }
+        RunDraw { design, flight, misalignment_deg, sensor_bias, wind, seed: rng.next_u64() }
     }
 
     /// Flies run i.
@@ -135,7 +147,10 @@ impl<'m> Campaign<'m> {
         let draw = self.draw(index);
         let coefficients = dispersed_coefficients(self.model, &self.grid, &draw.design);
         let value = |p: Parameter| draw.design[p.index()];
-        let wind = self.winds.get(draw.wind).map_or_else(Wind::default, |(_, w)| w.scaled(draw.flight[2]));
+        let wind = self
+            .winds
+            .get(draw.wind)
+            .map_or_else(Wind::default, |(_, w)| w.scaled(draw.flight[2]).with_gusts_raised(draw.flight[3]));
         let mut scenario = flight::first_stage(self.model, &wind, draw.seed);
         scenario.perturbation = Perturbation {
             thrust_factor: value(Parameter::Thrust),
@@ -143,6 +158,10 @@ impl<'m> Campaign<'m> {
             drag_factor: draw.flight[0],
             gimbal_rate_limit_factor: draw.flight[1],
             misalignment_deg: draw.misalignment_deg.clone(),
+            sensor_noise_factor: draw.flight[4],
+            sensor_bias: (self.model.vehicle.spec.sensors.iter().zip(&draw.sensor_bias))
+                .map(|(s, b)| b * FlightParameter::bias_of(s.kind).1)
+                .collect(),
         };
         let (summary, command_digest) = match self.controller {
             ControllerPlace::InProcess => flight::fly(self.model, &coefficients, &self.tables, scenario)?,

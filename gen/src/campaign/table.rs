@@ -7,7 +7,8 @@
 
 use super::summary::Limits;
 use super::{Campaign, Run, SCALAR_FLIGHT_PARAMETERS};
-use plant_sim::dispersion::Parameter;
+use plant_sim::dispersion::{FlightParameter, Parameter};
+use plant_sim::vehicle::spec::VehicleSpec;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -91,23 +92,28 @@ fn metric_values(r: &Run) -> [f64; 9] {
     ]
 }
 
-/// The parameter columns of a vehicle with `engines` engines.
-pub fn parameter_columns(engines: usize) -> Vec<String> {
+/// The parameter columns of a vehicle: the design's and the scalar flight parameters, each
+/// engine's misalignment and each sensor's bias (`<sensor>_bias_<unit>`, spaces as `_`).
+pub fn parameter_columns(spec: &VehicleSpec) -> Vec<String> {
     let mut c: Vec<String> = Parameter::ALL.iter().map(|p| p.field().to_string()).collect();
     c.extend(SCALAR_FLIGHT_PARAMETERS.iter().map(|p| p.field().to_string()));
-    for e in 1..=engines {
+    for e in 1..=spec.engines.len() {
         c.push(format!("misalignment_pitch_deg_{e}"));
         c.push(format!("misalignment_yaw_deg_{e}"));
     }
+    c.extend(spec.sensors.iter().map(|s| {
+        let field = FlightParameter::bias_of(s.kind).0.field();
+        let unit = field.split_once("_bias").map_or("", |(_, unit)| unit);
+        format!("{}_bias{unit}", s.name.replace(' ', "_"))
+    }));
     c
 }
 
 impl Table {
     /// The table of flown runs (in the order given).
     pub fn from_runs(campaign: &Campaign, runs: &[Run]) -> Self {
-        let engines = campaign.model.vehicle.spec.engines.len();
         let mut header = vec!["run".to_string(), "pass".to_string()];
-        header.extend(parameter_columns(engines));
+        header.extend(parameter_columns(&campaign.model.vehicle.spec));
         header.extend(["wind", "seed"].map(String::from));
         header.extend(METRICS.map(String::from));
         for b in &campaign.model.vehicle.spec.limits.bending_moment {
@@ -120,7 +126,7 @@ impl Table {
                 let d = &r.draw;
                 let mut f = vec![r.index.to_string(), r.exceeded.is_empty().to_string()];
                 f.extend(d.design.iter().chain(&d.flight).map(f64::to_string));
-                f.extend(d.misalignment_deg.iter().flatten().map(f64::to_string));
+                f.extend(d.misalignment_deg.iter().flatten().chain(&d.sensor_bias).map(f64::to_string));
                 f.push(campaign.winds.get(d.wind).map_or_else(|| "calm".to_string(), |(n, _)| n.clone()));
                 f.push(d.seed.to_string());
                 f.extend(metric_values(r).iter().map(f64::to_string));

@@ -4,10 +4,11 @@
 //! parameters that drive the worst draws.
 //!
 //! A draw changes the point's plant as the one-at-a-time study does (`sensitivity::perturb`, one
-//! parameter after the other), after moving its aerodynamic terms: the normal-force slope and the
-//! centre of pressure act through many terms of the linear model, so the plant is interpolated
-//! linearly between the nominal plant and the plants linearized again at the parameters' extremes
-//! (first order in the change, exact at the extremes). Draw k at point i, plane p is the k-th of
+//! parameter after the other), after moving the terms of the parameters that act through many
+//! terms of the linear model (`Parameter::is_flown_again`: the normal-force slope, the centre of
+//! pressure, the slosh masses, the inertia): for those the plant is interpolated linearly between
+//! the nominal plant and the plants linearized again at the parameters' extremes (first order in
+//! the change, exact at the extremes). Draw k at point i, plane p is the k-th of
 //! the ChaCha8 stream `2 i + p` of the seed: the same on any number of threads, and alone.
 //! Ranking: the rank (Spearman) correlation of each parameter with the worst slack over every
 //! draw; a negative correlation says raising the parameter costs margin.
@@ -18,14 +19,15 @@ use super::sensitivity::{Parameter, perturb};
 use super::verify::{Targets, verify};
 use crate::lti::{Lti, LtiError};
 use crate::stats::rank_correlation;
-use plant_sim::dispersion::Dispersions;
+use plant_sim::dispersion::{Dispersions, Values};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
-/// A plant linearized again with one aerodynamic parameter at one of its extremes.
+/// A plant linearized again with one parameter (`Parameter::is_flown_again`) at one of its
+/// extremes.
 #[derive(Debug, Clone)]
-pub struct AeroExtreme {
+pub struct FlownExtreme {
     pub parameter: Parameter,
     pub value: f64,
     /// Per plane (pitch, yaw), per schedule point.
@@ -36,7 +38,7 @@ pub struct AeroExtreme {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Draw {
     /// Every parameter's value, in the order of `Parameter::ALL`.
-    pub values: [f64; 8],
+    pub values: Values,
     pub closed_loop_stable: bool,
     /// The worst normalized slack against the dispersed targets (negative: missed).
     pub worst_slack: f64,
@@ -70,24 +72,25 @@ pub struct Driver {
 }
 
 /// The values of draw k at point `point`, plane `plane` (0 pitch, 1 yaw).
-pub fn values(d: &Dispersions, point: usize, plane: usize) -> Vec<[f64; 8]> {
+pub fn values(d: &Dispersions, point: usize, plane: usize) -> Vec<Values> {
     let mut rng = ChaCha8Rng::seed_from_u64(d.seed);
     rng.set_stream(2 * point as u64 + plane as u64);
     (0..d.draws).map(|_| d.draw(&mut rng)).collect()
 }
 
-/// The nominal plant with the draw's values: aerodynamics interpolated, then each parameter.
-pub fn dispersed_plant(nominal: &Lti, aero: &[(Parameter, f64, &Lti)], values: &[f64; 8]) -> Result<Lti, LtiError> {
+/// The nominal plant with the draw's values: the parameters flown again interpolated, then each
+/// other parameter.
+pub fn dispersed_plant(nominal: &Lti, flown: &[(Parameter, f64, &Lti)], values: &Values) -> Result<Lti, LtiError> {
     let mut p = nominal.clone();
     for (&parameter, &value) in Parameter::ALL.iter().zip(values) {
         let nominal_value = parameter.nominal();
         if value == nominal_value {
             continue;
         }
-        if parameter.is_aerodynamic() {
+        if parameter.is_flown_again() {
             // The extreme on the draw's side of the nominal value, and how far towards it.
             let side =
-                aero.iter().find(|(q, v, _)| *q == parameter && (v - nominal_value) * (value - nominal_value) > 0.0);
+                flown.iter().find(|(q, v, _)| *q == parameter && (v - nominal_value) * (value - nominal_value) > 0.0);
             let Some(&(_, extreme, plant)) = side else { continue };
             if plant.states != nominal.states {
                 return Err(LtiError::Unsupported(format!("{parameter:?}: the changed vehicle's states differ")));
@@ -107,17 +110,17 @@ pub fn dispersed_plant(nominal: &Lti, aero: &[(Parameter, f64, &Lti)], values: &
 /// The draws at one point and plane, verified with the point's controller.
 pub fn at_point(
     nominal: &PlaneLoop,
-    aero: &[(Parameter, f64, &Lti)],
+    flown: &[(Parameter, f64, &Lti)],
     controller: &PlaneController,
     dt: f64,
     targets: &Targets,
-    draws: &[[f64; 8]],
+    draws: &[Values],
 ) -> Result<Vec<Draw>, LtiError> {
     let k = controller.lti(dt)?;
     draws
         .iter()
         .map(|values| {
-            let changed = nominal.with_plant(dispersed_plant(&nominal.plant, aero, values)?);
+            let changed = nominal.with_plant(dispersed_plant(&nominal.plant, flown, values)?);
             let m = verify(&changed, &k, dt, targets)?;
             let worst = m.violations.first().cloned().unwrap_or_else(|| {
                 m.worst_mode().map_or_else(|| "rigid loop".into(), |w| format!("{} margin {:.1}", w.mode, w.margin))
@@ -163,7 +166,7 @@ mod tests {
         let draws: Vec<Draw> = (0..50)
             .map(|i| {
                 let x = i as f64 / 50.0;
-                let mut values = [1.0; 8];
+                let mut values = [1.0; Parameter::COUNT];
                 values[0] = x;
                 values[3] = ((i * 37) % 50) as f64;
                 Draw {

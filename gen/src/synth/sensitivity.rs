@@ -16,28 +16,19 @@
 //! - thrust x f: the gimbal's force terms (each state's gimbal-angle coefficient less the inertia
 //!   reaction, which does not depend on thrust) x f.
 //!
-//! Aerodynamic changes (normal-force slope +-20 %, centre of pressure +-0.5 m) spread over many
-//! terms of the linear model: for those (`Parameter::is_aerodynamic`) the vehicle is flown and linearized again
-//! with the changed distributed normal force (`plant_sim::model::AeroError`), and the point's
-//! controller is verified on that plant.
+//! The normal-force slope, the centre of pressure, the slosh masses and the inertia act through
+//! many terms of the linear model (the distributed air load, the pendulums' reactions, every
+//! acceleration that follows the body's rotation): for those (`Parameter::is_flown_again`) the
+//! vehicle with the changed coefficients (`plant_sim::dispersion::dispersed_coefficients`) is
+//! flown and linearized again, and the point's controller is verified on that plant.
 
 use super::lqg::PlaneController;
 use super::plane::PlaneLoop;
 use super::verify::{Targets, verify};
 use crate::lti::{Lti, LtiError, Signal};
-use plant_sim::model::AeroError;
 use serde::Serialize;
 
 pub use plant_sim::dispersion::Parameter;
-
-/// The model's aerodynamic error for an aerodynamic case.
-pub fn aero_error(parameter: Parameter, factor: f64) -> AeroError {
-    match parameter {
-        Parameter::CnAlpha => AeroError { cn_alpha_factor: factor, ..AeroError::default() },
-        Parameter::CenterOfPressure => AeroError { x_shift_m: factor, ..AeroError::default() },
-        _ => AeroError::default(),
-    }
-}
 
 /// `perturb` for a compliant actuator, rod at `g`, nozzle at `nz` (each followed by its rate):
 /// the thrust acts through the nozzle's angle, the engine's reaction follows the nozzle's
@@ -94,7 +85,7 @@ pub fn perturb(plant: &Lti, parameter: Parameter, factor: f64) -> Lti {
                 p.a[(i + 1, i + 1)] *= factor;
             }
         }
-        Parameter::CnAlpha | Parameter::CenterOfPressure => {}
+        Parameter::SloshMass | Parameter::Inertia | Parameter::CnAlpha | Parameter::CenterOfPressure => {}
         Parameter::ActuatorBandwidth | Parameter::Thrust => {
             for g in pairs(|s| matches!(s, Signal::Gimbal { .. })) {
                 let nozzle = match &plant.states[g] {
@@ -180,8 +171,8 @@ pub fn assess(
     })
 }
 
-/// Every linear-model case at one point: the dispersions' extremes (`cases`) that act on the
-/// linear model (the aerodynamic ones need the vehicle flown again).
+/// Every linear-model case at one point: the dispersions' extremes (`cases`) that act on a few
+/// terms of the linear model (the others need the vehicle flown again).
 pub fn at_point(
     plane: &PlaneLoop,
     controller: &PlaneController,
@@ -192,7 +183,7 @@ pub fn at_point(
 ) -> Result<Vec<Sensitivity>, LtiError> {
     cases
         .iter()
-        .filter(|(parameter, _)| !parameter.is_aerodynamic())
+        .filter(|(parameter, _)| !parameter.is_flown_again())
         .map(|&(parameter, factor)| {
             let changed = plane.with_plant(perturb(&plane.plant, parameter, factor));
             assess(Case { time_s, plane: plane_name, parameter, factor }, &changed, controller, dt, targets)
