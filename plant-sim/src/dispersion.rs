@@ -403,7 +403,7 @@ impl Dispersions {
 
     /// The first unusable entry: its field and why.
     pub fn problem(&self) -> Option<(String, String)> {
-        // (field, distribution, lowest value allowed, whether it must stay above it).
+        // (field, distribution, whether it is a factor, whether a factor must stay above 0).
         let design = Parameter::ALL.iter().map(|&p| (p.field(), self.of(p), p != Parameter::CenterOfPressure, true));
         let flight =
             FlightParameter::ALL.iter().map(|&p| (p.field(), self.of_flight(p), p.is_factor(), !p.may_reach_zero()));

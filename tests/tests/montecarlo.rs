@@ -87,18 +87,23 @@ fn assert_envelopes_follow_the_runs(dir: &Path) {
     }
 }
 
+/// `results.csv`'s header and rows, read as CSV: a failing run's `exceeded` text holds commas,
+/// quoted.
+fn results(dir: &Path) -> (Vec<String>, Vec<csv::StringRecord>) {
+    let text = read(dir, "results.csv");
+    let mut reader = csv::Reader::from_reader(text.as_bytes());
+    let header = reader.headers().unwrap().iter().map(String::from).collect();
+    (header, reader.records().map(Result::unwrap).collect())
+}
+
 /// Every field of `results.parquet`, read by the parquet crate's record reader, is the CSV's
 /// field: the same columns, the integers and booleans as written, the doubles bit for bit.
 fn assert_parquet_is_the_csv(dir: &Path) {
     use parquet::file::reader::SerializedFileReader;
     use parquet::record::Field;
-    let text = read(dir, "results.csv");
-    let mut reader = csv::Reader::from_reader(text.as_bytes());
-    let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
+    let (header, csv_rows) = results(dir);
     let file = std::fs::File::open(dir.join("results.parquet")).unwrap();
     let rows: Vec<_> = SerializedFileReader::try_from(file).unwrap().into_iter().map(Result::unwrap).collect();
-    // Read as CSV: a failing run's `exceeded` text holds commas, quoted.
-    let csv_rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
     assert_eq!(rows.len(), csv_rows.len());
     for (row, record) in rows.iter().zip(&csv_rows) {
         let fields: Vec<&str> = record.iter().collect();
@@ -139,18 +144,18 @@ fn campaign_runs_are_the_same_alone_on_any_thread_count_over_ipc_and_in_shards()
     let table = read(&at("one"), "results.csv");
     let rows: Vec<&str> = table.lines().collect();
     assert_eq!(rows.len(), 7, "{table}");
+    let (header, records) = results(&at("one"));
+    let column = |name: &str| header.iter().position(|h| h == name).unwrap_or_else(|| panic!("no column {name}"));
     // Every run flew its own draw and noise: no two command streams alike.
-    let mut reader = csv::Reader::from_reader(table.as_bytes());
-    let digest = reader.headers().unwrap().iter().position(|h| h == "command_digest").unwrap();
-    let digests: std::collections::HashSet<String> = reader.records().map(|r| r.unwrap()[digest].to_string()).collect();
+    let digest = column("command_digest");
+    let digests: std::collections::HashSet<&str> = records.iter().map(|r| &r[digest]).collect();
     assert_eq!(digests.len(), 6, "{table}");
     // Each station of the vehicle's `[limits] bending_moment` has its peak and time per run, and
     // its percentiles beside the vehicle file's allowable.
-    let header: Vec<&str> = rows[0].split(',').collect();
-    let time = header.iter().position(|h| *h == "bending_moment_time_s_at_26m").expect("the 26 m moment's time");
-    for row in &rows[1..] {
-        let t: f64 = row.split(',').nth(time).unwrap().parse().unwrap();
-        assert!(t > 1.0 && t < 152.0, "{row}");
+    let time = column("bending_moment_time_s_at_26m");
+    for r in &records {
+        let t: f64 = r[time].parse().unwrap();
+        assert!(t > 1.0 && t < 152.0, "{r:?}");
     }
     let summary: serde_json::Value = serde_json::from_str(&read(&at("one"), "summary.json")).unwrap();
     let interstage = summary["percentiles"]
