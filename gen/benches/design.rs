@@ -16,7 +16,7 @@ fn main() {
     let model = Model::new(&vehicle);
     let mut points = 0;
     let t = best(3, || {
-        let outcome = lvgen::design::run(&model, &|_| {}).expect("design");
+        let outcome = lvgen::design::run(&model, lvgen::synth::schedule::Method::Lqg, &|_| {}).expect("design");
         points = outcome.report.times.len();
         std::hint::black_box(outcome);
     });

@@ -83,6 +83,10 @@ pub enum Command {
         /// `[dispersions] draws`; 0 skips the dispersed Monte Carlo).
         #[arg(long)]
         draws: Option<usize>,
+        /// The synthesis: `lqg` (LQR and Kalman predictor per point) or `classical` (PD behind
+        /// shaped filters, optimized per point on the nominal and the dispersed loops).
+        #[arg(long, value_enum, default_value_t)]
+        method: crate::synth::schedule::Method,
     },
     /// A Monte Carlo campaign: dispersed closed-loop flights of the first-stage burn with
     /// fc-core running the tables; writes `campaign.json`, `results.csv` (one row per run) and
@@ -511,7 +515,7 @@ pub fn run(cli: &Cli) -> Result<String> {
                 }
             }
         }
-        Command::Design { common, output, allow_violations, wind, draws } => {
+        Command::Design { common, output, allow_violations, wind, draws, method } => {
             let mut vehicle = load(common)?;
             if let Some(n) = draws {
                 vehicle.spec.dispersions.draws = *n;
@@ -523,7 +527,7 @@ pub fn run(cli: &Cli) -> Result<String> {
             let model = Model::new(&vehicle);
             let bar = spinner(quiet || common.json)?;
             let progress = |what: &str| bar.set_message(what.to_string());
-            let outcome = crate::design::run(&model, &progress)
+            let outcome = crate::design::run(&model, *method, &progress)
                 .map_err(anyhow::Error::msg)
                 .with_context(|| common.vehicle.display().to_string())?;
             progress("verification flights with fc-core running the tables");

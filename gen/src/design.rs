@@ -12,10 +12,10 @@ use crate::lti::freqresp::unwrapped_phase_deg;
 use crate::synth::classical::Pd;
 use crate::synth::dispersed::{self, Driver, FlownExtreme, PointDraws};
 use crate::synth::loop_view::{self, PlaneView};
-use crate::synth::lqg::{Noise, PlaneController, Tuning};
+use crate::synth::lqg::{Noise, PlaneController};
 use crate::synth::notch::Biquad;
 use crate::synth::plane::{PlaneLoop, controller_sensors, plane_name};
-use crate::synth::schedule::{self, PlaneSchedule, PointSpec};
+use crate::synth::schedule::{self, Method, PlaneSchedule, PointSpec, Tuned};
 use crate::synth::sensitivity::{self, Parameter, Sensitivity};
 use crate::synth::verify::{self, LoopMargins, Targets};
 use fc_core::filter::Coefficients;
@@ -33,7 +33,7 @@ use serde::Serialize;
 #[derive(Debug, Clone, Serialize)]
 pub struct PlaneEntry {
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub tuning: Option<Tuning>,
+    pub tuning: Option<Tuned>,
     pub margins: LoopMargins,
     /// The classical PD baseline at the schedule points (with the same filters).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -282,9 +282,9 @@ pub fn plane_loops(model: &Model, progress: Progress) -> Result<Loops, String> {
     Ok(Loops { points, midpoints, references, program_times_s, program_elevation_rad })
 }
 
-/// Designs both planes' schedules with their filters on `loops`, verified at every point and
-/// midpoint: what `gen design` and `gen trade` share.
-pub fn synthesize(model: &Model, loops: Loops, progress: Progress) -> Result<Synthesis, String> {
+/// Designs both planes' schedules with their filters on `loops` by `method`, verified at every
+/// point and midpoint: what `gen design` and `gen trade` share.
+pub fn synthesize(model: &Model, loops: Loops, method: Method, progress: Progress) -> Result<Synthesis, String> {
     let v = model.vehicle;
     let noise = noise(model)?;
     let d = &v.spec.design;
@@ -295,16 +295,27 @@ pub fn synthesize(model: &Model, loops: Loops, progress: Progress) -> Result<Syn
     for (p, plane) in [Plane::Pitch, Plane::Yaw].into_iter().enumerate() {
         progress(&format!("designing and verifying {} points, {} plane", times.len(), plane_name(plane)));
         let bending_spread = v.spec.dispersions.of(Parameter::BendingFrequency).extremes();
-        let filters = schedule::point_filters(&loops.points[p], d.notched_bending_modes, bending_spread, dt)
+        let bending = schedule::notched_frequencies(&loops.points[p], d.notched_bending_modes)
             .map_err(|e| format!("{}: {e}", v.file))?;
         let specs: Vec<PointSpec> = times
             .iter()
-            .zip(filters)
+            .zip(bending)
             .zip(&loops.references[p])
-            .map(|((&t, filters), &reference)| PointSpec { time_s: t, reference, filters })
+            .map(|((&t, bending_rad_s), &reference)| PointSpec { time_s: t, reference, bending_rad_s, bending_spread })
             .collect();
-        let schedule = schedule::design(&loops.points[p], &loops.midpoints[p], &specs, dt, noise, &targets)
-            .map_err(|e| format!("{}, {} plane: {e}", v.file, plane_name(plane)))?;
+        let (points, mids) = (&loops.points[p], &loops.midpoints[p]);
+        let schedule = match method {
+            Method::Lqg => schedule::design(points, mids, &specs, dt, noise, &targets),
+            Method::Classical => schedule::design_classical(
+                points,
+                mids,
+                &specs,
+                dt,
+                (&targets, &Targets::dispersed(d)),
+                &v.spec.dispersions.extremes(),
+            ),
+        }
+        .map_err(|e| format!("{}, {} plane: {e}", v.file, plane_name(plane)))?;
         schedules.push(schedule);
     }
     Ok(Synthesis {
@@ -315,10 +326,10 @@ pub fn synthesize(model: &Model, loops: Loops, progress: Progress) -> Result<Syn
     })
 }
 
-/// Runs the whole design.
-pub fn run(model: &Model, progress: Progress) -> Result<Outcome, String> {
+/// Runs the whole design by `method`.
+pub fn run(model: &Model, method: Method, progress: Progress) -> Result<Outcome, String> {
     let v = model.vehicle;
-    let synthesis = synthesize(model, plane_loops(model, progress)?, progress)?;
+    let synthesis = synthesize(model, plane_loops(model, progress)?, method, progress)?;
     let (schedules, point_loops) = (&synthesis.schedules, &synthesis.loops);
     let d = &v.spec.design;
     let dt = 1.0 / d.controller_rate_hz;
@@ -560,9 +571,9 @@ fn margins_report(
         let entry = |k: usize| {
             let p = &s[k].points[i];
             PlaneEntry {
-                tuning: Some(p.tuning),
+                tuning: Some(p.tuning.clone()),
                 margins: p.margins.clone(),
-                baseline: Some(Baseline { gains: p.baseline.0.clone(), margins: p.baseline.1.clone() }),
+                baseline: p.baseline.clone().map(|(gains, margins)| Baseline { gains, margins }),
                 filter_phase_at_crossover_deg: p.filter_phase_at_crossover_deg,
             }
         };

@@ -238,7 +238,7 @@ fn the_example_meets_its_targets_at_every_point_and_midpoint() {
         .unwrap()
         .iter()
         .filter(|t| t["kind"] == "point")
-        .map(|t| t["pitch"]["tuning"]["slosh_rate_noise_m_s"].as_f64().unwrap())
+        .map(|t| t["pitch"]["tuning"]["lqg"]["slosh_rate_noise_m_s"].as_f64().unwrap())
         .collect();
     let [fast, slow] = lvgen::synth::schedule::SLOSH_RATE_NOISES_M_S;
     assert!(noise.iter().all(|n| *n == fast || *n == slow), "{noise:?}");
@@ -294,6 +294,46 @@ fn allow_violations_accepts_a_failed_flight_on_record() {
     let flights = json(&dir.path().join("out/flights.json"));
     assert_eq!(flights[0]["pass"], false);
     assert!(String::from_utf8_lossy(&out.stdout).contains("FAIL"));
+}
+
+/// `--method classical` on three schedule points: the tables carry the PD as fc-core's predictor
+/// (two held measurements, `A = C = L = I`, `K` the searched gains of margins.json), the points
+/// record their knobs and no baseline, the points meet their nominal targets where the search
+/// reports it, and the tables fly the design wind with the full verification.
+#[test]
+fn the_classical_method_writes_the_pd_it_searched_and_flies_it() {
+    let dir = variant(short_schedule);
+    let wind = examples().join("../wind/design-wind.toml");
+    let out =
+        design_variant(dir.path(), &["--method", "classical", "--allow-violations", "--wind", wind.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let table_bytes = std::fs::read(dir.path().join("out/tables.bin")).unwrap();
+    let table = Table::load(&table_bytes).unwrap();
+    assert_eq!(table.header.states, 2);
+    let m = json(&dir.path().join("out/margins.json"));
+    let points: Vec<&Value> = m["times"].as_array().unwrap().iter().filter(|t| t["kind"] == "point").collect();
+    assert_eq!(points.len(), 3);
+    for (i, t) in points.iter().enumerate() {
+        let g = &table.point(i).unwrap().planes[0];
+        let tuned = &t["pitch"]["tuning"]["classical"];
+        assert_eq!(g.k.as_slice(), [tuned["kp"].as_f64().unwrap() as f32, tuned["kd"].as_f64().unwrap() as f32]);
+        assert_eq!(g.a.as_slice(), [1.0, 0.0, 0.0, 1.0]);
+        assert_eq!(g.l.as_slice(), [1.0, 0.0, 0.0, 1.0]);
+        assert_eq!(g.b.as_slice(), [0.0, 0.0]);
+        // One notch (the default design.notched_bending_modes), the low-pass, the two shaping
+        // sections.
+        assert_eq!(g.filters[0].len(), 4);
+        assert!(t["pitch"]["baseline"].is_null());
+        let knobs = &tuned["knobs"];
+        let (wn, zeta) = (knobs["wn_rad_s"].as_f64().unwrap(), knobs["zeta"].as_f64().unwrap());
+        assert!((0.3..=6.0).contains(&wn) && (0.3..=1.5).contains(&zeta), "{knobs}");
+    }
+    // The late point (120 s) meets the nominal targets; the report lists what the others miss.
+    assert_eq!(points[2]["pitch"]["margins"]["violations"].as_array().map(Vec::len), Some(0));
+    let flights = json(&dir.path().join("out/flights.json"));
+    for f in flights.as_array().unwrap() {
+        assert_eq!(f["pass"], true, "{}", f["case"]);
+    }
 }
 
 #[test]

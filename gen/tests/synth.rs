@@ -4,7 +4,7 @@
 
 use lvgen::lti::freqresp::Evaluator;
 use lvgen::lti::{Lti, Part, Signal, margins, sorted_eigenvalues};
-use lvgen::synth::classical::Pd;
+use lvgen::synth::classical::{self, Pd};
 use lvgen::synth::lqg::{self, Noise, Tuning};
 use lvgen::synth::notch::{Biquad, cascade_at};
 use lvgen::synth::plane::{ModeKind, PlaneLoop};
@@ -168,13 +168,107 @@ fn rigid(mu_a: f64, mu_c: f64, tau: f64) -> Lti {
 #[test]
 fn the_pd_places_the_rigid_pair() {
     let sys = rigid(0.6, 2.0, 1e-4);
-    let pd = Pd::place(&sys, 2.0).unwrap();
+    let pd = Pd::place(&sys, 2.0, classical::ZETA).unwrap();
     // u = -(kp theta + kd q): closed loop A - B [kp kd 0] C-columns.
     let k = DMatrix::from_row_slice(1, 3, &[pd.kp, pd.kd, 0.0]);
     let cl = &sys.a - sys.b.columns(0, 1) * k;
     let pair = sorted_eigenvalues(&cl).into_iter().find(|p| p.im > 0.0).unwrap();
     assert!((pair.norm() - 2.0).abs() < 2e-3, "{pair}");
     assert!((-pair.re / pair.norm() - 0.7).abs() < 2e-3, "{pair}");
+}
+
+/// The classical design flies as fc-core's predictor: its realization is the PD on the filtered
+/// measurements of the tick before, `C(z) = -[kp kd] F(z) / z`, at every frequency.
+#[test]
+fn the_classical_controller_is_the_pd_one_tick_late() {
+    let (_, pl) = pitch_loop_at(100.0);
+    let knobs = classical::Knobs { shaping_ratio: 1.6, bump_depth: 2.0, ..classical::Knobs::starts(&pl, 25.0)[4] };
+    let pd = Pd::place(&pl.design, knobs.wn_rad_s, knobs.zeta).unwrap();
+    let filters = knobs.filters(&schedule::notches(&[vec![16.0, 17.0]], [0.8, 1.2], DT), DT);
+    assert_eq!(filters[0].len(), 4);
+    let c = classical::controller(&pl, &pd, filters.clone()).unwrap();
+    let mut eval = Evaluator::new(&c.lti(DT).unwrap());
+    for w in [0.3, 2.0, 16.5, 95.0, 300.0] {
+        let got = eval.at(eval.point(w)).unwrap();
+        let delay = Complex::from_polar(1.0, -w * DT);
+        for (k, gain) in [pd.kp, pd.kd].into_iter().enumerate() {
+            let want = -gain * cascade_at(&filters[k], w, DT) * delay;
+            assert!(
+                (got[(0, k)] - want).norm() < 1e-9 * want.norm().max(1e-6),
+                "{w} rad/s: {} against {want}",
+                got[(0, k)]
+            );
+        }
+    }
+}
+
+/// The shaping section at its centre w: `r^2 (wz^2 - w^2 + 2j z wz w) / (wp^2 - w^2 + 2j z wp w)`
+/// exactly (the Tustin transform is prewarped there), unit gain at rest, and nothing at all with
+/// `r = 1`. The gain-shaping section: its depth at its centre with no phase, unit gain at rest
+/// and at the Nyquist frequency (where Tustin maps infinity).
+#[test]
+fn the_shaping_sections_shape_as_their_formulas_say() {
+    let z = classical::SHAPING_ZETA;
+    for (r, depth) in [(0.5, 0.25), (1.0, 1.0), (2.5, 3.0)] {
+        let knobs = classical::Knobs {
+            wn_rad_s: 1.0,
+            zeta: 0.7,
+            low_pass_rad_s: 25.0,
+            low_pass_zeta: 0.7,
+            shaping_rad_s: 4.0,
+            shaping_ratio: r,
+            bump_rad_s: 7.0,
+            bump_depth: depth,
+        };
+        let [_, section, bump] = knobs.filters(&[], DT)[0][..] else { panic!("low-pass and two shaping sections") };
+        assert!((bump.at(7.0, DT) - depth).norm() < 1e-9, "{}", bump.at(7.0, DT));
+        assert!((bump.at(0.0, DT) - 1.0).norm() < 1e-12);
+        assert!((bump.at(std::f64::consts::PI / DT, DT) - 1.0).norm() < 1e-9);
+        let w: f64 = 4.0;
+        let (wz, wp) = (w / r.sqrt(), w * r.sqrt());
+        let want =
+            r * r * Complex::new(wz * wz - w * w, 2.0 * z * wz * w) / Complex::new(wp * wp - w * w, 2.0 * z * wp * w);
+        let got = section.at(w, DT);
+        assert!((got - want).norm() < 1e-9, "r {r}: {got} against {want}");
+        assert!((section.at(0.0, DT) - 1.0).norm() < 1e-12);
+        if r == 1.0 {
+            assert!((section.at(37.0, DT) - 1.0).norm() < 1e-12);
+        } else {
+            // Lead (r > 1) or lag at the centre: the phase's sign follows r.
+            assert_eq!(got.arg() > 0.0, r > 1.0, "r {r}: {got}");
+        }
+    }
+}
+
+/// At 100 s the baseline (the LQG's filters, a scan of the rigid pair) misses the nominal targets
+/// (the second-stage LOX pendulum is phase-stabilized with too little phase), and so does every
+/// start of the search; the search over the pair, the low-pass and the shaping section meets them.
+#[test]
+fn the_classical_search_meets_the_nominal_targets_where_the_baseline_does_not() {
+    let (v, pl) = pitch_loop_at(100.0);
+    let targets = Targets::from(&v.spec.design);
+    let bending: Vec<Vec<f64>> =
+        vec![pl.modes.iter().filter(|m| m.kind == ModeKind::Bending).map(|m| m.omega_rad_s).take(1).collect()];
+    let lqg_filters = schedule::filters(&bending, [0.8, 1.2], DT);
+    let (_, baseline) = classical::tune(&pl, &lqg_filters, DT, &targets).unwrap();
+    assert!(!baseline.violations.is_empty(), "the baseline meets its targets at 100 s: nothing to show");
+    let notches = schedule::notches(&bending, [0.8, 1.2], DT);
+    let starts = classical::Knobs::starts(&pl, schedule::low_pass_rad_s(&bending, DT));
+    let cases =
+        classical::Cases { nominal: &pl, targets: &targets, dispersed: Vec::new(), dispersed_targets: &targets };
+    let (tuned, _, margins, worst) = classical::optimize(&cases, &notches, DT, &starts).unwrap();
+    assert!(margins.violations.is_empty(), "{:?} with {tuned:?}", margins.violations);
+    assert_eq!(worst, margins.worst_slack(&targets));
+    let best_start = starts
+        .iter()
+        .map(|k| {
+            let pd = Pd::place(&pl.design, k.wn_rad_s, k.zeta).unwrap();
+            let c = classical::controller(&pl, &pd, k.filters(&notches, DT)).unwrap();
+            verify(&pl, &c.lti(DT).unwrap(), DT, &targets).unwrap().worst_slack(&targets)
+        })
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert!(worst >= best_start, "{worst} against the best start's {best_start}");
+    assert!(best_start < 0.0, "a start meets the targets already ({best_start}): the search shows nothing");
 }
 
 #[test]

@@ -10,10 +10,11 @@
 //! verified with the elementwise interpolation of its two neighbours. Each point also gets the
 //! classical PD baseline with the same filters (`classical`), verified the same way.
 
-use super::classical::{self, Pd};
+use super::classical::{self, Cases, Classical, Knobs, Pd};
 use super::lqg::{self, Noise, PlaneController, Tuning};
 use super::notch::{Biquad, Section, cascade_at};
 use super::plane::{ModeKind, PlaneLoop};
+use super::sensitivity::{Parameter, perturb};
 use super::verify::{LoopMargins, Targets, verify};
 use rayon::prelude::*;
 
@@ -32,15 +33,34 @@ pub const NOTCH_ZETA_POLE: f64 = 0.5;
 pub const LOW_PASS_RATIO: f64 = 1.5;
 pub const LOW_PASS_ZETA: f64 = 0.7;
 
+/// Which synthesis designs the schedule (`gen design --method`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum Method {
+    /// LQR and Kalman predictor per point, tuned on the full-order loop (`lqg`).
+    #[default]
+    Lqg,
+    /// PD behind shaped filters, optimized per point on the nominal and dispersed loops
+    /// (`classical`).
+    Classical,
+}
+
+/// What a point's synthesis chose.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Tuned {
+    Lqg(Tuning),
+    Classical(Classical),
+}
+
 /// One designed point.
 #[derive(Debug, Clone)]
 pub struct PointDesign {
     pub time_s: f64,
-    pub tuning: Tuning,
+    pub tuning: Tuned,
     pub controller: PlaneController,
     pub margins: LoopMargins,
-    /// The classical PD baseline with the same filters, for comparison.
-    pub baseline: (Pd, LoopMargins),
+    /// The classical PD baseline with the same filters, for comparison (LQG points).
+    pub baseline: Option<(Pd, LoopMargins)>,
     /// Phase of the attitude and rate filter cascades at the rigid crossover (deg): what the
     /// bending filters cost the rigid loop.
     pub filter_phase_at_crossover_deg: Option<[f64; 2]>,
@@ -74,29 +94,39 @@ fn notch(lo: f64, hi: f64, dt: f64) -> Biquad {
 /// extreme factors), so that it stays gain-stabilized in every dispersed vehicle; a low-pass
 /// above the first mode.
 pub fn filters(bending_rad_s: &[Vec<f64>], dispersed: [f64; 2], dt: f64) -> [Vec<Biquad>; 2] {
-    let range = |w: &[f64]| (w.iter().copied().fold(f64::INFINITY, f64::min), w.iter().copied().fold(0.0, f64::max));
-    let mut sections: Vec<Biquad> = bending_rad_s
+    let mut sections = notches(bending_rad_s, dispersed, dt);
+    let lp = low_pass_rad_s(bending_rad_s, dt);
+    sections.push(Section::low_pass(lp, LOW_PASS_ZETA).tustin(dt, Some(lp)));
+    [sections.clone(), sections]
+}
+
+/// The (lowest, highest) of a mode's frequencies.
+fn range(w: &[f64]) -> (f64, f64) {
+    (w.iter().copied().fold(f64::INFINITY, f64::min), w.iter().copied().fold(0.0, f64::max))
+}
+
+/// The bending notches of `filters`, without its low-pass.
+pub fn notches(bending_rad_s: &[Vec<f64>], dispersed: [f64; 2], dt: f64) -> Vec<Biquad> {
+    bending_rad_s
         .iter()
         .enumerate()
         .map(|(k, w)| {
             let (lo, hi) = range(w);
             if k == 0 { notch(lo, hi, dt) } else { notch(lo * dispersed[0], hi * dispersed[1], dt) }
         })
-        .collect();
-    let first_hi = bending_rad_s.first().map_or(0.0, |w| range(w).1);
-    let lp = (LOW_PASS_RATIO * first_hi).min(0.8 * std::f64::consts::PI / dt);
-    sections.push(Section::low_pass(lp, LOW_PASS_ZETA).tustin(dt, Some(lp)));
-    [sections.clone(), sections]
+        .collect()
 }
 
-/// The filters of every point of a schedule: `notched` bending modes, each over its frequencies at
-/// the point and its two neighbours (`filters`).
-pub fn point_filters(
-    loops: &[PlaneLoop],
-    notched: usize,
-    dispersed: [f64; 2],
-    dt: f64,
-) -> Result<Vec<[Vec<Biquad>; 2]>, String> {
+/// The low-pass corner of `filters`: `LOW_PASS_RATIO` above the first mode's highest frequency,
+/// below the Nyquist frequency's 0.8.
+pub fn low_pass_rad_s(bending_rad_s: &[Vec<f64>], dt: f64) -> f64 {
+    let first_hi = bending_rad_s.first().map_or(0.0, |w| range(w).1);
+    (LOW_PASS_RATIO * first_hi).min(0.8 * std::f64::consts::PI / dt)
+}
+
+/// The frequencies of the `notched` bending modes at every point of a schedule and its two
+/// neighbours, what `filters` of each point is made of: `[point][mode][neighbour]`.
+pub fn notched_frequencies(loops: &[PlaneLoop], notched: usize) -> Result<Vec<Vec<Vec<f64>>>, String> {
     let bending: Vec<Vec<f64>> = loops
         .iter()
         .map(|plane| {
@@ -115,19 +145,28 @@ pub fn point_filters(
     Ok((0..n)
         .map(|i| {
             let near = &bending[i.saturating_sub(1)..(i + 2).min(n)];
-            let modes: Vec<Vec<f64>> = (0..notched).map(|k| near.iter().map(|w| w[k]).collect()).collect();
-            filters(&modes, dispersed, dt)
+            (0..notched).map(|k| near.iter().map(|w| w[k]).collect()).collect()
         })
         .collect())
 }
 
 /// What a schedule point's design starts from besides its loop: its flight time, the measurements
-/// and command on the reference flight, and its filters.
+/// and command on the reference flight, the notched modes' frequencies there and at its
+/// neighbours (`notched_frequencies`) and the bending frequency's dispersion (its extreme
+/// factors), which make its filters.
 #[derive(Debug, Clone)]
 pub struct PointSpec {
     pub time_s: f64,
     pub reference: ([f64; 2], f64),
-    pub filters: [Vec<Biquad>; 2],
+    pub bending_rad_s: Vec<Vec<f64>>,
+    pub bending_spread: [f64; 2],
+}
+
+impl PointSpec {
+    /// The LQG's filters (`filters`).
+    pub fn filters(&self, dt: f64) -> [Vec<Biquad>; 2] {
+        filters(&self.bending_rad_s, self.bending_spread, dt)
+    }
 }
 
 /// Every candidate design at one point, verified.
@@ -345,10 +384,11 @@ pub fn design(
 ) -> Result<PlaneSchedule, String> {
     let n = loops.len();
     let times_s: Vec<f64> = specs.iter().map(|p| p.time_s).collect();
+    let filters: Vec<[Vec<Biquad>; 2]> = specs.iter().map(|s| s.filters(dt)).collect();
     let mut all: Vec<Vec<Candidate>> = (0..n)
         .into_par_iter()
         .map(|i| {
-            candidates(&loops[i], &specs[i].filters, dt, noise, targets)
+            candidates(&loops[i], &filters[i], dt, noise, targets)
                 .map_err(|e| format!("t = {} s: no tuning gives a design ({e})", times_s[i]))
         })
         .collect::<Result<_, _>>()?;
@@ -368,7 +408,7 @@ pub fn design(
                 let chosen = &all[p][path[p]].0;
                 let tunings = near(chosen, round + 1);
                 let pendulum = chosen.slosh_rate_noise_m_s;
-                (p, designs(&loops[p], &specs[p].filters, dt, noise, targets, &tunings, pendulum).unwrap_or_default())
+                (p, designs(&loops[p], &filters[p], dt, noise, targets, &tunings, pendulum).unwrap_or_default())
             })
             .collect();
         for (p, c) in added {
@@ -385,12 +425,35 @@ pub fn design(
             let controller = PlaneController { y_ref, u_ref, ..controller };
             let baseline = classical::tune(&loops[i], &controller.filters, dt, targets)
                 .map_err(|e| format!("t = {} s: classical baseline: {e}", times_s[i]))?;
-            let filter_phase_at_crossover_deg = margins
-                .rigid_crossover_rad_s
-                .map(|w| [0, 1].map(|c| cascade_at(&controller.filters[c], w, dt).arg().to_degrees()));
-            Ok(PointDesign { time_s: times_s[i], tuning, controller, margins, baseline, filter_phase_at_crossover_deg })
+            Ok(point_design(times_s[i], Tuned::Lqg(tuning), controller, margins, Some(baseline), dt))
         })
         .collect::<Result<_, String>>()?;
+    finish(points, mid_loops, dt, targets)
+}
+
+/// A point's design with the phase its filters cost at the rigid crossover.
+fn point_design(
+    time_s: f64,
+    tuning: Tuned,
+    controller: PlaneController,
+    margins: LoopMargins,
+    baseline: Option<(Pd, LoopMargins)>,
+    dt: f64,
+) -> PointDesign {
+    let filter_phase_at_crossover_deg = margins
+        .rigid_crossover_rad_s
+        .map(|w| [0, 1].map(|c| cascade_at(&controller.filters[c], w, dt).arg().to_degrees()));
+    PointDesign { time_s, tuning, controller, margins, baseline, filter_phase_at_crossover_deg }
+}
+
+/// The schedule of the designed points, verified at every midpoint with the interpolated
+/// controller; refused when the controller's states change between points.
+fn finish(
+    points: Vec<PointDesign>,
+    mid_loops: &[PlaneLoop],
+    dt: f64,
+    targets: &Targets,
+) -> Result<PlaneSchedule, String> {
     for w in points.windows(2) {
         if w[0].controller.states != w[1].controller.states {
             return Err(format!(
@@ -405,10 +468,55 @@ pub fn design(
         .map(|(i, plane)| {
             let c = points[i].controller.lerp(&points[i + 1].controller, 0.5);
             let margins = c.lti(dt).and_then(|k| verify(plane, &k, dt, targets)).map_err(|e| e.to_string())?;
-            Ok(Midpoint { time_s: 0.5 * (times_s[i] + times_s[i + 1]), margins })
+            Ok(Midpoint { time_s: 0.5 * (points[i].time_s + points[i + 1].time_s), margins })
         })
         .collect::<Result<Vec<_>, String>>()?;
     Ok(PlaneSchedule { points, midpoints })
+}
+
+/// Designs one plane's classical schedule (`Method::Classical`, `classical::optimize`): point by
+/// point along the flight, each search started from the baseline scan and from its predecessor's
+/// knobs, judged on the nominal loop against `targets` and on every linear-model extreme of
+/// `extremes` against `dispersed_targets`.
+pub fn design_classical(
+    loops: &[PlaneLoop],
+    mid_loops: &[PlaneLoop],
+    specs: &[PointSpec],
+    dt: f64,
+    (targets, dispersed_targets): (&Targets, &Targets),
+    extremes: &[(Parameter, f64)],
+) -> Result<PlaneSchedule, String> {
+    let mut points: Vec<PointDesign> = Vec::with_capacity(loops.len());
+    for (plane, spec) in loops.iter().zip(specs) {
+        let at = |e: crate::lti::LtiError| format!("t = {} s: classical design: {e}", spec.time_s);
+        let notches = notches(&spec.bending_rad_s, spec.bending_spread, dt);
+        if notches.len() + 3 > fc_core::table::MAX_SECTIONS {
+            return Err(format!(
+                "design.notched_bending_modes = {}: the classical filters add a low-pass and two shaping sections, and the tables hold {} sections",
+                notches.len(),
+                fc_core::table::MAX_SECTIONS
+            ));
+        }
+        let low_pass = low_pass_rad_s(&spec.bending_rad_s, dt);
+        let mut starts = Knobs::starts(plane, low_pass);
+        if let Some(Tuned::Classical(before)) = points.last().map(|p| &p.tuning) {
+            starts.push(before.knobs);
+        }
+        let cases = Cases {
+            nominal: plane,
+            targets,
+            dispersed: extremes
+                .iter()
+                .filter(|(p, _)| !p.is_flown_again())
+                .map(|&(p, f)| plane.with_plant(perturb(&plane.plant, p, f)))
+                .collect(),
+            dispersed_targets,
+        };
+        let (tuned, controller, margins, _) = classical::optimize(&cases, &notches, dt, &starts).map_err(at)?;
+        let controller = PlaneController { y_ref: spec.reference.0, u_ref: spec.reference.1, ..controller };
+        points.push(point_design(spec.time_s, Tuned::Classical(tuned), controller, margins, None, dt));
+    }
+    finish(points, mid_loops, dt, targets)
 }
 
 /// Cost of a design that misses a target, per unit of (normalized) shortfall, against one decade

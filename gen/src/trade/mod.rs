@@ -22,6 +22,7 @@ pub mod variants;
 use crate::design::{self, Loops, Synthesis};
 use crate::flight;
 use crate::synth::plane::plane_name;
+use crate::synth::schedule::Method;
 use crate::synth::verify::{self, LoopMargins, Stabilization, Targets};
 use plant_sim::linearize::Plane;
 use plant_sim::wind::Wind;
@@ -236,7 +237,7 @@ fn fly(model: &Model, tables: &[u8], wind: &(String, Wind)) -> Result<FlightPeak
 
 /// The design on `loops` (as `gen design` synthesizes it) and its tables.
 fn design(model: &Model, loops: Loops) -> Result<(Synthesis, Vec<u8>), String> {
-    let synthesis = design::synthesize(model, loops, &|_: &str| {})?;
+    let synthesis = design::synthesize(model, loops, Method::Lqg, &|_: &str| {})?;
     let (tables, _) = design::tables(model, &synthesis)?;
     Ok((synthesis, tables))
 }
