@@ -182,9 +182,14 @@ fn the_pd_places_the_rigid_pair() {
 #[test]
 fn the_classical_controller_is_the_pd_one_tick_late() {
     let (_, pl) = pitch_loop_at(100.0);
-    let knobs = classical::Knobs { shaping_ratio: 1.6, bump_depth: 2.0, ..classical::Knobs::starts(&pl, 25.0)[4] };
+    let knobs = classical::Knobs {
+        shaping_ratio: 1.6,
+        bump_depth: 2.0,
+        notch_width: 0.5,
+        ..classical::Knobs::starts(&pl, 25.0)[4]
+    };
     let pd = Pd::place(&pl.design, knobs.wn_rad_s, knobs.zeta).unwrap();
-    let filters = knobs.filters(&schedule::notches(&[vec![16.0, 17.0]], [0.8, 1.2], DT), DT);
+    let filters = knobs.filters(&point(vec![vec![16.0, 17.0]]), DT);
     assert_eq!(filters[0].len(), 4);
     let c = classical::controller(&pl, &pd, filters.clone()).unwrap();
     let mut eval = Evaluator::new(&c.lti(DT).unwrap());
@@ -202,25 +207,35 @@ fn the_classical_controller_is_the_pd_one_tick_late() {
     }
 }
 
+/// A schedule point's notched frequencies with the default bending dispersion.
+fn point(bending_rad_s: Vec<Vec<f64>>) -> schedule::PointSpec {
+    schedule::PointSpec { time_s: 100.0, reference: ([0.0; 2], 0.0), bending_rad_s, bending_spread: [0.8, 1.2] }
+}
+
 /// The shaping section at its centre w: `r^2 (wz^2 - w^2 + 2j z wz w) / (wp^2 - w^2 + 2j z wp w)`
 /// exactly (the Tustin transform is prewarped there), unit gain at rest, and nothing at all with
 /// `r = 1`. The gain-shaping section: its depth at its centre with no phase, unit gain at rest
-/// and at the Nyquist frequency (where Tustin maps infinity).
+/// and at the Nyquist frequency (where Tustin maps infinity). The first notch's width: the same
+/// depth at its centre, a narrower band beside it.
 #[test]
 fn the_shaping_sections_shape_as_their_formulas_say() {
     let z = classical::SHAPING_ZETA;
+    let plain = classical::Knobs {
+        wn_rad_s: 1.0,
+        zeta: 0.7,
+        low_pass_rad_s: 25.0,
+        low_pass_zeta: 0.7,
+        shaping_rad_s: 4.0,
+        shaping_ratio: 1.0,
+        bump_rad_s: 7.0,
+        bump_depth: 1.0,
+        notch_width: 1.0,
+    };
     for (r, depth) in [(0.5, 0.25), (1.0, 1.0), (2.5, 3.0)] {
-        let knobs = classical::Knobs {
-            wn_rad_s: 1.0,
-            zeta: 0.7,
-            low_pass_rad_s: 25.0,
-            low_pass_zeta: 0.7,
-            shaping_rad_s: 4.0,
-            shaping_ratio: r,
-            bump_rad_s: 7.0,
-            bump_depth: depth,
+        let knobs = classical::Knobs { shaping_ratio: r, bump_depth: depth, ..plain };
+        let [_, section, bump] = knobs.filters(&point(Vec::new()), DT)[0][..] else {
+            panic!("low-pass and two shaping sections")
         };
-        let [_, section, bump] = knobs.filters(&[], DT)[0][..] else { panic!("low-pass and two shaping sections") };
         assert!((bump.at(7.0, DT) - depth).norm() < 1e-9, "{}", bump.at(7.0, DT));
         assert!((bump.at(0.0, DT) - 1.0).norm() < 1e-12);
         assert!((bump.at(std::f64::consts::PI / DT, DT) - 1.0).norm() < 1e-9);
@@ -238,6 +253,15 @@ fn the_shaping_sections_shape_as_their_formulas_say() {
             assert_eq!(got.arg() > 0.0, r > 1.0, "r {r}: {got}");
         }
     }
+    let notch =
+        |width: f64| classical::Knobs { notch_width: width, ..plain }.filters(&point(vec![vec![16.0, 16.0]]), DT)[0][0];
+    let (lqg, narrow) = (notch(1.0), notch(0.25));
+    assert_eq!(lqg, schedule::notches(&[vec![16.0, 16.0]], [0.8, 1.2], DT)[0]);
+    let depth = schedule::NOTCH_ZETA_ZERO / schedule::NOTCH_ZETA_POLE;
+    for n in [lqg, narrow] {
+        assert!((n.at(16.0, DT).norm() - depth).abs() < 1e-9, "{}", n.at(16.0, DT).norm());
+    }
+    assert!(narrow.at(13.0, DT).norm() > lqg.at(13.0, DT).norm() + 0.1);
 }
 
 /// At 100 s the baseline (the LQG's filters, a scan of the rigid pair) misses the nominal targets
@@ -252,18 +276,24 @@ fn the_classical_search_meets_the_nominal_targets_where_the_baseline_does_not() 
     let lqg_filters = schedule::filters(&bending, [0.8, 1.2], DT);
     let (_, baseline) = classical::tune(&pl, &lqg_filters, DT, &targets).unwrap();
     assert!(!baseline.violations.is_empty(), "the baseline meets its targets at 100 s: nothing to show");
-    let notches = schedule::notches(&bending, [0.8, 1.2], DT);
     let starts = classical::Knobs::starts(&pl, schedule::low_pass_rad_s(&bending, DT));
-    let cases =
-        classical::Cases { nominal: &pl, targets: &targets, dispersed: Vec::new(), dispersed_targets: &targets };
-    let (tuned, _, margins, worst) = classical::optimize(&cases, &notches, DT, &starts).unwrap();
+    let spec = point(bending);
+    let cases = classical::Cases {
+        nominal: &pl,
+        point: &spec,
+        targets: &targets,
+        dispersed: Vec::new(),
+        dispersed_targets: &targets,
+    };
+    let (tuned, _, margins, worst) = classical::optimize(&cases, DT, &starts).unwrap();
     assert!(margins.violations.is_empty(), "{:?} with {tuned:?}", margins.violations);
-    assert_eq!(worst, margins.worst_slack(&targets));
+    // The search's score is the worst slack or less (a higher bending mode held by its phase).
+    assert!(worst > 0.0 && worst <= margins.worst_slack(&targets), "{worst}");
     let best_start = starts
         .iter()
         .map(|k| {
             let pd = Pd::place(&pl.design, k.wn_rad_s, k.zeta).unwrap();
-            let c = classical::controller(&pl, &pd, k.filters(&notches, DT)).unwrap();
+            let c = classical::controller(&pl, &pd, k.filters(&spec, DT)).unwrap();
             verify(&pl, &c.lti(DT).unwrap(), DT, &targets).unwrap().worst_slack(&targets)
         })
         .fold(f64::NEG_INFINITY, f64::max);

@@ -29,6 +29,7 @@
 use super::lqg::PlaneController;
 use super::notch::{Biquad, Section, cascade};
 use super::plane::{ModeKind, PlaneLoop};
+use super::schedule::{PointSpec, notches_of_width};
 use super::verify::{LoopMargins, Stabilization, Targets, verify};
 use crate::lti::connect::{diag, series};
 use crate::lti::{Lti, LtiError, Signal};
@@ -125,10 +126,13 @@ pub struct Knobs {
     /// pendulum near the crossover) without raising the loop's gain at the bending modes.
     pub bump_rad_s: f64,
     pub bump_depth: f64,
+    /// The first bending mode's notch as a multiple of the LQG's width (the same depth): a narrow
+    /// one costs the rigid loop less phase and leaves the mode to phase stabilization beside it.
+    pub notch_width: f64,
 }
 
 /// Number of knobs.
-const KNOBS: usize = 8;
+const KNOBS: usize = 9;
 
 /// The grid of starts (`Knobs::starts`).
 pub const START_WN_RAD_S: [f64; 4] = [0.8, 1.2, 1.8, 2.8];
@@ -145,16 +149,20 @@ pub const SHAPING_ZETA: f64 = 0.7;
 /// search met its nominal targets with modes 2 to 4 phase-stabilized at high gain, which rang
 /// through the actuators' free play in the design-wind flight.
 pub const BOUNDS: [(f64, f64); KNOBS] =
-    [(0.3, 6.0), (0.3, 1.5), (3.0, 400.0), (0.2, 1.0), (0.3, 60.0), (0.3, 3.0), (0.5, 60.0), (0.25, 4.0)];
+    [(0.6, 6.0), (0.3, 1.5), (3.0, 400.0), (0.2, 1.0), (0.3, 60.0), (0.3, 3.0), (0.5, 60.0), (0.25, 4.0), (0.1, 2.0)];
 
 /// Damping of the gain-shaping section's poles.
 pub const BUMP_ZETA: f64 = 0.5;
 
 /// The compass search's first and last step, in the knobs' natural logarithms, and its budget of
-/// objective evaluations per point.
+/// objective evaluations per search.
 pub const FIRST_STEP: f64 = 0.4;
 pub const LAST_STEP: f64 = 0.025;
-pub const MAX_EVALUATIONS: usize = 300;
+pub const MAX_EVALUATIONS: usize = 250;
+
+/// Searches per point, each from one of the best starts: the objective has local optima, and the
+/// predecessor's knobs (one of the starts) can lead into a worse one than a start of the grid.
+pub const SEARCHES: usize = 2;
 
 /// The worst normalized slack at which a point's search stops: margin beyond it buys nothing the
 /// midpoints need.
@@ -181,6 +189,7 @@ impl Knobs {
                             shaping_ratio,
                             bump_rad_s,
                             bump_depth,
+                            notch_width: 1.0,
                         });
                     }
                 }
@@ -199,6 +208,7 @@ impl Knobs {
             self.shaping_ratio,
             self.bump_rad_s,
             self.bump_depth,
+            self.notch_width,
         ]
         .map(f64::ln)
     }
@@ -223,13 +233,14 @@ impl Knobs {
             shaping_ratio: k[5],
             bump_rad_s: k[6],
             bump_depth: k[7],
+            notch_width: k[8],
         }
     }
 
     /// Both channels' filters: the notches, the low-pass, the shaping section (every point has the
     /// same sections, as the tables need; with `r = 1` it passes everything).
-    pub fn filters(&self, notches: &[Biquad], dt: f64) -> [Vec<Biquad>; 2] {
-        let mut sections = notches.to_vec();
+    pub fn filters(&self, point: &PointSpec, dt: f64) -> [Vec<Biquad>; 2] {
+        let mut sections = notches_of_width(&point.bending_rad_s, point.bending_spread, self.notch_width, dt);
         let lp = self.low_pass_rad_s;
         sections.push(Section::low_pass(lp, self.low_pass_zeta).tustin(dt, Some(lp)));
         let (w, r) = (self.shaping_rad_s, self.shaping_ratio);
@@ -285,6 +296,8 @@ pub fn controller(plane: &PlaneLoop, pd: &Pd, filters: [Vec<Biquad>; 2]) -> Resu
 /// dispersed one (the linear-model extremes) against `dispersed_targets`.
 pub struct Cases<'a> {
     pub nominal: &'a PlaneLoop,
+    /// The point's notched bending frequencies and their dispersion.
+    pub point: &'a PointSpec,
     pub targets: &'a Targets,
     pub dispersed: Vec<PlaneLoop>,
     pub dispersed_targets: &'a Targets,
@@ -335,9 +348,9 @@ type Trial = (Classical, PlaneController, LoopMargins, f64);
 impl Cases<'_> {
     /// The knobs' controller verified on every case. A trial whose nominal slack already lies
     /// below `floor` is not verified on the dispersed cases (its worst slack can only be lower).
-    fn trial(&self, knobs: Knobs, notches: &[Biquad], dt: f64, floor: f64) -> Result<Trial, LtiError> {
+    fn trial(&self, knobs: Knobs, dt: f64, floor: f64) -> Result<Trial, LtiError> {
         let pd = Pd::place(&self.nominal.design, knobs.wn_rad_s, knobs.zeta)?;
-        let c = controller(self.nominal, &pd, knobs.filters(notches, dt))?;
+        let c = controller(self.nominal, &pd, knobs.filters(self.point, dt))?;
         let k = c.lti(dt)?;
         let m = verify(self.nominal, &k, dt, self.targets)?;
         let nominal = score(&m, self.nominal, self.targets);
@@ -354,19 +367,30 @@ impl Cases<'_> {
     }
 }
 
-/// The classical design of one point: a compass search from the better of `starts` (see the module
-/// doc); a trial that cannot be made (no control moment, a singular discretization) counts as
-/// unstable.
-pub fn optimize(cases: &Cases, notches: &[Biquad], dt: f64, starts: &[Knobs]) -> Result<Trial, LtiError> {
-    let run = |k: Knobs, floor: f64| cases.trial(k, notches, dt, floor);
-    let tried: Vec<Trial> = starts.par_iter().map(|&k| run(k, f64::NEG_INFINITY)).collect::<Result<_, LtiError>>()?;
-    // The first of the best, whatever the threads' order.
-    let Some(mut best) = tried.into_iter().reduce(|a, b| if b.3 > a.3 { b } else { a }) else {
-        return Err(LtiError::Unsupported("no start for the search".into()));
-    };
+/// The classical design of one point: a compass search from each of the `SEARCHES` best of
+/// `starts` (see the module doc), the best result kept; a trial that cannot be made (no control
+/// moment, a singular discretization) is not taken.
+pub fn optimize(cases: &Cases, dt: f64, starts: &[Knobs]) -> Result<Trial, LtiError> {
+    let run = |k: Knobs, floor: f64| cases.trial(k, dt, floor);
+    let mut tried: Vec<Trial> =
+        starts.par_iter().map(|&k| run(k, f64::NEG_INFINITY)).collect::<Result<_, LtiError>>()?;
+    // Best first; the sort is stable, so equals keep the starts' order whatever the threads' order.
+    tried.sort_by(|a, b| b.3.total_cmp(&a.3));
+    tried.truncate(SEARCHES);
+    let found: Vec<Trial> = tried.into_par_iter().map(|t| compass(t, &run, dt)).collect();
+    found
+        .into_iter()
+        .reduce(|a, b| if b.3 > a.3 { b } else { a })
+        .ok_or_else(|| LtiError::Unsupported("no start for the search".into()))
+}
+
+/// The compass search from `best`: each knob's logarithm stepped either way, a step taken where
+/// the worst slack improves, the step halved where none does, until `LAST_STEP`, `SLACK_GOAL` or
+/// `MAX_EVALUATIONS`.
+fn compass(mut best: Trial, run: &(impl Fn(Knobs, f64) -> Result<Trial, LtiError> + Sync), dt: f64) -> Trial {
     let mut x = best.0.knobs.logs();
     let mut step = FIRST_STEP;
-    let mut evaluations = starts.len();
+    let mut evaluations = 0;
     'search: while step >= LAST_STEP && best.3 < SLACK_GOAL {
         let mut moved = false;
         for i in 0..KNOBS {
@@ -394,5 +418,5 @@ pub fn optimize(cases: &Cases, notches: &[Biquad], dt: f64, starts: &[Knobs]) ->
             step /= 2.0;
         }
     }
-    Ok(best)
+    best
 }

@@ -82,9 +82,10 @@ pub struct PlaneSchedule {
 
 /// The notch of a mode whose frequency lies in `[lo, hi]`: centred on their geometric mean, as
 /// wide as their ratio.
-fn notch(lo: f64, hi: f64, dt: f64) -> Biquad {
+/// `width` scales both dampings: the same depth, a band `width` times as wide.
+fn notch(lo: f64, hi: f64, width: f64, dt: f64) -> Biquad {
     let w0 = (lo * hi).sqrt();
-    Section::notch(w0, NOTCH_ZETA_ZERO, NOTCH_ZETA_POLE + (hi / lo - 1.0)).tustin(dt, Some(w0))
+    Section::notch(w0, width * NOTCH_ZETA_ZERO, width * (NOTCH_ZETA_POLE + (hi / lo - 1.0))).tustin(dt, Some(w0))
 }
 
 /// The filters of a point, the same on both channels. `bending_rad_s[k]` holds bending mode k + 1
@@ -107,12 +108,17 @@ fn range(w: &[f64]) -> (f64, f64) {
 
 /// The bending notches of `filters`, without its low-pass.
 pub fn notches(bending_rad_s: &[Vec<f64>], dispersed: [f64; 2], dt: f64) -> Vec<Biquad> {
+    notches_of_width(bending_rad_s, dispersed, 1.0, dt)
+}
+
+/// `notches` with the first mode's notch `first_width` times as wide (the same depth).
+pub fn notches_of_width(bending_rad_s: &[Vec<f64>], dispersed: [f64; 2], first_width: f64, dt: f64) -> Vec<Biquad> {
     bending_rad_s
         .iter()
         .enumerate()
         .map(|(k, w)| {
             let (lo, hi) = range(w);
-            if k == 0 { notch(lo, hi, dt) } else { notch(lo * dispersed[0], hi * dispersed[1], dt) }
+            if k == 0 { notch(lo, hi, first_width, dt) } else { notch(lo * dispersed[0], hi * dispersed[1], 1.0, dt) }
         })
         .collect()
 }
@@ -489,11 +495,10 @@ pub fn design_classical(
     let mut points: Vec<PointDesign> = Vec::with_capacity(loops.len());
     for (plane, spec) in loops.iter().zip(specs) {
         let at = |e: crate::lti::LtiError| format!("t = {} s: classical design: {e}", spec.time_s);
-        let notches = notches(&spec.bending_rad_s, spec.bending_spread, dt);
-        if notches.len() + 3 > fc_core::table::MAX_SECTIONS {
+        let notched = spec.bending_rad_s.len();
+        if notched + 3 > fc_core::table::MAX_SECTIONS {
             return Err(format!(
-                "design.notched_bending_modes = {}: the classical filters add a low-pass and two shaping sections, and the tables hold {} sections",
-                notches.len(),
+                "design.notched_bending_modes = {notched}: the classical filters add a low-pass and two shaping sections, and the tables hold {} sections",
                 fc_core::table::MAX_SECTIONS
             ));
         }
@@ -504,6 +509,7 @@ pub fn design_classical(
         }
         let cases = Cases {
             nominal: plane,
+            point: spec,
             targets,
             dispersed: extremes
                 .iter()
@@ -512,7 +518,7 @@ pub fn design_classical(
                 .collect(),
             dispersed_targets,
         };
-        let (tuned, controller, margins, _) = classical::optimize(&cases, &notches, dt, &starts).map_err(at)?;
+        let (tuned, controller, margins, _) = classical::optimize(&cases, dt, &starts).map_err(at)?;
         let controller = PlaneController { y_ref: spec.reference.0, u_ref: spec.reference.1, ..controller };
         points.push(point_design(spec.time_s, Tuned::Classical(tuned), controller, margins, None, dt));
     }
