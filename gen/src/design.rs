@@ -64,6 +64,8 @@ pub struct TimeEntry {
 #[derive(Debug, Clone, Serialize)]
 pub struct MarginsReport {
     pub vehicle: String,
+    /// The synthesis that designed the schedule (`--method`).
+    pub method: Method,
     pub controller_rate_hz: f64,
     pub targets: Targets,
     pub times: Vec<TimeEntry>,
@@ -368,6 +370,7 @@ pub fn run(model: &Model, method: Method, progress: Progress) -> Result<Outcome,
     progress("the f32 tables verified again");
     let f32_tables = verify_tables(&tables_bin, schedules, point_loops, dt, &targets)?;
     let mut report = margins_report(model, &targets, schedules, sensitivities);
+    report.method = method;
     report.dispersed = dispersed;
     report.violations.extend(f32_tables.violations.iter().cloned());
     report.meets_targets = report.violations.is_empty();
@@ -598,6 +601,7 @@ fn margins_report(
     }
     MarginsReport {
         vehicle: v.spec.vehicle.name.clone(),
+        method: Method::default(),
         controller_rate_hz: v.spec.design.controller_rate_hz,
         targets: *targets,
         meets_targets: violations.is_empty(),
@@ -714,7 +718,13 @@ pub fn tables(model: &Model, synthesis: &Synthesis) -> Result<(Vec<u8>, String),
 impl MarginsReport {
     /// The closing summary: per time, the worse of the two planes.
     pub fn render(&self) -> String {
-        let mut s = format!(
+        let mut s = match self.method {
+            Method::Lqg => String::new(),
+            Method::Classical => {
+                "classical design: PD behind searched filters at every point (--method classical)\n".into()
+            }
+        };
+        s += &format!(
             "{:>8} {:>9} {:>10} {:>9} {:>26} {:>7} {:>9}\n",
             "t_s", "kind", "rigid_GM", "PM_deg", "worst flex margin", "stable", "PD_meets"
         );

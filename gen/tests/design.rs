@@ -158,6 +158,7 @@ fn the_design_closes_with_two_passing_flights_of_the_tables() {
 #[test]
 fn margins_cover_every_point_and_midpoint_of_both_planes() {
     let m = margins();
+    assert_eq!(m["method"], "lqg");
     let times = m["times"].as_array().unwrap();
     assert_eq!(times.len(), 61);
     let kinds: Vec<&str> = times.iter().map(|t| t["kind"].as_str().unwrap()).collect();
@@ -311,6 +312,7 @@ fn the_classical_method_writes_the_pd_it_searched_and_flies_it() {
     let table = Table::load(&table_bytes).unwrap();
     assert_eq!(table.header.states, 2);
     let m = json(&dir.path().join("out/margins.json"));
+    assert_eq!(m["method"], "classical");
     let points: Vec<&Value> = m["times"].as_array().unwrap().iter().filter(|t| t["kind"] == "point").collect();
     assert_eq!(points.len(), 3);
     for (i, t) in points.iter().enumerate() {

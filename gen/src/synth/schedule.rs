@@ -34,7 +34,8 @@ pub const LOW_PASS_RATIO: f64 = 1.5;
 pub const LOW_PASS_ZETA: f64 = 0.7;
 
 /// Which synthesis designs the schedule (`gen design --method`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Method {
     /// LQR and Kalman predictor per point, tuned on the full-order loop (`lqg`).
     #[default]
