@@ -157,8 +157,8 @@ pub const BUMP_ZETA: f64 = 0.5;
 /// The compass search's first and last step, in the knobs' natural logarithms, and its budget of
 /// objective evaluations per search.
 pub const FIRST_STEP: f64 = 0.4;
-pub const LAST_STEP: f64 = 0.025;
-pub const MAX_EVALUATIONS: usize = 250;
+pub const LAST_STEP: f64 = 0.01;
+pub const MAX_EVALUATIONS: usize = 400;
 
 /// Searches per point, each from one of the best starts: the objective has local optima, and the
 /// predecessor's knobs (one of the starts) can lead into a worse one than a start of the grid.
