@@ -147,7 +147,9 @@ pub const SHAPING_ZETA: f64 = 0.7;
 /// 0.8 times the Nyquist frequency. A lead (`r > 1`) raises the loop's gain at every bending mode
 /// above it: on the example, before `score` held the higher modes to gain stabilization, the
 /// search met its nominal targets with modes 2 to 4 phase-stabilized at high gain, which rang
-/// through the actuators' free play in the design-wind flight.
+/// through the actuators' free play in the design-wind flight. The rigid pair stays at 0.6 rad/s
+/// or more: at 0.36 rad/s late in the burn the gimbal hardly moved, and bending mode 1 rang
+/// through the free play with the loop's gain 30 dB below 0 dB at the mode.
 pub const BOUNDS: [(f64, f64); KNOBS] =
     [(0.6, 6.0), (0.3, 1.5), (3.0, 400.0), (0.2, 1.0), (0.3, 60.0), (0.3, 3.0), (0.5, 60.0), (0.25, 4.0), (0.1, 2.0)];
 
