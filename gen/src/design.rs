@@ -1,9 +1,9 @@
 //! `gen design`: the main job, from the vehicle to verified controller tables.
 //!
 //! Reference flight and linearization at every schedule point and midpoint (both planes), the
-//! plane loops and design models, LQG synthesis with filters tuned per point on the full-order
-//! loop, verification at the points and at the midpoints with the interpolated controller, and
-//! the tables fc-core runs. Everything is computed before anything is written; the files are then
+//! plane loops and design models, LQG synthesis (or the classical design, `--method classical`)
+//! with filters tuned per point on the full-order loop, verification at the points and at the
+//! midpoints with the interpolated controller, and the tables fc-core runs. Everything is computed before anything is written; the files are then
 //! written atomically, so a failed run leaves no partial set.
 
 use crate::linearize::{Linearization, Reference, along_reference, along_reference_on};
@@ -35,7 +35,7 @@ pub struct PlaneEntry {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tuning: Option<Tuned>,
     pub margins: LoopMargins,
-    /// The classical PD baseline at the schedule points (with the same filters).
+    /// The classical PD baseline at the LQG's schedule points (with the same filters).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub baseline: Option<Baseline>,
     /// Phase of the attitude and rate filters at the rigid crossover, degrees (points only).
@@ -369,8 +369,7 @@ pub fn run(model: &Model, method: Method, progress: Progress) -> Result<Outcome,
     let (tables_bin, tables_json) = tables(model, &synthesis)?;
     progress("the f32 tables verified again");
     let f32_tables = verify_tables(&tables_bin, schedules, point_loops, dt, &targets)?;
-    let mut report = margins_report(model, &targets, schedules, sensitivities);
-    report.method = method;
+    let mut report = margins_report(model, method, &targets, schedules, sensitivities);
     report.dispersed = dispersed;
     report.violations.extend(f32_tables.violations.iter().cloned());
     report.meets_targets = report.violations.is_empty();
@@ -564,6 +563,7 @@ fn monte_carlo(
 
 fn margins_report(
     model: &Model,
+    method: Method,
     targets: &Targets,
     s: &[PlaneSchedule],
     sensitivity: Vec<Sensitivity>,
@@ -601,7 +601,7 @@ fn margins_report(
     }
     MarginsReport {
         vehicle: v.spec.vehicle.name.clone(),
-        method: Method::default(),
+        method,
         controller_rate_hz: v.spec.design.controller_rate_hz,
         targets: *targets,
         meets_targets: violations.is_empty(),

@@ -328,7 +328,8 @@ fn the_classical_method_writes_the_pd_it_searched_and_flies_it() {
         assert!(t["pitch"]["baseline"].is_null());
         let knobs = &tuned["knobs"];
         let (wn, zeta) = (knobs["wn_rad_s"].as_f64().unwrap(), knobs["zeta"].as_f64().unwrap());
-        assert!((0.3..=6.0).contains(&wn) && (0.3..=1.5).contains(&zeta), "{knobs}");
+        let [(wn_lo, wn_hi), (zeta_lo, zeta_hi), ..] = lvgen::synth::classical::BOUNDS;
+        assert!((wn_lo..=wn_hi).contains(&wn) && (zeta_lo..=zeta_hi).contains(&zeta), "{knobs}");
     }
     // The late point (120 s) meets the nominal targets; the report lists what the others miss.
     assert_eq!(points[2]["pitch"]["margins"]["violations"].as_array().map(Vec::len), Some(0));

@@ -133,6 +133,8 @@ pub struct Knobs {
 
 /// Number of knobs.
 const KNOBS: usize = 9;
+/// The low-pass corner's place among them (`logs`, `BOUNDS`).
+const LOW_PASS_KNOB: usize = 2;
 
 /// The grid of starts (`Knobs::starts`).
 pub const START_WN_RAD_S: [f64; 4] = [0.8, 1.2, 1.8, 2.8];
@@ -221,7 +223,7 @@ impl Knobs {
         let mut k = [0.0; KNOBS];
         for (i, v) in k.iter_mut().enumerate() {
             let (lo, mut hi) = BOUNDS[i];
-            if i == 2 {
+            if i == LOW_PASS_KNOB {
                 hi = hi.min(0.8 * std::f64::consts::PI / dt);
             }
             *v = x[i].exp().clamp(lo, hi);
@@ -239,8 +241,9 @@ impl Knobs {
         }
     }
 
-    /// Both channels' filters: the notches, the low-pass, the shaping section (every point has the
-    /// same sections, as the tables need; with `r = 1` it passes everything).
+    /// Both channels' filters: the notches, the low-pass and the two shaping sections (every point
+    /// has the same sections, as the tables need; with `r = 1` and `d = 1` the shaping passes
+    /// everything).
     pub fn filters(&self, point: &PointSpec, dt: f64) -> [Vec<Biquad>; 2] {
         let mut sections = notches_of_width(&point.bending_rad_s, point.bending_spread, self.notch_width, dt);
         let lp = self.low_pass_rad_s;
@@ -374,8 +377,12 @@ impl Cases<'_> {
 /// moment, a singular discretization) is not taken.
 pub fn optimize(cases: &Cases, dt: f64, starts: &[Knobs]) -> Result<Trial, LtiError> {
     let run = |k: Knobs, floor: f64| cases.trial(k, dt, floor);
-    let mut tried: Vec<Trial> =
-        starts.par_iter().map(|&k| run(k, f64::NEG_INFINITY)).collect::<Result<_, LtiError>>()?;
+    let results: Vec<Result<Trial, LtiError>> = starts.par_iter().map(|&k| run(k, f64::NEG_INFINITY)).collect();
+    let first_error = results.iter().find_map(|r| r.as_ref().err().cloned());
+    let mut tried: Vec<Trial> = results.into_iter().filter_map(Result::ok).collect();
+    if tried.is_empty() {
+        return Err(first_error.unwrap_or_else(|| LtiError::Unsupported("no start for the search".into())));
+    }
     // Best first; the sort is stable, so equals keep the starts' order whatever the threads' order.
     tried.sort_by(|a, b| b.3.total_cmp(&a.3));
     tried.truncate(SEARCHES);

@@ -1,7 +1,7 @@
 //! Controller synthesis and its verification, one concept per module: `lqr` (LQR and Kalman gains
 //! in python-control's conventions), `notch` (prewarped Tustin filter sections), `plane` (one
 //! plane's loop and design model at one flight time), `lqg` (the controller fc-core runs),
-//! `classical` (the PD baseline), `verify` (margins on the full-order loop against the targets),
+//! `classical` (the PD baseline and the classical design), `verify` (margins on the full-order loop against the targets),
 //! `schedule` (tuning scan, tuning path, midpoints), `sensitivity` (parameter errors one at a
 //! time), `dispersed` (the frequency-domain Monte Carlo of combined dispersions) and
 //! `loop_view` (what the report shows of each loop: plant against design model, filters over the modes'

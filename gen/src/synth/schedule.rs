@@ -8,13 +8,15 @@
 //! interpolation is sound; a point with no design that meets its targets takes its best (largest
 //! worst slack) and is reported. Each midpoint's plant is linearized at the midpoint time and
 //! verified with the elementwise interpolation of its two neighbours. Each point also gets the
-//! classical PD baseline with the same filters (`classical`), verified the same way.
+//! classical PD baseline with the same filters (`classical`), verified the same way. With
+//! `Method::Classical` the points are the searched PD designs instead (`design_classical`), and
+//! the midpoints are verified the same way (`finish`).
 
 use super::classical::{self, Cases, Classical, Knobs, Pd};
 use super::lqg::{self, Noise, PlaneController, Tuning};
 use super::notch::{Biquad, Section, cascade_at};
 use super::plane::{ModeKind, PlaneLoop};
-use super::sensitivity::{Parameter, perturb};
+use super::sensitivity::{Parameter, linear_cases};
 use super::verify::{LoopMargins, Targets, verify};
 use rayon::prelude::*;
 
@@ -482,8 +484,8 @@ fn finish(
 }
 
 /// Designs one plane's classical schedule (`Method::Classical`, `classical::optimize`): point by
-/// point along the flight, each search started from the baseline scan and from its predecessor's
-/// knobs, judged on the nominal loop against `targets` and on every linear-model extreme of
+/// point along the flight, each search started from the grid of `Knobs::starts` and from its
+/// predecessor's knobs, judged on the nominal loop against `targets` and on every linear-model extreme of
 /// `extremes` against `dispersed_targets`.
 pub fn design_classical(
     loops: &[PlaneLoop],
@@ -512,11 +514,7 @@ pub fn design_classical(
             nominal: plane,
             point: spec,
             targets,
-            dispersed: extremes
-                .iter()
-                .filter(|(p, _)| !p.is_flown_again())
-                .map(|&(p, f)| plane.with_plant(perturb(&plane.plant, p, f)))
-                .collect(),
+            dispersed: linear_cases(plane, extremes).map(|(_, changed)| changed).collect(),
             dispersed_targets,
         };
         let (tuned, controller, margins, _) = classical::optimize(&cases, dt, &starts).map_err(at)?;

@@ -181,12 +181,21 @@ pub fn at_point(
     (time_s, plane_name): (f64, &'static str),
     cases: &[(Parameter, f64)],
 ) -> Result<Vec<Sensitivity>, LtiError> {
-    cases
-        .iter()
-        .filter(|(parameter, _)| !parameter.is_flown_again())
-        .map(|&(parameter, factor)| {
-            let changed = plane.with_plant(perturb(&plane.plant, parameter, factor));
+    linear_cases(plane, cases)
+        .map(|((parameter, factor), changed)| {
             assess(Case { time_s, plane: plane_name, parameter, factor }, &changed, controller, dt, targets)
         })
         .collect()
+}
+
+/// The extremes of `cases` that act on the linear model's terms, each with its changed plant (the
+/// others need the vehicle flown again).
+pub fn linear_cases<'a>(
+    plane: &'a PlaneLoop,
+    cases: &'a [(Parameter, f64)],
+) -> impl Iterator<Item = ((Parameter, f64), PlaneLoop)> + 'a {
+    cases
+        .iter()
+        .filter(|(parameter, _)| !parameter.is_flown_again())
+        .map(|&(parameter, factor)| ((parameter, factor), plane.with_plant(perturb(&plane.plant, parameter, factor))))
 }
