@@ -503,12 +503,13 @@ fn flown_again(
     let v = model.vehicle;
     let flown: Vec<(Parameter, f64)> = extremes.iter().copied().filter(|(p, _)| p.is_flown_again()).collect();
     let grid = ModeGrid::new(model, v.spec.design.bending_modes).map_err(|e| format!("{}: {e}", v.file))?;
+    let nominal = plant_sim::coefficients::Coefficients::from_modes(model, &grid);
     let per_case = flown
         .par_iter()
         .map(|&(parameter, factor)| {
             let mut values = Parameter::ALL.map(Parameter::nominal);
             values[parameter.index()] = factor;
-            let coefficients = dispersed_coefficients(model, &grid, &values);
+            let coefficients = dispersed_coefficients(model, &grid, &nominal, &values);
             let lin =
                 along_reference_on(&dispersed_model(model, &values), &coefficients, times, &[Plane::Pitch, Plane::Yaw])
                     .map_err(|e| e.to_string())?;

@@ -70,7 +70,8 @@ fn a_vehicle_flown_again_with_dispersed_coefficients_matches_the_analytic_model(
         values[p.index()] = x;
     }
     values[Parameter::CenterOfPressure.index()] = 0.3;
-    let co = dispersed_coefficients(&model, &ModeGrid::new(&model, 4).unwrap(), &values);
+    let grid = ModeGrid::new(&model, 4).unwrap();
+    let co = dispersed_coefficients(&model, &grid, &Coefficients::from_modes(&model, &grid), &values);
     let dispersed = dispersed_model(&model, &values);
     let lins = along_reference_on(&dispersed, &co, &[30.0, 60.0, 100.0], &[Plane::Pitch]).unwrap().models;
     // A linearization on the nominal coefficients would miss the inertia's 15 % by far more

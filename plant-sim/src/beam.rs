@@ -142,6 +142,23 @@ const GAUSS_XI: [f64; 4] =
 const GAUSS_W: [f64; 4] =
     [0.173_927_422_568_726_9, 0.326_072_577_431_273_1, 0.326_072_577_431_273_1, 0.173_927_422_568_726_9];
 
+/// The Hermite shape functions of one station (`Beam::shape_at`): its deflection and slope of
+/// any DOF vector are two 4-term dot products.
+#[derive(Debug, Clone, Copy)]
+pub struct ShapeAt {
+    first_dof: usize,
+    value: [f64; 4],
+    slope: [f64; 4],
+}
+
+impl ShapeAt {
+    /// Deflection and slope of the DOF vector `dofs` at the station.
+    pub fn of(&self, dofs: &[f64]) -> (f64, f64) {
+        let q = &dofs[self.first_dof..self.first_dof + 4];
+        (q.iter().zip(self.value).map(|(a, b)| a * b).sum(), q.iter().zip(self.slope).map(|(a, b)| a * b).sum())
+    }
+}
+
 /// Hermite shape functions at xi in [0, 1] of an element of length h: [N1, N2, N3, N4].
 pub fn shape(xi: f64, h: f64) -> [f64; 4] {
     let (x2, x3) = (xi * xi, xi * xi * xi);
@@ -265,11 +282,13 @@ impl Beam {
 
     /// Deflection and slope at station x of a DOF vector (Hermite interpolation).
     pub fn interpolate(&self, dofs: &[f64], x_m: f64) -> (f64, f64) {
+        self.shape_at(x_m).of(dofs)
+    }
+
+    /// Station x's element and shape functions, located once for the DOF vectors of many modes.
+    pub fn shape_at(&self, x_m: f64) -> ShapeAt {
         let (e, xi, h) = self.locate(x_m);
-        let q = &dofs[2 * e..2 * e + 4];
-        let n = shape(xi, h);
-        let d = shape_dx(xi, h);
-        (q.iter().zip(n).map(|(a, b)| a * b).sum(), q.iter().zip(d).map(|(a, b)| a * b).sum())
+        ShapeAt { first_dof: 2 * e, value: shape(xi, h), slope: shape_dx(xi, h) }
     }
 
     /// The node nearest station x.

@@ -20,6 +20,7 @@ use crate::aero::Strip;
 use crate::error::ModelError;
 use crate::interp;
 use crate::model::{ModeHistory, Model};
+use crate::modes::ModeSet;
 use crate::vehicle::Vehicle;
 use rayon::prelude::*;
 
@@ -192,6 +193,12 @@ pub struct ModeGrid {
 impl ModeGrid {
     /// The grid of a vehicle: 1 s steps within each stage and both sides of each separation.
     pub fn new(model: &Model, modes: usize) -> Result<Self, ModelError> {
+        Self::until(model, modes, model.vehicle.end_time_s())
+    }
+
+    /// The grid of the stages that fly before `end_s`, each whole (a flight that ends there
+    /// needs no more: a campaign of first-stage flights solves and disperses a third of it).
+    pub fn until(model: &Model, modes: usize, end_s: f64) -> Result<Self, ModelError> {
         let v = model.vehicle;
         let end = v.end_time_s();
         let separations: Vec<f64> =
@@ -200,7 +207,7 @@ impl ModeGrid {
         bounds.extend(&separations);
         bounds.push(end);
         let mut stages = Vec::new();
-        for w in bounds.windows(2) {
+        for w in bounds.windows(2).filter(|w| w[0] < end_s) {
             let (t0, t1) = (w[0], w[1]);
             // Just before the next separation, still this stage.
             let last = if t1 < end { t1 - 1e-6 } else { t1 };
@@ -209,7 +216,8 @@ impl ModeGrid {
                 (0..=steps).map(|i| if i == steps { last } else { t0 + GRID_STEP_S * i as f64 }).collect();
             stages.push(model.modes(&times, modes)?);
         }
-        Ok(Self { modes, stage_starts_s: separations, stages })
+        let stage_starts_s = separations.into_iter().filter(|&t| t < end_s).collect();
+        Ok(Self { modes, stage_starts_s, stages })
     }
 }
 
@@ -246,9 +254,7 @@ impl Coefficients {
             vortex_stations_m: v.spec.aero.vortex_loads.iter().map(|l| l.station_m).collect(),
         };
         for history in &grid.stages {
-            // The strips change with the stage's length only: once per stage and Mach number.
-            let t0 = history.times_s[0];
-            let strips: Vec<Vec<Strip>> = out.machs.iter().map(|&mach| model.strips(t0, mach)).collect();
+            let strips = out.stage_strips(model, history);
             // Each grid time on its own, in parallel (collected in order).
             let samples = (0..history.times_s.len())
                 .into_par_iter()
@@ -260,6 +266,27 @@ impl Coefficients {
             out.stages.push(samples);
         }
         out
+    }
+
+    /// These coefficients with the aerodynamics of `model`, the same vehicle on the same `grid`
+    /// with another `aero_error`: the strip sums again, everything else kept. This is what a
+    /// dispersed vehicle costs a campaign's run (the body, the pendulums and the mode values at
+    /// the stations are the nominal vehicle's), and the result is bit for bit `from_modes`'.
+    pub fn with_aerodynamics_of(&self, model: &Model, grid: &ModeGrid) -> Self {
+        let mut out = self.clone();
+        for (samples, history) in out.stages.iter_mut().zip(&grid.stages) {
+            let strips = self.stage_strips(model, history);
+            samples.par_iter_mut().zip(&history.sets).for_each(|(sample, set)| {
+                sample.aero = aero_columns(set, &strips, &sample.cuts);
+            });
+        }
+        out
+    }
+
+    /// The strips of a stage per Mach breakpoint: they change with the stage's length only.
+    fn stage_strips(&self, model: &Model, history: &ModeHistory) -> Vec<Vec<Strip>> {
+        let t0 = history.times_s[0];
+        self.machs.iter().map(|&mach| model.strips(t0, mach)).collect()
     }
 
     /// Index of a point in `Sample::phi` / `Sample::slope` (times `modes`).
@@ -312,7 +339,7 @@ fn sample(
     model: &Model,
     strips: &[Vec<Strip>],
     t_s: f64,
-    set: &crate::modes::ModeSet,
+    set: &ModeSet,
     damping: &[f64],
     labels: &[(String, usize)],
 ) -> Sample {
@@ -343,33 +370,16 @@ fn sample(
     let mut phi = Vec::with_capacity(stations.len() * n);
     let mut slope = Vec::with_capacity(stations.len() * n);
     for &x in &stations {
+        let at = beam.shape_at(x);
         for m in &set.modes {
-            let (w, s) = beam.interpolate(&m.dofs, x);
+            let (w, s) = at.of(&m.dofs);
             phi.push(w);
             slope.push(s);
         }
     }
-    // Mode values at the strip centres, shared by every Mach column on the same strips.
-    let values_at = |column: &[Strip]| -> Vec<(f64, Vec<(f64, f64)>)> {
-        column
-            .iter()
-            .map(|s| (s.x_center_m, set.modes.iter().map(|m| beam.interpolate(&m.dofs, s.x_center_m)).collect()))
-            .collect()
-    };
     let cut_stations: Vec<f64> = v.spec.limits.bending_moment.iter().map(|b| b.station_m).collect();
     let cuts = crate::loads::inertia_sums(beam, &set.modes, &cut_stations);
-    let mut at_strips = Vec::new();
-    let aero = strips
-        .iter()
-        .map(|column| {
-            let same = at_strips.len() == column.len()
-                && column.iter().zip(&at_strips).all(|(s, (x, _)): (&Strip, &(f64, _))| s.x_center_m == *x);
-            if !same {
-                at_strips = values_at(column);
-            }
-            AeroSums { cuts: crate::loads::aero_sums(&cuts, n, column, &at_strips), ..aero_sums(n, column, &at_strips) }
-        })
-        .collect();
+    let aero = aero_columns(set, strips, &cuts);
     Sample {
         time_s: t_s,
         body_mass_kg: mass,
@@ -385,6 +395,34 @@ fn sample(
         cuts,
         aero,
     }
+}
+
+/// The strip sums of every Mach column of `strips` on the modes of `set`, with the bending-moment
+/// cuts' sums for the cuts' inertia sums `cuts`.
+fn aero_columns(set: &ModeSet, strips: &[Vec<Strip>], cuts: &[f64]) -> Vec<AeroSums> {
+    let n = set.modes.len();
+    // Mode values at the strip centres, shared by every Mach column on the same strips.
+    let values_at = |column: &[Strip]| -> Vec<(f64, Vec<(f64, f64)>)> {
+        column
+            .iter()
+            .map(|s| {
+                let at = set.beam.shape_at(s.x_center_m);
+                (s.x_center_m, set.modes.iter().map(|m| at.of(&m.dofs)).collect())
+            })
+            .collect()
+    };
+    let mut at_strips = Vec::new();
+    strips
+        .iter()
+        .map(|column| {
+            let same = at_strips.len() == column.len()
+                && column.iter().zip(&at_strips).all(|(s, (x, _)): (&Strip, &(f64, _))| s.x_center_m == *x);
+            if !same {
+                at_strips = values_at(column);
+            }
+            AeroSums { cuts: crate::loads::aero_sums(cuts, n, column, &at_strips), ..aero_sums(n, column, &at_strips) }
+        })
+        .collect()
 }
 
 /// The strip sums of one column; `at_strips[i].1` holds the modes' (value, slope) at strip i.

@@ -434,15 +434,20 @@ pub fn dispersed_model<'v>(model: &Model<'v>, values: &Values) -> Model<'v> {
     dispersed
 }
 
-/// The coefficients of `model`'s vehicle with the dispersed design parameters `values` on the
-/// modes of `grid`: the distributed normal force of [`dispersed_model`], then every sample's
-/// bending frequencies and damping, its pendulums' frequencies, damping and masses and its
-/// pitch and yaw inertia scaled. The distributed mass (the bending-moment cuts' inertia sums,
-/// the mode shapes) stays the nominal vehicle's. Thrust and the actuator act in the flight
-/// (`scenario::Perturbation`).
-pub fn dispersed_coefficients(model: &Model, grid: &ModeGrid, values: &Values) -> Coefficients {
+/// The coefficients of `model`'s vehicle with the dispersed design parameters `values`, from its
+/// `nominal` coefficients on the modes of `grid`: the distributed normal force of
+/// [`dispersed_model`], then every sample's bending frequencies and damping, its pendulums'
+/// frequencies, damping and masses and its pitch and yaw inertia scaled. The distributed mass
+/// (the bending-moment cuts' inertia sums, the mode shapes) stays the nominal vehicle's. Thrust
+/// and the actuator act in the flight (`scenario::Perturbation`).
+pub fn dispersed_coefficients(model: &Model, grid: &ModeGrid, nominal: &Coefficients, values: &Values) -> Coefficients {
     let value = |p: Parameter| values[p.index()];
-    let mut c = Coefficients::from_modes(&dispersed_model(model, values), grid);
+    let dispersed = dispersed_model(model, values);
+    let mut c = if dispersed.aero_error == model.aero_error {
+        nominal.clone()
+    } else {
+        nominal.with_aerodynamics_of(&dispersed, grid)
+    };
     let (bending, modal_damping) = (value(Parameter::BendingFrequency), value(Parameter::ModalDamping));
     let (slosh, slosh_damping) = (value(Parameter::SloshFrequency), value(Parameter::SloshDamping));
     let (slosh_mass, inertia) = (value(Parameter::SloshMass), value(Parameter::Inertia));

@@ -546,17 +546,17 @@ impl Dynamics<'_> {
 
         // Slosh hinge forces.
         // Pendulum j's state is `slosh[4 j..]`, its hinge's and bob's mode values `bobs[2 n j..]`.
+        // Its hinge force waits in its derivative's velocity slots until the bob's equation below.
         let slosh = l.slosh(0)..l.slosh(l.pendulums);
         let bobs = &c.phi[co.point(Point::Hinge(0)) * n..][..2 * n * l.pendulums];
-        let mut spring = [[0.0; 2]; MAX_PENDULUMS];
-        for ((p, y), (ph, sp)) in
-            c.pendulums.iter().zip(x[slosh.clone()].chunks_exact(4)).zip(bobs.chunks_exact(2 * n).zip(&mut spring))
-        {
+        let pendulums =
+            c.pendulums.iter().zip(x[slosh.clone()].chunks_exact(4)).zip(dx[slosh.clone()].chunks_exact_mut(4));
+        for (((p, y), d), ph) in pendulums.zip(bobs.chunks_exact(2 * n)) {
             if p.mass_kg <= 0.0 {
                 continue;
             }
             let [fz, fy] = hinge_force(p, g_star, y);
-            *sp = [fz, fy];
+            (d[1], d[3]) = (fz, fy);
             let xi = x_cg - p.hinge_station_m;
             force.z += fz;
             force.y += fy;
@@ -615,7 +615,7 @@ impl Dynamics<'_> {
 
         // Pendulum bobs: driven by the lateral specific force of the body point at the bob.
         let pendulums = c.pendulums.iter().zip(x[slosh.clone()].chunks_exact(4)).zip(dx[slosh].chunks_exact_mut(4));
-        for (((p, y), d), (ph, sp)) in pendulums.zip(bobs.chunks_exact(2 * n).zip(&spring)) {
+        for (((p, y), d), ph) in pendulums.zip(bobs.chunks_exact(2 * n)) {
             if p.mass_kg <= 0.0 {
                 d.fill(0.0);
                 continue;
@@ -624,10 +624,11 @@ impl Dynamics<'_> {
             let ph = &ph[n..];
             let f_z = f_cg.z - w_dot.y * xi + w.x * w.z * xi + dot(ph, &eta_ddot[0][..n]);
             let f_y = f_cg.y + w_dot.z * xi + w.x * w.y * xi + dot(ph, &eta_ddot[1][..n]);
+            let spring = [d[1], d[3]];
             d[0] = y[1];
-            d[1] = -sp[0] / p.mass_kg - f_z;
+            d[1] = -spring[0] / p.mass_kg - f_z;
             d[2] = y[3];
-            d[3] = -sp[1] / p.mass_kg - f_y;
+            d[3] = -spring[1] / p.mass_kg - f_y;
         }
         out
     }

@@ -587,13 +587,16 @@ fn a_dispersed_vehicle_changes_its_coefficients_as_drawn() {
     let v = launcher();
     let model = Model::new(&v);
     let grid = ModeGrid::new(&model, 2).unwrap();
-    let nominal = Coefficients::new(&model, 2).unwrap();
-    assert_eq!(dispersed_coefficients(&model, &grid, &Parameter::ALL.map(Parameter::nominal)).stages, nominal.stages);
+    let nominal = Coefficients::from_modes(&model, &grid);
+    assert_eq!(
+        dispersed_coefficients(&model, &grid, &nominal, &Parameter::ALL.map(Parameter::nominal)).stages,
+        nominal.stages
+    );
     // Bending x1.1, modal damping x0.5, slosh x0.9, slosh damping x0.7, slosh mass x1.1, inertia
     // x0.9, C_N_alpha x1.2, centre of pressure 0.5 m aft; thrust and the actuator act in the
     // flight, not here.
     let values = [1.1, 0.5, 0.9, 0.7, 1.1, 0.8, 1.05, 0.9, 1.2, 0.5];
-    let d = dispersed_coefficients(&model, &grid, &values);
+    let d = dispersed_coefficients(&model, &grid, &nominal, &values);
     for (a, b) in nominal.stages.iter().flatten().zip(d.stages.iter().flatten()) {
         for (w0, w) in a.omega_rad_s.iter().zip(&b.omega_rad_s) {
             assert!((w / w0 - 1.1).abs() < 1e-12);
@@ -614,6 +617,27 @@ fn a_dispersed_vehicle_changes_its_coefficients_as_drawn() {
             assert!((s.s1 - 1.2 * (s0.s1 + 0.5 * s0.s0)).abs() <= 1e-12 * s0.s1.abs());
         }
     }
+    // The nominal coefficients with the strip sums again are the dispersed vehicle's own, bit for bit.
+    let dispersed = plant_sim::dispersion::dispersed_model(&model, &values);
+    assert_eq!(
+        nominal.with_aerodynamics_of(&dispersed, &grid).stages,
+        Coefficients::from_modes(&dispersed, &grid).stages
+    );
+}
+
+/// A campaign's grid, until the first stage's end, is the whole grid's first stage bit for bit and
+/// holds no later stage.
+#[test]
+fn a_grid_until_the_first_stage_end_is_the_whole_grids_first_stage() {
+    use plant_sim::coefficients::ModeGrid;
+    let v = launcher();
+    let model = Model::new(&v);
+    let whole = ModeGrid::new(&model, 2).unwrap();
+    let first = ModeGrid::until(&model, 2, v.first_stage_end_s()).unwrap();
+    assert_eq!((whole.stages.len(), first.stages.len()), (2, 1));
+    assert_eq!((whole.stage_starts_s.len(), first.stage_starts_s.len()), (1, 0));
+    let (a, b) = (Coefficients::from_modes(&model, &whole), Coefficients::from_modes(&model, &first));
+    assert_eq!(a.stages[0], b.stages[0]);
 }
 
 /// The example with a bending-moment station at its aft end besides its own (interstage, LOX

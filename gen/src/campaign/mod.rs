@@ -21,7 +21,7 @@ use crate::flight;
 use fc_core::msg::Control;
 use hil_bridge::remote::{Bridge, BridgeOptions, Where};
 use plant_sim::Model;
-use plant_sim::coefficients::ModeGrid;
+use plant_sim::coefficients::{Coefficients, ModeGrid};
 use plant_sim::dispersion::{Dispersions, FlightParameter, Parameter, Values, dispersed_coefficients};
 use plant_sim::log::write_atomically;
 use plant_sim::scenario::Perturbation;
@@ -88,6 +88,8 @@ pub enum ControllerPlace {
 pub struct Campaign<'m> {
     pub model: &'m Model<'m>,
     grid: ModeGrid,
+    /// The nominal vehicle's coefficients on `grid`, which every run's dispersed ones start from.
+    coefficients: Coefficients,
     pub tables: Vec<u8>,
     /// The tables' file: the bridge's controller process loads it.
     pub tables_file: PathBuf,
@@ -114,10 +116,12 @@ impl<'m> Campaign<'m> {
         let table = fc_core::table::Table::load(&tables)
             .map_err(|e| format!("{}: the tables do not load: {e:?}", tables_file.display()))?;
         let gimbal_limit_deg = f64::from(table.limits.gimbal_rad).to_degrees();
-        let grid = ModeGrid::new(model, model.vehicle.spec.design.bending_modes).map_err(|e| e.to_string())?;
+        let (modes, end_s) = (model.vehicle.spec.design.bending_modes, model.vehicle.first_stage_end_s());
+        let grid = ModeGrid::until(model, modes, end_s).map_err(|e| e.to_string())?;
+        let coefficients = Coefficients::from_modes(model, &grid);
         let seed = seed.unwrap_or(model.vehicle.spec.dispersions.seed);
         let (tables_file, hello) = (tables_file.to_path_buf(), table.hello(std::process::id()));
-        Ok(Self { model, grid, tables, tables_file, hello, controller, winds, seed, gimbal_limit_deg })
+        Ok(Self { model, grid, coefficients, tables, tables_file, hello, controller, winds, seed, gimbal_limit_deg })
     }
 
     fn dispersions(&self) -> &Dispersions {
@@ -145,7 +149,7 @@ impl<'m> Campaign<'m> {
     /// Flies run i.
     pub fn fly(&self, index: usize) -> Result<Run, String> {
         let draw = self.draw(index);
-        let coefficients = dispersed_coefficients(self.model, &self.grid, &draw.design);
+        let coefficients = dispersed_coefficients(self.model, &self.grid, &self.coefficients, &draw.design);
         let value = |p: Parameter| draw.design[p.index()];
         let wind = self
             .winds
