@@ -514,3 +514,46 @@ fn the_dispersed_monte_carlo_is_reproducible_and_ranks_what_breaks_it() {
     let drivers = dispersed::drivers(&points);
     assert_eq!(drivers[0].parameter, lvgen::synth::sensitivity::Parameter::BendingFrequency, "{drivers:?}");
 }
+
+/// The free-play check's softened linkage is the vehicle's own with its actuator stiffness times
+/// rho and the load damping ratio times sqrt(rho) (the same spring and damper fraction), flown and
+/// linearized again: every entry of the loop plant agrees to 1e-5 of its row's largest (the
+/// softer vehicle's reference flight moves the operating point by about that much; a linkage
+/// term scaled wrongly would be off by tens of percent).
+#[test]
+fn the_softened_linkage_is_the_vehicle_flown_with_a_softer_actuator() {
+    use lvgen::synth::free_play::with_linkage;
+    let rho: f64 = 0.3;
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher");
+    let text = std::fs::read_to_string(dir.join("kestrel2.toml")).unwrap();
+    let mut softened = String::new();
+    for line in text.lines() {
+        match line.strip_prefix("actuator_stiffness_n_m_per_rad = ") {
+            Some(k) => {
+                let k: f64 = k.parse().unwrap();
+                softened += &format!(
+                    "actuator_stiffness_n_m_per_rad = {:e}\nactuator_load_damping = {}\n",
+                    rho * k,
+                    0.05 * rho.sqrt()
+                );
+            }
+            None => softened += &format!("{line}\n"),
+        }
+    }
+    assert!(!text.contains("actuator_load_damping") && softened.matches("actuator_load_damping").count() == 2);
+    let v = Vehicle::from_text(&softened, "kestrel2.toml", &dir).unwrap();
+    let model = Model::new(&v);
+    let lin = lvgen::linearize::along_reference(&model, &[60.0], &[Plane::Pitch], 4).unwrap();
+    let flown = PlaneLoop::new(&v, &lin.models[0].system, Plane::Pitch, &model.burn.burning_at(60.0), 60.0).unwrap();
+    let (_, nominal) = pitch_loop_at(60.0);
+    let scaled = with_linkage(&nominal.plant, rho);
+    assert_eq!(scaled.states, flown.plant.states);
+    for r in 0..scaled.order() {
+        let largest = (0..scaled.order()).map(|c| flown.plant.a[(r, c)].abs()).fold(0.0, f64::max);
+        for c in 0..scaled.order() {
+            let (a, b) = (scaled.a[(r, c)], flown.plant.a[(r, c)]);
+            assert!((a - b).abs() <= 1e-5 * largest, "{} / {}: {a} vs {b}", scaled.states[r], scaled.states[c]);
+        }
+    }
+    assert_eq!(with_linkage(&nominal.plant, 1.0).a, nominal.plant.a);
+}

@@ -256,8 +256,8 @@ fn the_report_carries_the_model_and_the_flight_as_the_tools_print_them() {
 
 /// The loop's parts on the page are the design's: the filters' response is that of the biquads
 /// `tables.bin` carries (evaluated here from `tables.json`'s f32 coefficients), the modes are the
-/// ones the margins judged (same frequency, their band the dispersions' extremes around it), and
-/// the design model's states are a subset of the plant's order.
+/// ones the margins judged (same frequency, their band the dispersions' extremes around it), the
+/// design model's states are a subset of the plant's order, and the free play's bands name them.
 #[test]
 fn the_reports_loop_parts_are_the_tables_filters_and_the_judged_modes() {
     let data = embedded_data(&std::fs::read_to_string(design_dir().join("report.html")).unwrap());
@@ -303,6 +303,14 @@ fn the_reports_loop_parts_are_the_tables_filters_and_the_judged_modes() {
                 for measure in [&m["controllability"], &m["observability"][0], &m["observability"][1]] {
                     assert!(num(measure) > 0.0 && num(measure) <= 1.0, "{}: {measure}", m["name"]);
                 }
+            }
+            // The free play's bands: inside the sweep, the cycle's stretch beyond the free play,
+            // named by one of the loop's modes.
+            for band in view["free_play"].as_array().unwrap() {
+                let [lo, hi] = [num(&band["linkage_fraction"][0]), num(&band["linkage_fraction"][1])];
+                assert!((0.0099..1.0).contains(&lo) && lo <= hi && hi < 1.0, "{band}");
+                assert!(num(&band["stretch_over_half_free_play"]) > 1.0);
+                assert!(modes.iter().any(|m| m["name"] == band["nearest_mode"]), "{band}");
             }
         }
     }

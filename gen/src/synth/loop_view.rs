@@ -2,7 +2,8 @@
 //! design`): the full-order plant against the design model the controller was synthesized on
 //! (what the reduction kept and what it residualized), the controller's filters over the
 //! dispersed frequency bands of the modes, and each mode's controllability from the gimbal and
-//! observability at the two measurements.
+//! observability at the two measurements, and the bands of linkage stiffness where the
+//! actuators' free play can hold an oscillation (`free_play`).
 //!
 //! The responses are continuous for the plant and the design model (the reduction acts on the
 //! continuous model) and discrete at the controller period for the filters, all on the plot
@@ -10,6 +11,7 @@
 //! `lti::ctrb` (the share of the input reaching the mode, or of the mode reaching the output:
 //! scale free, where the PBH distance is diluted by a high mode's `omega^2`).
 
+use super::free_play::{self, FreePlayBand};
 use super::lqg::PlaneController;
 use super::notch::cascade_at;
 use super::plane::{ModeKind, PlaneLoop, PlantMode};
@@ -72,6 +74,8 @@ pub struct PlaneView {
     pub design_order: usize,
     pub design_states: Vec<Signal>,
     pub modes: Vec<ModeView>,
+    /// Where the actuators' free play can hold an oscillation (`free_play::unstable_bands`).
+    pub free_play: Vec<FreePlayBand>,
 }
 
 /// The view of a point's loop with its controller.
@@ -134,6 +138,7 @@ pub fn plane(
         design_states: plane.design.states.clone(),
         modes,
         omega_rad_s: omegas.into_iter().map(six_digits).collect(),
+        free_play: free_play::unstable_bands(plane, &controller.lti(dt)?, dt)?,
     })
 }
 
