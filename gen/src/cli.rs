@@ -564,6 +564,7 @@ pub fn run(cli: &Cli) -> Result<String> {
             write_report(output, None, &output.join("report.html"))?;
             let mut text = output_fmt(common.json, &outcome.report, crate::design::MarginsReport::render)?;
             if !common.json {
+                text += &outcome.loops.render_free_play();
                 text += "verification flights, fc-core running the tables (seed 1):\n";
                 for f in &flights {
                     text += &f.render();

@@ -11,6 +11,7 @@ use crate::lti::Lti;
 use crate::lti::freqresp::unwrapped_phase_deg;
 use crate::synth::classical::Pd;
 use crate::synth::dispersed::{self, Driver, FlownExtreme, PointDraws};
+use crate::synth::free_play::FreePlayBand;
 use crate::synth::loop_view::{self, PlaneView};
 use crate::synth::lqg::{Noise, PlaneController};
 use crate::synth::notch::Biquad;
@@ -101,6 +102,43 @@ pub struct PointPlanes<T> {
 pub type OpenLoopReport = PointsReport<Response>;
 /// `loops.json`.
 pub type LoopsReport = PointsReport<PlaneView>;
+
+impl LoopsReport {
+    /// Its lines of the closing summary: per mode named by the free-play check, in how many
+    /// loops the free play can drive it, over which linkage fractions and frequencies, and the
+    /// largest cycle's stretch. Empty without a band.
+    pub fn render_free_play(&self) -> String {
+        let views: Vec<&PlaneView> = self.points.iter().flat_map(|p| [&p.pitch, &p.yaw]).collect();
+        let mut modes: Vec<&str> =
+            views.iter().flat_map(|v| v.free_play.iter().map(|b| b.nearest_mode.as_str())).collect();
+        modes.sort_unstable();
+        modes.dedup();
+        if modes.is_empty() {
+            return String::new();
+        }
+        let mut s = format!(
+            "free play (describing function of the actuators' dead zone, bearing friction left out; loops.json), of {} loops:\n",
+            views.len()
+        );
+        for mode in modes {
+            let bands: Vec<&FreePlayBand> =
+                views.iter().flat_map(|v| v.free_play.iter().filter(|b| b.nearest_mode == mode)).collect();
+            let loops = views.iter().filter(|v| v.free_play.iter().any(|b| b.nearest_mode == mode)).count();
+            let range = |values: Vec<f64>| {
+                values.iter().fold([f64::INFINITY, f64::NEG_INFINITY], |[lo, hi], &v| [lo.min(v), hi.max(v)])
+            };
+            let [f_lo, f_hi] = range(bands.iter().flat_map(|b| b.linkage_fraction).collect());
+            let [hz_lo, hz_hi] = range(bands.iter().flat_map(|b| b.frequency_hz).collect());
+            let stretch = bands.iter().map(|b| b.stretch_over_half_free_play).fold(0.0, f64::max);
+            s += &format!(
+                "  {mode} can be driven in {loops}: {:.0}-{:.0} % of the linkage stiffness, {hz_lo:.1}-{hz_hi:.1} Hz, a stretch up to {stretch:.1} times the free play's half-width\n",
+                100.0 * f_lo,
+                100.0 * f_hi
+            );
+        }
+        s
+    }
+}
 
 /// A frequency response: gain in dB and phase in degrees, unwrapped along the frequency from a
 /// start in (-360, 0].

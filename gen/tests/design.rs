@@ -153,6 +153,14 @@ fn the_design_closes_with_two_passing_flights_of_the_tables() {
     }
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("verification flights") && text.contains(f[1]["command_digest"].as_str().unwrap()));
+    // The free play's line per mode counts the loops of loops.json that name it.
+    let loops: Value = json(&dir.path().join("loops.json"));
+    let naming = |mode: &str| {
+        let planes = loops["points"].as_array().unwrap().iter().flat_map(|p| [&p["pitch"], &p["yaw"]]);
+        planes.filter(|v| v["free_play"].as_array().unwrap().iter().any(|b| b["nearest_mode"] == mode)).count()
+    };
+    let n = naming("bending 2");
+    assert!(n > 0 && text.contains(&format!("  bending 2 can be driven in {n}: ")), "{n}\n{text}");
 }
 
 #[test]

@@ -39,8 +39,8 @@ pub struct FreePlayBand {
     pub linkage_fraction: [f64; 2],
     /// The unstable pole's frequency at each, Hz.
     pub frequency_hz: [f64; 2],
-    /// The plant mode nearest the upper edge's frequency (the unstable pole there is the
-    /// nozzle's load resonance, lowered by the softened linkage, coupled with it).
+    /// The plant mode nearest the band's frequencies (their geometric mean): the unstable pole
+    /// is the nozzle's load resonance, lowered by the softened linkage, coupled with that mode.
     pub nearest_mode: String,
     /// The cycle's stretch amplitude over the free play's half-width, `A / delta`, at the upper
     /// edge.
@@ -144,7 +144,7 @@ pub fn unstable_bands(plane: &PlaneLoop, controller: &Lti, dt: f64) -> Result<Ve
             FreePlayBand {
                 linkage_fraction: [low.0, high.0],
                 frequency_hz: [low.2, high.2].map(|w| w / std::f64::consts::TAU),
-                nearest_mode: nearest(high.2),
+                nearest_mode: nearest((low.2 * high.2).sqrt()),
                 stretch_over_half_free_play: 1.0 / free_play_ratio(high.0),
             }
         })
