@@ -621,3 +621,22 @@ fn a_dispersion_no_design_holds_is_ranked_first() {
     let slowest = |c: &&Value| c["parameter"] == "actuator_bandwidth" && c["factor"].as_f64() == Some(0.1);
     assert!(cases.iter().filter(slowest).any(|c| c["worst_slack"].as_f64().unwrap() < 0.0), "{:?}", &cases[..4]);
 }
+
+/// A campaign run drawing more mass flow than nominal burns the first stage out before its
+/// separation time and ends its flight there; one drawing less flies to the separation.
+#[test]
+fn a_campaign_flight_with_a_faster_flow_ends_at_its_burnout() {
+    use lvgen::campaign::{Campaign, ControllerPlace};
+    let (dir, _) = run_once();
+    let v = plant_sim::Vehicle::load(&examples().join("kestrel2.toml")).unwrap();
+    let model = plant_sim::Model::new(&v);
+    let campaign =
+        Campaign::new(&model, &dir.path().join("tables.bin"), ControllerPlace::InProcess, vec![], None).unwrap();
+    let mass_flow = |i: usize| campaign.draw(i).flight[5];
+    let faster = (0..50).find(|&i| mass_flow(i) > 1.01).unwrap();
+    let slower = (0..50).find(|&i| mass_flow(i) < 0.99).unwrap();
+    let end = v.first_stage_end_s();
+    let flown = campaign.fly(faster).unwrap().summary.duration_s;
+    assert!((flown - end / mass_flow(faster)).abs() < 2e-3, "{flown} s at mass flow {}", mass_flow(faster));
+    assert!((campaign.fly(slower).unwrap().summary.duration_s - end).abs() < 2e-3);
+}

@@ -204,10 +204,11 @@ pub enum FlightParameter {
     InsBias,
     RateGyroBias,
     AccelerometerBias,
+    MassFlow,
 }
 
 impl FlightParameter {
-    pub const ALL: [Self; 9] = [
+    pub const ALL: [Self; 10] = [
         Self::DragCoefficient,
         Self::GimbalRateLimit,
         Self::WindSpeed,
@@ -217,6 +218,7 @@ impl FlightParameter {
         Self::InsBias,
         Self::RateGyroBias,
         Self::AccelerometerBias,
+        Self::MassFlow,
     ];
 
     /// The bias of a sensor kind, and the factor from the bias's unit to the sensor's (rad,
@@ -232,7 +234,10 @@ impl FlightParameter {
     /// Whether it is a factor (must stay positive, or at least 0 where `may_reach_zero`), not an
     /// added amount.
     fn is_factor(self) -> bool {
-        matches!(self, Self::DragCoefficient | Self::GimbalRateLimit | Self::WindSpeed | Self::SensorNoise)
+        matches!(
+            self,
+            Self::DragCoefficient | Self::GimbalRateLimit | Self::WindSpeed | Self::SensorNoise | Self::MassFlow
+        )
     }
 
     /// Whether a factor may reach 0 (calm air, perfect sensors).
@@ -252,6 +257,7 @@ impl FlightParameter {
             Self::InsBias => "ins_bias_deg",
             Self::RateGyroBias => "rate_gyro_bias_deg_s",
             Self::AccelerometerBias => "accelerometer_bias_m_s2",
+            Self::MassFlow => "mass_flow",
         }
     }
 
@@ -262,7 +268,8 @@ impl FlightParameter {
     /// misalignment 0.25 deg at 3 sigma (a common TVC alignment requirement), and biases at 3
     /// sigma of 0.15 deg (an INS's alignment and drift over an ascent), 0.03 deg/s (a
     /// launch-vehicle rate gyro assembly) and 0.03 m/s^2 (an accelerometer of about 1 mg
-    /// sigma).
+    /// sigma), and every engine's mass flow +-3 % at 3 sigma, truncated there (a liquid engine's
+    /// flow over its inlet-pressure and mixture-ratio tolerances).
     fn default_distribution(self) -> Distribution {
         let uniform = |low, high| Distribution::Uniform { low, high };
         match self {
@@ -274,6 +281,11 @@ impl FlightParameter {
             Self::ThrustMisalignment => at_three_sigma(0.25),
             Self::InsBias => at_three_sigma(0.15),
             Self::RateGyroBias | Self::AccelerometerBias => at_three_sigma(0.03),
+            Self::MassFlow => {
+                let sigma = 0.01;
+                let extreme = NORMAL_EXTREME_SIGMAS * sigma;
+                Distribution::TruncatedNormal { mean: 1.0, sigma, low: 1.0 - extreme, high: 1.0 + extreme }
+            }
         }
     }
 }
@@ -312,6 +324,7 @@ pub struct Dispersions {
     ins_bias_deg: Option<Distribution>,
     rate_gyro_bias_deg_s: Option<Distribution>,
     accelerometer_bias_m_s2: Option<Distribution>,
+    mass_flow: Option<Distribution>,
 }
 
 fn default_seed() -> u64 {
@@ -346,6 +359,7 @@ impl Default for Dispersions {
             ins_bias_deg: None,
             rate_gyro_bias_deg_s: None,
             accelerometer_bias_m_s2: None,
+            mass_flow: None,
         }
     }
 }
@@ -380,6 +394,7 @@ impl Dispersions {
             FlightParameter::InsBias => self.ins_bias_deg,
             FlightParameter::RateGyroBias => self.rate_gyro_bias_deg_s,
             FlightParameter::AccelerometerBias => self.accelerometer_bias_m_s2,
+            FlightParameter::MassFlow => self.mass_flow,
         };
         given.unwrap_or_else(|| p.default_distribution())
     }

@@ -31,6 +31,10 @@ pub struct Scenario {
 pub struct Perturbation {
     /// Every engine's thrust (at its nominal mass flow: a specific-impulse change).
     pub thrust_factor: f64,
+    /// Every engine's mass flow, and with it its thrust (at its nominal specific impulse): the
+    /// vehicle at flight time t carries the propellant the nominal one carries at
+    /// `stage start + mass_flow_factor (t - stage start)` (`Simulation::burned_time_s`).
+    pub mass_flow_factor: f64,
     pub actuator_bandwidth_factor: f64,
     pub gimbal_rate_limit_factor: f64,
     pub drag_factor: f64,
@@ -46,6 +50,7 @@ impl Default for Perturbation {
     fn default() -> Self {
         Self {
             thrust_factor: 1.0,
+            mass_flow_factor: 1.0,
             actuator_bandwidth_factor: 1.0,
             gimbal_rate_limit_factor: 1.0,
             drag_factor: 1.0,

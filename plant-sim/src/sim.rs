@@ -330,6 +330,18 @@ impl<'a> Simulation<'a> {
         self.summary.clone()
     }
 
+    /// The nominal vehicle's flight time at which it has burned what this one has at `t_s`: the
+    /// time into the current stage scaled by the mass flow (`Perturbation::mass_flow_factor`),
+    /// `t_s` itself at the nominal flow.
+    fn burned_time_s(&self, t_s: f64) -> f64 {
+        let f = self.scenario.perturbation.mass_flow_factor;
+        if f == 1.0 {
+            return t_s;
+        }
+        let start = self.dynamics.coefficients.stage_starts_s.iter().copied().filter(|&s| s <= t_s).fold(0.0, f64::max);
+        start + f * (t_s - start)
+    }
+
     /// Sets the per-step inputs for the step starting now.
     pub(crate) fn prepare(&mut self) {
         let v = self.model.vehicle;
@@ -348,10 +360,19 @@ impl<'a> Simulation<'a> {
         let altitude = r.norm() - R_EARTH_M;
         let air = atmosphere::at_altitude(altitude);
         let mach = self.last_outputs.airspeed_m_s / air.speed_of_sound_m_s;
-        co.at(t_mid, mach, &mut self.sample, &mut self.inputs.aero);
+        let burned_s = self.burned_time_s(t_mid);
+        // A faster flow empties the stage sooner, it does not stage it: the stage's mass
+        // properties stay its own.
+        let mass_s = if burned_s == t_mid {
+            t_mid
+        } else {
+            burned_s.min(co.stage_starts_s.get(stage).map_or(f64::INFINITY, |s| s - 1e-6))
+        };
+        co.at(mass_s, mach, &mut self.sample, &mut self.inputs.aero);
         let burn = &self.model.burn;
+        let p = &self.scenario.perturbation;
         for (e, eng) in v.spec.engines.iter().enumerate() {
-            let vacuum_n = self.scenario.perturbation.thrust_factor * burn.thrust_vac_n(v, e, t_mid);
+            let vacuum_n = p.thrust_factor * p.mass_flow_factor * burn.thrust_vac_n(v, e, burned_s);
             self.inputs.thrust_n[e] = engine::thrust_at_pressure_n(vacuum_n, eng.exit_area_m2, air.pressure_pa);
         }
         self.inputs.density_kg_m3 = if self.scenario.environment.aerodynamics { air.density_kg_m3 } else { 0.0 };

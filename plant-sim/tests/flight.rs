@@ -716,3 +716,34 @@ fn a_vibrating_mode_bends_the_beam_as_its_curvature_says() {
     }
     assert!(largest > 1e4 && worst < 1e-5 * largest, "{worst} N m off, largest {largest} N m");
 }
+
+/// A mass-flow change is the nominal vehicle's propellant history on a scaled clock: at 2 %
+/// more flow the vehicle at 100 s weighs what the nominal one weighs at 102 s, and at 5 % more
+/// it burns out at 151 / 1.05 = 143.8 s and then keeps the burnt-out stage's mass, its thrust
+/// (the same specific impulse) ending with the propellant: it coasts, slowing, from 144.5 s to
+/// 151 s, where the nominal vehicle still accelerates.
+#[test]
+fn a_mass_flow_change_runs_the_propellant_on_a_scaled_clock() {
+    let v = launcher();
+    let model = Model::new(&v);
+    let co = Coefficients::new(&model, 2).unwrap();
+    let flown = |factor: f64, duration_s: f64| {
+        let mut sc = Scenario::nominal(&model, duration_s);
+        sc.sensor_noise = false;
+        sc.perturbation.mass_flow_factor = factor;
+        let mut controller = Baseline::new(&model, &co, sc.controller_period_us as f64 * 1e-6);
+        Simulation::new(&model, &co, sc).run(&mut controller, None)
+    };
+    let (faster, nominal) = (flown(1.02, 100.0), flown(1.0, 102.0));
+    // The last steps' mid-times differ by 1e-5 s of flow, some 0.01 kg.
+    assert!(
+        (faster.final_mass_kg - nominal.final_mass_kg).abs() < 0.1,
+        "{} {}",
+        faster.final_mass_kg,
+        nominal.final_mass_kg
+    );
+    let (empty, full) = (flown(1.05, 151.0), flown(1.0, 151.0));
+    assert!((empty.final_mass_kg - full.final_mass_kg).abs() < 1e-3 * full.final_mass_kg);
+    let (burnt_out, burning) = (flown(1.05, 144.5), flown(1.0, 144.5));
+    assert!(empty.final_speed_m_s < burnt_out.final_speed_m_s && full.final_speed_m_s > burning.final_speed_m_s);
+}

@@ -37,12 +37,13 @@ pub const CAMPAIGN_STREAM: u64 = 1 << 32;
 
 /// The flight-only parameters drawn as one value per run (the misalignment is drawn per engine
 /// and plane, the biases per sensor).
-pub const SCALAR_FLIGHT_PARAMETERS: [FlightParameter; 5] = [
+pub const SCALAR_FLIGHT_PARAMETERS: [FlightParameter; 6] = [
     FlightParameter::DragCoefficient,
     FlightParameter::GimbalRateLimit,
     FlightParameter::WindSpeed,
     FlightParameter::GustAltitude,
     FlightParameter::SensorNoise,
+    FlightParameter::MassFlow,
 ];
 
 /// What one run draws.
@@ -50,9 +51,9 @@ pub const SCALAR_FLIGHT_PARAMETERS: [FlightParameter; 5] = [
 pub struct RunDraw {
     /// The design's parameters, in the order of `Parameter::ALL`.
     pub design: Values,
-    /// Drag, gimbal rate limit and wind speed factors, the gusts' altitude shift (m) and the
-    /// sensors' noise factor (`SCALAR_FLIGHT_PARAMETERS`).
-    pub flight: [f64; 5],
+    /// Drag, gimbal rate limit and wind speed factors, the gusts' altitude shift (m), the
+    /// sensors' noise factor and the engines' mass-flow factor (`SCALAR_FLIGHT_PARAMETERS`).
+    pub flight: [f64; 6],
     /// Per engine, the added thrust misalignment (pitch, yaw), deg.
     pub misalignment_deg: Vec<[f64; 2]>,
     /// Per sensor, the added bias in its kind's parameter unit (deg, deg/s, m/s^2:
@@ -156,8 +157,15 @@ impl<'m> Campaign<'m> {
             .get(draw.wind)
             .map_or_else(Wind::default, |(_, w)| w.scaled(draw.flight[2]).with_gusts_raised(draw.flight[3]));
         let mut scenario = flight::first_stage(self.model, &wind, draw.seed);
+        // A faster flow burns the first stage out before its separation time: the flight ends
+        // there, where the stage would separate (its pendulums have no axial load to ride on).
+        let burn = &self.model.burn;
+        let lift_off_engines = (0..burn.cutoff_s.len()).filter(|&e| burn.burning(e, 0.0));
+        let cutoff_s = lift_off_engines.map(|e| burn.cutoff_s[e]).fold(0.0, f64::max);
+        scenario.duration_s = scenario.duration_s.min(cutoff_s / draw.flight[5]);
         scenario.perturbation = Perturbation {
             thrust_factor: value(Parameter::Thrust),
+            mass_flow_factor: draw.flight[5],
             actuator_bandwidth_factor: value(Parameter::ActuatorBandwidth),
             drag_factor: draw.flight[0],
             gimbal_rate_limit_factor: draw.flight[1],
