@@ -11,7 +11,8 @@
 //! linkage softened to `N`. If that loop is stable with the whole linkage and loses stability
 //! below a fraction `rho*`, an oscillation at the crossing pole's frequency neither grows nor
 //! decays where `N = rho*`: smaller motions grow (the loop is unstable there), larger ones decay.
-//! That is the limit cycle the flights find as a ringing mode.
+//! That is the limit cycle a flight holds as a ringing mode where nothing else damps it
+//! (docs/design.md: the example without its bearing friction).
 //!
 //! The check softens the linkage of the full-order plant (`with_linkage`, the linear model's own
 //! spring and damping terms scaled) from the whole linkage down to a hundredth, takes the closed
@@ -156,9 +157,9 @@ pub fn unstable_bands(plane: &PlaneLoop, controller: &Lti, dt: f64) -> Result<Ve
 mod tests {
     use super::*;
 
-    /// The dead zone's describing function: 1 at the free play's edge (u = 0 means no free play),
-    /// 0 at A = delta, and the textbook value at A = 2 delta: 1 - (2 / pi)(pi / 6 + sqrt(3) / 4)
-    /// = 0.391; its inverse recovers u.
+    /// The dead zone's describing function: 1 without free play (u = 0), 0 at A = delta (u = 1),
+    /// and the textbook value at A = 2 delta: 1 - (2 / pi)(pi / 6 + sqrt(3) / 4) = 0.391; its
+    /// inverse recovers u.
     #[test]
     fn the_dead_zone_passes_what_gelb_and_vander_velde_say() {
         assert_eq!(dead_zone_gain(0.0), 1.0);
