@@ -207,7 +207,8 @@ impl ModeGrid {
         bounds.extend(&separations);
         bounds.push(end);
         let mut stages = Vec::new();
-        for w in bounds.windows(2).filter(|w| w[0] < end_s) {
+        // The first stage always, also when it flies no time (a static vehicle's grid).
+        for w in bounds.windows(2).enumerate().filter(|(k, w)| *k == 0 || w[0] < end_s).map(|(_, w)| w) {
             let (t0, t1) = (w[0], w[1]);
             // Just before the next separation, still this stage.
             let last = if t1 < end { t1 - 1e-6 } else { t1 };
