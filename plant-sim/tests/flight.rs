@@ -278,6 +278,18 @@ fn launcher() -> Vehicle {
     Vehicle::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher/kestrel2.toml")).unwrap()
 }
 
+/// `sc` flown by the baseline controller: the simulation at its end and the run's summary.
+fn flown_by_baseline<'a>(
+    model: &'a Model,
+    co: &'a Coefficients,
+    sc: Scenario,
+) -> (Simulation<'a>, plant_sim::summary::Summary) {
+    let mut controller = Baseline::new(model, co, sc.controller_period_us as f64 * 1e-6);
+    let mut sim = Simulation::new(model, co, sc);
+    let summary = sim.run(&mut controller, None);
+    (sim, summary)
+}
+
 fn fly(
     model: &Model,
     co: &Coefficients,
@@ -491,9 +503,7 @@ fn the_rotating_earth_carries_the_vehicle_and_its_air() {
         let mut sc = Scenario::nominal(&model, seconds);
         sc.sensor_noise = false;
         sc.environment.rotating_earth = rotating;
-        let mut controller = Baseline::new(&model, &co, sc.controller_period_us as f64 * 1e-6);
-        let mut sim = Simulation::new(&model, &co, sc);
-        sim.run(&mut controller, None);
+        let (sim, _) = flown_by_baseline(&model, &co, sc);
         let s = &sim.state;
         (Vector3::new(s[0], s[1], s[2]), Vector3::new(s[3], s[4], s[5]))
     };
@@ -731,8 +741,7 @@ fn a_mass_flow_change_runs_the_propellant_on_a_scaled_clock() {
         let mut sc = Scenario::nominal(&model, duration_s);
         sc.sensor_noise = false;
         sc.perturbation.mass_flow_factor = factor;
-        let mut controller = Baseline::new(&model, &co, sc.controller_period_us as f64 * 1e-6);
-        Simulation::new(&model, &co, sc).run(&mut controller, None)
+        flown_by_baseline(&model, &co, sc).1
     };
     let (faster, nominal) = (flown(1.02, 100.0), flown(1.0, 102.0));
     // The last steps' mid-times differ by 1e-5 s of flow, some 0.01 kg.

@@ -113,6 +113,15 @@ pub fn margins(sys: &Lti) -> Result<Margins, LtiError> {
     margins_with(sys, Evaluator::new(sys))
 }
 
+/// The poles of the SISO loop `sys` closed in negative unit feedback, sorted.
+pub fn closed_loop_poles(sys: &Lti) -> Result<Vec<Complex<f64>>, LtiError> {
+    let d = sys.d[(0, 0)];
+    if (1.0 + d).abs() < 1e-14 {
+        return Err(LtiError::Unsupported("1 + D = 0: the closed loop is not proper".into()));
+    }
+    Ok(sorted_eigenvalues(&(&sys.a - &sys.b * (&sys.c / (1.0 + d)))))
+}
+
 /// All margins of the SISO loop `sys`, its response evaluated by `eval` (a series connection's
 /// parts: `Evaluator::series`).
 pub fn margins_with(sys: &Lti, mut eval: Evaluator) -> Result<Margins, LtiError> {
@@ -123,12 +132,7 @@ pub fn margins_with(sys: &Lti, mut eval: Evaluator) -> Result<Margins, LtiError>
             sys.c.nrows()
         )));
     }
-    let d = sys.d[(0, 0)];
-    if (1.0 + d).abs() < 1e-14 {
-        return Err(LtiError::Unsupported("1 + D = 0: the closed loop is not proper".into()));
-    }
-    let a_cl = &sys.a - &sys.b * (&sys.c / (1.0 + d));
-    let cl = sorted_eigenvalues(&a_cl);
+    let cl = closed_loop_poles(sys)?;
     let stable = super::is_stable(&cl, sys.dt);
     let mut l = |w: f64| -> Result<Complex<f64>, LtiError> {
         let s = eval.point(w);

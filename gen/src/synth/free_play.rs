@@ -23,7 +23,7 @@
 
 use super::plane::PlaneLoop;
 use super::verify::open_loop;
-use crate::linalg::sorted_eigenvalues;
+use crate::lti::margins::closed_loop_poles;
 use crate::lti::{Lti, LtiError, Signal};
 use serde::Serialize;
 
@@ -73,18 +73,18 @@ pub fn with_linkage(plant: &Lti, fraction: f64) -> Lti {
     for (g, nz) in linkages(plant) {
         let link = [g, g + 1, nz, nz + 1];
         let torque: Vec<f64> = link.iter().map(|&c| plant.a[(nz + 1, c)]).collect();
-        let of_torque = |row: f64| if torque[0] != 0.0 { row / torque[0] } else { 0.0 };
-        for r in (0..plant.order()).filter(|r| !link.contains(r)) {
-            let reaction = of_torque(plant.a[(r, g)]);
+        // Row r of a matrix whose rod-angle entry is `reaction` times the nozzle row's.
+        let soften = |m: &mut nalgebra::DMatrix<f64>, r: usize| {
+            let reaction = if torque[0] != 0.0 { m[(r, g)] / torque[0] } else { 0.0 };
             for (&c, t) in link.iter().zip(&torque) {
-                p.a[(r, c)] += reaction * (fraction - 1.0) * t;
+                m[(r, c)] += reaction * (fraction - 1.0) * t;
             }
+        };
+        for r in (0..plant.order()).filter(|r| !link.contains(r)) {
+            soften(&mut p.a, r);
         }
         for o in 0..plant.c.nrows() {
-            let reaction = of_torque(plant.c[(o, g)]);
-            for (&c, t) in link.iter().zip(&torque) {
-                p.c[(o, c)] += reaction * (fraction - 1.0) * t;
-            }
+            soften(&mut p.c, o);
         }
         for (&c, t) in link.iter().zip(&torque) {
             p.a[(nz + 1, c)] = fraction * t;
@@ -111,8 +111,7 @@ fn linkages(plant: &Lti) -> Vec<(usize, usize)> {
 /// its modulus and its frequency, rad/s.
 fn worst_pole(plane: &PlaneLoop, controller: &Lti, dt: f64, fraction: f64) -> Result<(f64, f64), LtiError> {
     let l = open_loop(&plane.with_plant(with_linkage(&plane.plant, fraction)), controller, dt)?;
-    let a_cl = &l.a - &l.b * (&l.c / (1.0 + l.d[(0, 0)]));
-    let worst = sorted_eigenvalues(&a_cl).into_iter().max_by(|a, b| a.norm().total_cmp(&b.norm()));
+    let worst = closed_loop_poles(&l)?.into_iter().max_by(|a, b| a.norm().total_cmp(&b.norm()));
     Ok(worst.map_or((0.0, 0.0), |z| (z.norm(), z.arg().abs() / dt)))
 }
 
