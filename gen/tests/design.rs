@@ -571,8 +571,11 @@ fn a_ringing_bending_mode_fails_the_flight_with_its_name() {
     let soft = dispersed_structure(0.8);
     let rang = fly_tables(&soft.path().join("kestrel2.toml"));
     assert!(rang.ringing.iter().any(|r| r.plane == "pitch" && r.mode == 2), "{:?}", rang.ringing);
-    let exceeded = rang.exceeded(&Default::default(), 6.0);
-    assert!(exceeded.iter().any(|e| e.starts_with("bending mode 2 (pitch) rings at")), "{exceeded:?}");
+    // It fails the flight against the vehicle's own limits too: the oscillation carries more
+    // than the ringing floor's share of an allowable bending moment.
+    let limits = plant_sim::Vehicle::load(&soft.path().join("kestrel2.toml")).unwrap().spec.limits;
+    let exceeded = rang.exceeded(&limits, 6.0);
+    assert!(exceeded.iter().any(|e| e.starts_with("bending mode 2 (pitch) rings at")), "{exceeded:?} {rang:?}");
     let path = soft.path().join("kestrel2.toml");
     let text = std::fs::read_to_string(&path).unwrap();
     let without: String = text

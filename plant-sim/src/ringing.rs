@@ -14,9 +14,15 @@
 //! damping in flight stays below `RINGING_FRACTION` of its structural damping over
 //! `RINGING_WINDOWS` consecutive windows: one low window is the estimator's scatter (about a third
 //! of the structural damping for mode 1 over a 10 s window), a run of them is the loop holding the
-//! mode up. Written by hand: no crate does random decrement.
+//! mode up. Over one window a forced mode of low damping looks sustained (its envelope changes
+//! over `1 / (zeta omega)`, longer than a window for mode 1), so each run of windows is also
+//! weighed: the bending moment its amplitude carries, as a share of a station's allowable
+//! ([`MomentShare`]), which the flight's limits compare with their ringing floor. Written by
+//! hand: no crate does random decrement.
 
 use serde::Serialize;
+
+use crate::loads::cut_stride;
 
 /// Length of one estimation window, s.
 pub const WINDOW_S: f64 = 10.0;
@@ -39,6 +45,19 @@ pub struct WindowEstimate {
     /// Damping ratio in flight (random decrement), `None` with too few segments.
     pub damping: Option<f64>,
     pub structural_damping: f64,
+    /// The band-passed modal coordinate's amplitude as a sinusoid's (`sqrt 2` times its rms).
+    pub amplitude: f64,
+    /// The bending moment that amplitude carries, as a share of a station's allowable.
+    pub moment: Option<MomentShare>,
+}
+
+/// The bending moment a mode's oscillation carries at the station where it weighs most against
+/// the allowable.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MomentShare {
+    /// The oscillation's moment amplitude over the allowable.
+    pub fraction: f64,
+    pub station_m: f64,
 }
 
 /// A mode that rang: where, at what frequency, how little damped.
@@ -53,6 +72,39 @@ pub struct Ringing {
     /// The largest damping estimated over the run of windows, and the structural damping.
     pub damping: f64,
     pub structural_damping: f64,
+    /// The largest window amplitude of the run (modal coordinate).
+    pub amplitude: f64,
+    /// The largest share of an allowable bending moment over the run, `None` without allowables.
+    pub moment: Option<MomentShare>,
+}
+
+impl std::fmt::Display for Ringing {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "bending mode {} ({}) rings at {:.1} Hz from {:.0} to {:.0} s (damping in flight at most {:.4}, structural {:.4}; amplitude {:.3}",
+            self.mode,
+            self.plane,
+            self.freq_hz,
+            self.from_s,
+            self.to_s,
+            self.damping,
+            self.structural_damping,
+            self.amplitude
+        )?;
+        match self.moment {
+            Some(m) => write!(f, ", {:.1} % of the allowable moment at {} m)", 100.0 * m.fraction, m.station_m),
+            None => write!(f, ")"),
+        }
+    }
+}
+
+impl Ringing {
+    /// Whether the oscillation weighs enough to fail a flight: at least `floor` of a station's
+    /// allowable, or any amplitude when no station has one.
+    pub fn fails(&self, floor: f64) -> bool {
+        self.moment.is_none_or(|m| m.fraction >= floor)
+    }
 }
 
 /// A second-order band-pass (bilinear, unit gain at its centre), retuned per window.
@@ -135,11 +187,32 @@ pub fn ringing_runs(plane: &'static str, mode: usize, windows: &[WindowEstimate]
                 freq_hz: ws.iter().map(|w| w.freq_hz).sum::<f64>() / run as f64,
                 damping: ws.iter().filter_map(|w| w.damping).fold(f64::NEG_INFINITY, f64::max),
                 structural_damping: ws.iter().map(|w| w.structural_damping).sum::<f64>() / run as f64,
+                amplitude: ws.iter().map(|w| w.amplitude).fold(0.0, f64::max),
+                moment: ws.iter().filter_map(|w| w.moment).max_by(|a, b| a.fraction.total_cmp(&b.fraction)),
             });
         }
         i += run.max(1);
     }
     out
+}
+
+/// Mode `m`'s bending moment per unit modal amplitude over the allowable, at the station where
+/// it is largest (`cuts` as `Sample::cuts`, one allowable per cut): in free vibration a cut's
+/// moment is the forward part's modal inertia times the modal acceleration, `omega^2 eta`
+/// (`loads`).
+fn moment_per_amplitude(
+    allowables_n_m: &[Option<f64>],
+    modes: usize,
+    m: usize,
+    omega_rad_s: f64,
+    cuts: &[f64],
+) -> Option<MomentShare> {
+    cuts.chunks_exact(cut_stride(modes))
+        .zip(allowables_n_m)
+        .filter_map(|(cut, allowable)| {
+            allowable.map(|a| MomentShare { fraction: omega_rad_s.powi(2) * cut[3 + m].abs() / a, station_m: cut[0] })
+        })
+        .max_by(|a, b| a.fraction.total_cmp(&b.fraction))
 }
 
 /// The flight's watch over its bending coordinates: fed the modal rates every sample, it keeps
@@ -153,13 +226,19 @@ pub struct Monitor {
     window_start_s: f64,
     window_freq_hz: Vec<f64>,
     window_damping: Vec<f64>,
+    /// Per plane and mode: the window's frequency and the moment per unit modal amplitude over
+    /// the allowable, at the station where that is largest.
+    window_moment: Vec<Option<MomentShare>>,
+    /// Per bending-moment cut (`Sample::cuts`), its allowable, N m.
+    allowables_n_m: Vec<Option<f64>>,
     pub estimates: Vec<Vec<WindowEstimate>>,
     modes: usize,
 }
 
 impl Monitor {
-    /// A monitor of `modes` bending modes per plane, fed every `dt_s`.
-    pub fn new(modes: usize, dt_s: f64) -> Self {
+    /// A monitor of `modes` bending modes per plane, fed every `dt_s`, weighing an oscillation's
+    /// moment against `allowables_n_m` (one per bending-moment cut).
+    pub fn new(modes: usize, dt_s: f64, allowables_n_m: Vec<Option<f64>>) -> Self {
         let n = 2 * modes;
         Self {
             dt_s,
@@ -168,13 +247,16 @@ impl Monitor {
             window_start_s: f64::NAN,
             window_freq_hz: vec![0.0; n],
             window_damping: vec![0.0; n],
+            window_moment: vec![None; n],
+            allowables_n_m,
             estimates: vec![Vec::new(); n],
             modes,
         }
     }
 
-    /// One sample at `t_s`: each plane's modal rates, the modes' frequencies and damping now.
-    pub fn record(&mut self, t_s: f64, eta_dot: [&[f64]; 2], omega_rad_s: &[f64], damping: &[f64]) {
+    /// One sample at `t_s`: each plane's modal rates, the modes' frequencies and damping now, and
+    /// the bending-moment cuts' inertia sums (`Sample::cuts`).
+    pub fn record(&mut self, t_s: f64, eta_dot: [&[f64]; 2], omega_rad_s: &[f64], damping: &[f64], cuts: &[f64]) {
         // The first sample (no window yet: NaN start) opens one too.
         if self.window_start_s.is_nan() || t_s >= self.window_start_s + WINDOW_S {
             self.close_window();
@@ -184,6 +266,7 @@ impl Monitor {
                 f.tune(omega_rad_s[m], self.dt_s);
                 self.window_freq_hz[k] = omega_rad_s[m] / std::f64::consts::TAU;
                 self.window_damping[k] = damping[m];
+                self.window_moment[k] = moment_per_amplitude(&self.allowables_n_m, self.modes, m, omega_rad_s[m], cuts);
             }
         }
         for (k, f) in self.filters.iter_mut().enumerate() {
@@ -203,11 +286,16 @@ impl Monitor {
                 continue;
             }
             let freq_hz = self.window_freq_hz[k];
+            // The band-pass has unit gain at the mode: its rate over omega is the coordinate.
+            let rms = (samples.iter().map(|v| v * v).sum::<f64>() / samples.len() as f64).sqrt();
+            let amplitude = std::f64::consts::SQRT_2 * rms / (std::f64::consts::TAU * freq_hz);
             self.estimates[k].push(WindowEstimate {
                 from_s: self.window_start_s,
                 freq_hz,
                 damping: random_decrement_damping(&samples, self.dt_s, freq_hz),
                 structural_damping: self.window_damping[k],
+                amplitude,
+                moment: self.window_moment[k].map(|m| MomentShare { fraction: amplitude * m.fraction, ..m }),
             });
         }
     }
@@ -281,9 +369,9 @@ mod tests {
             .collect();
         let omega = [std::f64::consts::TAU * 6.0];
         let watch = |y: &[f64]| {
-            let mut m = Monitor::new(1, dt);
+            let mut m = Monitor::new(1, dt, Vec::new());
             for (i, v) in y.iter().enumerate() {
-                m.record(i as f64 * dt, [&[*v], &[0.0]], &omega, &[0.01]);
+                m.record(i as f64 * dt, [&[*v], &[0.0]], &omega, &[0.01], &[]);
             }
             m.finish()
         };
@@ -293,5 +381,31 @@ mod tests {
         assert_eq!((rang[0].plane, rang[0].mode), ("pitch", 1));
         assert!((rang[0].freq_hz - 6.0).abs() < 1e-9 && rang[0].damping < 0.0025, "{rang:?}");
         assert!(rang[0].to_s - rang[0].from_s >= RINGING_WINDOWS as f64 * WINDOW_S);
+    }
+
+    #[test]
+    fn a_ringing_mode_is_weighed_by_the_bending_moment_it_carries() {
+        // A pure 4 Hz cycle of modal amplitude 0.2 (its rate sampled), one mode, two cuts: the
+        // first with modal inertia 1000 kg m per unit coordinate and allowable 1e6 N m, the
+        // second without an allowable. In free vibration the cut carries omega^2 * 1000 * 0.2.
+        let (dt, f, amplitude) = (2e-3, 4.0, 0.2);
+        let omega = std::f64::consts::TAU * f;
+        let cuts = [17.0, 0.0, 0.0, 1000.0, 26.0, 0.0, 0.0, 5000.0];
+        let mut m = Monitor::new(1, dt, vec![Some(1e6), None]);
+        for i in 0..(60.0 / dt) as usize {
+            let t = i as f64 * dt;
+            let rate = amplitude * omega * (omega * t).cos();
+            m.record(t, [&[rate], &[0.0]], &[omega], &[0.01], &cuts);
+        }
+        let rang = m.finish();
+        assert_eq!(rang.len(), 1, "{rang:?}");
+        let expected = omega * omega * 1000.0 * amplitude / 1e6;
+        let share = rang[0].moment.unwrap();
+        // The band-pass's start-up transient in the first window is the only departure.
+        assert!((rang[0].amplitude / amplitude - 1.0).abs() < 0.01, "{rang:?}");
+        assert!((share.fraction / expected - 1.0).abs() < 0.01 && share.station_m == 17.0, "{share:?} vs {expected}");
+        assert!(rang[0].fails(0.5 * expected) && !rang[0].fails(2.0 * expected));
+        // Without an allowable anywhere every ringing mode fails.
+        assert!(Ringing { moment: None, ..rang[0].clone() }.fails(1.0));
     }
 }

@@ -169,7 +169,11 @@ impl<'a> Simulation<'a> {
             on_pad: true,
             vortex_force_n: vec![[0.0; 2]; v.spec.aero.vortex_loads.len()],
         };
-        let ringing = Monitor::new(layout.modes, (RINGING_DECIMATION * scenario.plant_step_us) as f64 * 1e-6);
+        let ringing = Monitor::new(
+            layout.modes,
+            (RINGING_DECIMATION * scenario.plant_step_us) as f64 * 1e-6,
+            v.spec.limits.bending_moment.iter().map(|b| b.limit_n_m).collect(),
+        );
         let dispersed_sensors: Vec<Sensor> = v
             .spec
             .sensors
@@ -487,7 +491,8 @@ impl<'a> Simulation<'a> {
             let l = self.dynamics.layout;
             let n = l.modes;
             let eta_dot = [&self.state[l.eta_dot(0)..l.eta_dot(0) + n], &self.state[l.eta_dot(1)..l.eta_dot(1) + n]];
-            self.ringing.record(self.t_us as f64 * 1e-6, eta_dot, &self.sample.omega_rad_s, &self.sample.damping);
+            let s = &self.sample;
+            self.ringing.record(self.t_us as f64 * 1e-6, eta_dot, &s.omega_rad_s, &s.damping, &s.cuts);
         }
     }
 
@@ -543,8 +548,11 @@ impl<'a> Simulation<'a> {
             let k = l.slosh(j);
             peaks[3] = peaks[3].max(norm2(k, k + 2));
         }
-        for v in &x[l.eta(0)..l.slosh(0)] {
-            s.max_bending_eta = s.max_bending_eta.max(v.abs());
+        // The coordinates of both planes, not their rates (which sit between them).
+        for plane in 0..2 {
+            for v in &x[l.eta(plane)..l.eta_dot(plane)] {
+                s.max_bending_eta = s.max_bending_eta.max(v.abs());
+            }
         }
     }
 

@@ -61,6 +61,12 @@ impl Summary {
         format!("bending moment {}", peaks.join(", "))
     }
 
+    /// The largest share of an allowable bending moment that a ringing mode carried (0 without
+    /// a ringing mode or without allowables).
+    pub fn max_ringing_moment_fraction(&self) -> f64 {
+        self.ringing.iter().filter_map(|r| r.moment).map(|m| m.fraction).fold(0.0, f64::max)
+    }
+
     /// What the flight exceeded: each vehicle-file limit that is set, the gimbal limit (a gimbal
     /// at its stop has lost authority), commands with faults, a non-finite state, a ringing
     /// bending mode. Empty when the flight passes.
@@ -95,11 +101,8 @@ impl Summary {
         if self.fault_ticks > 0 {
             out.push(format!("{} commands after lift-off reported faults", self.fault_ticks));
         }
-        for r in &self.ringing {
-            out.push(format!(
-                "bending mode {} ({}) rings at {:.1} Hz from {:.0} to {:.0} s (damping in flight at most {:.4}, structural {:.4})",
-                r.mode, r.plane, r.freq_hz, r.from_s, r.to_s, r.damping, r.structural_damping
-            ));
+        for r in self.ringing.iter().filter(|r| r.fails(limits.ringing_floor())) {
+            out.push(r.to_string());
         }
         out
     }

@@ -150,6 +150,10 @@ fn released_bending_mode_rings_at_its_eigenfrequency_and_damping() {
     let f_damped = omega * (1.0 - zeta * zeta).sqrt() / std::f64::consts::TAU;
     assert!((f / f_damped - 1.0).abs() < 1e-3, "{f} Hz vs {f_damped} Hz");
     assert!((z / zeta - 1.0).abs() < 0.02, "damping {z} vs {zeta}");
+    // The modal amplitude is the released coordinate's (less its first step's motion, 0.2 %), not
+    // its rate's (omega times it).
+    let peak = sim.summary.max_bending_eta;
+    assert!(omega > 10.0 && (peak / 0.01 - 1.0).abs() < 0.01, "modal amplitude {peak}");
     // Mean axes: the mode moves no rigid coordinate.
     assert!(sim.state[11].abs() < 1e-12 && sim.state[12].abs() < 1e-12);
 }
@@ -416,6 +420,7 @@ fn exceeded_names_each_limit_reached() {
         q_alpha_pa_rad: Some(3001.0),
         modal_amplitude: None,
         bending_moment: moments([Some(2.01e6), Some(3.01e6), None]),
+        ringing_moment_fraction: None,
     };
     assert!(summary.exceeded(&within, 6.0).is_empty());
     assert!(summary.exceeded(&FlightLimits::default(), 6.0).is_empty());
@@ -425,6 +430,7 @@ fn exceeded_names_each_limit_reached() {
         q_alpha_pa_rad: Some(2999.0),
         modal_amplitude: None,
         bending_moment: moments([Some(2e6), None, Some(0.9e6)]),
+        ringing_moment_fraction: None,
     };
     let got = summary.exceeded(&tight, 1.0);
     assert_eq!(got.len(), 6, "{got:?}");

@@ -133,6 +133,11 @@ beta_deg = 3.0",
         load_edited(station, "    { station_m = 26.0 },"),
         &["limits.bending_moment[1].station_m", "station 26 m is listed twice"],
     );
+    // The ringing floor is a share of an allowable.
+    assert_err(
+        load_edited("q_alpha_pa_rad = 4000.0", "q_alpha_pa_rad = 4000.0\nringing_moment_fraction = 1.5"),
+        &["limits.ringing_moment_fraction", "1.5 must be in [0, 1)"],
+    );
 }
 
 #[test]

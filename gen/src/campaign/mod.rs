@@ -225,6 +225,7 @@ impl Campaign<'_> {
                 q_alpha_pa_rad: l.q_alpha_pa_rad,
                 gimbal_deg: self.gimbal_limit_deg,
                 modal_amplitude: l.modal_amplitude,
+                ringing_moment_fraction: l.ringing_floor(),
                 bending_moment: l.bending_moment.clone(),
             },
             shard: shard.map(|(k, m)| format!("{k}/{m}")),

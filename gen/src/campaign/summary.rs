@@ -17,6 +17,8 @@ pub struct Limits {
     pub q_alpha_pa_rad: Option<f64>,
     pub gimbal_deg: f64,
     pub modal_amplitude: Option<f64>,
+    /// The share of an allowable bending moment from which a ringing mode fails a run.
+    pub ringing_moment_fraction: f64,
     /// The stations whose bending moment the runs report, with their allowables.
     pub bending_moment: Vec<BendingMomentLimit>,
 }
@@ -30,6 +32,7 @@ impl Limits {
             "max_q_alpha_pa_rad" => self.q_alpha_pa_rad,
             "max_gimbal_deg" => Some(self.gimbal_deg),
             "max_bending_eta" => self.modal_amplitude,
+            "max_ringing_moment_fraction" => Some(self.ringing_moment_fraction),
             _ => self.bending_moment.iter().find(|b| bending_moment_columns(b.station_m)[0] == metric)?.limit_n_m,
         }
     }

@@ -60,7 +60,7 @@ pub struct Table {
 }
 
 /// The peaks of a run, as named in the table, with their values.
-pub const METRICS: [&str; 9] = [
+pub const METRICS: [&str; 10] = [
     "max_attitude_error_deg",
     "max_alpha_deg",
     "max_q_alpha_pa_rad",
@@ -68,6 +68,7 @@ pub const METRICS: [&str; 9] = [
     "max_gimbal_rate_deg_s",
     "max_rate_deg_s",
     "max_bending_eta",
+    "max_ringing_moment_fraction",
     "max_slosh_m",
     "max_dynamic_pressure_pa",
 ];
@@ -77,7 +78,7 @@ pub fn bending_moment_columns(station_m: f64) -> [String; 2] {
     [format!("max_bending_moment_n_m_at_{station_m}m"), format!("bending_moment_time_s_at_{station_m}m")]
 }
 
-fn metric_values(r: &Run) -> [f64; 9] {
+fn metric_values(r: &Run) -> [f64; 10] {
     let s = &r.summary;
     [
         s.max_attitude_error_deg,
@@ -87,6 +88,7 @@ fn metric_values(r: &Run) -> [f64; 9] {
         s.max_gimbal_rate_deg_s,
         s.max_rate_deg_s,
         s.max_bending_eta,
+        s.max_ringing_moment_fraction(),
         s.max_slosh_m,
         s.max_dynamic_pressure_pa,
     ]

@@ -59,6 +59,22 @@ pub struct FlightLimits {
     /// there is one.
     #[serde(default)]
     pub bending_moment: Vec<BendingMomentLimit>,
+    /// The share of a station's allowable bending moment from which a ringing mode fails a
+    /// flight (`crate::ringing`); `None` is [`DEFAULT_RINGING_MOMENT_FRACTION`].
+    pub ringing_moment_fraction: Option<f64>,
+}
+
+/// A ringing mode whose oscillation carries less than this share of every allowable is reported,
+/// not failed: an oscillation under 1 % of an allowable is below what a loads analysis resolves,
+/// and the random decrement calls such barely moving modes ringing too (docs/models.md,
+/// "Ringing modes").
+pub const DEFAULT_RINGING_MOMENT_FRACTION: f64 = 0.01;
+
+impl FlightLimits {
+    /// The ringing floor in force (the file's, or the default).
+    pub fn ringing_floor(&self) -> f64 {
+        self.ringing_moment_fraction.unwrap_or(DEFAULT_RINGING_MOMENT_FRACTION)
+    }
 }
 
 /// A station whose bending moment a flight reports, and the moment it must stay below.

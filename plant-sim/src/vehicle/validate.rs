@@ -399,6 +399,9 @@ pub(super) fn check(v: &Vehicle, thrust_tables: &[Option<Table>], text: &str) ->
             c.positive(&format!("limits.{name}"), v)?;
         }
     }
+    if let Some(v) = l.ringing_moment_fraction {
+        c.fraction("limits.ringing_moment_fraction", v)?;
+    }
     for (i, b) in l.bending_moment.iter().enumerate() {
         let p = |f: &str| format!("limits.bending_moment[{i}].{f}");
         c.inside(&p("station_m"), b.station_m, extent)?;
