@@ -13,7 +13,7 @@
 //! the one farther from the estimator's predicted rate is. A gyro unusable or outvoted gains a
 //! point, one that is fine loses one; at `FAIL_SCORE` points it is failed for the rest of the
 //! flight. A gyro whose readings repeat bit for bit for `STUCK_FRAMES` frames while another usable
-//! gyro's change every frame is failed as stuck (a quiet, quantized gyro on the pad repeats too,
+//! gyro's move (by `MOTION_RAD_S` at least) is failed as stuck (a quiet, quantized gyro on the pad repeats too,
 //! so repeats alone prove nothing; one gyro alone cannot be judged stuck). The tick measures with
 //! the first gyro in the tables' order that is usable and not outvoted.
 
@@ -46,6 +46,13 @@ pub const FAIL_SCORE: u8 = 25;
 /// Bit-identical readings in a row after which a gyro is failed as stuck (while another's move).
 pub const STUCK_FRAMES: u8 = 25;
 
+/// The least change of a reading, on some axis, that is motion, rad/s (0.2 deg/h): far below any
+/// launch vehicle gyro's noise, far above `f32`'s resolution at full scale (1e-6 at 10 rad/s). A
+/// noiseless gyro of a quiet vehicle reads the rate's round-off (1e-22 rad/s) as bits that change
+/// every frame, while one with a bias rounds it away and repeats: that is not one frozen while
+/// the other moves.
+pub const MOTION_RAD_S: f32 = 1e-6;
+
 /// What `Monitor::timeline` found.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Timing {
@@ -70,6 +77,8 @@ struct Gyro {
     /// The last reading's bits and how many frames in a row it repeated.
     last: [u32; 3],
     repeats: u8,
+    /// Whether the last reading moved by at least `MOTION_RAD_S` from the one before.
+    moved: bool,
 }
 
 /// The input monitor's state.
@@ -176,11 +185,12 @@ impl Monitor {
             }
             let bits = w.map(f32::to_bits);
             g.repeats = if flagged && bits == g.last { g.repeats.saturating_add(1) } else { 0 };
+            g.moved = flagged && w.iter().zip(g.last).any(|(v, b)| (v - f32::from_bits(b)).abs() >= MOTION_RAD_S);
             g.last = bits;
             *ok = flagged && finite && in_range;
         }
         // A gyro frozen while another moves is stuck: failed before the vote.
-        let moving = self.gyros.iter().zip(usable).any(|(g, u)| u && g.repeats == 0);
+        let moving = self.gyros.iter().zip(usable).any(|(g, u)| u && g.moved);
         for (i, (g, ok)) in self.gyros.iter().zip(usable.iter_mut()).enumerate() {
             if *ok && moving && g.repeats >= STUCK_FRAMES {
                 self.failed |= 1 << i;
@@ -315,6 +325,16 @@ mod tests {
             assert_eq!(s.gyro, Some(if k < u32::from(STUCK_FRAMES) { 0 } else { 1 }), "frame {k}");
         }
         assert_eq!(m.failed, 0b01, "gyro 0 froze while gyro 1 moved");
+        // A noiseless vehicle on the pad: a biased gyro repeats its bias, an unbiased one reads
+        // round-off that changes every frame; neither is stuck.
+        let mut m = Monitor::new(10_000, 0b11);
+        for k in 0..2 * u32::from(STUCK_FRAMES) {
+            let mut f = frame(k, [1e-4, 0.0]);
+            f.gyro_rad_s[0] = [0.0, 1e-4, 1e-4];
+            f.gyro_rad_s[1] = [0.0, 1e-22 * k as f32, -3e-21 * k as f32];
+            assert_eq!(m.sensors(&f, || [0.0, 0.0]).gyro, Some(0), "frame {k}");
+        }
+        assert_eq!(m.failed, 0, "round-off is not motion");
         let mut m = Monitor::new(10_000, 0b11);
         for k in 0..u32::from(FAIL_SCORE) {
             let mut f = frame(k, [0.01, 0.01]);
