@@ -549,13 +549,21 @@ fn dispersed_structure(frequency: f64) -> tempfile::TempDir {
 
 /// The example's tables flown through the design wind on a changed vehicle.
 fn fly_tables(vehicle: &Path) -> plant_sim::summary::Summary {
+    fly_tables_with(vehicle, false).0
+}
+
+/// The same, with the actuators' free play and friction removed when `smooth`; the summary and
+/// the command digest.
+fn fly_tables_with(vehicle: &Path, smooth: bool) -> (plant_sim::summary::Summary, u64) {
     let (dir, _) = run_once();
     let tables = std::fs::read(dir.path().join("tables.bin")).unwrap();
     let wind = plant_sim::wind::Wind::load(&examples().join("../wind/design-wind.toml")).unwrap();
     let v = plant_sim::Vehicle::load(vehicle).unwrap();
     let model = plant_sim::Model::new(&v);
     let co = plant_sim::coefficients::Coefficients::new(&model, v.spec.design.bending_modes).unwrap();
-    lvgen::flight::fly(&model, &co, &tables, lvgen::flight::first_stage(&model, &wind, 1)).unwrap().0
+    let mut scenario = lvgen::flight::first_stage(&model, &wind, 1);
+    scenario.perturbation.smooth_actuators = smooth;
+    lvgen::flight::fly(&model, &co, &tables, scenario).unwrap()
 }
 
 /// The flight judges the flexible response: the example's tables flown through the design wind
@@ -577,6 +585,9 @@ fn a_ringing_bending_mode_fails_the_flight_with_its_name() {
     let exceeded = rang.exceeded(&limits, 6.0);
     assert!(exceeded.iter().any(|e| e.starts_with("bending mode 2 (pitch) rings at")), "{exceeded:?} {rang:?}");
     let path = soft.path().join("kestrel2.toml");
+    // The campaign's diagnosis flies the vehicle with its actuators smoothed: that is, bit for
+    // bit, the vehicle filed without free play and friction (below).
+    let (smoothed, smoothed_digest) = fly_tables_with(&path, true);
     let text = std::fs::read_to_string(&path).unwrap();
     let without: String = text
         .lines()
@@ -588,8 +599,9 @@ fn a_ringing_bending_mode_fails_the_flight_with_its_name() {
         .collect();
     assert_eq!(without.matches("backlash_deg = 0.0").count(), 2, "both engines' free play");
     std::fs::write(&path, without).unwrap();
-    let smooth = fly_tables(&path);
+    let (smooth, smooth_digest) = fly_tables_with(&path, false);
     assert!(smooth.ringing.is_empty(), "{:?}", smooth.ringing);
+    assert_eq!((smoothed_digest, smoothed.max_bending_eta), (smooth_digest, smooth.max_bending_eta));
 }
 
 /// A dispersion no design can hold (the actuator down to a tenth of its bandwidth) is reported as

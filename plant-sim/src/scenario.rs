@@ -44,6 +44,9 @@ pub struct Perturbation {
     pub sensor_noise_factor: f64,
     /// Added to each sensor's bias, in its unit (rad, rad/s, m/s^2); empty: none.
     pub sensor_bias: Vec<f64>,
+    /// Fly the compliant actuators without their free play and bearing friction: the actuator
+    /// the linear models keep (`Simulation::linearize`), to tell what the free play drives.
+    pub smooth_actuators: bool,
 }
 
 impl Default for Perturbation {
@@ -57,6 +60,7 @@ impl Default for Perturbation {
             misalignment_deg: Vec::new(),
             sensor_noise_factor: 1.0,
             sensor_bias: Vec::new(),
+            smooth_actuators: false,
         }
     }
 }

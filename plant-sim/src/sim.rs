@@ -135,8 +135,8 @@ impl<'a> Simulation<'a> {
                     damping_n_m_s_per_rad: 2.0
                         * e.actuator_load_damping.unwrap_or(DEFAULT_LOAD_DAMPING)
                         * (k * e.inertia_about_gimbal_kg_m2).sqrt(),
-                    backlash_rad: e.backlash_deg.to_radians(),
-                    friction_n_m: e.friction_n_m,
+                    backlash_rad: if perturbation.smooth_actuators { 0.0 } else { e.backlash_deg.to_radians() },
+                    friction_n_m: if perturbation.smooth_actuators { 0.0 } else { e.friction_n_m },
                 }),
             })
             .collect();

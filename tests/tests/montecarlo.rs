@@ -224,4 +224,19 @@ fn a_bad_dispersion_fails_runs_and_heads_the_ranking() {
     assert!(!first["exceeded"].as_str().unwrap().is_empty());
     assert_eq!(first["parameters"][0][0], "bending_frequency");
     assert!(first["parameters"][0][1].as_f64().unwrap() < 0.8, "{first}");
+    // Every run failing on a ringing mode, and only those, was flown again without the free play
+    // and friction, and says what still rings there; the summary counts them.
+    let failing = summary["failing"].as_array().unwrap();
+    let ringing: Vec<&serde_json::Value> =
+        failing.iter().filter(|f| f["exceeded"].as_str().unwrap().contains(") rings at")).collect();
+    assert!(!ringing.is_empty(), "the halved bending frequencies ring: {failing:?}");
+    for f in failing {
+        let again = f["ringing_without_free_play"].as_str().unwrap();
+        let rang = ringing.iter().any(|r| r["run"] == f["run"]);
+        assert_eq!(!again.is_empty(), rang, "{f}");
+        assert!(again.is_empty() || again == "none" || again.contains(") rings at"), "{f}");
+    }
+    assert_eq!(summary["ringing_reflown"].as_u64().unwrap() as usize, ringing.len());
+    let still = ringing.iter().filter(|f| f["ringing_without_free_play"] != "none").count();
+    assert_eq!(summary["ringing_without_free_play"].as_u64().unwrap() as usize, still);
 }

@@ -24,7 +24,7 @@ use plant_sim::Model;
 use plant_sim::coefficients::{Coefficients, ModeGrid};
 use plant_sim::dispersion::{Dispersions, FlightParameter, Parameter, Values, dispersed_coefficients};
 use plant_sim::log::write_atomically;
-use plant_sim::scenario::Perturbation;
+use plant_sim::scenario::{Perturbation, Scenario};
 use plant_sim::summary::Summary;
 use plant_sim::wind::Wind;
 use rand::{Rng, RngExt, SeedableRng};
@@ -74,6 +74,11 @@ pub struct Run {
     pub command_digest: u64,
     /// What the flight exceeded (`Summary::exceeded`); empty when it passes.
     pub exceeded: Vec<String>,
+    /// A run that fails on a ringing mode is flown again with its actuators' free play and
+    /// friction removed (`Perturbation::smooth_actuators`, the actuator of the linear models):
+    /// the ringing modes that still fail it (empty: the free play drove them). `None` for a run
+    /// that fails on no ringing mode.
+    pub ringing_without_free_play: Option<Vec<String>>,
 }
 
 /// Where each run's controller runs; the results do not depend on it.
@@ -174,6 +179,11 @@ impl<'m> Campaign<'m> {
             sensor_bias: (self.model.vehicle.spec.sensors.iter().zip(&draw.sensor_bias))
                 .map(|(s, b)| b * FlightParameter::bias_of(s.kind).1)
                 .collect(),
+            smooth_actuators: false,
+        };
+        let smooth = Scenario {
+            perturbation: Perturbation { smooth_actuators: true, ..scenario.perturbation.clone() },
+            ..scenario.clone()
         };
         let (summary, command_digest) = match self.controller {
             ControllerPlace::InProcess => flight::fly(self.model, &coefficients, &self.tables, scenario)?,
@@ -187,8 +197,19 @@ impl<'m> Campaign<'m> {
                 flown
             }
         };
-        let exceeded = summary.exceeded(&self.model.vehicle.spec.limits, self.gimbal_limit_deg);
-        Ok(Run { index, draw, summary, command_digest, exceeded })
+        let limits = &self.model.vehicle.spec.limits;
+        let exceeded = summary.exceeded(limits, self.gimbal_limit_deg);
+        let failing_ringing = |s: &Summary| -> Vec<String> {
+            s.ringing.iter().filter(|r| r.fails(limits.ringing_floor())).map(|r| r.to_string()).collect()
+        };
+        // The diagnosis flies in this process whatever the run's controller place: the results
+        // do not depend on it.
+        let ringing_without_free_play = if failing_ringing(&summary).is_empty() {
+            None
+        } else {
+            Some(failing_ringing(&flight::fly(self.model, &coefficients, &self.tables, smooth)?.0))
+        };
+        Ok(Run { index, draw, summary, command_digest, exceeded, ringing_without_free_play })
     }
 
     /// Flies the runs `indices` on `threads` threads (0: rayon's default), in index order.

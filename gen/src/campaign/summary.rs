@@ -4,7 +4,7 @@
 //! every run passes, with the run's severity: its worst peak as a fraction of its limit).
 //! Computed from the results table alone, so a merged table summarizes exactly as one machine's.
 
-use super::table::{METRICS, Table, bending_moment_columns};
+use super::table::{METRICS, RINGING_WITHOUT_FREE_PLAY, Table, bending_moment_columns};
 use crate::stats::{percentile, rank_correlation};
 use plant_sim::vehicle::spec::BendingMomentLimit;
 use serde::{Deserialize, Serialize};
@@ -66,6 +66,8 @@ pub struct Driver {
 pub struct FailingRun {
     pub run: usize,
     pub exceeded: String,
+    /// The table's `ringing_without_free_play`: empty, `none` or the modes that still ring.
+    pub ringing_without_free_play: String,
     /// Every dispersed parameter's value, in the order of the ranking.
     pub parameters: Vec<(String, f64)>,
 }
@@ -83,6 +85,12 @@ pub struct Summary {
     /// Per limited metric, its parameters by |correlation|.
     pub ranking_per_limit: Vec<(String, Vec<Driver>)>,
     pub failing: Vec<FailingRun>,
+    /// Runs that failed on a ringing mode and were flown again without the actuators' free play
+    /// and friction, and how many of them still ring there: not the free play's, so the linear
+    /// loop's (which the frequency-domain verification models) or the monitor's scatter on the
+    /// same noise and turbulence; the others are the free play's.
+    pub ringing_reflown: usize,
+    pub ringing_without_free_play: usize,
     /// Each envelope quantity's percentiles across the runs, second by second (`envelopes`).
     pub envelopes: super::envelopes::Bands,
 }
@@ -139,6 +147,7 @@ pub fn summarize(table: &Table, limits: &Limits) -> Summary {
     let failed: Vec<f64> = passed.iter().map(|&p| if p { 0.0 } else { 1.0 }).collect();
     let ranking = drivers(table, &columns, if any_failed { &failed } else { &severity });
     let exceeded = table.text_column("exceeded").unwrap_or_default();
+    let smooth = table.text_column(RINGING_WITHOUT_FREE_PLAY).unwrap_or_default();
     // The ranked parameters' columns, read once.
     let ranked: Vec<(&str, Vec<f64>)> =
         ranking.iter().filter_map(|d| Some((d.parameter.as_str(), table.column(&d.parameter)?))).collect();
@@ -147,6 +156,7 @@ pub fn summarize(table: &Table, limits: &Limits) -> Summary {
         .map(|k| FailingRun {
             run: table.rows[k].0,
             exceeded: exceeded.get(k).copied().unwrap_or_default().to_string(),
+            ringing_without_free_play: smooth.get(k).copied().unwrap_or_default().to_string(),
             parameters: ranked.iter().map(|(name, values)| (name.to_string(), values[k])).collect(),
         })
         .collect::<Vec<_>>();
@@ -158,6 +168,8 @@ pub fn summarize(table: &Table, limits: &Limits) -> Summary {
         ranking,
         ranking_per_limit,
         failing,
+        ringing_reflown: smooth.iter().filter(|s| !s.is_empty()).count(),
+        ringing_without_free_play: smooth.iter().filter(|s| !s.is_empty() && **s != "none").count(),
         envelopes: super::envelopes::Bands::default(),
     }
 }
@@ -193,9 +205,22 @@ impl Summary {
         for d in self.ranking.iter().take(5) {
             out += &format!("  {:<28} {:+.2}\n", d.parameter, d.correlation);
         }
+        if self.ringing_reflown > 0 {
+            out += &format!(
+                "ringing runs flown again without the actuators' free play and friction: {}; {} still ring (the linear loop's, or the monitor's on the same forcing), {} do not (the free play's)\n",
+                self.ringing_reflown,
+                self.ringing_without_free_play,
+                self.ringing_reflown - self.ringing_without_free_play
+            );
+        }
         for f in self.failing.iter().take(LISTED_FAILURES) {
             let top: Vec<String> = f.parameters.iter().take(3).map(|(p, v)| format!("{p} {v:.3}")).collect();
-            out += &format!("  FAIL run {}: {} ({})\n", f.run, f.exceeded, top.join(", "));
+            let smooth = match f.ringing_without_free_play.as_str() {
+                "" => "",
+                "none" => " [without free play: no ringing]",
+                _ => " [without free play: rings]",
+            };
+            out += &format!("  FAIL run {}: {}{smooth} ({})\n", f.run, f.exceeded, top.join(", "));
         }
         if self.failing.len() > LISTED_FAILURES {
             out += &format!("  ... {} more failing runs in summary.json\n", self.failing.len() - LISTED_FAILURES);

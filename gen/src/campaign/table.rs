@@ -46,7 +46,7 @@ impl Kind {
             "run" | "fault_ticks" => Self::Integer,
             "seed" => Self::Unsigned,
             "pass" => Self::Boolean,
-            "wind" | "command_digest" | "exceeded" => Self::Text,
+            "wind" | "command_digest" | "exceeded" | RINGING_WITHOUT_FREE_PLAY => Self::Text,
             _ => Self::Double,
         }
     }
@@ -58,6 +58,11 @@ pub struct Table {
     pub header: Vec<String>,
     pub rows: Vec<(usize, Vec<String>)>,
 }
+
+/// The column of a ringing run's second flight without the actuators' free play and friction
+/// (`Run::ringing_without_free_play`): empty when the run failed on no ringing mode, `none` when
+/// the second flight rings nowhere, else its ringing modes.
+pub const RINGING_WITHOUT_FREE_PLAY: &str = "ringing_without_free_play";
 
 /// The peaks of a run, as named in the table, with their values.
 pub const METRICS: [&str; 10] = [
@@ -121,7 +126,7 @@ impl Table {
         for b in &campaign.model.vehicle.spec.limits.bending_moment {
             header.extend(bending_moment_columns(b.station_m));
         }
-        header.extend(["fault_ticks", "command_digest", "exceeded"].map(String::from));
+        header.extend(["fault_ticks", "command_digest", "exceeded", RINGING_WITHOUT_FREE_PLAY].map(String::from));
         let rows = runs
             .iter()
             .map(|r| {
@@ -136,6 +141,11 @@ impl Table {
                 f.push(r.summary.fault_ticks.to_string());
                 f.push(format!("{:016x}", r.command_digest));
                 f.push(r.exceeded.join("; "));
+                f.push(match &r.ringing_without_free_play {
+                    None => String::new(),
+                    Some(calls) if calls.is_empty() => "none".to_string(),
+                    Some(calls) => calls.join("; "),
+                });
                 (r.index, f)
             })
             .collect();
