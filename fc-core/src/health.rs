@@ -13,8 +13,8 @@
 //! the one farther from the estimator's predicted rate is. A gyro unusable or outvoted gains a
 //! point, one that is fine loses one; at `FAIL_SCORE` points it is failed for the rest of the
 //! flight. A gyro whose readings repeat bit for bit for `STUCK_FRAMES` frames while another usable
-//! gyro's move (by `MOTION_RAD_S` at least) is failed as stuck (a quiet, quantized gyro on the pad repeats too,
-//! so repeats alone prove nothing; one gyro alone cannot be judged stuck). The tick measures with
+//! gyro's move (by `MOTION_RAD_S` at least) is failed as stuck (a quiet, quantized gyro on the
+//! pad repeats too, so repeats alone prove nothing; one gyro alone cannot be judged stuck). The tick measures with
 //! the first gyro in the tables' order that is usable and not outvoted.
 
 use crate::msg::{MAX_GYROS, SensorFrame, fault, valid};
@@ -47,7 +47,7 @@ pub const FAIL_SCORE: u8 = 25;
 pub const STUCK_FRAMES: u8 = 25;
 
 /// The least change of a reading, on some axis, that is motion, rad/s (0.2 deg/h): far below any
-/// launch vehicle gyro's noise, far above `f32`'s resolution at full scale (1e-6 at 10 rad/s). A
+/// launch vehicle gyro's noise, and no finer than `f32`'s step at full scale (9.5e-7 rad/s). A
 /// noiseless gyro of a quiet vehicle reads the rate's round-off (1e-22 rad/s) as bits that change
 /// every frame, while one with a bias rounds it away and repeats: that is not one frozen while
 /// the other moves.

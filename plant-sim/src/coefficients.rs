@@ -309,7 +309,13 @@ impl Coefficients {
 
     /// Interpolates the coefficients at t into `out` (reusing its buffers).
     pub fn at(&self, t_s: f64, mach: f64, out: &mut Sample, aero: &mut AeroSums) {
-        let samples = &self.stages[self.stage_at(t_s)];
+        self.in_stage(self.stage_at(t_s), t_s, mach, out, aero);
+    }
+
+    /// The same within one stage's samples, its last held after its end: a plant step that
+    /// ends past a separation flies the attached vehicle to its end.
+    pub fn in_stage(&self, stage: usize, t_s: f64, mach: f64, out: &mut Sample, aero: &mut AeroSums) {
+        let samples = &self.stages[stage];
         let i = samples.partition_point(|s| s.time_s <= t_s).saturating_sub(1).min(samples.len().saturating_sub(2));
         let (a, b) = (&samples[i], &samples[(i + 1).min(samples.len() - 1)]);
         let span = b.time_s - a.time_s;

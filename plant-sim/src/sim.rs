@@ -365,14 +365,9 @@ impl<'a> Simulation<'a> {
         let air = atmosphere::at_altitude(altitude);
         let mach = self.last_outputs.airspeed_m_s / air.speed_of_sound_m_s;
         let burned_s = self.burned_time_s(t_mid);
-        // A faster flow empties the stage sooner, it does not stage it: the stage's mass
-        // properties stay its own.
-        let mass_s = if burned_s == t_mid {
-            t_mid
-        } else {
-            burned_s.min(co.stage_starts_s.get(stage).map_or(f64::INFINITY, |s| s - 1e-6))
-        };
-        co.at(mass_s, mach, &mut self.sample, &mut self.inputs.aero);
+        // The stage of the step's start, whose separation may fall within the step; a faster
+        // flow empties the stage sooner, it does not stage it either.
+        co.in_stage(stage, burned_s, mach, &mut self.sample, &mut self.inputs.aero);
         let burn = &self.model.burn;
         let p = &self.scenario.perturbation;
         for (e, eng) in v.spec.engines.iter().enumerate() {

@@ -656,6 +656,28 @@ fn a_grid_until_the_first_stage_end_is_the_whole_grids_first_stage() {
     assert_eq!(a.stages[0], b.stages[0]);
 }
 
+/// A separation inside a plant step: that step flies the attached vehicle to its end (the stage
+/// of the step's start), the next one the separated vehicle. (The step took the next stage's mass
+/// properties at its mid-point once.)
+#[test]
+fn a_step_across_a_separation_flies_the_attached_vehicle() {
+    let v = launcher_edited("separation_time_s = 151.0", "separation_time_s = 151.0003");
+    let model = Model::new(&v);
+    let co = Coefficients::new(&model, 2).unwrap();
+    let mut sim = Simulation::new(&model, &co, scenario(&model, 151.002, 1000));
+    let mut mass_kg = Vec::new();
+    while sim.t_us < 151_002_000 {
+        sim.step();
+        mass_kg.push(sim.coefficients().total_mass_kg);
+    }
+    // The steps from 150.999 s, from 151.000 s (across the separation) and from 151.001 s.
+    let [before, across, after] = [mass_kg[mass_kg.len() - 3], mass_kg[mass_kg.len() - 2], mass_kg[mass_kg.len() - 1]];
+    assert!((across / before - 1.0).abs() < 1e-3, "{before} kg then {across} kg across the separation");
+    // The burnt-out first stage, about 20 t of 69 t, leaves.
+    assert!(after < 0.8 * across, "{after} kg after the separation, {across} kg before");
+    assert_eq!(sim.summary.staging_times_s, [151.001]);
+}
+
 /// The example with a bending-moment station at its aft end besides its own (interstage, LOX
 /// tank, intertank).
 fn launcher_with_aft_moment_station() -> Vehicle {
