@@ -170,6 +170,12 @@ pub const DEFAULT_LOAD_DAMPING: f64 = 0.05;
 pub const FRICTION_RATE_RAD_S: f64 = 1e-3;
 
 impl Compliance {
+    /// The linkage without its free play and bearing friction: what a linear model keeps of it
+    /// (a dead zone has no slope at rest, a Coulomb torque no small-signal value).
+    pub fn smooth(self) -> Self {
+        Self { backlash_rad: 0.0, friction_n_m: 0.0, ..self }
+    }
+
     /// The nozzle's angular acceleration on its spring.
     #[inline]
     fn nozzle_accel(&self, inertia_kg_m2: f64, rod: (f64, f64), nozzle: (f64, f64)) -> f64 {

@@ -75,8 +75,7 @@ impl Simulation<'_> {
     pub fn linearize(&mut self, planes: &[Plane]) -> Lti {
         let nonlinear = self.dynamics.engines.clone();
         for c in self.dynamics.engines.iter_mut().filter_map(|e| e.compliance.as_mut()) {
-            c.backlash_rad = 0.0;
-            c.friction_n_m = 0.0;
+            *c = c.smooth();
         }
         let model = self.linearize_smooth(planes);
         self.dynamics.engines = nonlinear;

@@ -226,8 +226,8 @@ pub struct Monitor {
     window_start_s: f64,
     window_freq_hz: Vec<f64>,
     window_damping: Vec<f64>,
-    /// Per plane and mode: the window's frequency and the moment per unit modal amplitude over
-    /// the allowable, at the station where that is largest.
+    /// Per plane and mode: the window's bending moment per unit modal amplitude over the
+    /// allowable, at the station where that is largest (`None` without allowables).
     window_moment: Vec<Option<MomentShare>>,
     /// Per bending-moment cut (`Sample::cuts`), its allowable, N m.
     allowables_n_m: Vec<Option<f64>>,

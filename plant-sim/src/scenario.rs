@@ -45,7 +45,7 @@ pub struct Perturbation {
     /// Added to each sensor's bias, in its unit (rad, rad/s, m/s^2); empty: none.
     pub sensor_bias: Vec<f64>,
     /// Fly the compliant actuators without their free play and bearing friction: the actuator
-    /// the linear models keep (`Simulation::linearize`), to tell what the free play drives.
+    /// the linear models keep (`Compliance::smooth`), to tell what the free play drives.
     pub smooth_actuators: bool,
 }
 

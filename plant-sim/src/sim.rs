@@ -130,13 +130,16 @@ impl<'a> Simulation<'a> {
                     let [p, y] = perturbation.misalignment_deg.get(i).copied().unwrap_or([0.0; 2]);
                     [(e.misalignment_deg + p).to_radians(), y.to_radians()]
                 },
-                compliance: e.actuator_stiffness_n_m_per_rad.map(|k| Compliance {
-                    stiffness_n_m_per_rad: k,
-                    damping_n_m_s_per_rad: 2.0
-                        * e.actuator_load_damping.unwrap_or(DEFAULT_LOAD_DAMPING)
-                        * (k * e.inertia_about_gimbal_kg_m2).sqrt(),
-                    backlash_rad: if perturbation.smooth_actuators { 0.0 } else { e.backlash_deg.to_radians() },
-                    friction_n_m: if perturbation.smooth_actuators { 0.0 } else { e.friction_n_m },
+                compliance: e.actuator_stiffness_n_m_per_rad.map(|k| {
+                    let c = Compliance {
+                        stiffness_n_m_per_rad: k,
+                        damping_n_m_s_per_rad: 2.0
+                            * e.actuator_load_damping.unwrap_or(DEFAULT_LOAD_DAMPING)
+                            * (k * e.inertia_about_gimbal_kg_m2).sqrt(),
+                        backlash_rad: e.backlash_deg.to_radians(),
+                        friction_n_m: e.friction_n_m,
+                    };
+                    if perturbation.smooth_actuators { c.smooth() } else { c }
                 }),
             })
             .collect();

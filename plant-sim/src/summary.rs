@@ -67,6 +67,15 @@ impl Summary {
         self.ringing.iter().filter_map(|r| r.moment).map(|m| m.fraction).fold(0.0, f64::max)
     }
 
+    /// The ringing modes that fail the flight: those at or above the limits' ringing floor.
+    pub fn failing_ringing<'a>(
+        &'a self,
+        limits: &crate::vehicle::spec::FlightLimits,
+    ) -> impl Iterator<Item = &'a crate::ringing::Ringing> {
+        let floor = limits.ringing_floor();
+        self.ringing.iter().filter(move |r| r.fails(floor))
+    }
+
     /// What the flight exceeded: each vehicle-file limit that is set, the gimbal limit (a gimbal
     /// at its stop has lost authority), commands with faults, a non-finite state, a ringing
     /// bending mode. Empty when the flight passes.
@@ -101,9 +110,7 @@ impl Summary {
         if self.fault_ticks > 0 {
             out.push(format!("{} commands after lift-off reported faults", self.fault_ticks));
         }
-        for r in self.ringing.iter().filter(|r| r.fails(limits.ringing_floor())) {
-            out.push(r.to_string());
-        }
+        out.extend(self.failing_ringing(limits).map(|r| r.to_string()));
         out
     }
 }

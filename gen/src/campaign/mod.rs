@@ -199,15 +199,13 @@ impl<'m> Campaign<'m> {
         };
         let limits = &self.model.vehicle.spec.limits;
         let exceeded = summary.exceeded(limits, self.gimbal_limit_deg);
-        let failing_ringing = |s: &Summary| -> Vec<String> {
-            s.ringing.iter().filter(|r| r.fails(limits.ringing_floor())).map(|r| r.to_string()).collect()
-        };
         // The diagnosis flies in this process whatever the run's controller place: the results
         // do not depend on it.
-        let ringing_without_free_play = if failing_ringing(&summary).is_empty() {
+        let ringing_without_free_play = if summary.failing_ringing(limits).next().is_none() {
             None
         } else {
-            Some(failing_ringing(&flight::fly(self.model, &coefficients, &self.tables, smooth)?.0))
+            let again = flight::fly(self.model, &coefficients, &self.tables, smooth)?.0;
+            Some(again.failing_ringing(limits).map(|r| r.to_string()).collect())
         };
         Ok(Run { index, draw, summary, command_digest, exceeded, ringing_without_free_play })
     }

@@ -4,7 +4,7 @@
 //! every run passes, with the run's severity: its worst peak as a fraction of its limit).
 //! Computed from the results table alone, so a merged table summarizes exactly as one machine's.
 
-use super::table::{METRICS, RINGING_WITHOUT_FREE_PLAY, Table, bending_moment_columns};
+use super::table::{METRICS, NO_RINGING, RINGING_WITHOUT_FREE_PLAY, Table, bending_moment_columns};
 use crate::stats::{percentile, rank_correlation};
 use plant_sim::vehicle::spec::BendingMomentLimit;
 use serde::{Deserialize, Serialize};
@@ -169,7 +169,7 @@ pub fn summarize(table: &Table, limits: &Limits) -> Summary {
         ranking_per_limit,
         failing,
         ringing_reflown: smooth.iter().filter(|s| !s.is_empty()).count(),
-        ringing_without_free_play: smooth.iter().filter(|s| !s.is_empty() && **s != "none").count(),
+        ringing_without_free_play: smooth.iter().filter(|s| !s.is_empty() && **s != NO_RINGING).count(),
         envelopes: super::envelopes::Bands::default(),
     }
 }
@@ -217,7 +217,7 @@ impl Summary {
             let top: Vec<String> = f.parameters.iter().take(3).map(|(p, v)| format!("{p} {v:.3}")).collect();
             let smooth = match f.ringing_without_free_play.as_str() {
                 "" => "",
-                "none" => " [without free play: no ringing]",
+                NO_RINGING => " [without free play: no ringing]",
                 _ => " [without free play: rings]",
             };
             out += &format!("  FAIL run {}: {}{smooth} ({})\n", f.run, f.exceeded, top.join(", "));

@@ -60,9 +60,12 @@ pub struct Table {
 }
 
 /// The column of a ringing run's second flight without the actuators' free play and friction
-/// (`Run::ringing_without_free_play`): empty when the run failed on no ringing mode, `none` when
-/// the second flight rings nowhere, else its ringing modes.
+/// (`Run::ringing_without_free_play`): empty when the run failed on no ringing mode,
+/// [`NO_RINGING`] when the second flight rings nowhere, else its ringing modes.
 pub const RINGING_WITHOUT_FREE_PLAY: &str = "ringing_without_free_play";
+
+/// `ringing_without_free_play` of a second flight that rings nowhere.
+pub const NO_RINGING: &str = "none";
 
 /// The peaks of a run, as named in the table, with their values.
 pub const METRICS: [&str; 10] = [
@@ -143,7 +146,7 @@ impl Table {
                 f.push(r.exceeded.join("; "));
                 f.push(match &r.ringing_without_free_play {
                     None => String::new(),
-                    Some(calls) if calls.is_empty() => "none".to_string(),
+                    Some(calls) if calls.is_empty() => NO_RINGING.to_string(),
                     Some(calls) => calls.join("; "),
                 });
                 (r.index, f)
