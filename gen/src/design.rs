@@ -14,7 +14,6 @@ use crate::synth::dispersed::{self, Driver, FlownExtreme, PointDraws};
 use crate::synth::free_play::FreePlayBand;
 use crate::synth::loop_view::{self, PlaneView};
 use crate::synth::lqg::{Noise, PlaneController};
-use crate::synth::notch::Biquad;
 use crate::synth::plane::{PlaneLoop, controller_sensors, plane_name};
 use crate::synth::schedule::{self, Method, PlaneSchedule, PointSpec, Tuned};
 use crate::synth::sensitivity::{self, Parameter, Sensitivity};
@@ -458,29 +457,6 @@ fn loop_views(
     })
 }
 
-/// A plane's controller as the tables carry it (f32, row-major), back in f64 for verification.
-fn controller_of(g: &PlaneGains, design: &PlaneController) -> PlaneController {
-    let n = design.a.nrows();
-    let matrix = |rows: usize, cols: usize, v: &[f32]| {
-        nalgebra::DMatrix::from_row_iterator(rows, cols, v.iter().map(|&x| f64::from(x)))
-    };
-    let filters = |k: usize| -> Vec<Biquad> {
-        g.filters[k].iter().map(|q| Biquad { b: q.b.map(f64::from), a: q.a.map(f64::from) }).collect()
-    };
-    PlaneController {
-        a: matrix(n, n, &g.a),
-        b: matrix(n, 1, &g.b),
-        c: matrix(2, n, &g.c),
-        d: matrix(2, 1, &g.d),
-        k: matrix(1, n, &g.k),
-        l: matrix(n, 2, &g.l),
-        filters: [filters(0), filters(1)],
-        y_ref: g.y_ref.map(f64::from),
-        u_ref: f64::from(g.u_ref),
-        states: design.states.clone(),
-    }
-}
-
 /// Verifies the f32 tables that fly at every point and plane on the full-order loops, against
 /// the f64 design's margins.
 fn verify_tables(
@@ -498,7 +474,7 @@ fn verify_tables(
         .map(|&(p, i)| {
             let design = &schedules[p].points[i];
             let point = table.point(i).map_err(|e| format!("{e:?}"))?;
-            let flown = controller_of(&point.planes[p], &design.controller);
+            let flown = PlaneController::from_gains(&point.planes[p], design.controller.states.clone());
             let lti = flown.lti(dt).map_err(|e| e.to_string())?;
             let margins = verify::verify(&loops[p][i], &lti, dt, targets).map_err(|e| e.to_string())?;
             let change = (margins.worst_slack(targets) - design.margins.worst_slack(targets)).abs();

@@ -65,7 +65,7 @@ pub fn first_stage(model: &Model, wind: &Wind, seed: u64) -> Scenario {
 }
 
 /// fc-core's controller running `tables`, loaded through its validating loader.
-fn controller(tables: &[u8]) -> Result<fc_core::tick::Controller<'_>, String> {
+pub fn controller(tables: &[u8]) -> Result<fc_core::tick::Controller<'_>, String> {
     let table = Table::load(tables).map_err(|e| format!("the tables do not load: {e:?}"))?;
     fc_core::tick::Controller::new(table).map_err(|e| format!("{e:?}"))
 }

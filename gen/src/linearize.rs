@@ -73,17 +73,7 @@ pub fn along_reference_on(
                 engine: model.vehicle.spec.engines[e].name.clone(),
             });
         }
-        let lin = sim.linearize(planes);
-        let system = Lti {
-            a: lin.a,
-            b: lin.b,
-            c: lin.c,
-            d: lin.d,
-            dt: None,
-            states: lin.states,
-            inputs: lin.inputs,
-            outputs: lin.outputs,
-        };
+        let system = sim.linearize(planes);
         let [w, x, y, z] = frame.attitude.map(f64::from);
         let measured = UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z));
         let e = (controller.program().reference(frame.time_us as f64 * 1e-6).inverse() * measured).scaled_axis();

@@ -9,12 +9,16 @@
 //! and damping measurement of aerospace structures by random decrement signatures*, NASA CR-2205,
 //! 1973) averages the segments that start where the signal crosses half its standard deviation
 //! upwards: the average is the mode's free decay, and the slope of its log peaks over
-//! `SIGNATURE_HALF_CYCLES` half cycles (after the first two) is `pi zeta` (on a simulated forced
-//! mode it reads 10-20 % low, far above the ringing floor). A mode rings when its
+//! `SIGNATURE_HALF_CYCLES` half cycles (after the first two) is `pi zeta` (on a long record of a
+//! simulated forced mode it reads 10-20 % low, far above the ringing floor). A mode rings when its
 //! damping in flight stays below `RINGING_FRACTION` of its structural damping over
-//! `RINGING_WINDOWS` consecutive windows: one low window is the estimator's scatter (about a third
-//! of the structural damping for mode 1 over a 10 s window), a run of them is the loop holding the
-//! mode up. Over one window a forced mode of low damping looks sustained (its envelope changes
+//! `RINGING_WINDOWS` consecutive windows: one low window is the estimator's scatter, a run of them
+//! is the loop holding the mode up, or, for a mode of few decay times per window, still the
+//! scatter. A 10 s window holds `zeta omega WINDOW_S` decay times: 1.6 for Kestrel-2's mode 1
+//! (2.4 Hz, damping 0.0103), where the window's estimates of a forced mode scatter by 1.3-1.5 times
+//! the damping and a quarter fall below the floor (three in a row about once in 30-60 runs of
+//! windows); 4.5 for a 7 Hz mode, 6-8 % below. A mode-1 call is therefore weak evidence on its
+//! own; the campaign weighs it against the draw's linear loop (`gen` `campaign::linear_loop`). Over one window a forced mode of low damping looks sustained (its envelope changes
 //! over `1 / (zeta omega)`, longer than a window for mode 1), so each run of windows is also
 //! weighed: the bending moment its amplitude carries, as a share of a station's allowable
 //! ([`MomentShare`]), which the flight's limits compare with their ringing floor. Written by
@@ -31,7 +35,7 @@ pub const RINGING_WINDOWS: usize = 3;
 /// The floor, as a fraction of the mode's structural damping.
 pub const RINGING_FRACTION: f64 = 0.25;
 /// Damping ratio of the band-pass that isolates a mode.
-const BAND_DAMPING: f64 = 0.15;
+pub const BAND_DAMPING: f64 = 0.15;
 /// Half cycles of the signature fitted, after the first two (the band-pass's own transient).
 const SIGNATURE_HALF_CYCLES: usize = 10;
 /// Fewest triggered segments for an estimate.
@@ -352,6 +356,32 @@ mod tests {
             let y = band_passed(&forced_oscillator(7.0, zeta, 400.0, dt, seed), 7.0, dt);
             let z = random_decrement_damping(&y[2000..], dt, 7.0).unwrap();
             assert!((0.7..1.1).contains(&(z / zeta)), "zeta {zeta}: estimated {z}");
+        }
+    }
+
+    #[test]
+    fn one_window_scatters_most_at_mode_one() {
+        // The estimator's scatter over one 10 s window, 300 windows of one forced record per
+        // mode: Kestrel-2's mode 1 (2.4 Hz, structural damping 0.0103) and a mode 2 (7 Hz, the
+        // same damping). A window holds zeta omega WINDOW_S decay times: 1.6 at mode 1, 4.5 at
+        // 7 Hz, and a damping is not told within a factor of two from fewer than several. Measured
+        // over three seeds: mode 1's estimates scatter by 1.3-1.5 times the damping and 25-31 %
+        // fall below the ringing floor; at 7 Hz by 0.7-0.85 times, and 6-8 % below the floor.
+        let (dt, zeta) = (2e-3, 0.0103);
+        for (f, scatter, below) in [(2.4, 1.1..1.8, 0.18..0.4), (7.0, 0.5..1.0, 0.03..0.12)] {
+            let y = band_passed(&forced_oscillator(f, zeta, 300.0 * WINDOW_S + 20.0, dt, 7), f, dt);
+            let per_window = (WINDOW_S / dt) as usize;
+            let z: Vec<f64> = (0..300)
+                .filter_map(|k| {
+                    let from = (20.0 / dt) as usize + k * per_window;
+                    random_decrement_damping(&y[from..from + per_window], dt, f)
+                })
+                .collect();
+            let n = z.len() as f64;
+            let mean = z.iter().sum::<f64>() / n;
+            let sd = (z.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).sqrt();
+            let low = z.iter().filter(|&&v| v < RINGING_FRACTION * zeta).count() as f64 / n;
+            assert!(scatter.contains(&(sd / zeta)) && below.contains(&low), "{f} Hz: sd {sd}, {low} below the floor");
         }
     }
 

@@ -117,6 +117,7 @@ fn assert_parquet_is_the_csv(dir: &Path) {
                 Field::ULong(v) => v.to_string() == *text,
                 Field::Bool(v) => v.to_string() == *text,
                 Field::Str(v) => v == text,
+                Field::Null => text.is_empty(),
                 other => panic!("{name}: unexpected {other:?}"),
             };
             assert!(same, "{name}: {field:?} against `{text}`");
@@ -237,6 +238,21 @@ fn a_bad_dispersion_fails_runs_and_heads_the_ranking() {
         assert!(again.is_empty() || again == "none" || again.contains(") rings at"), "{f}");
     }
     assert_eq!(summary["ringing_reflown"].as_u64().unwrap() as usize, ringing.len());
-    let still = ringing.iter().filter(|f| f["ringing_without_free_play"] != "none").count();
-    assert_eq!(summary["ringing_without_free_play"].as_u64().unwrap() as usize, still);
+    let still: Vec<_> = ringing.iter().filter(|f| f["ringing_without_free_play"] != "none").collect();
+    assert_eq!(summary["ringing_without_free_play"].as_u64().unwrap() as usize, still.len());
+    // Those that still ring are modes at half their frequency: the draw's own linear loop, closed
+    // with the tables at the call's time, must find them unstable or nearly so (below the
+    // monitor's floor, a quarter of the structural damping), as the flight did. Measured: -0.44
+    // and -0.93, both unstable. Every other run has no such figure.
+    assert!(!still.is_empty(), "{failing:?}");
+    for f in failing {
+        let fraction = f["ringing_linear_damping_fraction"].as_f64();
+        assert_eq!(fraction.is_some(), still.iter().any(|r| r["run"] == f["run"]), "{f}");
+        assert!(fraction.is_none_or(|x| x < 0.25), "the linear loop damps a mode the flight rings: {f}");
+    }
+    assert_eq!(summary["ringing_in_linear_loop"].as_u64().unwrap() as usize, still.len());
+    assert_eq!(summary["ringing_damped_in_linear_loop"], 0);
+    let csv = read(&out_dir, "results.csv");
+    assert!(csv.lines().next().unwrap().ends_with(",ringing_without_free_play,ringing_linear_damping_fraction"));
+    assert_parquet_is_the_csv(&out_dir);
 }

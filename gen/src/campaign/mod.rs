@@ -14,6 +14,7 @@
 //! failing runs and the ranking of the parameters that drive the limits.
 
 pub mod envelopes;
+pub mod linear_loop;
 pub mod summary;
 pub mod table;
 
@@ -79,6 +80,11 @@ pub struct Run {
     /// the ringing modes that still fail it (empty: the free play drove them). `None` for a run
     /// that fails on no ringing mode.
     pub ringing_without_free_play: Option<Vec<String>>,
+    /// For a run whose modes still ring without the free play: the draw's linear loop's least
+    /// closed-loop damping of those modes over their structural damping
+    /// (`linear_loop::damping_fractions`, the least over the calls; NaN when the draw has no
+    /// linear model). `None` for every other run.
+    pub ringing_linear_damping_fraction: Option<f64>,
 }
 
 /// Where each run's controller runs; the results do not depend on it.
@@ -152,9 +158,9 @@ impl<'m> Campaign<'m> {
         RunDraw { design, flight, misalignment_deg, sensor_bias, wind, seed: rng.next_u64() }
     }
 
-    /// Flies run i.
-    pub fn fly(&self, index: usize) -> Result<Run, String> {
-        let draw = self.draw(index);
+    /// What a draw flies: its vehicle's coefficients and its scenario (with the actuators' free
+    /// play).
+    pub fn flight_of(&self, draw: &RunDraw) -> (Coefficients, Scenario) {
         let coefficients = dispersed_coefficients(self.model, &self.grid, &self.coefficients, &draw.design);
         let value = |p: Parameter| draw.design[p.index()];
         let wind = self
@@ -181,6 +187,13 @@ impl<'m> Campaign<'m> {
                 .collect(),
             smooth_actuators: false,
         };
+        (coefficients, scenario)
+    }
+
+    /// Flies run i.
+    pub fn fly(&self, index: usize) -> Result<Run, String> {
+        let draw = self.draw(index);
+        let (coefficients, scenario) = self.flight_of(&draw);
         let smooth = Scenario {
             perturbation: Perturbation { smooth_actuators: true, ..scenario.perturbation.clone() },
             ..scenario.clone()
@@ -201,13 +214,33 @@ impl<'m> Campaign<'m> {
         let exceeded = summary.exceeded(limits, self.gimbal_limit_deg);
         // The diagnosis flies in this process whatever the run's controller place: the results
         // do not depend on it.
-        let ringing_without_free_play = if summary.failing_ringing(limits).next().is_none() {
-            None
-        } else {
+        let (mut ringing_without_free_play, mut ringing_linear_damping_fraction) = (None, None);
+        if summary.failing_ringing(limits).next().is_some() {
+            let perturbation = smooth.perturbation.clone();
             let again = flight::fly(self.model, &coefficients, &self.tables, smooth)?.0;
-            Some(again.failing_ringing(limits).map(|r| r.to_string()).collect())
-        };
-        Ok(Run { index, draw, summary, command_digest, exceeded, ringing_without_free_play })
+            let calls: Vec<_> = again.failing_ringing(limits).cloned().collect();
+            if !calls.is_empty() {
+                let fractions =
+                    linear_loop::damping_fractions(self.model, &coefficients, &perturbation, &self.tables, &calls);
+                ringing_linear_damping_fraction = Some(fractions.map_or_else(
+                    |e| {
+                        eprintln!("run {index}: no linear loop for its ringing modes: {e}");
+                        f64::NAN
+                    },
+                    |f| f.into_iter().fold(f64::INFINITY, f64::min),
+                ));
+            }
+            ringing_without_free_play = Some(calls.iter().map(|r| r.to_string()).collect());
+        }
+        Ok(Run {
+            index,
+            draw,
+            summary,
+            command_digest,
+            exceeded,
+            ringing_without_free_play,
+            ringing_linear_damping_fraction,
+        })
     }
 
     /// Flies the runs `indices` on `threads` threads (0: rayon's default), in index order.

@@ -4,8 +4,11 @@
 //! every run passes, with the run's severity: its worst peak as a fraction of its limit).
 //! Computed from the results table alone, so a merged table summarizes exactly as one machine's.
 
-use super::table::{METRICS, NO_RINGING, RINGING_WITHOUT_FREE_PLAY, Table, bending_moment_columns};
+use super::table::{
+    METRICS, NO_RINGING, RINGING_LINEAR_DAMPING_FRACTION, RINGING_WITHOUT_FREE_PLAY, Table, bending_moment_columns,
+};
 use crate::stats::{percentile, rank_correlation};
+use plant_sim::ringing::RINGING_FRACTION;
 use plant_sim::vehicle::spec::BendingMomentLimit;
 use serde::{Deserialize, Serialize};
 
@@ -68,6 +71,9 @@ pub struct FailingRun {
     pub exceeded: String,
     /// The table's `ringing_without_free_play`: empty, `none` or the modes that still ring.
     pub ringing_without_free_play: String,
+    /// The table's `ringing_linear_damping_fraction` (for a run that still rings without the
+    /// free play).
+    pub ringing_linear_damping_fraction: Option<f64>,
     /// Every dispersed parameter's value, in the order of the ranking.
     pub parameters: Vec<(String, f64)>,
 }
@@ -91,6 +97,12 @@ pub struct Summary {
     /// same noise and turbulence; the others are the free play's.
     pub ringing_reflown: usize,
     pub ringing_without_free_play: usize,
+    /// Of those that still ring, how many the draw's linear loop also leaves below the
+    /// monitor's floor (`RINGING_FRACTION` of the structural damping: the frequency domain
+    /// agrees) and how many it damps above it (the flight and the linear loop differ: the
+    /// monitor's call on that run's forcing, or a nonlinearity besides the free play).
+    pub ringing_in_linear_loop: usize,
+    pub ringing_damped_in_linear_loop: usize,
     /// Each envelope quantity's percentiles across the runs, second by second (`envelopes`).
     pub envelopes: super::envelopes::Bands,
 }
@@ -148,6 +160,10 @@ pub fn summarize(table: &Table, limits: &Limits) -> Summary {
     let ranking = drivers(table, &columns, if any_failed { &failed } else { &severity });
     let exceeded = table.text_column("exceeded").unwrap_or_default();
     let smooth = table.text_column(RINGING_WITHOUT_FREE_PLAY).unwrap_or_default();
+    let linear: Vec<Option<f64>> = (table.text_column(RINGING_LINEAR_DAMPING_FRACTION).unwrap_or_default().iter())
+        .map(|f| f.parse().ok())
+        .collect();
+    let linear_count = |holds: fn(f64) -> bool| linear.iter().flatten().filter(|&&f| holds(f)).count();
     // The ranked parameters' columns, read once.
     let ranked: Vec<(&str, Vec<f64>)> =
         ranking.iter().filter_map(|d| Some((d.parameter.as_str(), table.column(&d.parameter)?))).collect();
@@ -157,6 +173,7 @@ pub fn summarize(table: &Table, limits: &Limits) -> Summary {
             run: table.rows[k].0,
             exceeded: exceeded.get(k).copied().unwrap_or_default().to_string(),
             ringing_without_free_play: smooth.get(k).copied().unwrap_or_default().to_string(),
+            ringing_linear_damping_fraction: linear.get(k).copied().flatten(),
             parameters: ranked.iter().map(|(name, values)| (name.to_string(), values[k])).collect(),
         })
         .collect::<Vec<_>>();
@@ -170,6 +187,8 @@ pub fn summarize(table: &Table, limits: &Limits) -> Summary {
         failing,
         ringing_reflown: smooth.iter().filter(|s| !s.is_empty()).count(),
         ringing_without_free_play: smooth.iter().filter(|s| !s.is_empty() && **s != NO_RINGING).count(),
+        ringing_in_linear_loop: linear_count(|f| f < RINGING_FRACTION),
+        ringing_damped_in_linear_loop: linear_count(|f| f >= RINGING_FRACTION),
         envelopes: super::envelopes::Bands::default(),
     }
 }
@@ -207,18 +226,21 @@ impl Summary {
         }
         if self.ringing_reflown > 0 {
             out += &format!(
-                "ringing runs flown again without the actuators' free play and friction: {}; {} still ring (the linear loop's, or the monitor's on the same forcing), {} do not (the free play's)\n",
+                "ringing runs flown again without the actuators' free play and friction: {}; {} no longer ring (the free play's cycle, or the monitor's scatter), {} still ring: {} in the draw's linear loop too (closed-loop damping of the mode under {RINGING_FRACTION} of the structural), {} damped there (the monitor's call on that run's forcing, or another nonlinearity)\n",
                 self.ringing_reflown,
+                self.ringing_reflown - self.ringing_without_free_play,
                 self.ringing_without_free_play,
-                self.ringing_reflown - self.ringing_without_free_play
+                self.ringing_in_linear_loop,
+                self.ringing_damped_in_linear_loop,
             );
         }
         for f in self.failing.iter().take(LISTED_FAILURES) {
             let top: Vec<String> = f.parameters.iter().take(3).map(|(p, v)| format!("{p} {v:.3}")).collect();
-            let smooth = match f.ringing_without_free_play.as_str() {
-                "" => "",
-                NO_RINGING => " [without free play: no ringing]",
-                _ => " [without free play: rings]",
+            let smooth = match (f.ringing_without_free_play.as_str(), f.ringing_linear_damping_fraction) {
+                ("", _) => String::new(),
+                (NO_RINGING, _) => " [without free play: no ringing]".into(),
+                (_, Some(x)) => format!(" [without free play: rings; linear loop {x:.2} of the structural damping]"),
+                (_, None) => " [without free play: rings]".into(),
             };
             out += &format!("  FAIL run {}: {}{smooth} ({})\n", f.run, f.exceeded, top.join(", "));
         }

@@ -38,6 +38,8 @@ enum Kind {
     Boolean,
     Text,
     Double,
+    /// A double or nothing (an empty CSV field, a null in Parquet).
+    OptionalDouble,
 }
 
 impl Kind {
@@ -47,6 +49,7 @@ impl Kind {
             "seed" => Self::Unsigned,
             "pass" => Self::Boolean,
             "wind" | "command_digest" | "exceeded" | RINGING_WITHOUT_FREE_PLAY => Self::Text,
+            RINGING_LINEAR_DAMPING_FRACTION => Self::OptionalDouble,
             _ => Self::Double,
         }
     }
@@ -66,6 +69,10 @@ pub const RINGING_WITHOUT_FREE_PLAY: &str = "ringing_without_free_play";
 
 /// `ringing_without_free_play` of a second flight that rings nowhere.
 pub const NO_RINGING: &str = "none";
+
+/// The column of `Run::ringing_linear_damping_fraction`: empty unless the run's modes still ring
+/// without the free play.
+pub const RINGING_LINEAR_DAMPING_FRACTION: &str = "ringing_linear_damping_fraction";
 
 /// The peaks of a run, as named in the table, with their values.
 pub const METRICS: [&str; 10] = [
@@ -129,7 +136,10 @@ impl Table {
         for b in &campaign.model.vehicle.spec.limits.bending_moment {
             header.extend(bending_moment_columns(b.station_m));
         }
-        header.extend(["fault_ticks", "command_digest", "exceeded", RINGING_WITHOUT_FREE_PLAY].map(String::from));
+        header.extend(
+            ["fault_ticks", "command_digest", "exceeded", RINGING_WITHOUT_FREE_PLAY, RINGING_LINEAR_DAMPING_FRACTION]
+                .map(String::from),
+        );
         let rows = runs
             .iter()
             .map(|r| {
@@ -149,6 +159,7 @@ impl Table {
                     Some(calls) if calls.is_empty() => NO_RINGING.to_string(),
                     Some(calls) => calls.join("; "),
                 });
+                f.push(r.ringing_linear_damping_fraction.map_or_else(String::new, |x| x.to_string()));
                 (r.index, f)
             })
             .collect();
@@ -166,8 +177,10 @@ impl Table {
     }
 
     /// The Parquet file of the table (one row group, uncompressed, the columns typed: `run`,
-    /// `seed` and `fault_ticks` integers, `pass` a boolean, `wind`, `command_digest` and
-    /// `exceeded` text, every other column a double with the CSV's exact value). The bytes
+    /// `seed` and `fault_ticks` integers, `pass` a boolean, `wind`, `command_digest`,
+    /// `exceeded` and `ringing_without_free_play` text, `ringing_linear_damping_fraction` an
+    /// optional double (null where the CSV field is empty), every other column a double with the
+    /// CSV's exact value). The bytes
     /// depend on the rows only, so a merged campaign's file is the single run's.
     pub fn to_parquet(&self) -> Result<Vec<u8>, String> {
         use parquet::basic::{ConvertedType, Repetition, Type as Physical};
@@ -182,15 +195,17 @@ impl Table {
             .iter()
             .zip(&kinds)
             .map(|(name, kind)| {
+                let repetition =
+                    if *kind == Kind::OptionalDouble { Repetition::OPTIONAL } else { Repetition::REQUIRED };
                 let (physical, converted) = match kind {
                     Kind::Integer => (Physical::INT64, ConvertedType::NONE),
                     Kind::Unsigned => (Physical::INT64, ConvertedType::UINT_64),
                     Kind::Boolean => (Physical::BOOLEAN, ConvertedType::NONE),
                     Kind::Text => (Physical::BYTE_ARRAY, ConvertedType::UTF8),
-                    Kind::Double => (Physical::DOUBLE, ConvertedType::NONE),
+                    Kind::Double | Kind::OptionalDouble => (Physical::DOUBLE, ConvertedType::NONE),
                 };
                 Type::primitive_type_builder(name, physical)
-                    .with_repetition(Repetition::REQUIRED)
+                    .with_repetition(repetition)
                     .with_converted_type(converted)
                     .build()
                     .map(Arc::new)
@@ -229,6 +244,13 @@ impl Table {
                 Kind::Double => {
                     let v = fields.map(|f| f.parse::<f64>().map_err(|_| bad(f))).collect::<Result<Vec<_>, _>>()?;
                     column.typed::<DoubleType>().write_batch(&v, None, None)
+                }
+                Kind::OptionalDouble => {
+                    let present: Vec<&str> = fields.clone().filter(|f| !f.is_empty()).collect();
+                    let levels: Vec<i16> = fields.map(|f| i16::from(!f.is_empty())).collect();
+                    let v =
+                        present.iter().map(|f| f.parse::<f64>().map_err(|_| bad(f))).collect::<Result<Vec<_>, _>>()?;
+                    column.typed::<DoubleType>().write_batch(&v, Some(&levels), None)
                 }
             };
             written.map_err(|e| e.to_string())?;

@@ -140,6 +140,30 @@ pub fn design(
 }
 
 impl PlaneController {
+    /// A plane's controller as the tables carry it (f32, row-major), back in f64 for
+    /// verification; `states` names the table's n design-model states.
+    pub fn from_gains(g: &fc_core::table::PlaneGains, states: Vec<Signal>) -> Self {
+        let n = states.len();
+        let matrix = |rows: usize, cols: usize, v: &[f32]| {
+            DMatrix::from_row_iterator(rows, cols, v.iter().map(|&x| f64::from(x)))
+        };
+        let filters = |k: usize| -> Vec<Biquad> {
+            g.filters[k].iter().map(|q| Biquad { b: q.b.map(f64::from), a: q.a.map(f64::from) }).collect()
+        };
+        Self {
+            a: matrix(n, n, &g.a),
+            b: matrix(n, 1, &g.b),
+            c: matrix(2, n, &g.c),
+            d: matrix(2, 1, &g.d),
+            k: matrix(1, n, &g.k),
+            l: matrix(n, 2, &g.l),
+            filters: [filters(0), filters(1)],
+            y_ref: g.y_ref.map(f64::from),
+            u_ref: f64::from(g.u_ref),
+            states,
+        }
+    }
+
     /// The controller as a discrete model from the two measurements to the command (deviations):
     /// filters, then the predictor; no direct feedthrough.
     pub fn lti(&self, dt: f64) -> Result<Lti, LtiError> {
