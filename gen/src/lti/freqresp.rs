@@ -193,8 +193,10 @@ impl Evaluator {
     /// also checked against the Hessenberg form at `PROBES` frequencies across the model's band
     /// and kept only if the two agree to `MODAL_AGREEMENT` of the response's size there.
     pub fn new(sys: &Lti) -> Self {
-        let hessenberg = Self::hessenberg(sys);
-        let Some(modal) = Modal::new(sys) else { return hessenberg };
+        // The two reductions are independent, each O(n^3): on two cores the Hessenberg form
+        // that checks the modal one costs no wall time beside the eigendecomposition.
+        let (hessenberg, modal) = rayon::join(|| Self::hessenberg(sys), || Modal::new(sys));
+        let Some(modal) = modal else { return hessenberg };
         let mut checked = hessenberg.clone();
         // Errors relative to the response's size over the band (at a notch's zero |G| is tiny
         // in both forms); a probe on a pole proves nothing either way.
