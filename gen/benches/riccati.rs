@@ -2,7 +2,8 @@
 //! <= 20 ms (SLICOT through python-control about 20 ms, scipy 70-130 ms on this machine class),
 //! DARE n = 100 fast-sampled (ZOH at 500 Hz) <= 35 ms, balanced truncation 200 -> 20 states
 //! <= 100 ms (SLICOT AB09AD about 104 ms), on one core.
-//! Run: `cargo bench -p gen --bench riccati`. Figures go to docs/PERFORMANCE.md.
+//! Run: `cargo bench -p gen --bench riccati` (best of 10: the virtual machine's speed moves a lot).
+//! Figures go to docs/PERFORMANCE.md.
 
 use lvgen::linalg::riccati::{care, dare};
 use lvgen::lti::{Lti, c2d::c2d};
@@ -16,12 +17,12 @@ fn main() {
     let sys = lvgen::lti::fixtures::flexible_pitch(49);
     let q = DMatrix::identity(100, 100);
     let g = &sys.b * sys.b.transpose();
-    let t_care = best(3, || {
+    let t_care = best(10, || {
         std::hint::black_box(care(&sys.a, &g, &q).expect("care"));
     });
     let d = c2d(&sys, 0.002, 0).expect("c2d");
     let gd = &d.b * d.b.transpose();
-    let t_dare = best(3, || {
+    let t_dare = best(10, || {
         std::hint::black_box(dare(&d.a, &gd, &q).expect("dare"));
     });
     let r = dare(&d.a, &gd, &q).expect("dare");
@@ -49,7 +50,7 @@ fn main() {
         inputs: vec!["".into()],
         outputs: vec!["".into()],
     };
-    let t_bt = best(3, || {
+    let t_bt = best(10, || {
         std::hint::black_box(
             lvgen::lti::reduce::reduce(&big, lvgen::lti::reduce::Method::Balanced, 20).expect("reduce"),
         );

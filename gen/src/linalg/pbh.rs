@@ -1,5 +1,7 @@
 //! The Popov-Belevitch-Hautus measure of reachability per eigenvalue, shared by the
-//! controllability report (`lti::ctrb`) and the Riccati solvers' stabilizability checks.
+//! controllability report (`lti::ctrb`) and the Riccati solvers' stabilizability checks. The
+//! singular values are faer's (blocked): nalgebra's unblocked SVD took half of a 100-state
+//! CARE's time in these checks.
 
 use nalgebra::{Complex, DMatrix};
 
@@ -20,7 +22,7 @@ impl Pbh {
         let dynamics = if discrete { a - DMatrix::identity(n, n) } else { a.clone() };
         ab.view_mut((0, 0), (n, n)).copy_from(&dynamics);
         ab.view_mut((0, n), (n, b.ncols())).copy_from(b);
-        Self { a: to_complex(a), b: to_complex(b), scale: ab.singular_values().max().max(1e-300) }
+        Self { a: to_complex(a), b: to_complex(b), scale: largest_singular_value(&ab).max(1e-300) }
     }
 
     /// The measure at eigenvalue lambda (0 exactly when the mode is unreachable).
@@ -29,8 +31,22 @@ impl Pbh {
         let mut m = DMatrix::zeros(n, n + self.b.ncols());
         m.view_mut((0, 0), (n, n)).copy_from(&(DMatrix::<Complex<f64>>::identity(n, n) * lambda - &self.a));
         m.view_mut((0, n), (n, self.b.ncols())).copy_from(&self.b);
-        m.singular_values().min() / self.scale
+        smallest_singular_value(&m) / self.scale
     }
+}
+
+/// The largest singular value, from the largest eigenvalue of `M M^T` (accurate for the largest,
+/// which alone normalizes the measure; the smallest is taken from an SVD).
+fn largest_singular_value(m: &DMatrix<f64>) -> f64 {
+    let gram = m * m.transpose();
+    gram.symmetric_eigenvalues().iter().copied().fold(0.0, f64::max).sqrt()
+}
+
+/// The smallest of the `min(rows, cols)` singular values (NaN when the decomposition fails, which
+/// no tolerance accepts).
+fn smallest_singular_value(m: &DMatrix<Complex<f64>>) -> f64 {
+    let f = faer::Mat::<faer::c64>::from_fn(m.nrows(), m.ncols(), |i, j| faer::c64::new(m[(i, j)].re, m[(i, j)].im));
+    f.singular_values().map_or(f64::NAN, |s| s.into_iter().fold(f64::INFINITY, f64::min))
 }
 
 /// A real matrix as a complex one.

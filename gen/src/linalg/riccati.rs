@@ -79,19 +79,23 @@ fn check_weight(which: &'static str, m: &DMatrix<f64>, definite: bool) -> Result
 fn check_structure(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>, discrete: bool) -> Result<(), RiccatiError> {
     let scale = a.norm().max(1.0);
     // Square roots, so that the measures scale like B and C rather than like B B^T and C^T C.
-    let reach = Pbh::new(a, &symmetric_sqrt(g), discrete);
-    let sense = Pbh::new(&a.transpose(), &symmetric_sqrt(q), discrete);
+    // Each measure is built the first time a mode needs it (a stable A with no mode on the
+    // boundary needs neither).
+    let reach = std::cell::OnceCell::new();
+    let reach = || reach.get_or_init(|| Pbh::new(a, &symmetric_sqrt(g), discrete));
+    let sense = std::cell::OnceCell::new();
+    let sense = || sense.get_or_init(|| Pbh::new(&a.transpose(), &symmetric_sqrt(q), discrete));
     for lambda in sorted_eigenvalues(a) {
         let unstable = if discrete { lambda.norm() >= 1.0 - 1e-12 } else { lambda.re >= -1e-12 * scale };
         let boundary = if discrete { (lambda.norm() - 1.0).abs() < 1e-9 } else { lambda.re.abs() < 1e-9 * scale };
         if unstable {
-            let measure = reach.measure(lambda);
+            let measure = reach().measure(lambda);
             if measure < STABILIZABLE_TOL {
                 return Err(RiccatiError::NotStabilizable { re: lambda.re, im: lambda.im, measure });
             }
         }
         if boundary {
-            let measure = sense.measure(lambda);
+            let measure = sense().measure(lambda);
             if measure < STABILIZABLE_TOL {
                 return Err(RiccatiError::NotDetectable { re: lambda.re, im: lambda.im, measure });
             }
