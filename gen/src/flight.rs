@@ -10,6 +10,7 @@ use fc_core::table::Table;
 use plant_sim::Model;
 use plant_sim::coefficients::Coefficients;
 use plant_sim::log::LogFile;
+use plant_sim::ringing::RINGING_FRACTION;
 use plant_sim::scenario::Scenario;
 use plant_sim::sim::Simulation;
 use plant_sim::summary::Summary;
@@ -29,6 +30,14 @@ pub struct Flight {
     /// limit, faulted commands.
     pub exceeded: Vec<String>,
     pub pass: bool,
+    /// For a flight that fails on a ringing mode (`diagnosis`): the ringing modes that still fail
+    /// it without the actuators' free play and friction (empty: the free play's cycle).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ringing_without_free_play: Option<Vec<String>>,
+    /// For those that still ring, their linear loop's least closed-loop damping over the
+    /// structural damping (below `RINGING_FRACTION`: the linear loop holds them up too).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ringing_linear_damping_fraction: Option<f64>,
 }
 
 /// How often a verification flight's history is sampled for the report, us: 20 Hz resolves
@@ -120,8 +129,10 @@ pub fn verify(model: &Model, tables: &[u8], cases: &[(String, Wind)]) -> Result<
         .map(|(case, wind)| {
             let mut scenario = first_stage(model, wind, 1);
             scenario.log_period_us = HISTORY_PERIOD_US;
+            let flown = scenario.clone();
             let (summary, digest, log) = fly_logged(model, &coefficients, &mut controller(tables)?, scenario, true);
             let exceeded = summary.exceeded(&model.vehicle.spec.limits, gimbal_limit_deg);
+            let diagnosis = crate::diagnosis::diagnose(model, &coefficients, tables, &flown, &summary, case)?;
             let flight = Flight {
                 case: case.clone(),
                 command_digest: format!("{digest:016x}"),
@@ -129,6 +140,9 @@ pub fn verify(model: &Model, tables: &[u8], cases: &[(String, Wind)]) -> Result<
                 pass: exceeded.is_empty(),
                 exceeded,
                 summary,
+                ringing_without_free_play: (diagnosis.as_ref())
+                    .map(|d| d.without_free_play.iter().map(|r| r.to_string()).collect()),
+                ringing_linear_damping_fraction: diagnosis.and_then(|d| d.linear_damping_fraction),
             };
             Ok((flight, History::new(case, &log.unwrap_or_default())))
         })
@@ -162,6 +176,30 @@ impl Flight {
         }
         for e in &self.exceeded {
             out += &format!("  {:<20}      exceeded: {e}\n", "");
+        }
+        match (&self.ringing_without_free_play, self.ringing_linear_damping_fraction) {
+            (Some(calls), _) if calls.is_empty() => {
+                out += &format!(
+                    "  {:<20}      without the actuators' free play and friction it rings nowhere: the free play's cycle\n",
+                    ""
+                );
+            }
+            (Some(calls), fraction) => {
+                let linear = fraction.map_or(String::new(), |f| {
+                    let verdict = if f < RINGING_FRACTION {
+                        "the linear loop holds it up too"
+                    } else {
+                        "the linear loop damps it: the monitor's call on this flight's forcing, or another nonlinearity"
+                    };
+                    format!("; its linear loop: {f:.2} of the structural damping, {verdict}")
+                });
+                out += &format!(
+                    "  {:<20}      without the actuators' free play and friction it still rings{linear}: {}\n",
+                    "",
+                    calls.join("; ")
+                );
+            }
+            (None, _) => {}
         }
         out
     }

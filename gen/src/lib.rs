@@ -5,7 +5,8 @@
 //! reference flight (`linearize`), analyses and reduces linear models (`lti`, with the Riccati
 //! and Lyapunov solvers in `linalg`), synthesizes and verifies the gain-scheduled LQR/Kalman
 //! controller with its filters (`synth`), runs the whole design that writes the tables
-//! `fc-core` flies (`design`, closed by the verification flights of `flight`), and flies them
+//! `fc-core` flies (`design`, closed by the verification flights of `flight`; a flight that rings
+//! is diagnosed by `diagnosis`), and flies them
 //! in Monte Carlo campaigns of dispersed vehicles (`campaign`, its statistics in `stats`), and
 //! designs again for changed sensor stations, actuators and flight programs (`trade`); the
 //! engineer's HTML report of a design and a campaign is `report` (the vehicle it draws gathered
@@ -16,6 +17,7 @@
 pub mod campaign;
 pub mod cli;
 pub mod design;
+pub mod diagnosis;
 pub mod figures;
 pub mod flight;
 pub mod inspect;

@@ -585,6 +585,16 @@ fn a_ringing_bending_mode_fails_the_flight_with_its_name() {
     let exceeded = rang.exceeded(&limits, 6.0);
     assert!(exceeded.iter().any(|e| e.starts_with("bending mode 2 (pitch) rings at")), "{exceeded:?} {rang:?}");
     let path = soft.path().join("kestrel2.toml");
+    // `gen design`'s verification flight of that vehicle says what it is: flown again without the
+    // free play and friction it rings nowhere.
+    let (dir, _) = run_once();
+    let tables = std::fs::read(dir.path().join("tables.bin")).unwrap();
+    let wind = plant_sim::wind::Wind::load(&examples().join("../wind/design-wind.toml")).unwrap();
+    let v = plant_sim::Vehicle::load(&path).unwrap();
+    let flights = lvgen::flight::verify(&plant_sim::Model::new(&v), &tables, &[("design wind".into(), wind)]).unwrap();
+    let flight = &flights[0].0;
+    assert!(!flight.pass && flight.ringing_without_free_play == Some(Vec::new()), "{flight:?}");
+    assert!(flight.render().contains("it rings nowhere: the free play's cycle"), "{}", flight.render());
     // The campaign's diagnosis flies the vehicle with its actuators smoothed: that is, bit for
     // bit, the vehicle filed without free play and friction (below).
     let (smoothed, smoothed_digest) = fly_tables_with(&path, true);

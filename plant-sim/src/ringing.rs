@@ -18,8 +18,9 @@
 //! (2.4 Hz, damping 0.0103), where the window's estimates of a forced mode scatter by 1.3-1.5 times
 //! the damping and a quarter fall below the floor (three in a row about once in 30-60 runs of
 //! windows); 4.5 for a 7 Hz mode, 6-8 % below. A mode-1 call is therefore weak evidence on its
-//! own; the campaign weighs it against the draw's linear loop (`gen` `campaign::linear_loop`). Over one window a forced mode of low damping looks sustained (its envelope changes
-//! over `1 / (zeta omega)`, longer than a window for mode 1), so each run of windows is also
+//! own: a flight that fails on one is weighed against its own linear loop (`gen`'s `diagnosis`).
+//! Over one window a forced mode of low damping looks sustained (its envelope changes over
+//! `1 / (zeta omega)`, longer than a window for mode 1), so each run of windows is also
 //! weighed: the bending moment its amplitude carries, as a share of a station's allowable
 //! ([`MomentShare`]), which the flight's limits compare with their ringing floor. Written by
 //! hand: no crate does random decrement.

@@ -14,11 +14,10 @@
 //! failing runs and the ranking of the parameters that drive the limits.
 
 pub mod envelopes;
-pub mod linear_loop;
 pub mod summary;
 pub mod table;
 
-use crate::flight;
+use crate::{diagnosis, flight};
 use fc_core::msg::Control;
 use hil_bridge::remote::{Bridge, BridgeOptions, Where};
 use plant_sim::Model;
@@ -82,7 +81,7 @@ pub struct Run {
     pub ringing_without_free_play: Option<Vec<String>>,
     /// For a run whose modes still ring without the free play: the draw's linear loop's least
     /// closed-loop damping of those modes over their structural damping
-    /// (`linear_loop::damping_fractions`, the least over the calls; NaN when the draw has no
+    /// (`diagnosis::damping_fractions`, the least over the calls; NaN when the draw has no
     /// linear model). `None` for every other run.
     pub ringing_linear_damping_fraction: Option<f64>,
 }
@@ -194,10 +193,7 @@ impl<'m> Campaign<'m> {
     pub fn fly(&self, index: usize) -> Result<Run, String> {
         let draw = self.draw(index);
         let (coefficients, scenario) = self.flight_of(&draw);
-        let smooth = Scenario {
-            perturbation: Perturbation { smooth_actuators: true, ..scenario.perturbation.clone() },
-            ..scenario.clone()
-        };
+        let for_diagnosis = scenario.clone();
         let (summary, command_digest) = match self.controller {
             ControllerPlace::InProcess => flight::fly(self.model, &coefficients, &self.tables, scenario)?,
             ControllerPlace::Ipc => {
@@ -214,24 +210,17 @@ impl<'m> Campaign<'m> {
         let exceeded = summary.exceeded(limits, self.gimbal_limit_deg);
         // The diagnosis flies in this process whatever the run's controller place: the results
         // do not depend on it.
-        let (mut ringing_without_free_play, mut ringing_linear_damping_fraction) = (None, None);
-        if summary.failing_ringing(limits).next().is_some() {
-            let perturbation = smooth.perturbation.clone();
-            let again = flight::fly(self.model, &coefficients, &self.tables, smooth)?.0;
-            let calls: Vec<_> = again.failing_ringing(limits).cloned().collect();
-            if !calls.is_empty() {
-                let fractions =
-                    linear_loop::damping_fractions(self.model, &coefficients, &perturbation, &self.tables, &calls);
-                ringing_linear_damping_fraction = Some(fractions.map_or_else(
-                    |e| {
-                        eprintln!("run {index}: no linear loop for its ringing modes: {e}");
-                        f64::NAN
-                    },
-                    |f| f.into_iter().fold(f64::INFINITY, f64::min),
-                ));
-            }
-            ringing_without_free_play = Some(calls.iter().map(|r| r.to_string()).collect());
-        }
+        let diagnosis = diagnosis::diagnose(
+            self.model,
+            &coefficients,
+            &self.tables,
+            &for_diagnosis,
+            &summary,
+            &format!("run {index}"),
+        )?;
+        let ringing_without_free_play =
+            diagnosis.as_ref().map(|d| d.without_free_play.iter().map(|r| r.to_string()).collect());
+        let ringing_linear_damping_fraction = diagnosis.and_then(|d| d.linear_damping_fraction);
         Ok(Run {
             index,
             draw,

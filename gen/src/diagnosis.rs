@@ -1,11 +1,18 @@
-//! The frequency domain's word on a ringing run: the draw's own linear loop at the time of the
-//! call, so a campaign says whether a mode that still rings without the actuators' free play is
-//! the linear loop's doing (the frequency-domain verdict and the flight agree) or not (the
-//! monitor's call on that run's forcing, or a nonlinearity the linear models do not carry).
+//! Why a flight rings: the two diagnoses a flight that fails on a ringing mode gets, in a
+//! campaign and in `gen design`'s verification flights.
 //!
-//! This is `gen design`'s dispersed verification for one campaign draw, about the draw's own
-//! flight: its vehicle (dispersed coefficients, the flight's perturbation, the actuators without
-//! free play) is flown by fc-core on the tables in calm air without sensor noise, and linearized
+//! 1. The same flight again with the actuators' free play and bearing friction removed (the
+//!    actuator the linear models keep, `Perturbation::smooth_actuators`), the same noise and
+//!    turbulence: a mode that no longer rings is the free play's cycle, which only the
+//!    describing-function check of `synth::free_play` sees.
+//! 2. For the modes that still ring, the frequency domain's word: the vehicle's own linear loop
+//!    at the time of the call, so the tool says whether the mode is the linear loop's doing (the
+//!    frequency-domain verdict and the flight agree) or not (the monitor's call on that flight's
+//!    forcing, or a nonlinearity the linear models do not carry).
+//!
+//! The linear loop is `gen design`'s verification for one vehicle, about its own flight: the
+//! vehicle (its coefficients, the flight's perturbation, the actuators without free play) is
+//! flown by fc-core on the tables in calm air without sensor noise, and linearized
 //! (`Simulation::linearize`) at the centre of every window of the call; each plane's loop is
 //! closed with the controller fc-core interpolates from the tables at that time
 //! (`fc_core::schedule::Schedule`, the same segment and fraction). The baseline loop that flies
@@ -31,6 +38,47 @@ use plant_sim::linearize::Plane;
 use plant_sim::ringing::{BAND_DAMPING, Ringing, WINDOW_S};
 use plant_sim::scenario::{Perturbation, Scenario};
 use plant_sim::sim::Simulation;
+use plant_sim::summary::Summary;
+
+/// What a flight failing on a ringing mode was found to be.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Diagnosis {
+    /// The ringing modes that still fail the flight without the free play and friction.
+    pub without_free_play: Vec<Ringing>,
+    /// For those, the least of `damping_fractions` (NaN when no window had a linear model);
+    /// `None` when none still rings.
+    pub linear_damping_fraction: Option<f64>,
+}
+
+/// The diagnosis of a flown scenario whose summary fails on a ringing mode (`None` for one that
+/// does not). `what` names the flight in the one line printed when its linear loop cannot be had.
+pub fn diagnose(
+    model: &Model,
+    coefficients: &Coefficients,
+    tables: &[u8],
+    scenario: &Scenario,
+    summary: &Summary,
+    what: &str,
+) -> Result<Option<Diagnosis>, String> {
+    let limits = &model.vehicle.spec.limits;
+    if summary.failing_ringing(limits).next().is_none() {
+        return Ok(None);
+    }
+    let perturbation = Perturbation { smooth_actuators: true, ..scenario.perturbation.clone() };
+    let smooth = Scenario { perturbation: perturbation.clone(), ..scenario.clone() };
+    let again = flight::fly(model, coefficients, tables, smooth)?.0;
+    let without_free_play: Vec<Ringing> = again.failing_ringing(limits).cloned().collect();
+    let linear_damping_fraction = (!without_free_play.is_empty()).then(|| {
+        damping_fractions(model, coefficients, &perturbation, tables, &without_free_play).map_or_else(
+            |e| {
+                eprintln!("{what}: no linear loop for its ringing modes: {e}");
+                f64::NAN
+            },
+            |f| f.into_iter().fold(f64::INFINITY, f64::min),
+        )
+    });
+    Ok(Some(Diagnosis { without_free_play, linear_damping_fraction }))
+}
 
 /// For each call, its mode's least closed-loop damping ratio over the call's windows, over the
 /// mode's structural damping (negative: the linear loop is unstable there; NaN when no window
