@@ -74,7 +74,8 @@ pub fn diagnose(
                 eprintln!("{what}: no linear loop for its ringing modes: {e}");
                 f64::NAN
             },
-            |f| f.into_iter().fold(f64::INFINITY, f64::min),
+            // NaN only when every call lacks a linear model (`f64::min` passes over NaN).
+            |f| f.into_iter().fold(f64::NAN, f64::min),
         )
     });
     Ok(Some(Diagnosis { without_free_play, linear_damping_fraction }))
@@ -146,7 +147,7 @@ fn controller_at<'a>(
 ) -> Result<PlaneController, String> {
     let place = schedule.at(table, t as f32).map_err(|e| format!("{e:?}"))?;
     let i = schedule.segment();
-    let last = table.points() - 1;
+    let last = table.points().saturating_sub(1);
     let p = match plane {
         Plane::Pitch => 0,
         Plane::Yaw => 1,
