@@ -76,10 +76,21 @@ pub struct UartLink {
 }
 
 impl UartLink {
-    /// Connects to the socket; `timeout` bounds the wait for each command.
+    /// Connects to the socket (a refused connection retried for up to `timeout`); `timeout`
+    /// bounds the wait for each command.
     pub fn connect(path: &Path, timeout: Duration) -> Result<Self, LinkError> {
         let connect_error = |source| LinkError::Connect { path: path.display().to_string(), source };
-        let stream = UnixStream::connect(path).map_err(connect_error)?;
+        // QEMU's socket file appears when it binds, a moment before it listens: a connection in
+        // between is refused. Retried for up to `timeout`; any other error is final.
+        let until = std::time::Instant::now() + timeout;
+        let stream = loop {
+            match UnixStream::connect(path) {
+                Err(e) if e.kind() == std::io::ErrorKind::ConnectionRefused && std::time::Instant::now() < until => {
+                    std::thread::sleep(Duration::from_millis(5));
+                }
+                other => break other.map_err(connect_error)?,
+            }
+        };
         stream.set_read_timeout(Some(timeout)).map_err(connect_error)?;
         Ok(Self::over(Box::new(stream), timeout))
     }
