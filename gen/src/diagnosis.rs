@@ -50,6 +50,17 @@ pub struct Diagnosis {
     pub linear_damping_fraction: Option<f64>,
 }
 
+impl Diagnosis {
+    /// What a results row and `flights.json` keep of a diagnosis: the modes that still ring, as
+    /// their failure lines, and the linear loop's figure (both `None` without a diagnosis).
+    pub fn fields(diagnosis: Option<Self>) -> (Option<Vec<String>>, Option<f64>) {
+        match diagnosis {
+            None => (None, None),
+            Some(d) => (Some(d.without_free_play.iter().map(|r| r.to_string()).collect()), d.linear_damping_fraction),
+        }
+    }
+}
+
 /// The diagnosis of a flown scenario whose summary fails on a ringing mode (`None` for one that
 /// does not). `what` names the flight in the one line printed when its linear loop cannot be had.
 pub fn diagnose(

@@ -133,6 +133,8 @@ pub fn verify(model: &Model, tables: &[u8], cases: &[(String, Wind)]) -> Result<
             let (summary, digest, log) = fly_logged(model, &coefficients, &mut controller(tables)?, scenario, true);
             let exceeded = summary.exceeded(&model.vehicle.spec.limits, gimbal_limit_deg);
             let diagnosis = crate::diagnosis::diagnose(model, &coefficients, tables, &flown, &summary, case)?;
+            let (ringing_without_free_play, ringing_linear_damping_fraction) =
+                crate::diagnosis::Diagnosis::fields(diagnosis);
             let flight = Flight {
                 case: case.clone(),
                 command_digest: format!("{digest:016x}"),
@@ -140,9 +142,8 @@ pub fn verify(model: &Model, tables: &[u8], cases: &[(String, Wind)]) -> Result<
                 pass: exceeded.is_empty(),
                 exceeded,
                 summary,
-                ringing_without_free_play: (diagnosis.as_ref())
-                    .map(|d| d.without_free_play.iter().map(|r| r.to_string()).collect()),
-                ringing_linear_damping_fraction: diagnosis.and_then(|d| d.linear_damping_fraction),
+                ringing_without_free_play,
+                ringing_linear_damping_fraction,
             };
             Ok((flight, History::new(case, &log.unwrap_or_default())))
         })

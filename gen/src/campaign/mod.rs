@@ -218,9 +218,7 @@ impl<'m> Campaign<'m> {
             &summary,
             &format!("run {index}"),
         )?;
-        let ringing_without_free_play =
-            diagnosis.as_ref().map(|d| d.without_free_play.iter().map(|r| r.to_string()).collect());
-        let ringing_linear_damping_fraction = diagnosis.and_then(|d| d.linear_damping_fraction);
+        let (ringing_without_free_play, ringing_linear_damping_fraction) = diagnosis::Diagnosis::fields(diagnosis);
         Ok(Run {
             index,
             draw,

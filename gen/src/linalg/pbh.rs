@@ -1,7 +1,8 @@
 //! The Popov-Belevitch-Hautus measure of reachability per eigenvalue, shared by the
 //! controllability report (`lti::ctrb`) and the Riccati solvers' stabilizability checks. The
-//! singular values are faer's (blocked): nalgebra's unblocked SVD took half of a 100-state
-//! CARE's time in these checks.
+//! smallest singular value is faer's (blocked SVD), the normalizing largest one the square root of
+//! the Gram matrix's largest eigenvalue: nalgebra's unblocked SVDs took half of a 100-state CARE's
+//! time in these checks.
 
 use nalgebra::{Complex, DMatrix};
 
