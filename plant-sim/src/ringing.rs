@@ -13,12 +13,17 @@
 //! simulated forced mode it reads 10-20 % low, far above the ringing floor). A mode rings when its
 //! damping in flight stays below `RINGING_FRACTION` of its structural damping over
 //! `RINGING_WINDOWS` consecutive windows: one low window is the estimator's scatter, a run of them
-//! is the loop holding the mode up, or, for a mode of few decay times per window, still the
-//! scatter. A 10 s window holds `zeta omega WINDOW_S` decay times: 1.6 for Kestrel-2's mode 1
-//! (2.4 Hz, damping 0.0103), where the window's estimates of a forced mode scatter by 1.3-1.5 times
-//! the damping and a quarter fall below the floor (three in a row about once in 30-60 runs of
-//! windows); 4.5 for a 7 Hz mode, 6-8 % below. A mode-1 call is therefore weak evidence on its
-//! own: a flight that fails on one is weighed against its own linear loop (`gen`'s `diagnosis`).
+//! is the loop holding the mode up. What a window can tell is set by the mode's decay times in it
+//! (`zeta omega T`), so each mode's windows are as long as `WINDOW_DECAY_TIMES` of them, and never
+//! shorter than `WINDOW_S`. A 10 s window, the length of every mode's until 2026-12-25, holds 1.6
+//! decay times of Kestrel-2's mode 1 (2.4 Hz, damping 0.0103): a forced mode's estimates scatter
+//! by 1.3-1.5 times the damping there and a quarter fall below the floor, so three in a row
+//! happened about once in 30-60 runs of windows (the campaign's false mode-1 calls,
+//! docs/montecarlo.md). At 4.5 decay times, a 7 Hz mode's 10 s, they scatter by 0.7-0.85 times and
+//! 6-8 % fall below; mode 1's windows are now 29 s, and every mode is called on the same evidence.
+//! A growing mode that rings for less than three windows reaches the flight's modal-amplitude
+//! limit instead. A call is weighed against the flight's own linear loop where one is made
+//! (`gen`'s `diagnosis`).
 //! Over one window a forced mode of low damping looks sustained (its envelope changes over
 //! `1 / (zeta omega)`, longer than a window for mode 1), so each run of windows is also
 //! weighed: the bending moment its amplitude carries, as a share of a station's allowable
@@ -29,8 +34,11 @@ use serde::Serialize;
 
 use crate::loads::cut_stride;
 
-/// Length of one estimation window, s.
+/// Shortest estimation window, s.
 pub const WINDOW_S: f64 = 10.0;
+/// Structural decay times (`zeta omega T`) an estimation window holds, where that is longer than
+/// `WINDOW_S`: a 7 Hz mode's 10 s at damping 0.0103.
+pub const WINDOW_DECAY_TIMES: f64 = 4.5;
 /// Consecutive windows below the floor that make a ringing mode.
 pub const RINGING_WINDOWS: usize = 3;
 /// The floor, as a fraction of the mode's structural damping.
@@ -46,6 +54,7 @@ const MIN_SEGMENTS: usize = 10;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct WindowEstimate {
     pub from_s: f64,
+    pub length_s: f64,
     pub freq_hz: f64,
     /// Damping ratio in flight (random decrement), `None` with too few segments.
     pub damping: Option<f64>,
@@ -188,7 +197,7 @@ pub fn ringing_runs(plane: &'static str, mode: usize, windows: &[WindowEstimate]
                 plane,
                 mode,
                 from_s: ws[0].from_s,
-                to_s: ws[run - 1].from_s + WINDOW_S,
+                to_s: ws[run - 1].from_s + ws[run - 1].length_s,
                 freq_hz: ws.iter().map(|w| w.freq_hz).sum::<f64>() / run as f64,
                 damping: ws.iter().filter_map(|w| w.damping).fold(f64::NEG_INFINITY, f64::max),
                 structural_damping: ws.iter().map(|w| w.structural_damping).sum::<f64>() / run as f64,
@@ -199,6 +208,13 @@ pub fn ringing_runs(plane: &'static str, mode: usize, windows: &[WindowEstimate]
         i += run.max(1);
     }
     out
+}
+
+/// The estimation window of a mode at `omega_rad_s` with structural damping `zeta`, s: long enough
+/// to hold `WINDOW_DECAY_TIMES` of its decay times, at least `WINDOW_S`.
+pub fn window_s(omega_rad_s: f64, zeta: f64) -> f64 {
+    let decaying = WINDOW_DECAY_TIMES / (zeta * omega_rad_s);
+    if decaying.is_finite() { decaying.max(WINDOW_S) } else { WINDOW_S }
 }
 
 /// Mode `m`'s bending moment per unit modal amplitude over the allowable, at the station where
@@ -220,23 +236,30 @@ fn moment_per_amplitude(
         .max_by(|a, b| a.fraction.total_cmp(&b.fraction))
 }
 
+/// One mode's open estimation window: what was fixed at its start, and its band-passed samples.
+#[derive(Debug, Clone)]
+struct Window {
+    from_s: f64,
+    length_s: f64,
+    freq_hz: f64,
+    structural_damping: f64,
+    /// The bending moment per unit modal amplitude over the allowable, at the station where that
+    /// is largest (`None` without allowables).
+    moment_per_amplitude: Option<MomentShare>,
+    samples: Vec<f64>,
+}
+
 /// The flight's watch over its bending coordinates: fed the modal rates every sample, it keeps
 /// one window per mode and its estimates.
 #[derive(Debug, Clone)]
 pub struct Monitor {
     dt_s: f64,
-    /// Per plane and mode: the band-pass, the current window's samples, its estimates.
+    /// Per plane and mode: the band-pass, the open window, the closed windows' estimates.
     filters: Vec<BandPass>,
-    window: Vec<Vec<f64>>,
-    window_start_s: f64,
-    window_freq_hz: Vec<f64>,
-    window_damping: Vec<f64>,
-    /// Per plane and mode: the window's bending moment per unit modal amplitude over the
-    /// allowable, at the station where that is largest (`None` without allowables).
-    window_moment: Vec<Option<MomentShare>>,
+    windows: Vec<Option<Window>>,
+    pub estimates: Vec<Vec<WindowEstimate>>,
     /// Per bending-moment cut (`Sample::cuts`), its allowable, N m.
     allowables_n_m: Vec<Option<f64>>,
-    pub estimates: Vec<Vec<WindowEstimate>>,
     modes: usize,
 }
 
@@ -248,13 +271,9 @@ impl Monitor {
         Self {
             dt_s,
             filters: vec![BandPass::default(); n],
-            window: vec![Vec::new(); n],
-            window_start_s: f64::NAN,
-            window_freq_hz: vec![0.0; n],
-            window_damping: vec![0.0; n],
-            window_moment: vec![None; n],
-            allowables_n_m,
+            windows: vec![None; n],
             estimates: vec![Vec::new(); n],
+            allowables_n_m,
             modes,
         }
     }
@@ -262,53 +281,58 @@ impl Monitor {
     /// One sample at `t_s`: each plane's modal rates, the modes' frequencies and damping now, and
     /// the bending-moment cuts' inertia sums (`Sample::cuts`).
     pub fn record(&mut self, t_s: f64, eta_dot: [&[f64]; 2], omega_rad_s: &[f64], damping: &[f64], cuts: &[f64]) {
-        // The first sample (no window yet: NaN start) opens one too.
-        if self.window_start_s.is_nan() || t_s >= self.window_start_s + WINDOW_S {
-            self.close_window();
-            self.window_start_s = t_s;
-            for (k, f) in self.filters.iter_mut().enumerate() {
-                let m = k % self.modes;
-                f.tune(omega_rad_s[m], self.dt_s);
-                self.window_freq_hz[k] = omega_rad_s[m] / std::f64::consts::TAU;
-                self.window_damping[k] = damping[m];
-                self.window_moment[k] = moment_per_amplitude(&self.allowables_n_m, self.modes, m, omega_rad_s[m], cuts);
+        for k in 0..self.windows.len() {
+            let m = k % self.modes;
+            // The first sample (no window yet) opens one too.
+            if self.windows[k].as_ref().is_none_or(|w| t_s >= w.from_s + w.length_s) {
+                self.close_window(k);
+                self.filters[k].tune(omega_rad_s[m], self.dt_s);
+                self.windows[k] = Some(Window {
+                    from_s: t_s,
+                    length_s: window_s(omega_rad_s[m], damping[m]),
+                    freq_hz: omega_rad_s[m] / std::f64::consts::TAU,
+                    structural_damping: damping[m],
+                    moment_per_amplitude: moment_per_amplitude(
+                        &self.allowables_n_m,
+                        self.modes,
+                        m,
+                        omega_rad_s[m],
+                        cuts,
+                    ),
+                    samples: Vec::new(),
+                });
             }
-        }
-        for (k, f) in self.filters.iter_mut().enumerate() {
-            let v = f.step(eta_dot[k / self.modes][k % self.modes]);
-            self.window[k].push(v);
+            let v = self.filters[k].step(eta_dot[k / self.modes][m]);
+            if let Some(w) = self.windows[k].as_mut() {
+                w.samples.push(v);
+            }
         }
     }
 
-    fn close_window(&mut self) {
-        if self.window_start_s.is_nan() {
+    /// Closes mode `k`'s window into its estimate.
+    fn close_window(&mut self, k: usize) {
+        let Some(w) = self.windows[k].take() else { return };
+        // A window shorter than half its length (the flight's last) says too little.
+        if (w.samples.len() as f64) * self.dt_s < 0.5 * w.length_s {
             return;
         }
-        for k in 0..self.window.len() {
-            // A window shorter than half its length (the flight's last) says too little.
-            let samples = std::mem::take(&mut self.window[k]);
-            if (samples.len() as f64) * self.dt_s < 0.5 * WINDOW_S {
-                continue;
-            }
-            let freq_hz = self.window_freq_hz[k];
-            // The band-pass has unit gain at the mode: its rate over omega is the coordinate.
-            let rms = (samples.iter().map(|v| v * v).sum::<f64>() / samples.len() as f64).sqrt();
-            let amplitude = std::f64::consts::SQRT_2 * rms / (std::f64::consts::TAU * freq_hz);
-            self.estimates[k].push(WindowEstimate {
-                from_s: self.window_start_s,
-                freq_hz,
-                damping: random_decrement_damping(&samples, self.dt_s, freq_hz),
-                structural_damping: self.window_damping[k],
-                amplitude,
-                moment: self.window_moment[k].map(|m| MomentShare { fraction: amplitude * m.fraction, ..m }),
-            });
-        }
+        // The band-pass has unit gain at the mode: its rate over omega is the coordinate.
+        let rms = (w.samples.iter().map(|v| v * v).sum::<f64>() / w.samples.len() as f64).sqrt();
+        let amplitude = std::f64::consts::SQRT_2 * rms / (std::f64::consts::TAU * w.freq_hz);
+        self.estimates[k].push(WindowEstimate {
+            from_s: w.from_s,
+            length_s: w.length_s,
+            freq_hz: w.freq_hz,
+            damping: random_decrement_damping(&w.samples, self.dt_s, w.freq_hz),
+            structural_damping: w.structural_damping,
+            amplitude,
+            moment: w.moment_per_amplitude.map(|m| MomentShare { fraction: amplitude * m.fraction, ..m }),
+        });
     }
 
-    /// Closes the last window and returns every ringing mode.
+    /// Closes the last windows and returns every ringing mode.
     pub fn finish(&mut self) -> Vec<Ringing> {
-        self.close_window();
-        self.window_start_s = f64::NAN;
+        (0..self.windows.len()).for_each(|k| self.close_window(k));
         (0..self.estimates.len())
             .flat_map(|k| {
                 let plane = if k < self.modes { "pitch" } else { "yaw" };
@@ -361,17 +385,24 @@ mod tests {
     }
 
     #[test]
-    fn one_window_scatters_most_at_mode_one() {
-        // The estimator's scatter over one 10 s window, 300 windows of one forced record per
-        // mode: Kestrel-2's mode 1 (2.4 Hz, structural damping 0.0103) and a mode 2 (7 Hz, the
-        // same damping). A window holds zeta omega WINDOW_S decay times: 1.6 at mode 1, 4.5 at
-        // 7 Hz, and a damping is not told within a factor of two from fewer than several. Measured
-        // over three seeds: mode 1's estimates scatter by 1.3-1.5 times the damping and 25-31 %
-        // fall below the ringing floor; at 7 Hz by 0.7-0.85 times, and 6-8 % below the floor.
+    fn a_window_scatters_by_its_decay_times() {
+        // The estimator's scatter over one window, 300 windows of one forced record per case:
+        // Kestrel-2's mode 1 (2.4 Hz, structural damping 0.0103) and a mode 2 (7 Hz, the same
+        // damping). A 10 s window holds zeta omega T decay times: 1.6 at mode 1, 4.5 at 7 Hz, and
+        // a damping is not told within a factor of two from fewer than several. Measured over
+        // three seeds: mode 1's estimates scatter by 1.3-1.5 times the damping and 25-31 % fall
+        // below the ringing floor; at 7 Hz by 0.7-0.85 times, and 6-8 % below the floor. Mode 1's
+        // own window (`window_s`, 29 s: 4.5 decay times) scatters as the 7 Hz mode's 10 s does:
+        // 0.63-0.79 times, 6-8 % below.
         let (dt, zeta) = (2e-3, 0.0103);
-        for (f, scatter, below) in [(2.4, 1.1..1.8, 0.18..0.4), (7.0, 0.5..1.0, 0.03..0.12)] {
-            let y = band_passed(&forced_oscillator(f, zeta, 300.0 * WINDOW_S + 20.0, dt, 7), f, dt);
-            let per_window = (WINDOW_S / dt) as usize;
+        let own = window_s(std::f64::consts::TAU * 2.4, zeta);
+        for (f, window, scatter, below) in [
+            (2.4, WINDOW_S, 1.1..1.8, 0.18..0.4),
+            (7.0, WINDOW_S, 0.5..1.0, 0.03..0.12),
+            (2.4, own, 0.5..1.0, 0.03..0.12),
+        ] {
+            let y = band_passed(&forced_oscillator(f, zeta, 300.0 * window + 20.0, dt, 7), f, dt);
+            let per_window = (window / dt) as usize;
             let z: Vec<f64> = (0..300)
                 .filter_map(|k| {
                     let from = (20.0 / dt) as usize + k * per_window;
@@ -382,36 +413,66 @@ mod tests {
             let mean = z.iter().sum::<f64>() / n;
             let sd = (z.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).sqrt();
             let low = z.iter().filter(|&&v| v < RINGING_FRACTION * zeta).count() as f64 / n;
-            assert!(scatter.contains(&(sd / zeta)) && below.contains(&low), "{f} Hz: sd {sd}, {low} below the floor");
+            assert!(
+                scatter.contains(&(sd / zeta)) && below.contains(&low),
+                "{f} Hz, {window} s: sd {sd}, {low} below the floor"
+            );
         }
+    }
+
+    /// `y` (one mode's rate at `f` Hz, structural damping `zeta`) watched by a monitor.
+    fn watch(y: &[f64], f: f64, zeta: f64, dt: f64) -> Monitor {
+        let omega = [std::f64::consts::TAU * f];
+        let mut m = Monitor::new(1, dt, Vec::new());
+        for (i, v) in y.iter().enumerate() {
+            m.record(i as f64 * dt, [&[*v], &[0.0]], &omega, &[zeta], &[]);
+        }
+        m
+    }
+
+    /// A limit cycle: a sine of the forced response's largest rate over it.
+    fn with_limit_cycle(forced: &[f64], f: f64, dt: f64) -> Vec<f64> {
+        let scale = forced.iter().map(|v| v.abs()).fold(0.0, f64::max);
+        forced.iter().enumerate().map(|(i, v)| v + scale * (std::f64::consts::TAU * f * i as f64 * dt).sin()).collect()
     }
 
     #[test]
     fn a_sustained_oscillation_rings_and_a_damped_one_does_not() {
         // A limit cycle (a sine of constant amplitude plus the forced response) against the
-        // forced mode alone, watched window by window with the structural damping 0.01.
+        // forced mode alone, watched window by window with the structural damping 0.01: at 6 Hz
+        // (12 s windows) over 60 s, and at Kestrel-2's mode 1 (2.4 Hz, 30 s windows) over 150 s.
         let dt = 2e-3;
-        let forced = forced_oscillator(6.0, 0.01, 60.0, dt, 3);
-        let scale = forced.iter().map(|v| v.abs()).fold(0.0, f64::max);
-        let limit_cycle: Vec<f64> = forced
-            .iter()
-            .enumerate()
-            .map(|(i, v)| v + scale * (std::f64::consts::TAU * 6.0 * i as f64 * dt).sin())
-            .collect();
-        let omega = [std::f64::consts::TAU * 6.0];
-        let watch = |y: &[f64]| {
-            let mut m = Monitor::new(1, dt, Vec::new());
-            for (i, v) in y.iter().enumerate() {
-                m.record(i as f64 * dt, [&[*v], &[0.0]], &omega, &[0.01], &[]);
-            }
-            m.finish()
-        };
-        assert!(watch(&forced).is_empty(), "{:?}", watch(&forced));
-        let rang = watch(&limit_cycle);
-        assert_eq!(rang.len(), 1, "{rang:?}");
-        assert_eq!((rang[0].plane, rang[0].mode), ("pitch", 1));
-        assert!((rang[0].freq_hz - 6.0).abs() < 1e-9 && rang[0].damping < 0.0025, "{rang:?}");
-        assert!(rang[0].to_s - rang[0].from_s >= RINGING_WINDOWS as f64 * WINDOW_S);
+        for (f, seconds) in [(6.0, 60.0), (2.4, 150.0)] {
+            let forced = forced_oscillator(f, 0.01, seconds, dt, 3);
+            assert!(watch(&forced, f, 0.01, dt).finish().is_empty(), "{f} Hz");
+            let rang = watch(&with_limit_cycle(&forced, f, dt), f, 0.01, dt).finish();
+            assert_eq!(rang.len(), 1, "{rang:?}");
+            assert_eq!((rang[0].plane, rang[0].mode), ("pitch", 1));
+            assert!((rang[0].freq_hz - f).abs() < 1e-9 && rang[0].damping < 0.0025, "{rang:?}");
+            let window = window_s(std::f64::consts::TAU * f, 0.01);
+            assert!(rang[0].to_s - rang[0].from_s >= RINGING_WINDOWS as f64 * window, "{rang:?}");
+        }
+    }
+
+    #[test]
+    fn a_forced_mode_one_is_not_called_on_few_decay_times() {
+        // Forty 150 s flights of a forced mode 1 (2.4 Hz, damping 0.0103): three low 10 s windows
+        // in a row, the rule before mode 1's windows held its decay times, happen several times
+        // over the 600 windows (measured 7; the campaign's false mode-1 calls); the monitor, on
+        // 29 s windows, calls none.
+        let (dt, f, zeta) = (2e-3, 2.4, 0.0103);
+        let mut three_in_a_row = 0;
+        for seed in 0..40 {
+            let forced = forced_oscillator(f, zeta, 150.0, dt, 100 + seed);
+            let y = band_passed(&forced, f, dt);
+            let low: Vec<bool> = y
+                .chunks_exact((WINDOW_S / dt) as usize)
+                .map(|w| random_decrement_damping(w, dt, f).is_some_and(|z| z < RINGING_FRACTION * zeta))
+                .collect();
+            three_in_a_row += low.windows(RINGING_WINDOWS).filter(|w| w.iter().all(|&l| l)).count();
+            assert!(watch(&forced, f, zeta, dt).finish().is_empty(), "seed {seed}");
+        }
+        assert!(three_in_a_row >= 2, "{three_in_a_row} runs of three low windows");
     }
 
     #[test]
