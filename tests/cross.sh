@@ -18,8 +18,10 @@ mkdir -p "$out"
 
 vehicle=examples/launcher/kestrel2.toml
 wind=examples/wind/design-wind.toml
-# The firmware boards: target, QEMU machine, CPU.
-boards=("thumbv7em-none-eabihf mps2-an386 cortex-m4" "thumbv7m-none-eabi mps2-an385 cortex-m3")
+# The firmware boards: target, QEMU machine, CPU, flash budget (B). The M4F, the flight processor,
+# has issue 6's 128 KiB; the soft-float M3 the same plus 8 KiB for its floating-point library (its
+# image measured 4.1 KB larger than the M4F's with the same tables, docs/firmware.md).
+boards=("thumbv7em-none-eabihf mps2-an386 cortex-m4 131072" "thumbv7m-none-eabi mps2-an385 cortex-m3 139264")
 # fc-core alone for the targets no firmware is built for (the firmware builds it for its own).
 library_targets=(thumbv8m.main-none-eabihf)
 
@@ -91,7 +93,7 @@ for t in "${library_targets[@]}"; do
 done
 
 for board in "${boards[@]}"; do
-  read -r target machine cpu <<<"$board"
+  read -r target machine cpu flash_budget <<<"$board"
   echo "== cross: firmware for $target ($machine)"
   cmd=$(cross_cargo "$target")
   # The panic handler calls a function that does not exist: this link fails if any panic path
@@ -120,13 +122,13 @@ for board in "${boards[@]}"; do
   else
     echo "ok: $machine commands bit-identical to the host" | tee -a "$report"
   fi
-  # The budgets, deterministic under -icount: flash 128 KiB and a tick's stack 8 KiB on every
+  # The budgets, deterministic under -icount: the board's flash, a tick's stack 8 KiB on every
   # board, 20,000 instructions per tick on the M4F, SysTick's 40 instructions per count, and the
   # IEEE floating-point mode set and read back at boot.
   field() { echo "$line" | sed -n "s/.* $1 \([0-9]*\).*/\1/p"; }
   flash=$(arm-none-eabi-size "$elf_dir/serve" | awk 'NR==2 { print $1 + $2 }')
   over=()
-  [ "$flash" -le 131072 ] || over+=("flash $flash B > 131072")
+  [ "$flash" -le "$flash_budget" ] || over+=("flash $flash B > $flash_budget")
   [ "$(field stack-max)" -le 8192 ] || over+=("stack $(field stack-max) B > 8192")
   [ "$(field calibration)" = 100 ] || over+=("calibration $(field calibration), not 100")
   echo "$line" | grep -q " fp-mode ieee " || over+=("the floating-point mode is not IEEE")

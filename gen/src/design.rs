@@ -9,7 +9,7 @@
 use crate::linearize::{Linearization, Reference, along_reference, along_reference_on};
 use crate::lti::Lti;
 use crate::lti::freqresp::unwrapped_phase_deg;
-use crate::synth::classical::Pd;
+use crate::synth::classical::{self, Pd};
 use crate::synth::dispersed::{self, Driver, FlownExtreme, PointDraws};
 use crate::synth::free_play::FreePlayBand;
 use crate::synth::loop_view::{self, PlaneView};
@@ -330,12 +330,23 @@ pub fn synthesize(model: &Model, loops: Loops, method: Method, progress: Progres
     let dt = 1.0 / d.controller_rate_hz;
     let targets = Targets::from(d);
     let times = v.schedule_times_s();
+    let notched = match method {
+        Method::Lqg => d.notched_bending_modes,
+        Method::Classical => d.notched_bending_modes.min(classical::NOTCHES),
+    };
+    if notched < d.notched_bending_modes {
+        progress(&format!(
+            "classical filters: {notched} bending notch beside the low-pass and the two shaping sections (fc-core's {} sections per channel); design.notched_bending_modes = {} is the LQG's",
+            fc_core::table::MAX_SECTIONS,
+            d.notched_bending_modes
+        ));
+    }
     let mut schedules = Vec::new();
     for (p, plane) in [Plane::Pitch, Plane::Yaw].into_iter().enumerate() {
         progress(&format!("designing and verifying {} points, {} plane", times.len(), plane_name(plane)));
         let bending_spread = v.spec.dispersions.of(Parameter::BendingFrequency).extremes();
-        let bending = schedule::notched_frequencies(&loops.points[p], d.notched_bending_modes)
-            .map_err(|e| format!("{}: {e}", v.file))?;
+        let bending =
+            schedule::notched_frequencies(&loops.points[p], notched).map_err(|e| format!("{}: {e}", v.file))?;
         let specs: Vec<PointSpec> = times
             .iter()
             .zip(bending)

@@ -159,8 +159,10 @@ fn the_design_closes_with_two_passing_flights_of_the_tables() {
         let planes = loops["points"].as_array().unwrap().iter().flat_map(|p| [&p["pitch"], &p["yaw"]]);
         planes.filter(|v| v["free_play"].as_array().unwrap().iter().any(|b| b["nearest_mode"] == mode)).count()
     };
-    let n = naming("bending 2");
-    assert!(n > 0 && text.contains(&format!("  bending 2 can be driven in {n}: ")), "{n}\n{text}");
+    let n = naming("bending 1");
+    assert!(n > 0 && text.contains(&format!("  bending 1 can be driven in {n}: ")), "{n}\n{text}");
+    // The second notch leaves the free play no mode-2 band (it had 60 of the 62 loops with one).
+    assert_eq!(naming("bending 2"), 0, "{text}");
 }
 
 #[test]
@@ -236,7 +238,7 @@ fn a_second_run_on_one_thread_is_byte_identical_and_the_exit_status_follows_the_
     }
 }
 
-/// And the faster pendulum estimate where it meets them: docs/design.md says 27 of the 31 points
+/// And the faster pendulum estimate where it meets them: docs/design.md says 29 of the 31 points
 /// (the others, at max q, take the slower one).
 #[test]
 fn the_example_meets_its_targets_at_every_point_and_midpoint() {
@@ -251,7 +253,7 @@ fn the_example_meets_its_targets_at_every_point_and_midpoint() {
         .collect();
     let [fast, slow] = lvgen::synth::schedule::SLOSH_RATE_NOISES_M_S;
     assert!(noise.iter().all(|n| *n == fast || *n == slow), "{noise:?}");
-    assert_eq!(noise.iter().filter(|n| **n == fast).count(), 27, "{noise:?}");
+    assert_eq!(noise.iter().filter(|n| **n == fast).count(), 29, "{noise:?}");
 }
 
 /// The branch the example never takes: a vehicle whose targets no tuning meets (a 20 dB rigid
@@ -330,8 +332,8 @@ fn the_classical_method_writes_the_pd_it_searched_and_flies_it() {
         assert_eq!(g.a.as_slice(), [1.0, 0.0, 0.0, 1.0]);
         assert_eq!(g.l.as_slice(), [1.0, 0.0, 0.0, 1.0]);
         assert_eq!(g.b.as_slice(), [0.0, 0.0]);
-        // One notch (the default design.notched_bending_modes), the low-pass, the two shaping
-        // sections.
+        // One notch (the example notches two modes for the LQG; the classical filters hold one),
+        // the low-pass, the two shaping sections.
         assert_eq!(g.filters[0].len(), 4);
         assert!(t["pitch"]["baseline"].is_null());
         let knobs = &tuned["knobs"];
@@ -432,7 +434,7 @@ fn the_tick_matches_an_f64_reimplementation_of_the_tables() {
         lerp(f64::from(a.elevation_rad), f64::from(b.elevation_rad), f)
     };
     let mut x = [DMatrix::<f64>::zeros(n, 1), DMatrix::<f64>::zeros(n, 1)];
-    let mut hist = [[[[0.0f64; 4]; 2]; 2]; 2]; // plane, channel, section: x1 x2 y1 y2
+    let mut hist = [[[[0.0f64; 4]; fc_core::table::MAX_SECTIONS]; 2]; 2]; // plane, channel, section: x1 x2 y1 y2
     let mut worst = 0.0f64;
     let mut u_prev = [0.0f64; 2];
     let (mut rate_limited, mut gimbal_limited, mut segments) = (0, 0, std::collections::BTreeSet::new());
@@ -547,57 +549,88 @@ fn dispersed_structure(frequency: f64) -> tempfile::TempDir {
     })
 }
 
-/// The example's tables flown through the design wind on a changed vehicle.
-fn fly_tables(vehicle: &Path) -> plant_sim::summary::Summary {
-    fly_tables_with(vehicle, false).0
+/// The design wind.
+fn wind_of() -> plant_sim::wind::Wind {
+    plant_sim::wind::Wind::load(&examples().join("../wind/design-wind.toml")).unwrap()
 }
 
-/// The same, with the actuators' free play and friction removed when `smooth`; the summary and
-/// the command digest.
-fn fly_tables_with(vehicle: &Path, smooth: bool) -> (plant_sim::summary::Summary, u64) {
-    let (dir, _) = run_once();
-    let tables = std::fs::read(dir.path().join("tables.bin")).unwrap();
-    let wind = plant_sim::wind::Wind::load(&examples().join("../wind/design-wind.toml")).unwrap();
+/// `tables` flown through the design wind on `vehicle`, with the actuators' free play and
+/// friction removed when `smooth`: the summary and the command digest.
+fn fly_tables(tables: &[u8], vehicle: &Path, smooth: bool) -> (plant_sim::summary::Summary, u64) {
+    let wind = wind_of();
     let v = plant_sim::Vehicle::load(vehicle).unwrap();
     let model = plant_sim::Model::new(&v);
     let co = plant_sim::coefficients::Coefficients::new(&model, v.spec.design.bending_modes).unwrap();
     let mut scenario = lvgen::flight::first_stage(&model, &wind, 1);
     scenario.perturbation.smooth_actuators = smooth;
-    lvgen::flight::fly(&model, &co, &tables, scenario).unwrap()
+    lvgen::flight::fly(&model, &co, tables, scenario).unwrap()
 }
 
-/// The flight judges the flexible response: the example's tables flown through the design wind
-/// on a vehicle whose every bending mode is 20 % low (the vibration test's frequencies x 0.8, so
-/// the update softens the structure to match) with the modal, measured and slosh damping halved
-/// fail with bending mode 2 named as ringing in pitch; the nominal vehicle's flight does not ring.
-/// The ring is a limit cycle through the actuators' free play and friction, which the linear
-/// verification does not model (docs/design.md): without them the same vehicle does not ring.
+/// The example's own tables.
+fn example_tables() -> Vec<u8> {
+    std::fs::read(run_once().0.path().join("tables.bin")).unwrap()
+}
+
+/// Issue 15's dispersed structures (every bending mode 20 % low, and 20 % high, with the modal,
+/// measured and slosh damping halved) fly the design wind with the example's nominal tables
+/// without a ringing mode, as the nominal vehicle does. The example's second notch
+/// (`notched_bending_modes = 2`) is what holds the soft one: see the next test.
+#[test]
+fn the_dispersed_structures_fly_the_design_wind_without_ringing() {
+    let tables = example_tables();
+    let nominal = fly_tables(&tables, &examples().join("kestrel2.toml"), false).0;
+    assert!(nominal.ringing.is_empty(), "{:?}", nominal.ringing);
+    for frequency in [0.8, 1.2] {
+        let vehicle = dispersed_structure(frequency);
+        let flown = fly_tables(&tables, &vehicle.path().join("kestrel2.toml"), false).0;
+        assert!(flown.ringing.is_empty(), "bending x{frequency}: {:?}", flown.ringing);
+    }
+}
+
+/// The flight judges the flexible response: the soft, half-damped vehicle above, flown through the
+/// design wind with the tables of a design that notches mode 1 only (`notched_bending_modes = 1`,
+/// the example until 2026-12-25), fails with bending mode 2 named as ringing in pitch. The ring is
+/// a limit cycle through the actuators' free play and friction, which the linear verification
+/// does not model (docs/design.md): without them the same vehicle does not ring.
 #[test]
 fn a_ringing_bending_mode_fails_the_flight_with_its_name() {
-    let nominal = fly_tables(&examples().join("kestrel2.toml"));
-    assert!(nominal.ringing.is_empty(), "{:?}", nominal.ringing);
+    let one_notch = variant(|text| text.replacen("notched_bending_modes = 2", "notched_bending_modes = 1", 1));
+    let out = design_variant(one_notch.path(), &[]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let tables = std::fs::read(one_notch.path().join("out/tables.bin")).unwrap();
     let soft = dispersed_structure(0.8);
-    let rang = fly_tables(&soft.path().join("kestrel2.toml"));
+    let path = soft.path().join("kestrel2.toml");
+    let rang = fly_tables(&tables, &path, false).0;
     assert!(rang.ringing.iter().any(|r| r.plane == "pitch" && r.mode == 2), "{:?}", rang.ringing);
     // It fails the flight against the vehicle's own limits too: the oscillation carries more
     // than the ringing floor's share of an allowable bending moment.
-    let limits = plant_sim::Vehicle::load(&soft.path().join("kestrel2.toml")).unwrap().spec.limits;
+    let limits = plant_sim::Vehicle::load(&path).unwrap().spec.limits;
     let exceeded = rang.exceeded(&limits, 6.0);
     assert!(exceeded.iter().any(|e| e.starts_with("bending mode 2 (pitch) rings at")), "{exceeded:?} {rang:?}");
-    let path = soft.path().join("kestrel2.toml");
     // `gen design`'s verification flight of that vehicle says what it is: flown again without the
     // free play and friction it rings nowhere.
-    let (dir, _) = run_once();
-    let tables = std::fs::read(dir.path().join("tables.bin")).unwrap();
-    let wind = plant_sim::wind::Wind::load(&examples().join("../wind/design-wind.toml")).unwrap();
     let v = plant_sim::Vehicle::load(&path).unwrap();
-    let flights = lvgen::flight::verify(&plant_sim::Model::new(&v), &tables, &[("design wind".into(), wind)]).unwrap();
+    let flights =
+        lvgen::flight::verify(&plant_sim::Model::new(&v), &tables, &[("design wind".into(), wind_of())]).unwrap();
     let flight = &flights[0].0;
     assert!(!flight.pass && flight.ringing_without_free_play == Some(Vec::new()), "{flight:?}");
     assert!(flight.render().contains("it rings nowhere: the free play's cycle"), "{}", flight.render());
+    // The frequency domain's word on the call: the vehicle's own loop without the free play,
+    // linearized along its flight and closed with the tables at the call's time, damps mode 2
+    // (measured 0.95 of its structural damping), far above the monitor's floor: the ring is the
+    // free play's alone.
+    let model = plant_sim::Model::new(&v);
+    let co = plant_sim::coefficients::Coefficients::new(&model, v.spec.design.bending_modes).unwrap();
+    let smooth = plant_sim::scenario::Perturbation {
+        smooth_actuators: true,
+        ..lvgen::flight::first_stage(&model, &wind_of(), 1).perturbation
+    };
+    let calls: Vec<_> = rang.ringing.iter().filter(|r| r.mode == 2).cloned().collect();
+    let fractions = lvgen::diagnosis::damping_fractions(&model, &co, &smooth, &tables, &calls).unwrap();
+    assert!(fractions.iter().all(|f| (0.6..1.3).contains(f)), "{fractions:?}");
     // The campaign's diagnosis flies the vehicle with its actuators smoothed: that is, bit for
     // bit, the vehicle filed without free play and friction (below).
-    let (smoothed, smoothed_digest) = fly_tables_with(&path, true);
+    let (smoothed, smoothed_digest) = fly_tables(&tables, &path, true);
     let text = std::fs::read_to_string(&path).unwrap();
     let without: String = text
         .lines()
@@ -609,7 +642,7 @@ fn a_ringing_bending_mode_fails_the_flight_with_its_name() {
         .collect();
     assert_eq!(without.matches("backlash_deg = 0.0").count(), 2, "both engines' free play");
     std::fs::write(&path, without).unwrap();
-    let (smooth, smooth_digest) = fly_tables_with(&path, false);
+    let (smooth, smooth_digest) = fly_tables(&tables, &path, false);
     assert!(smooth.ringing.is_empty(), "{:?}", smooth.ringing);
     assert_eq!((smoothed_digest, smoothed.max_bending_eta), (smooth_digest, smooth.max_bending_eta));
 }

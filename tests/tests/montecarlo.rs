@@ -1,10 +1,12 @@
 //! `gen montecarlo` as a determinism test: a run flown alone is the run flown in the campaign,
 //! one thread flies what two do, the controller over iceoryx2 what it flies in process, shards
 //! merged are the campaign one machine flies, byte for byte, with the bending moments at the
-//! vehicle's stations; and a deliberately bad dispersion fails runs and heads the ranking.
+//! vehicle's stations; a deliberately bad dispersion fails runs and heads the ranking; and the
+//! free play rings a soft, half-damped corner of the dispersions with one-notch tables, not with
+//! the example's.
 
 use std::path::{Path, PathBuf};
-use tests::{example, example_tables, run};
+use tests::{example, example_tables, one_notch_tables, run};
 
 fn path(p: &Path) -> &str {
     p.to_str().unwrap_or_default()
@@ -12,12 +14,17 @@ fn path(p: &Path) -> &str {
 
 /// `gen montecarlo` of `vehicle` with the example's tables and the design wind into `out`.
 fn campaign(vehicle: &Path, runs: &str, out: &Path, extra: &[&str]) -> std::process::Output {
+    campaign_with(example_tables(), vehicle, runs, out, extra)
+}
+
+/// The same with `tables`.
+fn campaign_with(tables: &Path, vehicle: &Path, runs: &str, out: &Path, extra: &[&str]) -> std::process::Output {
     let wind = example("wind/design-wind.toml");
     let mut args = vec![
         "montecarlo",
         path(vehicle),
         "--tables",
-        path(example_tables()),
+        path(tables),
         "--runs",
         runs,
         "--wind",
@@ -196,19 +203,33 @@ fn campaign_runs_are_the_same_alone_on_any_thread_count_over_ipc_and_in_shards()
     assert!(!at("half").exists() && !at("twice").exists());
 }
 
+/// A copy of the example's launcher folder in `dir`, its `[dispersions]` lines `old` replaced by
+/// `new`; the vehicle file's path.
+fn dispersed_copy(dir: &Path, edits: &[(&str, &str)]) -> PathBuf {
+    for entry in std::fs::read_dir(example("launcher")).unwrap().flatten() {
+        std::fs::copy(entry.path(), dir.join(entry.file_name())).unwrap();
+    }
+    let vehicle = dir.join("kestrel2.toml");
+    let mut text = std::fs::read_to_string(&vehicle).unwrap();
+    for (old, new) in edits {
+        assert!(text.contains(old), "{old}");
+        text = text.replace(old, new);
+    }
+    std::fs::write(&vehicle, text).unwrap();
+    vehicle
+}
+
+/// The example's bending-frequency dispersion, and its modal damping's.
+const BENDING: &str = "bending_frequency = { distribution = \"uniform\", low = 0.8, high = 1.2 }";
+const DAMPING: &str = "modal_damping = { distribution = \"uniform\", low = 0.5, high = 1.0 }";
+
 #[test]
 fn a_bad_dispersion_fails_runs_and_heads_the_ranking() {
     let dir = tempfile::tempdir().unwrap();
-    // The example with its bending frequencies dispersed down to half.
-    for entry in std::fs::read_dir(example("launcher")).unwrap().flatten() {
-        std::fs::copy(entry.path(), dir.path().join(entry.file_name())).unwrap();
-    }
-    let vehicle = dir.path().join("kestrel2.toml");
-    let text = std::fs::read_to_string(&vehicle).unwrap();
-    let old = "bending_frequency = { distribution = \"uniform\", low = 0.8, high = 1.2 }";
-    assert!(text.contains(old));
+    // The example with its bending frequencies dispersed down to half: the draws below 0.6 lose
+    // the vehicle (measured on the example's tables: 3 of these 24).
     let bad = "bending_frequency = { distribution = \"uniform\", low = 0.5, high = 1.0 }";
-    std::fs::write(&vehicle, text.replace(old, bad)).unwrap();
+    let vehicle = dispersed_copy(dir.path(), &[(BENDING, bad)]);
     let out_dir = dir.path().join("campaign");
     let out = campaign(&vehicle, "24", &out_dir, &["--json"]);
     let stderr = String::from_utf8_lossy(&out.stderr);
@@ -216,43 +237,54 @@ fn a_bad_dispersion_fails_runs_and_heads_the_ranking() {
     assert!(stderr.contains("runs failed") && stderr.contains("--allow-failures"), "{stderr}");
     let summary: serde_json::Value = serde_json::from_str(&read(&out_dir, "summary.json")).unwrap();
     let failed = summary["failed"].as_u64().unwrap();
-    assert!((3..=20).contains(&failed), "{failed} of 24 failed");
+    assert!((2..=20).contains(&failed), "{failed} of 24 failed");
     assert_eq!(summary["ranked_against"], "failure");
     assert_eq!(summary["ranking"][0]["parameter"], "bending_frequency", "{}", summary["ranking"]);
-    assert!(summary["ranking"][0]["correlation"].as_f64().unwrap() < -0.5);
+    assert!(summary["ranking"][0]["correlation"].as_f64().unwrap() < -0.3, "{}", summary["ranking"]);
     // Each failing run is listed with what it exceeded and its parameters, the driver first.
-    let first = &summary["failing"][0];
-    assert!(!first["exceeded"].as_str().unwrap().is_empty());
-    assert_eq!(first["parameters"][0][0], "bending_frequency");
-    assert!(first["parameters"][0][1].as_f64().unwrap() < 0.8, "{first}");
-    // Every run failing on a ringing mode, and only those, was flown again without the free play
-    // and friction, and says what still rings there; the summary counts them.
-    let failing = summary["failing"].as_array().unwrap();
-    let ringing: Vec<&serde_json::Value> =
-        failing.iter().filter(|f| f["exceeded"].as_str().unwrap().contains(") rings at")).collect();
-    assert!(!ringing.is_empty(), "the halved bending frequencies ring: {failing:?}");
-    for f in failing {
-        let again = f["ringing_without_free_play"].as_str().unwrap();
-        let rang = ringing.iter().any(|r| r["run"] == f["run"]);
-        assert_eq!(!again.is_empty(), rang, "{f}");
-        assert!(again.is_empty() || again == "none" || again.contains(") rings at"), "{f}");
+    for f in summary["failing"].as_array().unwrap() {
+        assert!(!f["exceeded"].as_str().unwrap().is_empty());
+        assert_eq!(f["parameters"][0][0], "bending_frequency");
+        assert!(f["parameters"][0][1].as_f64().unwrap() < 0.65, "{f}");
     }
-    assert_eq!(summary["ringing_reflown"].as_u64().unwrap() as usize, ringing.len());
-    let still: Vec<_> = ringing.iter().filter(|f| f["ringing_without_free_play"] != "none").collect();
-    assert_eq!(summary["ringing_without_free_play"].as_u64().unwrap() as usize, still.len());
-    // Those that still ring are modes at half their frequency: the draw's own linear loop, closed
-    // with the tables at the call's time, must find them unstable or nearly so (below the
-    // monitor's floor, a quarter of the structural damping), as the flight did. Measured: -0.44
-    // and -0.93, both unstable. Every other run has no such figure.
-    assert!(!still.is_empty(), "{failing:?}");
-    for f in failing {
-        let fraction = f["ringing_linear_damping_fraction"].as_f64();
-        assert_eq!(fraction.is_some(), still.iter().any(|r| r["run"] == f["run"]), "{f}");
-        assert!(fraction.is_none_or(|x| x < 0.25), "the linear loop damps a mode the flight rings: {f}");
-    }
-    assert_eq!(summary["ringing_in_linear_loop"].as_u64().unwrap() as usize, still.len());
-    assert_eq!(summary["ringing_damped_in_linear_loop"], 0);
-    let csv = read(&out_dir, "results.csv");
-    assert!(csv.lines().next().unwrap().ends_with(",ringing_without_free_play,ringing_linear_damping_fraction"));
     assert_parquet_is_the_csv(&out_dir);
+}
+
+/// The corner of the dispersions issue 15 found (every bending mode 16-20 % low, the modal damping
+/// at half): the one-notch tables fail runs on bending mode 2 ringing, each flown again without
+/// the free play and friction and ringing nowhere there (the free play's cycle); the example's
+/// tables, whose second notch gain-stabilizes mode 2 over its dispersed band, fly the same draws
+/// without a ringing call. Measured: 4 of the 24 ring with one notch.
+#[test]
+fn the_free_play_rings_a_soft_corner_with_one_notch_and_not_with_two() {
+    let dir = tempfile::tempdir().unwrap();
+    let vehicle = dispersed_copy(
+        dir.path(),
+        &[
+            (BENDING, "bending_frequency = { distribution = \"uniform\", low = 0.8, high = 0.84 }"),
+            (DAMPING, "modal_damping = { distribution = \"uniform\", low = 0.5, high = 0.55 }"),
+        ],
+    );
+    let one = dir.path().join("one-notch");
+    let out = campaign_with(one_notch_tables(), &vehicle, "24", &one, &["--json", "--allow-failures"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let summary: serde_json::Value = serde_json::from_str(&read(&one, "summary.json")).unwrap();
+    let failing = summary["failing"].as_array().unwrap();
+    assert!(failing.len() >= 2, "{failing:?}");
+    for f in failing {
+        assert!(f["exceeded"].as_str().unwrap().starts_with("bending mode 2 ("), "{f}");
+        assert_eq!(f["ringing_without_free_play"], "none", "{f}");
+        assert!(f["ringing_linear_damping_fraction"].is_null(), "{f}");
+    }
+    assert_eq!(summary["ringing_reflown"].as_u64().unwrap() as usize, failing.len());
+    assert_eq!(summary["ringing_without_free_play"], 0);
+    assert_eq!(summary["ringing_in_linear_loop"], 0);
+    let csv = read(&one, "results.csv");
+    assert!(csv.lines().next().unwrap().ends_with(",ringing_without_free_play,ringing_linear_damping_fraction"));
+    assert_parquet_is_the_csv(&one);
+    let two = dir.path().join("two-notch");
+    let out = campaign(&vehicle, "24", &two, &["--json", "--allow-failures"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let summary: serde_json::Value = serde_json::from_str(&read(&two, "summary.json")).unwrap();
+    assert_eq!(summary["ringing_reflown"], 0, "{}", summary["failing"]);
 }

@@ -37,6 +37,10 @@ use nalgebra::DMatrix;
 use rayon::prelude::*;
 use serde::Serialize;
 
+/// Bending notches the classical filters hold: the tables' sections per channel less the
+/// low-pass and the two shaping sections.
+pub const NOTCHES: usize = fc_core::table::MAX_SECTIONS - 3;
+
 /// Rigid-loop frequencies scanned.
 pub const WN_GRID_RAD_S: [f64; 7] = [1.0, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0];
 pub const ZETA: f64 = 0.7;

@@ -498,13 +498,6 @@ pub fn design_classical(
     let mut points: Vec<PointDesign> = Vec::with_capacity(loops.len());
     for (plane, spec) in loops.iter().zip(specs) {
         let at = |e: crate::lti::LtiError| format!("t = {} s: classical design: {e}", spec.time_s);
-        let notched = spec.bending_rad_s.len();
-        if notched + 3 > fc_core::table::MAX_SECTIONS {
-            return Err(format!(
-                "design.notched_bending_modes = {notched}: the classical filters add a low-pass and two shaping sections, and the tables hold {} sections",
-                fc_core::table::MAX_SECTIONS
-            ));
-        }
         let low_pass = low_pass_rad_s(&spec.bending_rad_s, dt);
         let mut starts = Knobs::starts(plane, low_pass);
         if let Some(Tuned::Classical(before)) = points.last().map(|p| &p.tuning) {
