@@ -335,11 +335,12 @@ pub fn synthesize(model: &Model, loops: Loops, method: Method, progress: Progres
         Method::Classical => d.notched_bending_modes.min(classical::NOTCHES),
     };
     if notched < d.notched_bending_modes {
-        progress(&format!(
-            "classical filters: {notched} bending notch beside the low-pass and the two shaping sections (fc-core's {} sections per channel); design.notched_bending_modes = {} is the LQG's",
+        eprintln!(
+            "{}: classical filters: {notched} bending notch beside the low-pass and the two shaping sections (fc-core's {} sections per channel); design.notched_bending_modes = {} is the LQG's",
+            v.file,
             fc_core::table::MAX_SECTIONS,
             d.notched_bending_modes
-        ));
+        );
     }
     let mut schedules = Vec::new();
     for (p, plane) in [Plane::Pitch, Plane::Yaw].into_iter().enumerate() {

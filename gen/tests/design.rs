@@ -317,7 +317,10 @@ fn the_classical_method_writes_the_pd_it_searched_and_flies_it() {
     let wind = examples().join("../wind/design-wind.toml");
     let out =
         design_variant(dir.path(), &["--method", "classical", "--allow-violations", "--wind", wind.to_str().unwrap()]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    // The example notches two modes; the classical filters hold one, and the run says so.
+    assert!(stderr.contains("classical filters: 1 bending notch beside the low-pass"), "{stderr}");
     let table_bytes = std::fs::read(dir.path().join("out/tables.bin")).unwrap();
     let table = Table::load(&table_bytes).unwrap();
     assert_eq!(table.header.states, 2);

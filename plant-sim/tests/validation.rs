@@ -92,17 +92,18 @@ fn controller_rate_divides_the_plant_step() {
 /// a notch needs a modelled mode.
 #[test]
 fn notched_bending_modes_fit_the_filters_and_the_model() {
+    // The example notches two.
     for bad in ["notched_bending_modes = 0", "notched_bending_modes = 4"] {
         assert_err(
-            load_edited("bending_modes = 4", &format!("bending_modes = 4\n{bad}")),
+            load_edited("notched_bending_modes = 2", bad),
             &["design.notched_bending_modes", "must be between 1 and 3"],
         );
     }
     assert_err(
-        load_edited("bending_modes = 4", "bending_modes = 1\nnotched_bending_modes = 2"),
+        load_edited("\nbending_modes = 4", "\nbending_modes = 1"),
         &["design.notched_bending_modes", "2 must be between 1 and 1"],
     );
-    assert!(load_edited("bending_modes = 4", "bending_modes = 4\nnotched_bending_modes = 3").is_ok());
+    assert!(load_edited("notched_bending_modes = 2", "notched_bending_modes = 3").is_ok());
 }
 
 #[test]
