@@ -21,8 +21,8 @@
 //! happened about once in 30-60 runs of windows (the campaign's false mode-1 calls,
 //! docs/montecarlo.md). At 4.5 decay times, a 7 Hz mode's 10 s, they scatter by 0.7-0.85 times and
 //! 6-8 % fall below; mode 1's windows are now 29 s, and every mode is called on the same evidence.
-//! A growing mode that rings for less than three windows reaches the flight's modal-amplitude
-//! limit instead. A call is weighed against the flight's own linear loop where one is made
+//! A mode that diverges within three windows fails the flight on its other limits (modal
+//! amplitude, bending moments, attitude) unnamed. A call is weighed against the flight's own linear loop where one is made
 //! (`gen`'s `diagnosis`).
 //! Over one window a forced mode of low damping looks sustained (its envelope changes over
 //! `1 / (zeta omega)`, longer than a window for mode 1), so each run of windows is also

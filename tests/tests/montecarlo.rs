@@ -279,6 +279,8 @@ fn the_free_play_rings_a_soft_corner_with_one_notch_and_not_with_two() {
     assert_eq!(summary["ringing_reflown"].as_u64().unwrap() as usize, failing.len());
     assert_eq!(summary["ringing_without_free_play"], 0);
     assert_eq!(summary["ringing_in_linear_loop"], 0);
+    let finding = summary["ringing_finding"].as_str().unwrap();
+    assert!(finding.ends_with(&format!("flown again without the actuators' free play and friction: {0}; {0} no longer ring (the free play's cycle, or the monitor's scatter), 0 still ring: 0 in the draw's linear loop too (closed-loop damping of the mode under 0.25 of the structural), 0 damped there (the monitor's call on that run's forcing, or another nonlinearity)", failing.len())), "{finding}");
     let csv = read(&one, "results.csv");
     assert!(csv.lines().next().unwrap().ends_with(",ringing_without_free_play,ringing_linear_damping_fraction"));
     assert_parquet_is_the_csv(&one);
@@ -287,4 +289,5 @@ fn the_free_play_rings_a_soft_corner_with_one_notch_and_not_with_two() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let summary: serde_json::Value = serde_json::from_str(&read(&two, "summary.json")).unwrap();
     assert_eq!(summary["ringing_reflown"], 0, "{}", summary["failing"]);
+    assert!(summary["ringing_finding"].is_null());
 }

@@ -103,6 +103,9 @@ pub struct Summary {
     /// monitor's call on that run's forcing, or a nonlinearity besides the free play).
     pub ringing_in_linear_loop: usize,
     pub ringing_damped_in_linear_loop: usize,
+    /// What the ringing runs were found to be, in one sentence (`None` without ringing runs): the
+    /// text summary's line and the report's paragraph.
+    pub ringing_finding: Option<String>,
     /// Each envelope quantity's percentiles across the runs, second by second (`envelopes`).
     pub envelopes: super::envelopes::Bands,
 }
@@ -177,6 +180,9 @@ pub fn summarize(table: &Table, limits: &Limits) -> Summary {
             parameters: ranked.iter().map(|(name, values)| (name.to_string(), values[k])).collect(),
         })
         .collect::<Vec<_>>();
+    let reflown = smooth.iter().filter(|s| !s.is_empty()).count();
+    let still = smooth.iter().filter(|s| !s.is_empty() && **s != NO_RINGING).count();
+    let (in_linear_loop, damped) = (linear_count(|f| f < RINGING_FRACTION), linear_count(|f| f >= RINGING_FRACTION));
     Summary {
         runs,
         failed: failing.len(),
@@ -185,10 +191,16 @@ pub fn summarize(table: &Table, limits: &Limits) -> Summary {
         ranking,
         ranking_per_limit,
         failing,
-        ringing_reflown: smooth.iter().filter(|s| !s.is_empty()).count(),
-        ringing_without_free_play: smooth.iter().filter(|s| !s.is_empty() && **s != NO_RINGING).count(),
-        ringing_in_linear_loop: linear_count(|f| f < RINGING_FRACTION),
-        ringing_damped_in_linear_loop: linear_count(|f| f >= RINGING_FRACTION),
+        ringing_reflown: reflown,
+        ringing_without_free_play: still,
+        ringing_in_linear_loop: in_linear_loop,
+        ringing_damped_in_linear_loop: damped,
+        ringing_finding: (reflown > 0).then(|| {
+            format!(
+                "ringing runs flown again without the actuators' free play and friction: {reflown}; {} no longer ring (the free play's cycle, or the monitor's scatter), {still} still ring: {in_linear_loop} in the draw's linear loop too (closed-loop damping of the mode under {RINGING_FRACTION} of the structural), {damped} damped there (the monitor's call on that run's forcing, or another nonlinearity)",
+                reflown - still
+            )
+        }),
         envelopes: super::envelopes::Bands::default(),
     }
 }
@@ -224,15 +236,8 @@ impl Summary {
         for d in self.ranking.iter().take(5) {
             out += &format!("  {:<28} {:+.2}\n", d.parameter, d.correlation);
         }
-        if self.ringing_reflown > 0 {
-            out += &format!(
-                "ringing runs flown again without the actuators' free play and friction: {}; {} no longer ring (the free play's cycle, or the monitor's scatter), {} still ring: {} in the draw's linear loop too (closed-loop damping of the mode under {RINGING_FRACTION} of the structural), {} damped there (the monitor's call on that run's forcing, or another nonlinearity)\n",
-                self.ringing_reflown,
-                self.ringing_reflown - self.ringing_without_free_play,
-                self.ringing_without_free_play,
-                self.ringing_in_linear_loop,
-                self.ringing_damped_in_linear_loop,
-            );
+        if let Some(finding) = &self.ringing_finding {
+            out += &format!("{finding}\n");
         }
         for f in self.failing.iter().take(LISTED_FAILURES) {
             let top: Vec<String> = f.parameters.iter().take(3).map(|(p, v)| format!("{p} {v:.3}")).collect();
