@@ -326,3 +326,30 @@ pub fn merge(parts: Vec<(Identity, Table)>) -> Result<(Identity, Table), String>
     }
     Ok((identity, Table { header: header.unwrap_or_default(), rows }))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use parquet::file::reader::SerializedFileReader;
+    use parquet::record::Field;
+
+    #[test]
+    fn the_linear_loop_column_is_null_where_the_csv_is_empty_and_the_value_where_not() {
+        // Three runs: one that did not ring (empty field), one whose linear loop is unstable, one
+        // that damps the mode; the last two values take every bit of their doubles.
+        let header = ["run", "pass", "max_alpha_deg", RINGING_LINEAR_DAMPING_FRACTION].map(String::from).to_vec();
+        let fields =
+            [["0", "true", "5.25", ""], ["1", "false", "10.5", "-0.4412345678901234"], ["2", "false", "7", "0.953"]];
+        let rows = fields.iter().enumerate().map(|(i, f)| (i, f.map(String::from).to_vec())).collect();
+        let file = tempfile::tempfile().unwrap();
+        let mut writer = std::io::BufWriter::new(&file);
+        std::io::Write::write_all(&mut writer, &Table { header, rows }.to_parquet().unwrap()).unwrap();
+        drop(writer);
+        let read: Vec<Field> = SerializedFileReader::new(file)
+            .unwrap()
+            .into_iter()
+            .map(|row| row.unwrap().get_column_iter().nth(3).unwrap().1.clone())
+            .collect();
+        assert_eq!(read, [Field::Null, Field::Double(-0.4412345678901234), Field::Double(0.953)]);
+    }
+}
