@@ -22,8 +22,8 @@
 //! docs/montecarlo.md). At 4.5 decay times, a 7 Hz mode's 10 s, they scatter by 0.7-0.85 times and
 //! 6-8 % fall below; mode 1's windows are now 29 s, and every mode is called on the same evidence.
 //! A mode that diverges within three windows fails the flight on its other limits (modal
-//! amplitude, bending moments, attitude) unnamed. A call is weighed against the flight's own linear loop where one is made
-//! (`gen`'s `diagnosis`).
+//! amplitude, bending moments, attitude) unnamed. A call is weighed against the flight's own
+//! linear loop where one is made (`gen`'s `diagnosis`).
 //! Over one window a forced mode of low damping looks sustained (its envelope changes over
 //! `1 / (zeta omega)`, longer than a window for mode 1), so each run of windows is also
 //! weighed: the bending moment its amplitude carries, as a share of a station's allowable
@@ -283,29 +283,23 @@ impl Monitor {
     pub fn record(&mut self, t_s: f64, eta_dot: [&[f64]; 2], omega_rad_s: &[f64], damping: &[f64], cuts: &[f64]) {
         for k in 0..self.windows.len() {
             let m = k % self.modes;
-            // The first sample (no window yet) opens one too.
-            if self.windows[k].as_ref().is_none_or(|w| t_s >= w.from_s + w.length_s) {
+            if self.windows[k].as_ref().is_some_and(|w| t_s >= w.from_s + w.length_s) {
                 self.close_window(k);
-                self.filters[k].tune(omega_rad_s[m], self.dt_s);
-                self.windows[k] = Some(Window {
+            }
+            // The first sample, and the first after a window closed, opens one.
+            let (filter, allowables) = (&mut self.filters[k], &self.allowables_n_m);
+            let window = self.windows[k].get_or_insert_with(|| {
+                filter.tune(omega_rad_s[m], self.dt_s);
+                Window {
                     from_s: t_s,
                     length_s: window_s(omega_rad_s[m], damping[m]),
                     freq_hz: omega_rad_s[m] / std::f64::consts::TAU,
                     structural_damping: damping[m],
-                    moment_per_amplitude: moment_per_amplitude(
-                        &self.allowables_n_m,
-                        self.modes,
-                        m,
-                        omega_rad_s[m],
-                        cuts,
-                    ),
+                    moment_per_amplitude: moment_per_amplitude(allowables, self.modes, m, omega_rad_s[m], cuts),
                     samples: Vec::new(),
-                });
-            }
-            let v = self.filters[k].step(eta_dot[k / self.modes][m]);
-            if let Some(w) = self.windows[k].as_mut() {
-                w.samples.push(v);
-            }
+                }
+            });
+            window.samples.push(filter.step(eta_dot[k / self.modes][m]));
         }
     }
 

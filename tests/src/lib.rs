@@ -56,7 +56,11 @@ pub fn example_tables() -> &'static Path {
 pub fn one_notch_tables() -> &'static Path {
     static DESIGN: OnceLock<PathBuf> = OnceLock::new();
     DESIGN.get_or_init(|| {
-        design_once("one-notch", |text| text.replacen("notched_bending_modes = 2", "notched_bending_modes = 1", 1))
+        design_once("one-notch", |text| {
+            let edited = text.replacen("notched_bending_modes = 2", "notched_bending_modes = 1", 1);
+            assert_ne!(edited, text, "the example no longer notches two modes");
+            edited
+        })
     })
 }
 
