@@ -132,16 +132,18 @@ impl LoopsReport {
             let bands: Vec<&FreePlayBand> =
                 views.iter().flat_map(|v| v.free_play.iter().filter(|b| b.nearest_mode == mode)).collect();
             let loops = views.iter().filter(|v| v.free_play.iter().any(|b| b.nearest_mode == mode)).count();
-            let range = |values: Vec<f64>| {
-                values.iter().fold([f64::INFINITY, f64::NEG_INFINITY], |[lo, hi], &v| [lo.min(v), hi.max(v)])
+            // "lo-hi" at the given decimals, one figure where both print alike.
+            let range = |values: Vec<f64>, decimals: usize| {
+                let [lo, hi] =
+                    values.iter().fold([f64::INFINITY, f64::NEG_INFINITY], |[lo, hi], &v| [lo.min(v), hi.max(v)]);
+                let (lo, hi) = (format!("{lo:.decimals$}"), format!("{hi:.decimals$}"));
+                if lo == hi { lo } else { format!("{lo}-{hi}") }
             };
-            let [f_lo, f_hi] = range(bands.iter().flat_map(|b| b.linkage_fraction).collect());
-            let [hz_lo, hz_hi] = range(bands.iter().flat_map(|b| b.frequency_hz).collect());
+            let fractions = range(bands.iter().flat_map(|b| b.linkage_fraction).map(|f| 100.0 * f).collect(), 0);
+            let hz = range(bands.iter().flat_map(|b| b.frequency_hz).collect(), 1);
             let stretch = bands.iter().map(|b| b.stretch_over_half_free_play).fold(0.0, f64::max);
             s += &format!(
-                "  {mode} can be driven in {loops}: {:.0}-{:.0} % of the linkage stiffness, {hz_lo:.1}-{hz_hi:.1} Hz, a stretch up to {stretch:.1} times the free play's half-width\n",
-                100.0 * f_lo,
-                100.0 * f_hi
+                "  {mode} can be driven in {loops}: {fractions} % of the linkage stiffness, {hz} Hz, a stretch up to {stretch:.1} times the free play's half-width\n"
             );
         }
         s
@@ -362,7 +364,13 @@ pub fn synthesize(model: &Model, loops: Loops, method: Method, progress: Progres
             .iter()
             .zip(bending)
             .zip(&loops.references[p])
-            .map(|((&t, bending_rad_s), &reference)| PointSpec { time_s: t, reference, bending_rad_s, bending_spread })
+            .map(|((&t, bending_rad_s), &reference)| PointSpec {
+                time_s: t,
+                reference,
+                bending_rad_s,
+                bending_spread,
+                slosh_estimate_damping: d.slosh_estimate_damping,
+            })
             .collect();
         let (points, mids) = (&loops.points[p], &loops.midpoints[p]);
         let schedule = match method {

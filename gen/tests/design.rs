@@ -238,22 +238,24 @@ fn a_second_run_on_one_thread_is_byte_identical_and_the_exit_status_follows_the_
     }
 }
 
-/// And the faster pendulum estimate where it meets them: docs/design.md says 29 of the 31 points
-/// (the others, at max q, take the slower one).
+/// And the faster pendulum estimate where it meets them: docs/design.md says at all 31 points
+/// (with the estimator's pendulums damped to the default 0.03, which every point records).
 #[test]
 fn the_example_meets_its_targets_at_every_point_and_midpoint() {
     let m = margins();
     assert!(m["meets_targets"].as_bool().unwrap(), "{:#?}", m["violations"]);
-    let noise: Vec<f64> = m["times"]
+    let tunings: Vec<&serde_json::Value> = m["times"]
         .as_array()
         .unwrap()
         .iter()
         .filter(|t| t["kind"] == "point")
-        .map(|t| t["pitch"]["tuning"]["lqg"]["slosh_rate_noise_m_s"].as_f64().unwrap())
+        .map(|t| &t["pitch"]["tuning"]["lqg"])
         .collect();
+    let noise: Vec<f64> = tunings.iter().map(|t| t["slosh_rate_noise_m_s"].as_f64().unwrap()).collect();
     let [fast, slow] = lvgen::synth::schedule::SLOSH_RATE_NOISES_M_S;
     assert!(noise.iter().all(|n| *n == fast || *n == slow), "{noise:?}");
-    assert_eq!(noise.iter().filter(|n| **n == fast).count(), 29, "{noise:?}");
+    assert_eq!(noise.iter().filter(|n| **n == fast).count(), 31, "{noise:?}");
+    assert!(tunings.iter().all(|t| t["slosh_estimate_damping"].as_f64() == Some(0.03)), "{tunings:?}");
 }
 
 /// The branch the example never takes: a vehicle whose targets no tuning meets (30 dB of rigid

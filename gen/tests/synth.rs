@@ -17,8 +17,15 @@ use plant_sim::{Model, Vehicle};
 
 const DT: f64 = 0.01;
 const NOISE: Noise = Noise { attitude_rad: 1e-4, rate_rad_s: 2e-4 };
-const TUNING: Tuning =
-    Tuning { rho: 100.0, measurement_scale: 10.0, velocity_weight: 10.0, slosh_rate_noise_m_s: 0.03 };
+/// The estimator on the plant's own pendulums (`slosh_estimate_damping` 0), so that the
+/// separation principle holds on the design model.
+const TUNING: Tuning = Tuning {
+    rho: 100.0,
+    measurement_scale: 10.0,
+    velocity_weight: 10.0,
+    slosh_rate_noise_m_s: 0.03,
+    slosh_estimate_damping: 0.0,
+};
 
 fn pitch_loop_at(t: f64) -> (Vehicle, PlaneLoop) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher/kestrel2.toml");
@@ -110,6 +117,81 @@ fn the_lqg_loop_on_its_own_model_has_the_separated_spectrum() {
     let mut want = sorted_eigenvalues(&(&c.a - &c.b * &c.k));
     want.extend(sorted_eigenvalues(&(&c.a - &c.l * &c.c)));
     same_spectrum(got, want, 1e-7);
+}
+
+/// The estimator's model damps each pendulum to the least damping ratio and changes nothing
+/// else: a lone oscillator gets exactly that ratio, the example's already damped first-stage
+/// pendulums (0.02, with 0.01 asked) and every other term stay as they are, and 0 is the design
+/// model itself.
+#[test]
+fn the_estimator_model_damps_the_pendulums_and_nothing_else() {
+    let s = |rate| Signal::Slosh { plane: Plane::Pitch, tank: "T".into(), harmonic: 1, rate };
+    let omega = 5.0_f64;
+    let lone = Lti {
+        a: DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -omega * omega, -2.0 * 3e-4 * omega]),
+        b: DMatrix::from_row_slice(2, 1, &[0.0, 1.0]),
+        c: DMatrix::from_row_slice(1, 2, &[1.0, 0.0]),
+        d: DMatrix::zeros(1, 1),
+        dt: None,
+        states: vec![s(false), s(true)],
+        inputs: vec!["u".into()],
+        outputs: vec!["y".into()],
+    };
+    let damped = lqg::estimator_model(&lone, 0.03);
+    for p in sorted_eigenvalues(&damped.a) {
+        assert!((p.norm() - omega).abs() < 1e-12 && (-p.re / p.norm() - 0.03).abs() < 1e-12, "{p}");
+    }
+    let (_, pl) = pitch_loop_at(60.0);
+    assert_eq!(lqg::estimator_model(&pl.design, 0.0), pl.design);
+    let e = lqg::estimator_model(&pl.design, 0.01);
+    let pendulums = pl.design.oscillators(|s| matches!(s, Signal::Slosh { .. }));
+    assert_eq!(pendulums.len(), 4, "one pendulum per tank in the design model");
+    let mut changed = 0;
+    for r in 0..e.order() {
+        for c in 0..e.order() {
+            let (was, now) = (pl.design.a[(r, c)], e.a[(r, c)]);
+            if r == c && pendulums.contains(&(r - 1)) {
+                let critical = 2.0 * (-pl.design.a[(r, r - 1)]).sqrt();
+                assert!((now - (was.min(-0.01 * critical))).abs() < 1e-15 * critical, "state {r}: {was} -> {now}");
+                changed += usize::from(now != was);
+            } else {
+                assert_eq!(was, now, "({r}, {c})");
+            }
+        }
+    }
+    assert_eq!(changed, 2, "the second stage's two unbaffled pendulums, not the first stage's");
+    assert_eq!((&e.b, &e.c, &e.d), (&pl.design.b, &pl.design.c, &pl.design.d));
+}
+
+/// Why the estimator's pendulums are damped: the controller carries their copy, and an
+/// unbaffled tank's copy (damping 0.0003) turns its phase steeply where the pendulum may be. At
+/// max q the steepest phase change of each channel over 5 % of frequency, anywhere in the second
+/// stage's LOX pendulum's dispersed band (0.9 to 1.1 of its frequency), drops by more than a
+/// third with the copy damped to 0.03 (79 to 28 deg in attitude, 177 to 95 deg in rate).
+#[test]
+fn a_damped_pendulum_copy_turns_the_controllers_phase_less_across_the_slosh_band() {
+    let (_, pl) = pitch_loop_at(60.0);
+    let lox = pl.modes.iter().find(|m| m.name == "slosh S2_LOX 1").unwrap().omega_rad_s;
+    let steepest = |slosh_estimate_damping: f64| -> [f64; 2] {
+        let tuning = Tuning { slosh_estimate_damping, ..TUNING };
+        let c = lqg::design(&pl, DT, tuning, NOISE, [Vec::new(), Vec::new()]).unwrap();
+        let mut eval = Evaluator::new(&c.lti(DT).unwrap());
+        let omegas: Vec<f64> = (0..=80).map(|k| lox * 0.9 * (1.1f64 / 0.9).powf(f64::from(k) / 80.0)).collect();
+        let step = omegas.iter().position(|&w| w >= omegas[0] * 1.05).unwrap();
+        [0, 1].map(|ch| {
+            let mut phase = Vec::new();
+            for &w in &omegas {
+                let arg = eval.at(eval.point(w)).unwrap()[(0, ch)].arg().to_degrees();
+                let last: f64 = phase.last().copied().unwrap_or(arg);
+                phase.push(arg + 360.0 * ((last - arg) / 360.0).round());
+            }
+            (0..omegas.len() - step).map(|i| (phase[i + step] - phase[i]).abs()).fold(0.0, f64::max)
+        })
+    };
+    let (own, damped) = (steepest(0.0), steepest(0.03));
+    for ch in 0..2 {
+        assert!(damped[ch] < 0.65 * own[ch], "channel {ch}: {damped:?} deg against {own:?} deg");
+    }
 }
 
 #[test]
@@ -209,7 +291,13 @@ fn the_classical_controller_is_the_pd_one_tick_late() {
 
 /// A schedule point's notched frequencies with the default bending dispersion.
 fn point(bending_rad_s: Vec<Vec<f64>>) -> schedule::PointSpec {
-    schedule::PointSpec { time_s: 100.0, reference: ([0.0; 2], 0.0), bending_rad_s, bending_spread: [0.8, 1.2] }
+    schedule::PointSpec {
+        time_s: 100.0,
+        reference: ([0.0; 2], 0.0),
+        bending_rad_s,
+        bending_spread: [0.8, 1.2],
+        slosh_estimate_damping: 0.0,
+    }
 }
 
 /// The shaping section at its centre w: `r^2 (wz^2 - w^2 + 2j z wz w) / (wp^2 - w^2 + 2j z wp w)`

@@ -404,6 +404,14 @@ impl Lti {
         self.a.nrows()
     }
 
+    /// The oscillators (coordinate and its rate in the next state) whose coordinate is of a kind:
+    /// the index of each coordinate.
+    pub fn oscillators(&self, kind: impl Fn(&Signal) -> bool) -> Vec<usize> {
+        (0..self.order().saturating_sub(1))
+            .filter(|&i| kind(&self.states[i]) && self.states[i].rate().as_ref() == Some(&self.states[i + 1]))
+            .collect()
+    }
+
     /// Whether the model is single-input single-output.
     pub fn is_siso(&self) -> bool {
         self.b.ncols() == 1 && self.c.nrows() == 1

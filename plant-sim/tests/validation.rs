@@ -106,6 +106,19 @@ fn notched_bending_modes_fit_the_filters_and_the_model() {
     assert!(load_edited("notched_bending_modes = 2", "notched_bending_modes = 3").is_ok());
 }
 
+/// The estimator's least pendulum damping is a damping ratio.
+#[test]
+fn the_slosh_estimate_damping_is_a_damping_ratio() {
+    let set = |z: &str| format!("notched_bending_modes = 2\nslosh_estimate_damping = {z}");
+    for bad in ["-0.01", "1.5"] {
+        assert_err(
+            load_edited("notched_bending_modes = 2", &set(bad)),
+            &["design.slosh_estimate_damping", bad, "must be in [0, 1)"],
+        );
+    }
+    assert!(load_edited("notched_bending_modes = 2", &set("0.0")).is_ok());
+}
+
 #[test]
 fn flight_limits_are_positive_and_named() {
     assert_err(

@@ -1,5 +1,7 @@
 //! The LQG controller of one plane at one schedule point: discrete LQR state feedback and a
-//! steady-state Kalman predictor on the design model, behind the sensor-channel filters.
+//! steady-state Kalman predictor on the estimator's model (the design model with its pendulums
+//! damped to at least `[design] slosh_estimate_damping`, `estimator_model`), behind the
+//! sensor-channel filters.
 //!
 //! The design model is discretized by ZOH at the controller period. With `x` the design states
 //! (deviations from the reference flight), the controller fc-core runs is, per tick k:
@@ -86,9 +88,28 @@ pub struct Tuning {
     pub velocity_weight: f64,
     /// Process noise on each pendulum's velocity per sample (m/s), see `SLOSH_RATE_NOISE_M_S`.
     pub slosh_rate_noise_m_s: f64,
+    /// Least damping ratio of the pendulums in the estimator's model (`estimator_model`;
+    /// `[design] slosh_estimate_damping`, 0 keeps the plant's own).
+    pub slosh_estimate_damping: f64,
 }
 
-/// Designs the LQG of a plane.
+/// The estimator's model: the design model with each pendulum's own damping term raised to
+/// `least_damping` times its critical value where it is lower. The controller carries this
+/// model's copy of the pendulums; a copy as lightly damped as an unbaffled tank (0.0003) swings
+/// the controller's phase by 100-170 deg across the pendulum's dispersed frequency band, so a
+/// pendulum 5 % off its design frequency meets the opposite phase; a damped copy spreads that swing
+/// over the band.
+pub fn estimator_model(design: &Lti, least_damping: f64) -> Lti {
+    let mut m = design.clone();
+    for i in design.oscillators(|s| matches!(s, Signal::Slosh { .. })) {
+        let omega_rad_s = (-m.a[(i + 1, i)]).max(0.0).sqrt();
+        m.a[(i + 1, i + 1)] = m.a[(i + 1, i + 1)].min(-2.0 * least_damping * omega_rad_s);
+    }
+    m
+}
+
+/// Designs the LQG of a plane: the LQR on the design model, the Kalman predictor on the
+/// estimator's model (`estimator_model`).
 pub fn design(
     plane: &PlaneLoop,
     dt: f64,
@@ -99,8 +120,6 @@ pub fn design(
     let field = |e: LtiError| SynthError::Field("design model".into(), e.to_string());
     let d = c2d(&plane.design, dt, 0).map_err(field)?;
     let n = d.order();
-    let bu = d.b.columns(0, 1).into_owned();
-    let bw = d.b.columns(1, 1).into_owned();
     let mut q = DMatrix::zeros(n, n);
     for (i, s) in d.states.iter().enumerate() {
         match s {
@@ -111,9 +130,12 @@ pub fn design(
         }
     }
     let r = DMatrix::from_element(1, 1, tuning.rho / (DELTA_SCALE_RAD * DELTA_SCALE_RAD));
-    let k = dlqr_gain(&d.a, &bu, &q, &r).map_err(|e| SynthError::Field("LQR".into(), e.to_string()))?;
-    let mut w = &bw * bw.transpose() * WIND_ALPHA_RAD.powi(2) + &bu * bu.transpose() * COMMAND_NOISE_RAD.powi(2);
-    for (i, s) in d.states.iter().enumerate() {
+    let k = dlqr_gain(&d.a, &d.b.columns(0, 1).into_owned(), &q, &r)
+        .map_err(|e| SynthError::Field("LQR".into(), e.to_string()))?;
+    let e = c2d(&estimator_model(&plane.design, tuning.slosh_estimate_damping), dt, 0).map_err(field)?;
+    let (bu, bw) = (e.b.columns(0, 1).into_owned(), e.b.columns(1, 1));
+    let mut w = bw * bw.transpose() * WIND_ALPHA_RAD.powi(2) + &bu * bu.transpose() * COMMAND_NOISE_RAD.powi(2);
+    for (i, s) in e.states.iter().enumerate() {
         if matches!(s, Signal::Slosh { rate: true, .. }) {
             w[(i, i)] += tuning.slosh_rate_noise_m_s.powi(2);
         }
@@ -123,19 +145,18 @@ pub fn design(
         noise.attitude_rad.max(1e-6).powi(2) * s2,
         noise.rate_rad_s.max(1e-6).powi(2) * s2,
     ]));
-    let c = d.c.clone();
-    let l = dkalman_gain(&d.a, &c, &w, &rn).map_err(|e| SynthError::Field("Kalman filter".into(), e.to_string()))?;
+    let l = dkalman_gain(&e.a, &e.c, &w, &rn).map_err(|e| SynthError::Field("Kalman filter".into(), e.to_string()))?;
     Ok(PlaneController {
-        a: d.a,
+        d: e.d.columns(0, 1).into_owned(),
+        a: e.a,
         b: bu,
-        c,
-        d: d.d.columns(0, 1).into_owned(),
+        c: e.c,
         k,
         l,
         filters,
         y_ref: [0.0; 2],
         u_ref: 0.0,
-        states: d.states,
+        states: e.states,
     })
 }
 

@@ -3,14 +3,15 @@
 //!
 //! Per point, LQG designs over a grid of tunings (`RHO_GRID` x `MEASUREMENT_SCALES`, at the first
 //! of `SLOSH_RATE_NOISES_M_S` that meets the targets) are each verified on the full plant. The
-//! tuning path along the schedule is then chosen by dynamic programming: among the designs that meet every target, the path with the least change of
-//! tuning (in decades) from point to point, so that neighbouring controllers are alike and their
-//! interpolation is sound; a point with no design that meets its targets takes its best (largest
-//! worst slack) and is reported. Each midpoint's plant is linearized at the midpoint time and
-//! verified with the elementwise interpolation of its two neighbours. Each point also gets the
-//! classical PD baseline with the same filters (`classical`), verified the same way. With
-//! `Method::Classical` the points are the searched PD designs instead (`design_classical`), and
-//! the midpoints are verified the same way (`finish`).
+//! tuning path along the schedule is then chosen by dynamic programming: among the designs that
+//! meet every target, the path with the least change of tuning (in decades) from point to point,
+//! so that neighbouring controllers are alike and their interpolation is sound; a point with no
+//! design that meets its targets takes its best (largest worst slack) and is reported. Each
+//! midpoint's plant is linearized at the midpoint time and verified with the elementwise
+//! interpolation of its two neighbours. Each point also gets the classical PD baseline with the
+//! same filters (`classical`), verified the same way. With `Method::Classical` the points are the
+//! searched PD designs instead (`design_classical`), and the midpoints are verified the same way
+//! (`finish`).
 
 use super::classical::{self, Cases, Classical, Knobs, Pd};
 use super::lqg::{self, Noise, PlaneController, Tuning};
@@ -162,13 +163,15 @@ pub fn notched_frequencies(loops: &[PlaneLoop], notched: usize) -> Result<Vec<Ve
 /// What a schedule point's design starts from besides its loop: its flight time, the measurements
 /// and command on the reference flight, the notched modes' frequencies there and at its
 /// neighbours (`notched_frequencies`) and the bending frequency's dispersion (its extreme
-/// factors), which make its filters.
+/// factors), which make its filters; and the estimator's least pendulum damping.
 #[derive(Debug, Clone)]
 pub struct PointSpec {
     pub time_s: f64,
     pub reference: ([f64; 2], f64),
     pub bending_rad_s: Vec<Vec<f64>>,
     pub bending_spread: [f64; 2],
+    /// `[design] slosh_estimate_damping` (`lqg::estimator_model`).
+    pub slosh_estimate_damping: f64,
 }
 
 impl PointSpec {
@@ -184,7 +187,7 @@ impl PointSpec {
 /// (`REFINEMENTS` times, each a finer step in both knobs).
 fn candidates(
     plane: &PlaneLoop,
-    filters: &[Vec<Biquad>; 2],
+    (filters, slosh_estimate_damping): (&[Vec<Biquad>; 2], f64),
     dt: f64,
     noise: Noise,
     targets: &Targets,
@@ -192,7 +195,8 @@ fn candidates(
     let grid: Vec<(f64, f64)> =
         MEASUREMENT_SCALES.iter().flat_map(|&m| RHO_GRID.iter().map(move |&r| (r, m))).collect();
     let mut all = Vec::new();
-    for &pendulum in &SLOSH_RATE_NOISES_M_S {
+    for &noise_m_s in &SLOSH_RATE_NOISES_M_S {
+        let pendulum = Pendulums { rate_noise_m_s: noise_m_s, estimate_damping: slosh_estimate_damping };
         let mut out = designs(plane, filters, dt, noise, targets, &grid, pendulum)?;
         for round in 0..REFINEMENTS as u32 {
             if out.iter().any(|c| c.2.violations.is_empty()) {
@@ -239,6 +243,14 @@ pub const REFINEMENTS: usize = 3;
 /// Refinements of the points beside midpoints that still miss a target after the repair.
 pub const MIDPOINT_REFINEMENTS: usize = 2;
 
+/// How a point's estimator treats the pendulums: the process noise on their velocities and their
+/// least damping in its model.
+#[derive(Debug, Clone, Copy)]
+struct Pendulums {
+    rate_noise_m_s: f64,
+    estimate_damping: f64,
+}
+
 /// The designs of the given (rho, measurement scale) pairs that can be made, verified; or, when
 /// none can, the first reason.
 fn designs(
@@ -248,12 +260,18 @@ fn designs(
     noise: Noise,
     targets: &Targets,
     tunings: &[(f64, f64)],
-    slosh_rate_noise_m_s: f64,
+    pendulums: Pendulums,
 ) -> Result<Vec<Candidate>, String> {
     let mut out = Vec::new();
     let mut first_error = None;
     for &(rho, measurement_scale) in tunings {
-        let tuning = Tuning { rho, measurement_scale, velocity_weight: VELOCITY_WEIGHT, slosh_rate_noise_m_s };
+        let tuning = Tuning {
+            rho,
+            measurement_scale,
+            velocity_weight: VELOCITY_WEIGHT,
+            slosh_rate_noise_m_s: pendulums.rate_noise_m_s,
+            slosh_estimate_damping: pendulums.estimate_damping,
+        };
         let made = lqg::design(plane, dt, tuning, noise, filters.clone()).map_err(|e| e.to_string()).and_then(|c| {
             let m = c.lti(dt).and_then(|k| verify(plane, &k, dt, targets)).map_err(|e| e.to_string())?;
             Ok((tuning, c, m))
@@ -397,7 +415,7 @@ pub fn design(
     let mut all: Vec<Vec<Candidate>> = (0..n)
         .into_par_iter()
         .map(|i| {
-            candidates(&loops[i], &filters[i], dt, noise, targets)
+            candidates(&loops[i], (&filters[i], specs[i].slosh_estimate_damping), dt, noise, targets)
                 .map_err(|e| format!("t = {} s: no tuning gives a design ({e})", times_s[i]))
         })
         .collect::<Result<_, _>>()?;
@@ -416,8 +434,11 @@ pub fn design(
             .map(|&p| {
                 let chosen = &all[p][path[p]].0;
                 let tunings = near(chosen, round + 1);
-                let pendulum = chosen.slosh_rate_noise_m_s;
-                (p, designs(&loops[p], &filters[p], dt, noise, targets, &tunings, pendulum).unwrap_or_default())
+                let pendulums = Pendulums {
+                    rate_noise_m_s: chosen.slosh_rate_noise_m_s,
+                    estimate_damping: chosen.slosh_estimate_damping,
+                };
+                (p, designs(&loops[p], &filters[p], dt, noise, targets, &tunings, pendulums).unwrap_or_default())
             })
             .collect();
         for (p, c) in added {

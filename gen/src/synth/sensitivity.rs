@@ -61,12 +61,7 @@ fn perturb_compliant(p: &mut Lti, parameter: Parameter, factor: f64, g: usize, n
 pub fn perturb(plant: &Lti, parameter: Parameter, factor: f64) -> Lti {
     let mut p = plant.clone();
     let n = p.order();
-    // Oscillator pairs (coordinate, its rate) of a kind.
-    let pairs = |kind: fn(&Signal) -> bool| -> Vec<usize> {
-        (0..n.saturating_sub(1))
-            .filter(|&i| kind(&plant.states[i]) && plant.states[i].rate().as_ref() == Some(&plant.states[i + 1]))
-            .collect()
-    };
+    let pairs = |kind: fn(&Signal) -> bool| plant.oscillators(kind);
     let bending = |s: &Signal| matches!(s, Signal::Bending { .. });
     let slosh = |s: &Signal| matches!(s, Signal::Slosh { .. });
     match parameter {

@@ -474,6 +474,15 @@ pub struct Design {
     /// dispersion, so that it stays gain-stabilized in every dispersed vehicle.
     #[serde(default = "default_notched")]
     pub notched_bending_modes: usize,
+    /// Least damping ratio of the slosh pendulums in the LQG estimator's model (default 0.03; 0
+    /// keeps the tanks' own): a lightly damped copy of a pendulum in the controller makes its
+    /// phase swing across the pendulum's dispersed frequency band (docs/design.md).
+    #[serde(default = "default_slosh_estimate_damping")]
+    pub slosh_estimate_damping: f64,
+}
+
+fn default_slosh_estimate_damping() -> f64 {
+    0.03
 }
 
 fn default_notched() -> usize {
@@ -515,6 +524,7 @@ impl Default for Design {
             dispersed_flex_attenuation_db: default_dispersed_gm(),
             dispersed_flex_phase_margin_deg: default_dispersed_pm(),
             notched_bending_modes: default_notched(),
+            slosh_estimate_damping: default_slosh_estimate_damping(),
         }
     }
 }

@@ -444,6 +444,7 @@ pub(super) fn check(v: &Vehicle, thrust_tables: &[Option<Table>], text: &str) ->
             ),
         ));
     }
+    c.fraction("design.slosh_estimate_damping", d.slosh_estimate_damping)?;
     let pendulums: usize = s.tanks.iter().map(|t| t.slosh_harmonics.unwrap_or(1)).sum();
     if pendulums > crate::dynamics::MAX_PENDULUMS {
         return Err(c.err(
