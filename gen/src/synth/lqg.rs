@@ -95,10 +95,10 @@ pub struct Tuning {
 
 /// The estimator's model: the design model with each pendulum's own damping term raised to
 /// `least_damping` times its critical value where it is lower. The controller carries this
-/// model's copy of the pendulums; a copy as lightly damped as an unbaffled tank (0.0003) swings
-/// the controller's phase by 100-170 deg across the pendulum's dispersed frequency band, so a
-/// pendulum 5 % off its design frequency meets the opposite phase; a damped copy spreads that swing
-/// over the band.
+/// model's copy of the pendulums; a copy as lightly damped as an unbaffled tank (0.0003) turns
+/// the controller's phase by up to 80-180 deg within 5 % of frequency inside the pendulum's
+/// dispersed band (the example at max q, docs/design.md), so a pendulum a few percent off its
+/// design frequency meets another phase; a damped copy spreads that turn over the band.
 pub fn estimator_model(design: &Lti, least_damping: f64) -> Lti {
     let mut m = design.clone();
     for i in design.oscillators(|s| matches!(s, Signal::Slosh { .. })) {
