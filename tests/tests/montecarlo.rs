@@ -222,14 +222,20 @@ fn dispersed_copy(dir: &Path, edits: &[(&str, &str)]) -> PathBuf {
 /// The example's bending-frequency dispersion, and its modal damping's.
 const BENDING: &str = "bending_frequency = { distribution = \"uniform\", low = 0.8, high = 1.2 }";
 const DAMPING: &str = "modal_damping = { distribution = \"uniform\", low = 0.5, high = 1.0 }";
+/// The example's wind-speed dispersion, and the same below 80 % of the design wind: the
+/// example's campaign exceeds the angle-of-attack limit at 90 % of it or more (docs/montecarlo.md),
+/// which the tests of the flexible response keep out of their draws.
+const WIND: &str = "wind_speed = { distribution = \"uniform\", low = 0.0, high = 1.0 }";
+const CALMER_WIND: &str = "wind_speed = { distribution = \"uniform\", low = 0.0, high = 0.8 }";
 
 #[test]
 fn a_bad_dispersion_fails_runs_and_heads_the_ranking() {
     let dir = tempfile::tempdir().unwrap();
     // The example with its bending frequencies dispersed down to half: the draws below 0.6 lose
-    // the vehicle (measured on the example's tables: 3 of these 24).
+    // the vehicle (measured on the example's tables: 2 of these 24, 3 before the damped pendulum
+    // copy and the calmer wind).
     let bad = "bending_frequency = { distribution = \"uniform\", low = 0.5, high = 1.0 }";
-    let vehicle = dispersed_copy(dir.path(), &[(BENDING, bad)]);
+    let vehicle = dispersed_copy(dir.path(), &[(BENDING, bad), (WIND, CALMER_WIND)]);
     let out_dir = dir.path().join("campaign");
     let out = campaign(&vehicle, "24", &out_dir, &["--json"]);
     let stderr = String::from_utf8_lossy(&out.stderr);
@@ -237,7 +243,7 @@ fn a_bad_dispersion_fails_runs_and_heads_the_ranking() {
     assert!(stderr.contains("runs failed") && stderr.contains("--allow-failures"), "{stderr}");
     let summary: serde_json::Value = serde_json::from_str(&read(&out_dir, "summary.json")).unwrap();
     let failed = summary["failed"].as_u64().unwrap();
-    assert!((2..=20).contains(&failed), "{failed} of 24 failed");
+    assert!((1..=20).contains(&failed), "{failed} of 24 failed");
     assert_eq!(summary["ranked_against"], "failure");
     assert_eq!(summary["ranking"][0]["parameter"], "bending_frequency", "{}", summary["ranking"]);
     assert!(summary["ranking"][0]["correlation"].as_f64().unwrap() < -0.3, "{}", summary["ranking"]);
@@ -254,7 +260,8 @@ fn a_bad_dispersion_fails_runs_and_heads_the_ranking() {
 /// at half): the one-notch tables fail runs on bending mode 2 ringing, each flown again without
 /// the free play and friction and ringing nowhere there (the free play's cycle); the example's
 /// tables, whose second notch gain-stabilizes mode 2 over its dispersed band, fly the same draws
-/// without a ringing call. Measured: 4 of the 24 ring with one notch.
+/// without a ringing call. Measured: 5 of the 24 ring with one notch (4 before the damped pendulum
+/// copy and the calmer wind).
 #[test]
 fn the_free_play_rings_a_soft_corner_with_one_notch_and_not_with_two() {
     let dir = tempfile::tempdir().unwrap();
@@ -263,6 +270,7 @@ fn the_free_play_rings_a_soft_corner_with_one_notch_and_not_with_two() {
         &[
             (BENDING, "bending_frequency = { distribution = \"uniform\", low = 0.8, high = 0.84 }"),
             (DAMPING, "modal_damping = { distribution = \"uniform\", low = 0.5, high = 0.55 }"),
+            (WIND, CALMER_WIND),
         ],
     );
     let one = dir.path().join("one-notch");
