@@ -134,9 +134,7 @@ impl LoopsReport {
             let loops = views.iter().filter(|v| v.free_play.iter().any(|b| b.nearest_mode == mode)).count();
             // "lo-hi" at the given decimals, one figure where both print alike.
             let range = |values: Vec<f64>, decimals: usize| {
-                let [lo, hi] =
-                    values.iter().fold([f64::INFINITY, f64::NEG_INFINITY], |[lo, hi], &v| [lo.min(v), hi.max(v)]);
-                let (lo, hi) = (format!("{lo:.decimals$}"), format!("{hi:.decimals$}"));
+                let [lo, hi] = crate::stats::extent(values).map(|v| format!("{v:.decimals$}"));
                 if lo == hi { lo } else { format!("{lo}-{hi}") }
             };
             let fractions = range(bands.iter().flat_map(|b| b.linkage_fraction).map(|f| 100.0 * f).collect(), 0);
@@ -364,17 +362,11 @@ pub fn synthesize(model: &Model, loops: Loops, method: Method, progress: Progres
             .iter()
             .zip(bending)
             .zip(&loops.references[p])
-            .map(|((&t, bending_rad_s), &reference)| PointSpec {
-                time_s: t,
-                reference,
-                bending_rad_s,
-                bending_spread,
-                slosh_estimate_damping: d.slosh_estimate_damping,
-            })
+            .map(|((&t, bending_rad_s), &reference)| PointSpec { time_s: t, reference, bending_rad_s, bending_spread })
             .collect();
         let (points, mids) = (&loops.points[p], &loops.midpoints[p]);
         let schedule = match method {
-            Method::Lqg => schedule::design(points, mids, &specs, dt, noise, &targets),
+            Method::Lqg => schedule::design(points, mids, &specs, dt, noise, &targets, d.slosh_estimate_damping),
             Method::Classical => schedule::design_classical(
                 points,
                 mids,

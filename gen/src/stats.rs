@@ -1,5 +1,5 @@
 //! Sample statistics shared by the design's Monte Carlo and the flight campaigns: rank
-//! (Spearman) correlation and percentiles. A dozen lines each; no statistics crate is needed for
+//! (Spearman) correlation, percentiles and extents. A dozen lines each; no statistics crate is needed for
 //! them.
 
 /// Ranks of a sample (ties share their mean rank).
@@ -40,6 +40,11 @@ pub fn percentile(v: &[f64], p: f64) -> Option<f64> {
     s.sort_by(f64::total_cmp);
     let rank = ((p / 100.0) * s.len() as f64).ceil() as usize;
     s.get(rank.clamp(1, s.len().max(1)) - 1).copied()
+}
+
+/// The smallest and the largest value, `[inf, -inf]` for an empty sample.
+pub fn extent(v: impl IntoIterator<Item = f64>) -> [f64; 2] {
+    v.into_iter().fold([f64::INFINITY, f64::NEG_INFINITY], |[lo, hi], x| [lo.min(x), hi.max(x)])
 }
 
 #[cfg(test)]

@@ -291,13 +291,7 @@ fn the_classical_controller_is_the_pd_one_tick_late() {
 
 /// A schedule point's notched frequencies with the default bending dispersion.
 fn point(bending_rad_s: Vec<Vec<f64>>) -> schedule::PointSpec {
-    schedule::PointSpec {
-        time_s: 100.0,
-        reference: ([0.0; 2], 0.0),
-        bending_rad_s,
-        bending_spread: [0.8, 1.2],
-        slosh_estimate_damping: 0.0,
-    }
+    schedule::PointSpec { time_s: 100.0, reference: ([0.0; 2], 0.0), bending_rad_s, bending_spread: [0.8, 1.2] }
 }
 
 /// The shaping section at its centre w: `r^2 (wz^2 - w^2 + 2j z wz w) / (wp^2 - w^2 + 2j z wp w)`

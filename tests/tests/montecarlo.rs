@@ -243,7 +243,7 @@ fn a_bad_dispersion_fails_runs_and_heads_the_ranking() {
     assert!(stderr.contains("runs failed") && stderr.contains("--allow-failures"), "{stderr}");
     let summary: serde_json::Value = serde_json::from_str(&read(&out_dir, "summary.json")).unwrap();
     let failed = summary["failed"].as_u64().unwrap();
-    assert!((1..=20).contains(&failed), "{failed} of 24 failed");
+    assert!((2..=20).contains(&failed), "{failed} of 24 failed");
     assert_eq!(summary["ranked_against"], "failure");
     assert_eq!(summary["ranking"][0]["parameter"], "bending_frequency", "{}", summary["ranking"]);
     assert!(summary["ranking"][0]["correlation"].as_f64().unwrap() < -0.3, "{}", summary["ranking"]);

@@ -163,15 +163,13 @@ pub fn notched_frequencies(loops: &[PlaneLoop], notched: usize) -> Result<Vec<Ve
 /// What a schedule point's design starts from besides its loop: its flight time, the measurements
 /// and command on the reference flight, the notched modes' frequencies there and at its
 /// neighbours (`notched_frequencies`) and the bending frequency's dispersion (its extreme
-/// factors), which make its filters; and the estimator's least pendulum damping.
+/// factors), which make its filters.
 #[derive(Debug, Clone)]
 pub struct PointSpec {
     pub time_s: f64,
     pub reference: ([f64; 2], f64),
     pub bending_rad_s: Vec<Vec<f64>>,
     pub bending_spread: [f64; 2],
-    /// `[design] slosh_estimate_damping` (`lqg::estimator_model`).
-    pub slosh_estimate_damping: f64,
 }
 
 impl PointSpec {
@@ -181,16 +179,16 @@ impl PointSpec {
     }
 }
 
-/// Every candidate design at one point, verified.
 /// Every candidate design at one point, verified; or, when none can be made, the first reason.
 /// Where no design of the grid meets the targets, the grid is refined around the best one
 /// (`REFINEMENTS` times, each a finer step in both knobs).
 fn candidates(
     plane: &PlaneLoop,
-    (filters, slosh_estimate_damping): (&[Vec<Biquad>; 2], f64),
+    filters: &[Vec<Biquad>; 2],
     dt: f64,
     noise: Noise,
     targets: &Targets,
+    slosh_estimate_damping: f64,
 ) -> Result<Vec<Candidate>, String> {
     let grid: Vec<(f64, f64)> =
         MEASUREMENT_SCALES.iter().flat_map(|&m| RHO_GRID.iter().map(move |&r| (r, m))).collect();
@@ -400,7 +398,8 @@ fn distance(a: &Tuning, b: &Tuning) -> f64 {
 }
 
 /// Designs one plane's schedule. `loops` and `specs` are at the schedule times, `mid_loops` at
-/// the midpoints.
+/// the midpoints; `slosh_estimate_damping` is the estimator's least pendulum damping
+/// (`lqg::estimator_model`).
 pub fn design(
     loops: &[PlaneLoop],
     mid_loops: &[PlaneLoop],
@@ -408,6 +407,7 @@ pub fn design(
     dt: f64,
     noise: Noise,
     targets: &Targets,
+    slosh_estimate_damping: f64,
 ) -> Result<PlaneSchedule, String> {
     let n = loops.len();
     let times_s: Vec<f64> = specs.iter().map(|p| p.time_s).collect();
@@ -415,7 +415,7 @@ pub fn design(
     let mut all: Vec<Vec<Candidate>> = (0..n)
         .into_par_iter()
         .map(|i| {
-            candidates(&loops[i], (&filters[i], specs[i].slosh_estimate_damping), dt, noise, targets)
+            candidates(&loops[i], &filters[i], dt, noise, targets, slosh_estimate_damping)
                 .map_err(|e| format!("t = {} s: no tuning gives a design ({e})", times_s[i]))
         })
         .collect::<Result<_, _>>()?;

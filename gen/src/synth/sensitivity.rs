@@ -61,33 +61,32 @@ fn perturb_compliant(p: &mut Lti, parameter: Parameter, factor: f64, g: usize, n
 pub fn perturb(plant: &Lti, parameter: Parameter, factor: f64) -> Lti {
     let mut p = plant.clone();
     let n = p.order();
-    let pairs = |kind: fn(&Signal) -> bool| plant.oscillators(kind);
     let bending = |s: &Signal| matches!(s, Signal::Bending { .. });
     let slosh = |s: &Signal| matches!(s, Signal::Slosh { .. });
     match parameter {
         Parameter::BendingFrequency => {
-            for i in pairs(bending) {
+            for i in plant.oscillators(bending) {
                 p.a[(i + 1, i)] *= factor * factor;
             }
         }
         Parameter::ModalDamping => {
-            for i in pairs(bending) {
+            for i in plant.oscillators(bending) {
                 p.a[(i + 1, i + 1)] *= factor;
             }
         }
         Parameter::SloshFrequency => {
-            for i in pairs(slosh) {
+            for i in plant.oscillators(slosh) {
                 p.a[(i + 1, i)] *= factor * factor;
             }
         }
         Parameter::SloshDamping => {
-            for i in pairs(slosh) {
+            for i in plant.oscillators(slosh) {
                 p.a[(i + 1, i + 1)] *= factor;
             }
         }
         Parameter::SloshMass | Parameter::Inertia | Parameter::CnAlpha | Parameter::CenterOfPressure => {}
         Parameter::ActuatorBandwidth | Parameter::Thrust => {
-            for g in pairs(|s| matches!(s, Signal::Gimbal { .. })) {
+            for g in plant.oscillators(|s| matches!(s, Signal::Gimbal { .. })) {
                 let nozzle = match &plant.states[g] {
                     Signal::Gimbal { plane, engine, .. } => {
                         let of = Signal::Nozzle { plane: *plane, engine: engine.clone(), rate: false };
@@ -276,9 +275,7 @@ pub fn beyond_any_design(cases: &[Sensitivity]) -> Vec<BeyondExtreme> {
             let tried: Vec<&Sensitivity> =
                 cases.iter().filter(|c| c.parameter == parameter && c.factor == value).collect();
             let beyond: Vec<&Sensitivity> = tried.iter().copied().filter(|c| c.beyond_any_design.is_some()).collect();
-            let times_s = beyond
-                .iter()
-                .fold([f64::INFINITY, f64::NEG_INFINITY], |[lo, hi], c| [lo.min(c.time_s), hi.max(c.time_s)]);
+            let times_s = crate::stats::extent(beyond.iter().map(|c| c.time_s));
             let worst = beyond[0];
             let limit = worst.beyond_any_design.as_ref().map_or_else(String::new, Beyond::limit);
             BeyondExtreme {
