@@ -68,6 +68,8 @@ pub struct Sensing {
     pub faults: u32,
     /// The gyro to measure with, if the frame can be flown.
     pub gyro: Option<usize>,
+    /// Bit i: gyro i is usable and not outvoted (what a blend of gyros may measure with).
+    pub good: u8,
 }
 
 /// One gyro's record.
@@ -231,7 +233,7 @@ impl Monitor {
             }
         }
         // Score, fail, select.
-        let mut gyro = None;
+        let (mut gyro, mut good) = (None, 0u8);
         for (i, g) in self.gyros.iter_mut().enumerate() {
             let bit = 1u8 << i;
             if self.used & bit == 0 || self.failed & bit != 0 {
@@ -242,8 +244,9 @@ impl Monitor {
             g.score = if ok && !out { g.score.saturating_sub(1) } else { g.score.saturating_add(1) };
             if g.score >= FAIL_SCORE {
                 self.failed |= bit;
-            } else if ok && !out && gyro.is_none() {
-                gyro = Some(i);
+            } else if ok && !out {
+                gyro = gyro.or(Some(i));
+                good |= bit;
             }
         }
         if self.failed != 0 {
@@ -252,7 +255,7 @@ impl Monitor {
         if gyro.is_none() {
             faults |= fault::SENSOR_MISSING;
         }
-        Sensing { faults, gyro: if ins_ok { gyro } else { None } }
+        Sensing { faults, gyro: if ins_ok { gyro } else { None }, good }
     }
 }
 
@@ -280,11 +283,12 @@ mod tests {
     fn the_gyro_far_from_the_prediction_is_outvoted_then_failed() {
         let mut m = Monitor::new(10_000, 0b11);
         for k in 0..5 {
-            assert_eq!(m.sensors(&frame(k, [0.01, 0.011]), || [0.01, 0.0]), Sensing { faults: 0, gyro: Some(0) });
+            let both = Sensing { faults: 0, gyro: Some(0), good: 0b11 };
+            assert_eq!(m.sensors(&frame(k, [0.01, 0.011]), || [0.01, 0.0]), both);
         }
         for k in 5..5 + u32::from(FAIL_SCORE) {
             let s = m.sensors(&frame(k, [0.3, 0.011]), || [0.01, 0.0]);
-            assert_eq!(s.gyro, Some(1), "frame {k}");
+            assert_eq!((s.gyro, s.good), (Some(1), 0b10), "frame {k}");
             assert_eq!(s.faults, if k == 4 + u32::from(FAIL_SCORE) { fault::GYRO_FAILED } else { 0 }, "frame {k}");
         }
         assert_eq!(m.failed, 0b01);
@@ -346,7 +350,7 @@ mod tests {
         f.valid = valid::INS;
         assert_eq!(
             m.sensors(&f, || [0.0; 2]),
-            Sensing { faults: fault::GYRO_FAILED | fault::SENSOR_MISSING, gyro: None }
+            Sensing { faults: fault::GYRO_FAILED | fault::SENSOR_MISSING, gyro: None, good: 0 }
         );
     }
 }

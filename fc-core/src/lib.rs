@@ -54,4 +54,4 @@ pub mod tick;
 pub mod view;
 
 /// Version of the controller table format this build reads; `gen` writes the same number.
-pub const TABLE_FORMAT_VERSION: u16 = 2;
+pub const TABLE_FORMAT_VERSION: u16 = 3;

@@ -10,6 +10,8 @@ use serde::{Deserialize, Serialize};
 
 /// Most sensors of each kind a frame carries.
 pub const MAX_GYROS: usize = 4;
+/// `Telemetry::gyro` when the tick measured with the tables' blend of several gyros.
+pub const GYRO_BLEND: u8 = 0xFE;
 pub const MAX_ACCELEROMETERS: usize = 2;
 /// Most gimballed engines a command drives.
 pub const MAX_ENGINES: usize = 2;
@@ -132,7 +134,8 @@ pub struct Telemetry {
     pub command_rad: [f32; 2],
     /// Per plane and channel, the estimator's innovation (measured minus predicted).
     pub innovation: [[f32; 2]; 2],
-    /// The frame's gyro the tick measured with (`u8::MAX`: none).
+    /// The frame's gyro the tick measured with (`u8::MAX`: none; `GYRO_BLEND`: the tables'
+    /// blend of several).
     pub gyro: u8,
     /// The identity of the tables flown (`table::Table::crc`).
     pub tables_crc: u32,

@@ -17,7 +17,7 @@
 
 use crate::filter::Coefficients;
 use crate::frame::crc32;
-use crate::msg::MAX_ENGINES;
+use crate::msg::{MAX_ENGINES, MAX_GYROS};
 use crate::view::{Layout, PointView, floats};
 use serde::{Deserialize, Serialize};
 
@@ -42,7 +42,7 @@ pub const MAX_NAME: usize = 32;
 /// written for another layout is refused even when its version number was not bumped.
 pub const SCHEMA: &str = "header{magic[4],version:u16,schema_hash:u32,vehicle:str32,points:u16,states:u8,\
 sections:u8,program:u16,rate_hz:f32,valid_s[2]:f32,gyros:u8,payload_len:u32};limits{gimbal_rad:f32,\
-gimbal_rate_rad_s:f32,engines:u8};program[]{time_s:f32,elevation_rad:f32};point[]{time_s:f32,plane[2]{a[n*n],\
+gimbal_rate_rad_s:f32,engines:u8};program[]{time_s:f32,elevation_rad:f32};point[]{time_s:f32,gyro_weights[4]:f32,plane[2]{a[n*n],\
 b[n],c[2n],d[2],k[n],l[2n],filters[2][]{b[3],a[2]},y_ref[2],u_ref}};crc32";
 
 /// FNV-1a, 32 bit. Evaluated at compile time only: an index out of range is a build error.
@@ -98,6 +98,9 @@ pub enum TableError {
     ProgramShort,
     /// The gyro mask names no gyro, or one beyond `msg::MAX_GYROS`.
     BadGyros,
+    /// A point's gyro blend weighs a gyro outside the mask, a weight lies outside [0, 1], or
+    /// the weights do not add up to 1 (within `BLEND_SUM_TOLERANCE`).
+    BadBlend,
 }
 
 /// Largest gimbal limit a table may carry, rad (28.6 deg: beyond any gimballed engine).
@@ -109,12 +112,19 @@ pub const MAX_GIMBAL_RATE_RAD_S: f32 = 3.0;
 #[allow(clippy::arithmetic_side_effects)]
 const ENGINE_BITS: u8 = ((1u16 << MAX_ENGINES) - 1) as u8;
 
+/// How far a point's gyro weights may add up away from 1: a blend passes the rigid body rate
+/// with unit gain (f32 rounding of weights that add up to 1 in f64 stays far below this).
+pub const BLEND_SUM_TOLERANCE: f32 = 1e-4;
+
+/// The blend of a table whose design measures with the preferred gyro alone.
+pub const FIRST_GYRO: [f32; MAX_GYROS] = [1.0, 0.0, 0.0, 0.0];
+
 /// The controller rates a table may run at, Hz.
 pub const RATE_RANGE_HZ: (f32, f32) = (1.0, 10_000.0);
 
 impl TableError {
     /// Every error, in the order of their codes.
-    pub const ALL: [Self; 17] = [
+    pub const ALL: [Self; 18] = [
         Self::Truncated,
         Self::BadMagic,
         Self::BadVersion,
@@ -132,6 +142,7 @@ impl TableError {
         Self::BadRange,
         Self::ProgramShort,
         Self::BadGyros,
+        Self::BadBlend,
     ];
 
     /// The error with this code (what a flight processor reports over its link).
@@ -158,6 +169,7 @@ impl TableError {
             Self::BadRange => 15,
             Self::ProgramShort => 16,
             Self::BadGyros => 17,
+            Self::BadBlend => 18,
         }
     }
 }
@@ -227,6 +239,10 @@ pub struct PlaneGains {
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct Point {
     pub time_s: f32,
+    /// The rate measurement of both planes is `sum_i w_i * gyro_i` over the frame's gyros: a
+    /// blend of gyros at stations where a bending mode's slopes cancel, or `FIRST_GYRO`. Each
+    /// weight in [0, 1], the weights adding up to 1, none outside the header's `gyros`.
+    pub gyro_weights: [f32; MAX_GYROS],
     pub planes: [PlaneGains; PLANES],
 }
 
@@ -360,6 +376,7 @@ impl<'a> Table<'a> {
         if last < valid_to {
             return Err(TableError::ProgramShort);
         }
+        let header_gyros = header.gyros;
         let table = Self { header, limits, crc, payload, layout: Layout::new(n, s), program_at, points_at: at };
         last = f32::NEG_INFINITY;
         // The points are checked in place, as the tick reads them (`view::PointView::check`).
@@ -370,6 +387,7 @@ impl<'a> Table<'a> {
         for i in 0..p {
             let point = table.point_view(i)?;
             point.check()?;
+            point.check_blend(header_gyros)?;
             if point.time_s() <= last {
                 return Err(TableError::NotIncreasing);
             }
@@ -533,7 +551,11 @@ mod tests {
     /// What `sample` writes: `points` points with n = 3 states, a program and limits.
     fn sample_contents(points: usize) -> (Vec<Point>, [ProgramPoint; 2], Limits) {
         let pts: Vec<Point> = (0..points)
-            .map(|i| Point { time_s: i as f32 * 5.0, planes: [gains(3, i as f32), gains(3, -(i as f32))] })
+            .map(|i| Point {
+                time_s: i as f32 * 5.0,
+                gyro_weights: FIRST_GYRO,
+                planes: [gains(3, i as f32), gains(3, -(i as f32))],
+            })
             .collect();
         let program =
             [ProgramPoint { time_s: 0.0, elevation_rad: 1.57 }, ProgramPoint { time_s: 1.0, elevation_rad: 1.5 }];
@@ -594,7 +616,7 @@ mod tests {
                 .map(|i| {
                     let mut h = g.clone();
                     h.u_ref = i as f32;
-                    Point { time_s: i as f32, planes: [g.clone(), h] }
+                    Point { time_s: i as f32, gyro_weights: FIRST_GYRO, planes: [g.clone(), h] }
                 })
                 .collect();
             let program = PROGRAM;
@@ -671,7 +693,7 @@ mod tests {
                 if i == 1 {
                     g.k[1] = f32::NAN;
                 }
-                Point { time_s: i as f32, planes: [g.clone(), g] }
+                Point { time_s: i as f32, gyro_weights: FIRST_GYRO, planes: [g.clone(), g] }
             })
             .collect();
         let program = PROGRAM;
@@ -679,7 +701,8 @@ mod tests {
         let mut out = vec![0u8; 8192];
         let n = put(100.0, &limits, &program, &pts, &mut out).unwrap();
         assert_eq!(Table::load(&out[..n]).unwrap_err(), TableError::NotFinite);
-        let same_time = [0, 1].map(|_| Point { time_s: 0.0, planes: [gains(3, 0.0), gains(3, 0.0)] });
+        let same_time =
+            [0, 1].map(|_| Point { time_s: 0.0, gyro_weights: FIRST_GYRO, planes: [gains(3, 0.0), gains(3, 0.0)] });
         let n = put(100.0, &limits, &program, &same_time, &mut out).unwrap();
         assert_eq!(Table::load(&out[..n]).unwrap_err(), TableError::NotIncreasing);
         for limits in [
@@ -706,9 +729,22 @@ mod tests {
         for a in [[0.0, 1.0], [1.6, 0.5], [-1.6, 0.5]] {
             let mut g = gains(3, 0.0);
             g.filters[1] = vec![Coefficients { b: [1.0, 0.0, 0.0], a }].into_iter().collect();
-            let point = [Point { time_s: 0.0, planes: [gains(3, 0.0), g] }];
+            let point = [Point { time_s: 0.0, gyro_weights: FIRST_GYRO, planes: [gains(3, 0.0), g] }];
             let n = put(100.0, &limits, &program, &point, &mut out).unwrap();
             assert_eq!(Table::load(&out[..n]).unwrap_err(), TableError::UnstableFilter, "a = {a:?}");
+        }
+        // A gyro blend (the table's mask is gyro 0 alone): a weight on another gyro, outside
+        // [0, 1], or weights not adding up to 1; NaN is not finite.
+        for (weights, error) in [
+            ([0.5, 0.5, 0.0, 0.0], TableError::BadBlend),
+            ([1.5, 0.0, 0.0, 0.0], TableError::BadBlend),
+            ([0.9, 0.0, 0.0, 0.0], TableError::BadBlend),
+            ([-0.0, 0.0, 0.0, 0.0], TableError::BadBlend),
+            ([f32::NAN, 0.0, 0.0, 0.0], TableError::NotFinite),
+        ] {
+            let point = [Point { time_s: 0.0, gyro_weights: weights, planes: [gains(3, 0.0), gains(3, 0.0)] }];
+            let n = put(100.0, &limits, &program, &point, &mut out).unwrap();
+            assert_eq!(Table::load(&out[..n]).unwrap_err(), error, "weights {weights:?}");
         }
         // Valid times that do not increase; a program that starts after them or ends before them;
         // no gyro, or one beyond the frame's.

@@ -6,7 +6,8 @@
 //! 2. `schedule::Schedule::at`: the bracketing points, the interpolation fraction, the program's
 //!    elevation, and whether the time is one the tables are valid for (`OUT_OF_SCHEDULE`).
 //! 3. `health::Monitor::sensors`: the INS judged, the gyros voted against each other and the
-//!    estimator's predicted rate; which gyro to measure with.
+//!    estimator's predicted rate; which gyros to measure with: the tables' blend when every gyro
+//!    it weighs is good, else the preferred good gyro alone (`measured_rate`).
 //! 4. `mode::Modes::next`: which law flies (closed loop, prediction only, safe).
 //! 5. per plane, `law::Between`: attitude error against the program and rate, minus the reference
 //!    flight's, through the biquad cascades; the LQR command on the predicted state; the position
@@ -23,9 +24,10 @@ use crate::health::{Monitor, Sensing};
 use crate::law::{Between, PlaneState, limit};
 use crate::math;
 use crate::mode::{Law, Modes};
-use crate::msg::{ActuatorCommand, Mode, SensorFrame, Telemetry, fault};
+use crate::msg::{ActuatorCommand, GYRO_BLEND, Mode, SensorFrame, Telemetry, fault};
 use crate::schedule::{Place, Schedule};
 use crate::table::{MAX_STATES, MEASUREMENTS, PLANES, Table, TableError};
+use crate::view::mixed;
 
 pub use crate::health::{MAX_GAP_FRAMES, MAX_RATE_RAD_S, RESYNC_AFTER_FRAMES};
 pub use crate::mode::{RESET_WINDOW_S, RESETS_TO_LATCH};
@@ -82,6 +84,29 @@ fn attitude_error(r: [f32; 4], q: [f32; 4]) -> [f32; 3] {
     }
     let scale = 2.0 * math::atan2(norm, w) / norm;
     [v[0] * scale, v[1] * scale, v[2] * scale]
+}
+
+/// The body rates to measure with and the telemetry's gyro: the blend `weights` of the frame's
+/// gyros when each gyro it weighs is good (`good`), else gyro `fallback` alone. A blend of one
+/// gyro of weight 1 reads that gyro's bits exactly.
+fn measured_rate(frame: &SensorFrame, weights: impl Iterator<Item = f32>, good: u8, fallback: usize) -> ([f32; 3], u8) {
+    let mut rate: Option<[f32; 3]> = None;
+    let (mut weighed, mut count, mut only) = (0u8, 0u8, 0u8);
+    for ((i, w), g) in (0u8..).zip(weights).zip(frame.gyro_rad_s.iter()) {
+        if w == 0.0 {
+            continue;
+        }
+        weighed |= 1u8.checked_shl(u32::from(i)).unwrap_or(0);
+        (count, only) = (count.saturating_add(1), i);
+        rate = Some(match rate {
+            None => g.map(|x| w * x),
+            Some(r) => [r[0] + w * g[0], r[1] + w * g[1], r[2] + w * g[2]],
+        });
+    }
+    match rate {
+        Some(r) if weighed & !good == 0 => (r, if count == 1 { only } else { GYRO_BLEND }),
+        _ => (frame.gyro_rad_s.get(fallback).copied().unwrap_or_default(), u8::try_from(fallback).unwrap_or(u8::MAX)),
+    }
 }
 
 /// Whether every innovation lies inside its channel's gate.
@@ -204,20 +229,19 @@ impl<'a> Controller<'a> {
             }
             rates
         };
-        let sensing = frame.map_or(Sensing { faults: 0, gyro: None }, |f| self.monitor.sensors(f, predicted));
+        let sensing = frame.map_or(Sensing { faults: 0, gyro: None, good: 0 }, |f| self.monitor.sensors(f, predicted));
         *faults |= sensing.faults;
         let measured = match (frame, sensing.gyro) {
             (Some(f), Some(g)) => {
                 let half = 0.5 * (place.elevation_rad - core::f32::consts::FRAC_PI_2);
                 let error = attitude_error([math::cos(half), 0.0, math::sin(half), 0.0], f.attitude);
-                let rate = f.gyro_rad_s.get(g).copied().unwrap_or_default();
+                let weights = mixed(lo.gyro_weights(), hi.gyro_weights(), place.fraction);
+                let (rate, gyro) = measured_rate(f, weights, sensing.good, g);
+                self.telemetry.gyro = gyro;
                 Some([[error[1], rate[1]], [error[2], rate[2]]])
             }
             _ => None,
         };
-        if measured.is_some() {
-            self.telemetry.gyro = sensing.gyro.and_then(|g| u8::try_from(g).ok()).unwrap_or(u8::MAX);
-        }
         self.telemetry.fraction = place.fraction;
         if !place.valid {
             *faults |= fault::OUT_OF_SCHEDULE;
@@ -327,7 +351,7 @@ mod tests {
     use super::*;
     use crate::filter::Coefficients;
     use crate::msg::valid;
-    use crate::table::{Contents, Limits, PlaneGains, Point, ProgramPoint, write};
+    use crate::table::{Contents, FIRST_GYRO, Limits, PlaneGains, Point, ProgramPoint, write};
     use std::vec;
     use std::vec::Vec;
 
@@ -338,6 +362,11 @@ mod tests {
     /// A one-state table valid from 0 to 100 s: `x+ = a x + l (y_rate - x)`, command
     /// `u_ref - k x`. With l = 0 the command is `u_ref` (x = 0 forever).
     fn table(u_ref: f32, a: f32, l: f32, k: f32, gyros: u8) -> Vec<u8> {
+        blended_table(u_ref, a, l, k, gyros, FIRST_GYRO)
+    }
+
+    /// `table` measuring the rate with the blend `gyro_weights` at both points.
+    fn blended_table(u_ref: f32, a: f32, l: f32, k: f32, gyros: u8, gyro_weights: [f32; 4]) -> Vec<u8> {
         let g = PlaneGains {
             a: [a].into_iter().collect(),
             b: [0.0].into_iter().collect(),
@@ -349,7 +378,7 @@ mod tests {
             y_ref: [0.0, 0.0],
             u_ref,
         };
-        let points = [0.0f32, 100.0].map(|t| Point { time_s: t, planes: [g.clone(), g.clone()] });
+        let points = [0.0f32, 100.0].map(|t| Point { time_s: t, gyro_weights, planes: [g.clone(), g.clone()] });
         let program = [
             ProgramPoint { time_s: 0.0, elevation_rad: core::f32::consts::FRAC_PI_2 },
             ProgramPoint { time_s: 100.0, elevation_rad: core::f32::consts::FRAC_PI_2 },
@@ -639,6 +668,28 @@ mod tests {
         assert_eq!((commands[99].mode, c.telemetry().health.gyros_failed), (Mode::Degraded, 0b01));
         assert!((commands[99].gimbal_rad[0][0] + 0.02).abs() < 1e-5, "{}", commands[99].gimbal_rad[0][0]);
         assert_continuous(&commands);
+    }
+
+    /// Tables that blend two gyros measure with the blend while both are good, and with the
+    /// good one alone from the frame the other reads NaN.
+    #[test]
+    fn a_blend_of_gyros_is_measured_while_each_is_good_and_degrades_to_one() {
+        let bytes = blended_table(0.0, 0.5, 1.0, 1.0, 0b11, [0.25, 0.75, 0.0, 0.0]);
+        let mut c = Controller::new(Table::load(&bytes).unwrap()).unwrap();
+        let (fwd, aft) = (0.004f32, 0.012f32);
+        for k in 0..30 {
+            let mut f = frame(k);
+            f.valid |= valid::GYRO0 << 1;
+            f.gyro_rad_s[0] = [0.0, fwd, -fwd];
+            f.gyro_rad_s[1] = [0.0, if k >= 20 { f32::NAN } else { aft }, -aft];
+            c.tick(&f);
+            let t = *c.telemetry();
+            let (want, gyro) = if k >= 20 { (fwd, 0) } else { (0.25 * fwd + 0.75 * aft, GYRO_BLEND) };
+            assert_eq!((t.measured[0][1], t.gyro), (want, gyro), "frame {k}");
+            if k < 20 {
+                assert_eq!(t.measured[1][1], -want, "frame {k}");
+            }
+        }
     }
 
     #[test]

@@ -13,7 +13,8 @@
 //! point into a `Point` put 6.5 KiB on the stack, nested, and made the boot's stack bound 17 KiB.
 
 use crate::filter::Coefficients;
-use crate::table::{MEASUREMENTS, PLANES, TableError};
+use crate::msg::MAX_GYROS;
+use crate::table::{BLEND_SUM_TOLERANCE, MEASUREMENTS, PLANES, TableError};
 
 /// Bytes of the varint that postcard writes for a length.
 const fn varint_len(mut v: usize) -> usize {
@@ -28,6 +29,8 @@ const fn varint_len(mut v: usize) -> usize {
 /// Bytes of an `f32` and of a biquad section (`b0 b1 b2 a1 a2`).
 const F32: usize = 4;
 const SECTION: usize = 5 * F32;
+/// Bytes of a point's record before its planes: its time and its gyro weights.
+const POINT_HEAD: usize = F32 * (1 + MAX_GYROS);
 
 /// Where one plane's fields lie in its record (`table::PlaneGains`, in field order), and the
 /// record's size.
@@ -65,9 +68,9 @@ impl Layout {
         Self { n, a, b, c, d, k, l, filters: [f0, f1], y_ref, u_ref, plane_bytes: u_ref + F32 }
     }
 
-    /// Bytes of a point's record: its time, then the planes.
+    /// Bytes of a point's record: its time and gyro weights, then the planes.
     pub const fn point_bytes(&self) -> usize {
-        self.plane_bytes.saturating_mul(PLANES).saturating_add(F32)
+        self.plane_bytes.saturating_mul(PLANES).saturating_add(POINT_HEAD)
     }
 
     /// Each variable-length field of a plane's record: where its elements start, and how many.
@@ -172,7 +175,7 @@ impl<'a> PointView<'a> {
         if self.bytes.len() != self.layout.point_bytes() {
             return Err(TableError::Truncated);
         }
-        if !self.time_s().is_finite() {
+        if !(self.time_s().is_finite() && floats(self.gyro_weights()).all(f32::is_finite)) {
             return Err(TableError::NotFinite);
         }
         for p in 0..PLANES {
@@ -200,14 +203,36 @@ impl<'a> PointView<'a> {
         Ok(())
     }
 
+    /// Checks the gyro blend (after `check`): each weight in [0, 1], none on a gyro outside
+    /// `gyros` (the header's mask), their sum 1.
+    pub(crate) fn check_blend(&self, gyros: u8) -> Result<(), TableError> {
+        let mut sum = 0.0f32;
+        for (i, w) in floats(self.gyro_weights()).enumerate() {
+            let listed = gyros.checked_shr(u32::try_from(i).unwrap_or(u32::MAX)).is_some_and(|g| g & 1 == 1);
+            if !(0.0..=1.0).contains(&w) || (w != 0.0 && !listed) {
+                return Err(TableError::BadBlend);
+            }
+            sum += w;
+        }
+        if (sum - 1.0).abs() > BLEND_SUM_TOLERANCE {
+            return Err(TableError::BadBlend);
+        }
+        Ok(())
+    }
+
     pub(crate) fn time_s(&self) -> f32 {
         floats(self.bytes.get(..F32).unwrap_or_default()).next().unwrap_or(0.0)
+    }
+
+    /// The weights of the frame's gyros in the rate measurement (`MAX_GYROS` values).
+    pub(crate) fn gyro_weights(&self) -> &'a [u8] {
+        self.bytes.get(F32..POINT_HEAD).unwrap_or_default()
     }
 
     /// Plane p (0 pitch, 1 yaw).
     pub(crate) fn plane(&self, p: usize) -> PlaneView<'a> {
         let size = self.layout.plane_bytes;
-        let start = p.wrapping_mul(size).wrapping_add(F32);
+        let start = p.wrapping_mul(size).wrapping_add(POINT_HEAD);
         PlaneView { bytes: self.bytes.get(start..start.wrapping_add(size)).unwrap_or_default(), layout: self.layout }
     }
 }

@@ -1,4 +1,4 @@
-//! The table format held by a committed file: `golden/tables-v2.bin` was written by this build's
+//! The table format held by a committed file: `golden/tables-v3.bin` was written by this build's
 //! `table::write` from the contents below. The loader must read it back to exactly these values
 //! and the writer must produce exactly its bytes: a change of the layout that forgets to change
 //! `TABLE_FORMAT_VERSION` or `SCHEMA` fails here, not in flight. Regenerate only with a version
@@ -7,9 +7,10 @@
 use fc_core::filter::Coefficients;
 use fc_core::table::{Contents, Limits, PlaneGains, Point, ProgramPoint, Table, write};
 
-const GOLDEN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/golden/tables-v2.bin");
+const GOLDEN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/golden/tables-v3.bin");
 
-/// Two states, one section, two points, three program entries; every value distinct.
+/// Two states, one section, two points (the first blending two gyros), three program entries;
+/// every value distinct.
 fn points() -> Vec<Point> {
     let plane = |s: f32| PlaneGains {
         a: [0.9, 0.01, -0.02, 0.95].map(|v| v * s).into_iter().collect(),
@@ -26,8 +27,8 @@ fn points() -> Vec<Point> {
         u_ref: 0.003 * s,
     };
     vec![
-        Point { time_s: 1.0, planes: [plane(1.0), plane(-1.5)] },
-        Point { time_s: 2.0, planes: [plane(2.0), plane(0.5)] },
+        Point { time_s: 1.0, gyro_weights: [0.25, 0.0, 0.75, 0.0], planes: [plane(1.0), plane(-1.5)] },
+        Point { time_s: 2.0, gyro_weights: [1.0, 0.0, 0.0, 0.0], planes: [plane(2.0), plane(0.5)] },
     ]
 }
 

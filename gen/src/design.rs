@@ -10,12 +10,13 @@ use crate::linearize::{Linearization, Reference, along_reference, along_referenc
 use crate::lti::Lti;
 use crate::lti::freqresp::unwrapped_phase_deg;
 use crate::synth::beyond::Beyond;
+use crate::synth::blend::{GyroBlend, gyro_sensors};
 use crate::synth::classical::{self, Pd};
 use crate::synth::dispersed::{self, Driver, FlownExtreme, PointDraws};
 use crate::synth::free_play::FreePlayBand;
 use crate::synth::loop_view::{self, PlaneView};
-use crate::synth::lqg::{Noise, PlaneController};
-use crate::synth::plane::{PlaneLoop, controller_sensors, plane_name};
+use crate::synth::lqg::PlaneController;
+use crate::synth::plane::{PlaneLoop, plane_name};
 use crate::synth::schedule::{self, Method, PlaneSchedule, PointSpec, Tuned};
 use crate::synth::sensitivity::{self, BeyondExtreme, Parameter, Sensitivity};
 use crate::synth::verify::{self, LoopMargins, Targets};
@@ -61,6 +62,8 @@ pub struct TimeEntry {
     pub time_s: f64,
     /// `point` (designed there) or `midpoint` (interpolated controller).
     pub kind: &'static str,
+    /// The weights of the frame's gyros in the rate measurement (`rate_gyros`), both planes.
+    pub gyro_weights: [f64; MAX_GYROS],
     pub pitch: PlaneEntry,
     pub yaw: PlaneEntry,
 }
@@ -73,6 +76,8 @@ pub struct MarginsReport {
     pub method: Method,
     pub controller_rate_hz: f64,
     pub targets: Targets,
+    /// The vehicle's rate gyros in the frame's order, which `TimeEntry::gyro_weights` weigh.
+    pub rate_gyros: Vec<String>,
     pub times: Vec<TimeEntry>,
     /// `t = .. s (point|midpoint), plane: what` for every missed target (times to 0.01 s).
     pub violations: Vec<String>,
@@ -261,16 +266,10 @@ pub const SENSITIVITY_SHOWN: usize = 10;
 /// Reports the stage the run is in, for a progress display.
 pub type Progress<'a> = &'a (dyn Fn(&str) + Sync);
 
-/// The controller's sensor noise from the vehicle's first INS and rate gyro.
-fn noise(model: &Model) -> Result<Noise, String> {
-    let [ins, gyro] = controller_sensors(model.vehicle)?;
-    Ok(Noise { attitude_rad: ins.noise_std, rate_rad_s: gyro.noise_std })
-}
-
 /// Measurements and command of one plane on the reference flight: the operating point.
-fn operating_point(lin: &Linearization, plane: Plane, burning: &[bool]) -> ([f64; 2], f64) {
+fn operating_point(lin: &Linearization, plane: Plane, burning: &[bool], blend: &GyroBlend) -> ([f64; 2], f64) {
     let axis = if plane == Plane::Pitch { 1 } else { 2 };
-    let rate = f64::from(lin.frame.gyro_rad_s[0][axis]);
+    let rate = blend.weighed().map(|(g, w)| w * f64::from(lin.frame.gyro_rad_s[g][axis])).sum();
     let engine = burning.iter().position(|b| *b).unwrap_or(0).min(fc_core::msg::MAX_ENGINES - 1);
     let u = f64::from(lin.command.gimbal_rad[engine][axis - 1]);
     ([lin.attitude_error_rad[axis], rate], u)
@@ -314,17 +313,25 @@ pub fn plane_loops(model: &Model, progress: Progress) -> Result<Loops, String> {
         along_reference(model, &all_times, &[Plane::Pitch, Plane::Yaw], v.spec.design.bending_modes)
             .map_err(|e| e.to_string())?;
     let at = |t: f64| models.iter().find(|m| m.time_s == t).ok_or_else(|| format!("no linear model at {t} s"));
+    // Each point's gyro blend from its own linearization; a midpoint's is what fc-core
+    // interpolates there.
+    let point_blends: Vec<GyroBlend> = times
+        .iter()
+        .map(|&t| Ok(GyroBlend::cancelling_first_mode(v, &at(t)?.system)))
+        .collect::<Result<_, String>>()?;
+    let mid_blends: Vec<GyroBlend> = point_blends.windows(2).map(|w| w[0].mix(&w[1], 0.5)).collect();
     let (mut points, mut midpoints, mut references) = (Vec::new(), Vec::new(), Vec::new());
     for plane in [Plane::Pitch, Plane::Yaw] {
-        let loops_at = |ts: &[f64]| -> Result<Vec<PlaneLoop>, String> {
-            ts.iter().map(|&t| PlaneLoop::new(v, &at(t)?.system, plane, &model.burn.burning_at(t), t)).collect()
+        let loops_at = |ts: &[f64], blends: &[GyroBlend]| -> Result<Vec<PlaneLoop>, String> {
+            (ts.iter().zip(blends))
+                .map(|(&t, &blend)| PlaneLoop::new(v, &at(t)?.system, plane, &model.burn.burning_at(t), t, blend))
+                .collect()
         };
-        points.push(loops_at(&times)?);
-        midpoints.push(loops_at(&mids)?);
+        points.push(loops_at(&times, &point_blends)?);
+        midpoints.push(loops_at(&mids, &mid_blends)?);
         references.push(
-            times
-                .iter()
-                .map(|&t| Ok(operating_point(at(t)?, plane, &model.burn.burning_at(t))))
+            (times.iter().zip(&point_blends))
+                .map(|(&t, blend)| Ok(operating_point(at(t)?, plane, &model.burn.burning_at(t), blend)))
                 .collect::<Result<_, String>>()?,
         );
     }
@@ -335,7 +342,6 @@ pub fn plane_loops(model: &Model, progress: Progress) -> Result<Loops, String> {
 /// point and midpoint: what `gen design` and `gen trade` share.
 pub fn synthesize(model: &Model, loops: Loops, method: Method, progress: Progress) -> Result<Synthesis, String> {
     let v = model.vehicle;
-    let noise = noise(model)?;
     let d = &v.spec.design;
     let dt = 1.0 / d.controller_rate_hz;
     let targets = Targets::from(d);
@@ -366,7 +372,7 @@ pub fn synthesize(model: &Model, loops: Loops, method: Method, progress: Progres
             .collect();
         let (points, mids) = (&loops.points[p], &loops.midpoints[p]);
         let schedule = match method {
-            Method::Lqg => schedule::design(points, mids, &specs, dt, noise, &targets, d.slosh_estimate_damping),
+            Method::Lqg => schedule::design(points, mids, &specs, dt, &targets, d.slosh_estimate_damping),
             Method::Classical => schedule::design_classical(
                 points,
                 mids,
@@ -420,7 +426,9 @@ pub fn run(model: &Model, method: Method, progress: Progress) -> Result<Outcome,
         sensitivities.extend(cases.into_iter().flatten());
     }
     progress("the vehicle flown again with changed aerodynamics, slosh masses and inertia");
-    let (flown_cases, flown_extremes) = flown_again(model, &times, schedules, &extremes, dt, &dispersed_targets)?;
+    let blends: Vec<GyroBlend> = point_loops[0].iter().map(|l| l.blend).collect();
+    let (flown_cases, flown_extremes) =
+        flown_again(model, (&times, &blends), schedules, &extremes, dt, &dispersed_targets)?;
     sensitivities.extend(flown_cases);
     // Beyond any design first, then by the slack left.
     sensitivities.sort_by(|a, b| {
@@ -530,11 +538,11 @@ fn verify_tables(
 /// (`Parameter::is_flown_again`): per case the vehicle with that one parameter changed
 /// (`plant_sim::dispersion`, the definition a campaign's flights use) is flown and linearized
 /// again at the schedule points, and each point's controller is verified on that plant. The
-/// changed plants are kept for the dispersed Monte Carlo. The modes are solved once: the
-/// parameters do not change the structure.
+/// changed plants are kept for the dispersed Monte Carlo, measuring with the points' gyro
+/// blends. The modes are solved once: the parameters do not change the structure.
 fn flown_again(
     model: &Model,
-    times: &[f64],
+    (times, blends): (&[f64], &[GyroBlend]),
     schedules: &[PlaneSchedule],
     extremes: &[(Parameter, f64)],
     dt: f64,
@@ -558,8 +566,9 @@ fn flown_again(
             for ((plane, schedule), plane_loops) in
                 [Plane::Pitch, Plane::Yaw].into_iter().zip(schedules).zip(&mut loops)
             {
-                for (lin, point) in lin.models.iter().zip(&schedule.points) {
-                    let l = PlaneLoop::new(v, &lin.system, plane, &model.burn.burning_at(lin.time_s), lin.time_s)?;
+                for ((lin, point), &blend) in lin.models.iter().zip(&schedule.points).zip(blends) {
+                    let burning = model.burn.burning_at(lin.time_s);
+                    let l = PlaneLoop::new(v, &lin.system, plane, &burning, lin.time_s, blend)?;
                     let case = sensitivity::Case { time_s: point.time_s, plane: plane_name(plane), parameter, factor };
                     out.push(sensitivity::assess(case, &l, &point.controller, dt, targets).map_err(|e| e.to_string())?);
                     plane_loops.push(l);
@@ -627,8 +636,10 @@ fn margins_report(
                 beyond_any_design,
             })
         };
-        times.push(TimeEntry { time_s: p.time_s, kind: "point", pitch: entry(0)?, yaw: entry(1)? });
-        if let Some(m) = s[0].midpoints.get(i) {
+        let blend = loops[0][i].blend;
+        let gyro_weights = blend.weights;
+        times.push(TimeEntry { time_s: p.time_s, kind: "point", gyro_weights, pitch: entry(0)?, yaw: entry(1)? });
+        if let (Some(m), Some(next)) = (s[0].midpoints.get(i), loops[0].get(i + 1)) {
             let entry = |k: usize| PlaneEntry {
                 tuning: None,
                 margins: s[k].midpoints[i].margins.clone(),
@@ -636,7 +647,8 @@ fn margins_report(
                 filter_phase_at_crossover_deg: None,
                 beyond_any_design: None,
             };
-            times.push(TimeEntry { time_s: m.time_s, kind: "midpoint", pitch: entry(0), yaw: entry(1) });
+            let gyro_weights = blend.mix(&next.blend, 0.5).weights;
+            times.push(TimeEntry { time_s: m.time_s, kind: "midpoint", gyro_weights, pitch: entry(0), yaw: entry(1) });
         }
     }
     let mut violations = Vec::new();
@@ -652,6 +664,7 @@ fn margins_report(
         method,
         controller_rate_hz: v.spec.design.controller_rate_hz,
         targets: *targets,
+        rate_gyros: gyro_sensors(v).map(|(_, g)| g.name.clone()).collect(),
         meets_targets: violations.is_empty(),
         times,
         violations,
@@ -715,6 +728,7 @@ pub fn tables(model: &Model, synthesis: &Synthesis) -> Result<(Vec<u8>, String),
         .map(|i| {
             Ok(Point {
                 time_s: s[0].points[i].time_s as f32,
+                gyro_weights: synthesis.loops[0][i].blend.weights.map(|w| w as f32),
                 planes: [gains(&s[0].points[i].controller)?, gains(&s[1].points[i].controller)?],
             })
         })
@@ -765,6 +779,28 @@ pub fn tables(model: &Model, synthesis: &Synthesis) -> Result<(Vec<u8>, String),
 }
 
 impl MarginsReport {
+    /// The line that says what the rate measurement is: the gyros blended, with their weights'
+    /// ranges over the points, or the one gyro alone.
+    fn rate_measurement(&self) -> String {
+        let points: Vec<&TimeEntry> = self.times.iter().filter(|t| t.kind == "point").collect();
+        let blended = points.iter().filter(|t| t.gyro_weights.iter().filter(|w| **w != 0.0).count() > 1).count();
+        if blended == 0 {
+            let first = self.rate_gyros.first().map_or("-", String::as_str);
+            return format!("rate measurement: {first} alone (no blend of gyros cancels bending mode 1)\n");
+        }
+        let terms: Vec<String> = (self.rate_gyros.iter().enumerate())
+            .filter_map(|(g, name)| {
+                let [lo, hi] = crate::stats::extent(points.iter().map(|t| t.gyro_weights[g]));
+                (hi > 0.0).then(|| if lo == hi { format!("{lo:.2} {name}") } else { format!("{lo:.2}-{hi:.2} {name}") })
+            })
+            .collect();
+        format!(
+            "rate measurement: {}, cancelling bending mode 1 at {blended} of {} points\n",
+            terms.join(" + "),
+            points.len()
+        )
+    }
+
     /// The closing summary: per time, the worse of the two planes.
     pub fn render(&self) -> String {
         let mut s = match self.method {
@@ -811,6 +847,7 @@ impl MarginsReport {
                 pd
             );
         }
+        s += &self.rate_measurement();
         s += "worst cases under one-at-a-time parameter changes (nominal controller, dispersed targets):\n";
         for c in self.sensitivity.iter().take(SENSITIVITY_SHOWN) {
             s += &format!(

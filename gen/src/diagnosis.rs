@@ -27,6 +27,7 @@
 use crate::flight;
 use crate::lti::margins::closed_loop_poles;
 use crate::lti::{Lti, Signal};
+use crate::synth::blend::GyroBlend;
 use crate::synth::lqg::PlaneController;
 use crate::synth::plane::{PlaneLoop, plane_name};
 use crate::synth::verify::open_loop;
@@ -134,8 +135,8 @@ pub fn damping_fractions(
             let mut least = f64::NAN;
             for t in centres(call) {
                 let Some((_, system)) = models.iter().find(|(at, _)| *at == t) else { continue };
-                let l = PlaneLoop::new(model.vehicle, system, plane, &model.burn.burning_at(t), t)?;
-                let controller = controller_at(&table, &mut schedule, plane, t)?;
+                let (controller, blend) = controller_at(&table, &mut schedule, plane, t)?;
+                let l = PlaneLoop::new(model.vehicle, system, plane, &model.burn.burning_at(t), t, blend)?;
                 let open =
                     open_loop(&l, &controller.lti(dt).map_err(|e| e.to_string())?, dt).map_err(|e| e.to_string())?;
                 let poles = closed_loop_poles(&open).map_err(|e| e.to_string())?;
@@ -148,14 +149,14 @@ pub fn damping_fractions(
         .collect()
 }
 
-/// The controller fc-core flies at `t` in `plane`: the bracketing points' gains mixed by the
-/// schedule's fraction.
+/// The controller fc-core flies at `t` in `plane` and the gyro blend it measures with: the
+/// bracketing points' gains and weights mixed by the schedule's fraction.
 fn controller_at<'a>(
     table: &Table<'a>,
     schedule: &mut Schedule<'a>,
     plane: Plane,
     t: f64,
-) -> Result<PlaneController, String> {
+) -> Result<(PlaneController, GyroBlend), String> {
     let place = schedule.at(table, t as f32).map_err(|e| format!("{e:?}"))?;
     let i = schedule.segment();
     let last = table.points().saturating_sub(1);
@@ -163,12 +164,14 @@ fn controller_at<'a>(
         Plane::Pitch => 0,
         Plane::Yaw => 1,
     };
-    let gains = |k: usize| table.point(k.min(last)).map(|point| point.planes[p].clone()).map_err(|e| format!("{e:?}"));
+    let point = |k: usize| table.point(k.min(last)).map_err(|e| format!("{e:?}"));
+    let (lo, hi) = (point(i)?, point(i + 1)?);
     let n = usize::from(table.header.states);
     let states: Vec<Signal> = (1..=n).map(|k| Signal::from(format!("x{k}").as_str())).collect();
-    let lo = PlaneController::from_gains(&gains(i)?, states.clone());
-    let hi = PlaneController::from_gains(&gains(i + 1)?, states);
-    Ok(lo.lerp(&hi, f64::from(place.fraction)))
+    let f = f64::from(place.fraction);
+    let controller = PlaneController::from_gains(&lo.planes[p], states.clone())
+        .lerp(&PlaneController::from_gains(&hi.planes[p], states), f);
+    Ok((controller, GyroBlend::from_f32(lo.gyro_weights).mix(&GyroBlend::from_f32(hi.gyro_weights), f)))
 }
 
 /// The least damping ratio of the discrete closed-loop poles whose frequency lies in the

@@ -159,10 +159,12 @@ fn the_design_closes_with_two_passing_flights_of_the_tables() {
         let planes = loops["points"].as_array().unwrap().iter().flat_map(|p| [&p["pitch"], &p["yaw"]]);
         planes.filter(|v| v["free_play"].as_array().unwrap().iter().any(|b| b["nearest_mode"] == mode)).count()
     };
-    let n = naming("bending 1");
-    assert!(n > 0 && text.contains(&format!("  bending 1 can be driven in {n}: ")), "{n}\n{text}");
-    // The second notch leaves the free play no mode-2 band (it had 60 of the 62 loops with one).
-    assert_eq!(naming("bending 2"), 0, "{text}");
+    let n = naming("slosh S2_LOX 1");
+    assert!(n > 0 && text.contains(&format!("  slosh S2_LOX 1 can be driven in {n}: ")), "{n}\n{text}");
+    // The second notch leaves the free play no mode-2 band (it had 60 of the 62 loops with one),
+    // and the gyro blend, which takes mode 1 out of the rate, no mode-1 band (62 of 62 without).
+    assert_eq!((naming("bending 1"), naming("bending 2")), (0, 0), "{text}");
+    assert!(!text.contains("bending 1 can be driven"), "{text}");
 }
 
 #[test]
@@ -261,15 +263,17 @@ fn the_example_meets_its_targets_at_every_point_and_midpoint() {
 /// The branch the example never takes: a vehicle whose targets no tuning meets (30 dB of rigid
 /// gain margin and of attenuation) and whose calm flight must exceed its limits (q-alpha 100 Pa
 /// rad; the calm flight reaches more than 100) exits 1, names both counts, and still writes every
-/// output with the misses listed. At max q the targets are beyond the vehicle itself: its
-/// divergence pole (0.81 rad/s) and right-half-plane zeros (11.9 rad/s and above) leave any
-/// linear controller at most 20.7 dB of gain margin there (`lti::limits`), and the summary says
-/// so; at lift-off, with 39 dB to spare, the miss is the design's.
+/// output with the misses listed. Measuring with the forward gyro alone (`blend_gyros = false`),
+/// at max q the targets are beyond the vehicle itself: its divergence pole (0.81 rad/s) and
+/// right-half-plane zeros (11.9 rad/s and above) leave any linear controller at most 20.7 dB of
+/// gain margin there (`lti::limits`), and the summary says so; at lift-off, with 39 dB to spare,
+/// the miss is the design's. (The gyro blend lifts that limit: `tests/blend.rs`.)
 #[test]
 fn a_design_that_misses_its_targets_and_a_flight_that_fails_exit_1() {
     let dir = variant(|text| {
         short_schedule(
             &text
+                .replacen("notched_bending_modes = 2", "notched_bending_modes = 2\nblend_gyros = false", 1)
                 .replacen("rigid_gain_margin_db = 6.0", "rigid_gain_margin_db = 30.0", 1)
                 .replacen("flex_attenuation_db = 6.0", "flex_attenuation_db = 30.0", 1)
                 .replacen("q_alpha_pa_rad = 4000.0", "q_alpha_pa_rad = 100.0", 1),
@@ -604,20 +608,19 @@ fn the_dispersed_structures_fly_the_design_wind_without_ringing() {
 }
 
 /// The design that notches mode 1 only (`notched_bending_modes = 1`, the example until
-/// 2026-12-25), run once for the two tests below. Its bending-frequency dispersion reaches down to
+/// 2026-12-25) and measures with the forward gyro alone (`blend_gyros = false`), run once for the
+/// two tests below. Its bending-frequency dispersion reaches down to
 /// 0.3 of the nominal frequencies, which no design can hold (the next test); with one notch the
 /// design does not see the dispersion, so its tables are those of the one-notch example.
 fn one_notch_design() -> &'static (tempfile::TempDir, Output) {
     static RUN: std::sync::OnceLock<(tempfile::TempDir, Output)> = std::sync::OnceLock::new();
     RUN.get_or_init(|| {
-        let dir = variant(|text| {
-            let soft = r#"bending_frequency = { distribution = "uniform", low = 0.3, high = 1.2 }"#;
-            text.replacen("notched_bending_modes = 2", "notched_bending_modes = 1", 1).replacen(
-                &soft.replace("0.3", "0.8"),
-                soft,
-                1,
-            )
-        });
+        let dir =
+            variant(|text| {
+                let soft = r#"bending_frequency = { distribution = "uniform", low = 0.3, high = 1.2 }"#;
+                text.replacen("notched_bending_modes = 2", "notched_bending_modes = 1\nblend_gyros = false", 1)
+                    .replacen(&soft.replace("0.3", "0.8"), soft, 1)
+            });
         let out = design_variant(dir.path(), &[]);
         (dir, out)
     })

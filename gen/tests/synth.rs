@@ -4,6 +4,7 @@
 
 use lvgen::lti::freqresp::Evaluator;
 use lvgen::lti::{Lti, Part, Signal, margins, sorted_eigenvalues};
+use lvgen::synth::blend::GyroBlend;
 use lvgen::synth::classical::{self, Pd};
 use lvgen::synth::lqg::{self, Noise, Tuning};
 use lvgen::synth::notch::{Biquad, cascade_at};
@@ -27,12 +28,19 @@ const TUNING: Tuning = Tuning {
     slosh_estimate_damping: 0.0,
 };
 
+/// The example's pitch loop at `t`, measuring as `gen design` does (the gyro blend).
 fn pitch_loop_at(t: f64) -> (Vehicle, PlaneLoop) {
+    pitch_loop_measuring(t, GyroBlend::cancelling_first_mode)
+}
+
+/// The example's pitch loop at `t`, its rate measurement the gyros' `blend`.
+fn pitch_loop_measuring(t: f64, blend: fn(&Vehicle, &Lti) -> GyroBlend) -> (Vehicle, PlaneLoop) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher/kestrel2.toml");
     let v = Vehicle::load(&path).unwrap();
     let model = Model::new(&v);
     let lin = lvgen::linearize::along_reference(&model, &[t], &[Plane::Pitch, Plane::Yaw], 4).unwrap();
-    let pl = PlaneLoop::new(&v, &lin.models[0].system, Plane::Pitch, &model.burn.burning_at(t), t).unwrap();
+    let system = &lin.models[0].system;
+    let pl = PlaneLoop::new(&v, system, Plane::Pitch, &model.burn.burning_at(t), t, blend(&v, system)).unwrap();
     (v, pl)
 }
 
@@ -50,7 +58,15 @@ fn an_idle_engine_named_like_the_burning_one_stays_out_of_the_design_model() {
     let model = Model::new(&v);
     assert!(!model.burn.burning_at(60.0)[idle]);
     let lin = lvgen::linearize::along_reference(&model, &[60.0], &[Plane::Pitch], 4).unwrap();
-    let pl = PlaneLoop::new(&v, &lin.models[0].system, Plane::Pitch, &model.burn.burning_at(60.0), 60.0).unwrap();
+    let pl = PlaneLoop::new(
+        &v,
+        &lin.models[0].system,
+        Plane::Pitch,
+        &model.burn.burning_at(60.0),
+        60.0,
+        GyroBlend::cancelling_first_mode(&v, &lin.models[0].system),
+    )
+    .unwrap();
     let (_, nominal) = pitch_loop_at(60.0);
     assert_eq!(pl.design.order(), nominal.design.order(), "{:?}", pl.design.states);
     assert!(pl.design.states.iter().all(|s| !matches!(
@@ -89,8 +105,8 @@ fn the_design_model_keeps_the_named_physical_states() {
     // (measured 2.75e-5, bound 4e-5; 2.28e-5 before issue 14's softer, updated structure), and
     // residualization is exact at zero frequency: ten times closer to it the mismatch is more
     // than ten times smaller (measured 1.1e-6 at 0.005 rad/s). The rate channel loses the rate
-    // of that deflection (the residualized modes have no velocity), about 2.5 % of the gyro's
-    // reading here (measured 2.56 %).
+    // of that deflection (the residualized modes have no velocity): 2.56 % of the forward gyro's
+    // reading here, 0.12 % of the gyro blend's, which cancels mode 1's share.
     let (mut full, mut red) = (Evaluator::new(&pl.plant), Evaluator::new(&pl.design));
     let mut relative = |out: usize, w_rad_s: f64| {
         let s = full.point(w_rad_s);
@@ -102,7 +118,13 @@ fn the_design_model_keeps_the_named_physical_states() {
     let rate = relative(1, 0.05);
     assert!(attitude < 4e-5, "attitude channel {attitude:e}");
     assert!(closer < attitude / 10.0, "attitude channel at 0.005 rad/s {closer:e}");
-    assert!(rate > 0.015 && rate < 0.03, "rate channel {rate:e}");
+    assert!(rate > 5e-4 && rate < 2.5e-3, "rate channel {rate:e}");
+    let (_, alone) = pitch_loop_measuring(60.0, |_, _| GyroBlend::FIRST);
+    let (mut full, mut red) = (Evaluator::new(&alone.plant), Evaluator::new(&alone.design));
+    let s = full.point(0.05);
+    let (f, r) = (full.at(s).unwrap()[(1, 0)], red.at(s).unwrap()[(1, 0)]);
+    let rate = (f - r).norm() / f.norm();
+    assert!(rate > 0.015 && rate < 0.03, "the forward gyro's rate channel {rate:e}");
 }
 
 #[test]
@@ -346,12 +368,13 @@ fn the_shaping_sections_shape_as_their_formulas_say() {
     assert!(narrow.at(13.0, DT).norm() > lqg.at(13.0, DT).norm() + 0.1);
 }
 
-/// At 100 s the baseline (the LQG's filters, a scan of the rigid pair) misses the nominal targets
-/// (the second-stage LOX pendulum is phase-stabilized with too little phase), and so does every
-/// start of the search; the search over the pair, the low-pass and the shaping section meets them.
+/// At 100 s, measuring with the forward gyro alone, the baseline (the LQG's filters, a scan of
+/// the rigid pair) misses the nominal targets (the second-stage LOX pendulum is phase-stabilized
+/// with too little phase), and so does every start of the search; the search over the pair, the
+/// low-pass and the shaping section meets them. (With the gyro blend a start meets them already.)
 #[test]
 fn the_classical_search_meets_the_nominal_targets_where_the_baseline_does_not() {
-    let (v, pl) = pitch_loop_at(100.0);
+    let (v, pl) = pitch_loop_measuring(100.0, |_, _| GyroBlend::FIRST);
     let targets = Targets::from(&v.spec.design);
     let bending: Vec<Vec<f64>> =
         vec![pl.modes.iter().filter(|m| m.kind == ModeKind::Bending).map(|m| m.omega_rad_s).take(1).collect()];
@@ -504,10 +527,10 @@ fn modes_are_gain_or_phase_stabilized_by_where_their_loop_reaches() {
     assert_eq!(m.violations.len(), negative + rigid, "{:?}", m.violations);
 }
 
-/// The loop plant is the linear plant seen through the sensors as they are flown: the rate
-/// gyro's channel is the unfiltered one times the closed forms of its second-order Butterworth
-/// anti-alias filter and its first-order low-pass, the INS channel unchanged; and the design
-/// model residualizes them (its order does not change).
+/// The loop plant is the linear plant seen through the sensors as they are flown: the forward
+/// rate gyro's channel (measured alone) is the unfiltered one times the closed forms of its
+/// second-order Butterworth anti-alias filter and its first-order low-pass, the INS channel
+/// unchanged; and the design model residualizes them (its order does not change).
 #[test]
 fn the_loop_plant_sees_through_the_sensors_filters() {
     let t = 60.0;
@@ -523,7 +546,8 @@ fn the_loop_plant_sees_through_the_sensors_filters() {
             let v = Vehicle::from_text(t_text, "kestrel2.toml", path.parent().unwrap()).unwrap();
             let model = Model::new(&v);
             let lin = lvgen::linearize::along_reference(&model, &[t], &[Plane::Pitch], 4).unwrap();
-            PlaneLoop::new(&v, &lin.models[0].system, Plane::Pitch, &model.burn.burning_at(t), t).unwrap()
+            PlaneLoop::new(&v, &lin.models[0].system, Plane::Pitch, &model.burn.burning_at(t), t, GyroBlend::FIRST)
+                .unwrap()
         })
         .collect();
     let (flown, unfiltered) = (&loops[0], &loops[1]);
@@ -626,7 +650,15 @@ fn the_softened_linkage_is_the_vehicle_flown_with_a_softer_actuator() {
     let v = Vehicle::from_text(&softened, "kestrel2.toml", &dir).unwrap();
     let model = Model::new(&v);
     let lin = lvgen::linearize::along_reference(&model, &[60.0], &[Plane::Pitch], 4).unwrap();
-    let flown = PlaneLoop::new(&v, &lin.models[0].system, Plane::Pitch, &model.burn.burning_at(60.0), 60.0).unwrap();
+    let flown = PlaneLoop::new(
+        &v,
+        &lin.models[0].system,
+        Plane::Pitch,
+        &model.burn.burning_at(60.0),
+        60.0,
+        GyroBlend::cancelling_first_mode(&v, &lin.models[0].system),
+    )
+    .unwrap();
     let (_, nominal) = pitch_loop_at(60.0);
     let scaled = with_linkage(&nominal.plant, rho);
     assert_eq!(scaled.states, flown.plant.states);

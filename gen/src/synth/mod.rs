@@ -1,5 +1,6 @@
 //! Controller synthesis and its verification, one concept per module: `lqr` (LQR and Kalman gains
-//! in python-control's conventions), `notch` (prewarped Tustin filter sections), `plane` (one
+//! in python-control's conventions), `notch` (prewarped Tustin filter sections), `blend` (the rate
+//! measurement as a blend of gyros that cancels bending mode 1), `plane` (one
 //! plane's loop and design model at one flight time), `lqg` (the controller fc-core runs),
 //! `classical` (the PD baseline and the classical design), `verify` (margins on the full-order loop against the targets),
 //! `schedule` (tuning scan, tuning path, midpoints), `sensitivity` (parameter errors one at a
@@ -9,6 +10,7 @@
 //! bands, modal controllability and observability).
 
 pub mod beyond;
+pub mod blend;
 pub mod classical;
 pub mod dispersed;
 pub mod free_play;

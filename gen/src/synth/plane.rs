@@ -17,6 +17,8 @@
 use crate::lti::connect::{diag, series};
 use crate::lti::partition::{Drop, keep_states};
 use crate::lti::{FilterStage, Lti, Part, Signal, poles};
+use crate::synth::blend::{GyroBlend, gyro_sensors};
+use crate::synth::lqg::Noise;
 use nalgebra::DMatrix;
 use plant_sim::linearize::Plane;
 pub use plant_sim::state_space::plane_name;
@@ -50,6 +52,10 @@ pub struct PlaneLoop {
     /// The design model (continuous), same inputs and outputs.
     pub design: Lti,
     pub modes: Vec<PlantMode>,
+    /// The gyros the rate measurement blends (`synth::blend`).
+    pub blend: GyroBlend,
+    /// The measurements' noise: the INS's, and the blend's of its gyros'.
+    pub noise: Noise,
 }
 
 /// The controller's sensors: the first INS (attitude) and the first rate gyro.
@@ -70,8 +76,16 @@ fn controller_sensor_indices(v: &Vehicle) -> Result<[usize; 2], String> {
 }
 
 impl PlaneLoop {
-    /// Extracts the plane's loop from a linearization (of one or both planes) at flight time t.
-    pub fn new(v: &Vehicle, sys: &Lti, plane: Plane, burning: &[bool], t_s: f64) -> Result<Self, String> {
+    /// Extracts the plane's loop from a linearization (of one or both planes) at flight time t,
+    /// its rate measurement the gyros' `blend`.
+    pub fn new(
+        v: &Vehicle,
+        sys: &Lti,
+        plane: Plane,
+        burning: &[bool],
+        t_s: f64,
+        blend: GyroBlend,
+    ) -> Result<Self, String> {
         let p = plane_name(plane);
         let active: Vec<Part> = (v.spec.engines.iter().enumerate().zip(burning))
             .filter(|(_, b)| **b)
@@ -80,7 +94,7 @@ impl PlaneLoop {
         if active.is_empty() {
             return Err(format!("{}: no engine burns at t = {t_s} s: nothing to steer with", v.file));
         }
-        let sensors = controller_sensor_indices(v)?;
+        let [ins_sensor, _] = controller_sensor_indices(v)?;
         let index = |signals: &[Signal], want: Signal| {
             signals.iter().position(|s| *s == want).ok_or_else(|| format!("linear model has no `{want}`"))
         };
@@ -88,11 +102,22 @@ impl PlaneLoop {
         let cols: Vec<usize> = (active.iter())
             .map(|e| index(&sys.inputs, Signal::GimbalCommand { plane, engine: Some(e.clone()) }))
             .collect::<Result<_, _>>()?;
-        let [ins, gyro] = sensors.map(|i| {
+        // The INS, then each gyro the blend weighs.
+        let gyros: Vec<usize> = gyro_sensors(v).map(|(i, _)| i).collect();
+        let weighed: Vec<(usize, f64)> = (blend.weighed())
+            .map(|(g, w)| {
+                gyros
+                    .get(g)
+                    .map(|&i| (i, w))
+                    .ok_or_else(|| format!("the gyro blend weighs gyro {g} of {}", gyros.len()))
+            })
+            .collect::<Result<_, _>>()?;
+        let measured: Vec<usize> = std::iter::once(ins_sensor).chain(weighed.iter().map(|(i, _)| *i)).collect();
+        let reading = |i: usize| {
             let sensor = &v.spec.sensors[i];
             Signal::Measurement { plane, sensor: Part::new(i, &sensor.name), kind: sensor.kind }
-        });
-        let outs = [index(&sys.outputs, ins)?, index(&sys.outputs, gyro)?];
+        };
+        let outs: Vec<usize> = measured.iter().map(|&i| index(&sys.outputs, reading(i))).collect::<Result<_, _>>()?;
         let wind = index(&sys.inputs, Signal::WindAlpha(plane))?;
         // Column 0: the command to every burning engine; column 1: the wind.
         let input = |m: &DMatrix<f64>, r: usize, k: usize| {
@@ -101,17 +126,43 @@ impl PlaneLoop {
         let plant = Lti {
             a: DMatrix::from_fn(rows.len(), rows.len(), |i, j| sys.a[(rows[i], rows[j])]),
             b: DMatrix::from_fn(rows.len(), 2, |i, k| input(&sys.b, rows[i], k)),
-            c: DMatrix::from_fn(2, rows.len(), |i, j| sys.c[(outs[i], rows[j])]),
-            d: DMatrix::from_fn(2, 2, |i, k| input(&sys.d, outs[i], k)),
+            c: DMatrix::from_fn(outs.len(), rows.len(), |i, j| sys.c[(outs[i], rows[j])]),
+            d: DMatrix::from_fn(outs.len(), 2, |i, k| input(&sys.d, outs[i], k)),
             dt: None,
             states: rows.iter().map(|&i| sys.states[i].clone()).collect(),
             inputs: vec![Signal::GimbalCommand { plane, engine: None }, Signal::WindAlpha(plane)],
             outputs: outs.iter().map(|&i| sys.outputs[i].clone()).collect(),
         };
         let err = |e: crate::lti::LtiError| format!("t = {t_s} s, {p}: design model: {e}");
-        let channels =
-            sensors.map(|i| sensor_channel(Part::new(i, &v.spec.sensors[i].name), &v.spec.sensors[i], plane));
-        let plant = series(&plant, &diag(&channels)).map_err(err)?;
+        let channels: Vec<Lti> = measured
+            .iter()
+            .map(|&i| sensor_channel(Part::new(i, &v.spec.sensors[i].name), &v.spec.sensors[i], plane))
+            .collect();
+        let sensed = series(&plant, &diag(&channels)).map_err(err)?;
+        // The attitude, and the rate as the blend of the gyros' filtered readings (fc-core blends
+        // the samples).
+        let rows_of = DMatrix::from_fn(2, measured.len(), |r, k| match (r, k) {
+            (0, 0) => 1.0,
+            (1, k) if k > 0 => weighed[k - 1].1,
+            _ => 0.0,
+        });
+        let rate = match weighed.as_slice() {
+            [(i, _)] => reading(*i),
+            _ => Signal::Named(format!(
+                "rate gyro blend, {}",
+                weighed
+                    .iter()
+                    .map(|(i, w)| format!("{w:.3} {}", v.spec.sensors[*i].name))
+                    .collect::<Vec<_>>()
+                    .join(" + ")
+            )),
+        };
+        let plant = Lti {
+            c: &rows_of * &sensed.c,
+            d: &rows_of * &sensed.d,
+            outputs: vec![sensed.outputs[0].clone(), rate],
+            ..sensed
+        };
         let named =
             |keep: &dyn Fn(&Signal) -> bool| plant.states.iter().filter(|s| keep(s)).cloned().collect::<Vec<_>>();
         let controlled = |s: &Signal| match s {
@@ -126,12 +177,13 @@ impl PlaneLoop {
         let design = keep_states(&without_drift, &named(&controlled), Drop::Residualize).map_err(err)?;
         let modes = plant_modes(&without_drift);
         let plant = without_drift;
-        Ok(Self { plant, design, modes })
+        let noise = Noise { attitude_rad: v.spec.sensors[ins_sensor].noise_std, rate_rad_s: blend.noise_rad_s(v) };
+        Ok(Self { plant, design, modes, blend, noise })
     }
 
     /// The same loop with another full-order plant (same states), its modes found again.
     pub fn with_plant(&self, plant: Lti) -> Self {
-        Self { modes: plant_modes(&plant), plant, design: self.design.clone() }
+        Self { modes: plant_modes(&plant), plant, design: self.design.clone(), ..self.clone() }
     }
 }
 

@@ -14,7 +14,7 @@
 //! (`finish`).
 
 use super::classical::{self, Cases, Classical, Knobs, Pd};
-use super::lqg::{self, Noise, PlaneController, Tuning};
+use super::lqg::{self, PlaneController, Tuning};
 use super::notch::{Biquad, Section, cascade_at};
 use super::plane::{ModeKind, PlaneLoop};
 use super::sensitivity::{Parameter, linear_cases};
@@ -186,7 +186,6 @@ fn candidates(
     plane: &PlaneLoop,
     filters: &[Vec<Biquad>; 2],
     dt: f64,
-    noise: Noise,
     targets: &Targets,
     slosh_estimate_damping: f64,
 ) -> Result<Vec<Candidate>, String> {
@@ -195,7 +194,7 @@ fn candidates(
     let mut all = Vec::new();
     for &noise_m_s in &SLOSH_RATE_NOISES_M_S {
         let pendulum = Pendulums { rate_noise_m_s: noise_m_s, estimate_damping: slosh_estimate_damping };
-        let mut out = designs(plane, filters, dt, noise, targets, &grid, pendulum)?;
+        let mut out = designs(plane, filters, dt, targets, &grid, pendulum)?;
         for round in 0..REFINEMENTS as u32 {
             if out.iter().any(|c| c.2.violations.is_empty()) {
                 break;
@@ -204,9 +203,7 @@ fn candidates(
             else {
                 break;
             };
-            out.extend(
-                designs(plane, filters, dt, noise, targets, &near(&best.0, round), pendulum).unwrap_or_default(),
-            );
+            out.extend(designs(plane, filters, dt, targets, &near(&best.0, round), pendulum).unwrap_or_default());
         }
         let met = out.iter().any(|c| c.2.violations.is_empty());
         all.extend(out);
@@ -255,7 +252,6 @@ fn designs(
     plane: &PlaneLoop,
     filters: &[Vec<Biquad>; 2],
     dt: f64,
-    noise: Noise,
     targets: &Targets,
     tunings: &[(f64, f64)],
     pendulums: Pendulums,
@@ -270,10 +266,11 @@ fn designs(
             slosh_rate_noise_m_s: pendulums.rate_noise_m_s,
             slosh_estimate_damping: pendulums.estimate_damping,
         };
-        let made = lqg::design(plane, dt, tuning, noise, filters.clone()).map_err(|e| e.to_string()).and_then(|c| {
-            let m = c.lti(dt).and_then(|k| verify(plane, &k, dt, targets)).map_err(|e| e.to_string())?;
-            Ok((tuning, c, m))
-        });
+        let made =
+            lqg::design(plane, dt, tuning, plane.noise, filters.clone()).map_err(|e| e.to_string()).and_then(|c| {
+                let m = c.lti(dt).and_then(|k| verify(plane, &k, dt, targets)).map_err(|e| e.to_string())?;
+                Ok((tuning, c, m))
+            });
         match made {
             Ok(c) => out.push(c),
             Err(e) => {
@@ -405,7 +402,6 @@ pub fn design(
     mid_loops: &[PlaneLoop],
     specs: &[PointSpec],
     dt: f64,
-    noise: Noise,
     targets: &Targets,
     slosh_estimate_damping: f64,
 ) -> Result<PlaneSchedule, String> {
@@ -415,7 +411,7 @@ pub fn design(
     let mut all: Vec<Vec<Candidate>> = (0..n)
         .into_par_iter()
         .map(|i| {
-            candidates(&loops[i], &filters[i], dt, noise, targets, slosh_estimate_damping)
+            candidates(&loops[i], &filters[i], dt, targets, slosh_estimate_damping)
                 .map_err(|e| format!("t = {} s: no tuning gives a design ({e})", times_s[i]))
         })
         .collect::<Result<_, _>>()?;
@@ -438,7 +434,7 @@ pub fn design(
                     rate_noise_m_s: chosen.slosh_rate_noise_m_s,
                     estimate_damping: chosen.slosh_estimate_damping,
                 };
-                (p, designs(&loops[p], &filters[p], dt, noise, targets, &tunings, pendulums).unwrap_or_default())
+                (p, designs(&loops[p], &filters[p], dt, targets, &tunings, pendulums).unwrap_or_default())
             })
             .collect();
         for (p, c) in added {

@@ -479,6 +479,15 @@ pub struct Design {
     /// phase swing across the pendulum's dispersed frequency band (docs/design.md).
     #[serde(default = "default_slosh_estimate_damping")]
     pub slosh_estimate_damping: f64,
+    /// Whether the controller's rate measurement blends two rate gyros whose slopes of bending
+    /// mode 1 have opposite signs, in the proportion that cancels the mode (default true; with
+    /// one gyro, or none such pair, the first gyro alone).
+    #[serde(default = "default_blend_gyros")]
+    pub blend_gyros: bool,
+}
+
+fn default_blend_gyros() -> bool {
+    true
 }
 
 fn default_slosh_estimate_damping() -> f64 {
@@ -525,6 +534,7 @@ impl Default for Design {
             dispersed_flex_phase_margin_deg: default_dispersed_pm(),
             notched_bending_modes: default_notched(),
             slosh_estimate_damping: default_slosh_estimate_damping(),
+            blend_gyros: default_blend_gyros(),
         }
     }
 }
