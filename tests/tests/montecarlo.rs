@@ -231,10 +231,10 @@ const CALMER_WIND: &str = "wind_speed = { distribution = \"uniform\", low = 0.0,
 #[test]
 fn a_bad_dispersion_fails_runs_and_heads_the_ranking() {
     let dir = tempfile::tempdir().unwrap();
-    // The example with its bending frequencies dispersed down to half: the draws below 0.6 lose
-    // the vehicle (measured on the example's tables: 2 of these 24, 3 before the damped pendulum
-    // copy and the calmer wind).
-    let bad = "bending_frequency = { distribution = \"uniform\", low = 0.5, high = 1.0 }";
+    // The example with its bending frequencies dispersed down to 0.4: the draws below about 0.52
+    // lose the vehicle (measured on the example's tables: 5 of these 24). Down to 0.5, 2 of 24
+    // had failed before the gyro blend took bending mode 1 out of the rate, and none since.
+    let bad = "bending_frequency = { distribution = \"uniform\", low = 0.4, high = 1.0 }";
     let vehicle = dispersed_copy(dir.path(), &[(BENDING, bad), (WIND, CALMER_WIND)]);
     let out_dir = dir.path().join("campaign");
     let out = campaign(&vehicle, "24", &out_dir, &["--json"]);

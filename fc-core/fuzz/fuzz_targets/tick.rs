@@ -34,7 +34,12 @@ fn table_bytes() -> &'static [u8] {
             y_ref: [0.0, 0.0],
             u_ref: 0.01,
         };
-        let points = [1.0f32, 50.0, 100.0].map(|t| Point { time_s: t, planes: [g.clone(), g.clone()] });
+        // The first and last points blend both gyros, the middle one measures with gyro 0 alone.
+        let points = [1.0f32, 50.0, 100.0].map(|t| Point {
+            time_s: t,
+            gyro_weights: if t == 50.0 { [1.0, 0.0, 0.0, 0.0] } else { [0.5, 0.5, 0.0, 0.0] },
+            planes: [g.clone(), g.clone()],
+        });
         let program =
             [ProgramPoint { time_s: 0.0, elevation_rad: 1.57 }, ProgramPoint { time_s: 100.0, elevation_rad: 0.5 }];
         let limits = Limits { gimbal_rad: 0.1, gimbal_rate_rad_s: 0.3, engines: 3 };
