@@ -93,6 +93,8 @@ pub struct MarginsReport {
     pub f32_tables: F32Check,
     /// Every dispersed parameter drawn at once, at every point and plane.
     pub dispersed: DispersedReport,
+    /// Every point and plane on each gyro fc-core may fall back to, alone.
+    pub fallback: Vec<FallbackCase>,
 }
 
 /// Something of each schedule point's two planes, for the report: `openloop.json` (`Response`:
@@ -250,6 +252,18 @@ pub struct F32Check {
     pub violations: Vec<String>,
 }
 
+/// A point's controller verified on one gyro alone against the nominal targets: what fc-core
+/// flies, degraded, when a gyro of its blend fails or is outvoted (reported, not gating).
+#[derive(Debug, Clone, Serialize)]
+pub struct FallbackCase {
+    pub time_s: f64,
+    pub plane: &'static str,
+    pub gyro: String,
+    pub closed_loop_stable: bool,
+    pub worst_slack: f64,
+    pub violations: Vec<String>,
+}
+
 /// Everything `gen design` writes.
 #[derive(Debug, Clone)]
 pub struct Outcome {
@@ -281,6 +295,9 @@ fn operating_point(lin: &Linearization, plane: Plane, burning: &[bool], blend: &
 pub struct Synthesis {
     pub schedules: Vec<PlaneSchedule>,
     pub loops: Vec<Vec<PlaneLoop>>,
+    /// Per plane and point, the loops on each gyro alone that fc-core falls back to
+    /// (`GyroBlend::fallbacks`).
+    pub fallbacks: Vec<Vec<Vec<PlaneLoop>>>,
     pub program_times_s: Vec<f64>,
     pub program_elevation_rad: Vec<f64>,
 }
@@ -291,6 +308,8 @@ pub struct Loops {
     /// Per plane (pitch, yaw).
     pub points: Vec<Vec<PlaneLoop>>,
     pub midpoints: Vec<Vec<PlaneLoop>>,
+    /// Per plane and point, the loops on each fallback gyro alone.
+    fallbacks: Vec<Vec<Vec<PlaneLoop>>>,
     /// The operating point of each plane's schedule points: measurements and command.
     references: Vec<Vec<([f64; 2], f64)>>,
     pub program_times_s: Vec<f64>,
@@ -320,7 +339,8 @@ pub fn plane_loops(model: &Model, progress: Progress) -> Result<Loops, String> {
         .map(|&t| Ok(GyroBlend::cancelling_first_mode(v, &at(t)?.system)))
         .collect::<Result<_, String>>()?;
     let mid_blends: Vec<GyroBlend> = point_blends.windows(2).map(|w| w[0].mix(&w[1], 0.5)).collect();
-    let (mut points, mut midpoints, mut references) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut points, mut midpoints, mut references, mut fallbacks) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let gyros = gyro_sensors(v).count();
     for plane in [Plane::Pitch, Plane::Yaw] {
         let loops_at = |ts: &[f64], blends: &[GyroBlend]| -> Result<Vec<PlaneLoop>, String> {
             (ts.iter().zip(blends))
@@ -329,13 +349,21 @@ pub fn plane_loops(model: &Model, progress: Progress) -> Result<Loops, String> {
         };
         points.push(loops_at(&times, &point_blends)?);
         midpoints.push(loops_at(&mids, &mid_blends)?);
+        fallbacks.push(
+            (times.iter().zip(&point_blends))
+                .map(|(&t, blend)| {
+                    let singles = blend.fallbacks(gyros);
+                    loops_at(&vec![t; singles.len()], &singles)
+                })
+                .collect::<Result<Vec<_>, String>>()?,
+        );
         references.push(
             (times.iter().zip(&point_blends))
                 .map(|(&t, blend)| Ok(operating_point(at(t)?, plane, &model.burn.burning_at(t), blend)))
                 .collect::<Result<_, String>>()?,
         );
     }
-    Ok(Loops { points, midpoints, references, program_times_s, program_elevation_rad })
+    Ok(Loops { points, midpoints, fallbacks, references, program_times_s, program_elevation_rad })
 }
 
 /// Designs both planes' schedules with their filters on `loops` by `method`, verified at every
@@ -388,6 +416,7 @@ pub fn synthesize(model: &Model, loops: Loops, method: Method, progress: Progres
     Ok(Synthesis {
         schedules,
         loops: loops.points,
+        fallbacks: loops.fallbacks,
         program_times_s: loops.program_times_s,
         program_elevation_rad: loops.program_elevation_rad,
     })
@@ -440,8 +469,11 @@ pub fn run(model: &Model, method: Method, progress: Progress) -> Result<Outcome,
     let (tables_bin, tables_json) = tables(model, &synthesis)?;
     progress("the f32 tables verified again");
     let f32_tables = verify_tables(&tables_bin, schedules, point_loops, dt, &targets)?;
+    progress("the tables on one gyro alone, as fc-core flies them when a gyro fails");
+    let fallback = fallback_cases(model, schedules, &synthesis.fallbacks, dt, &targets)?;
     let mut report = margins_report(model, method, &targets, (schedules, point_loops), sensitivities)?;
     report.dispersed = dispersed;
+    report.fallback = fallback;
     report.violations.extend(f32_tables.violations.iter().cloned());
     report.meets_targets = report.violations.is_empty();
     report.f32_tables = f32_tables;
@@ -449,6 +481,44 @@ pub fn run(model: &Model, method: Method, progress: Progress) -> Result<Outcome,
     let openloop = open_loops(model, schedules, point_loops, dt)?;
     let loops = loop_views(model, schedules, point_loops, dt)?;
     Ok(Outcome { report, openloop, loops, tables_bin, tables_json })
+}
+
+/// Each point's controller on each of its fallback loops (`Synthesis::fallbacks`).
+fn fallback_cases(
+    model: &Model,
+    schedules: &[PlaneSchedule],
+    fallbacks: &[Vec<Vec<PlaneLoop>>],
+    dt: f64,
+    targets: &Targets,
+) -> Result<Vec<FallbackCase>, String> {
+    let names: Vec<&str> = gyro_sensors(model.vehicle).map(|(_, s)| s.name.as_str()).collect();
+    let cases = (schedules.iter().zip(fallbacks).zip([Plane::Pitch, Plane::Yaw]))
+        .flat_map(|((schedule, loops), plane)| {
+            schedule
+                .points
+                .iter()
+                .zip(loops)
+                .flat_map(move |(point, singles)| singles.iter().map(move |l| (plane, point, l)))
+        })
+        .collect::<Vec<_>>();
+    cases
+        .par_iter()
+        .map(|&(plane, point, l)| {
+            let m =
+                point.controller.lti(dt).and_then(|k| verify::verify(l, &k, dt, targets)).map_err(|e| e.to_string())?;
+            let gyro =
+                l.blend.weighed().next().and_then(|(g, _)| names.get(g)).copied().unwrap_or_default().to_string();
+            Ok(FallbackCase {
+                time_s: point.time_s,
+                plane: plane_name(plane),
+                gyro,
+                closed_loop_stable: m.closed_loop_stable,
+                worst_slack: m.worst_slack(targets),
+                violations: m.violations,
+            })
+        })
+        .collect::<Result<_, String>>()
+        .map_err(|e| format!("{}: the tables on one gyro alone: {e}", model.vehicle.file))
 }
 
 /// `of(plane, point)` for both planes (0 pitch, 1 yaw) at every schedule point, in parallel.
@@ -672,6 +742,7 @@ fn margins_report(
         sensitivity,
         f32_tables: F32Check::default(),
         dispersed: DispersedReport::default(),
+        fallback: Vec::new(),
     })
 }
 
@@ -801,6 +872,32 @@ impl MarginsReport {
         )
     }
 
+    /// Per gyro fc-core may fall back to: at how many loops the tables still meet the nominal
+    /// targets on it alone, and the worst.
+    fn fallback_lines(&self) -> String {
+        let mut gyros: Vec<&str> = self.fallback.iter().map(|c| c.gyro.as_str()).collect();
+        gyros.dedup();
+        gyros.sort_unstable();
+        gyros.dedup();
+        let mut s = String::new();
+        if !gyros.is_empty() {
+            s += "the tables on one gyro alone (fc-core's measurement when another fails; nominal targets, not gating):\n";
+        }
+        for gyro in gyros {
+            let cases: Vec<&FallbackCase> = self.fallback.iter().filter(|c| c.gyro == gyro).collect();
+            let met = cases.iter().filter(|c| c.violations.is_empty()).count();
+            let unstable = cases.iter().filter(|c| !c.closed_loop_stable).count();
+            s += &format!("  {gyro}: targets met at {met} of {} loops, {unstable} unstable", cases.len());
+            if let Some(w) =
+                cases.iter().min_by(|a, b| a.worst_slack.total_cmp(&b.worst_slack)).filter(|w| w.worst_slack < 0.0)
+            {
+                s += &format!("; worst t = {:.2} s {}: {}", w.time_s, w.plane, w.violations.join("; "));
+            }
+            s += "\n";
+        }
+        s
+    }
+
     /// The closing summary: per time, the worse of the two planes.
     pub fn render(&self) -> String {
         let mut s = match self.method {
@@ -869,6 +966,7 @@ impl MarginsReport {
             f.worst_slack_change,
             if f.violations.is_empty() { "" } else { "; they miss targets the design met" }
         );
+        s += &self.fallback_lines();
         if self.violations.is_empty() {
             s += &format!("every point and midpoint meets its targets ({} times, both planes)\n", self.times.len());
         } else {

@@ -167,6 +167,32 @@ fn the_design_closes_with_two_passing_flights_of_the_tables() {
     assert!(!text.contains("bending 1 can be driven"), "{text}");
 }
 
+/// The tables are verified on each gyro alone too, as fc-core flies them when the other gyro of
+/// the blend fails: every point and plane on each of the two gyros, every loop closed-loop stable,
+/// and the summary says so. Measured: the forward gyro alone meets the nominal targets at 60 of
+/// the 62 loops, missing by 0.03 dB; the aft gyro at 36, with bending mode 1 barely
+/// phase-stabilized at 55-85 s (0.1-0.4 deg; 0.0 deg with the tables of the forward gyro alone,
+/// before the blend): a weakness of the degraded mode the fallback check found.
+#[test]
+fn the_tables_are_verified_on_each_gyro_alone() {
+    let (_, out) = run_once();
+    let m = margins();
+    let cases = m["fallback"].as_array().unwrap();
+    assert_eq!(cases.len(), 31 * 2 * 2);
+    assert!(cases.iter().all(|c| c["closed_loop_stable"] == true), "an unstable fallback");
+    let met = |gyro: &str| {
+        cases.iter().filter(|c| c["gyro"] == gyro && c["violations"].as_array().unwrap().is_empty()).count()
+    };
+    let (fwd, aft) = (met("rate gyro fwd"), met("rate gyro aft"));
+    assert!(fwd >= 55 && aft >= 25, "{fwd} {aft}");
+    let fwd_worst = (cases.iter().filter(|c| c["gyro"] == "rate gyro fwd"))
+        .map(|c| c["worst_slack"].as_f64().unwrap())
+        .fold(f64::INFINITY, f64::min);
+    assert!(fwd_worst > -0.05, "the forward gyro's worst slack {fwd_worst}");
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains(&format!("  rate gyro fwd: targets met at {fwd} of 62 loops, 0 unstable")), "{text}");
+}
+
 #[test]
 fn margins_cover_every_point_and_midpoint_of_both_planes() {
     let m = margins();

@@ -70,6 +70,22 @@ impl GyroBlend {
         Self { weights }
     }
 
+    /// Gyro `slot` alone.
+    pub fn single(slot: usize) -> Self {
+        let mut weights = [0.0; MAX_GYROS];
+        if let Some(w) = weights.get_mut(slot) {
+            *w = 1.0;
+        }
+        Self { weights }
+    }
+
+    /// What fc-core may measure with instead, with the same tables, when a gyro of this blend
+    /// fails or is outvoted: each other of the vehicle's `gyros` (its first `MAX_GYROS` rate
+    /// gyros) alone.
+    pub fn fallbacks(&self, gyros: usize) -> Vec<Self> {
+        (0..gyros.min(MAX_GYROS)).map(Self::single).filter(|single| single != self).collect()
+    }
+
     /// The blend of fc-core's tables (`table::Point::gyro_weights`).
     pub fn from_f32(weights: [f32; MAX_GYROS]) -> Self {
         Self { weights: weights.map(f64::from) }
