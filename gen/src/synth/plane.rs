@@ -102,7 +102,10 @@ impl PlaneLoop {
         let cols: Vec<usize> = (active.iter())
             .map(|e| index(&sys.inputs, Signal::GimbalCommand { plane, engine: Some(e.clone()) }))
             .collect::<Result<_, _>>()?;
-        // The INS, then each gyro the blend weighs.
+        // The INS, then the gyros the blend weighs, in groups of equal filters: a group's
+        // readings are blended before its filters (the same linear filter of the blend, so the
+        // model carries one filter chain per group, not per gyro, and no repeated poles), the
+        // groups' filtered outputs added.
         let gyros: Vec<usize> = gyro_sensors(v).map(|(i, _)| i).collect();
         let weighed: Vec<(usize, f64)> = (blend.weighed())
             .map(|(g, w)| {
@@ -112,40 +115,34 @@ impl PlaneLoop {
                     .ok_or_else(|| format!("the gyro blend weighs gyro {g} of {}", gyros.len()))
             })
             .collect::<Result<_, _>>()?;
-        let measured: Vec<usize> = std::iter::once(ins_sensor).chain(weighed.iter().map(|(i, _)| *i)).collect();
+        let filters_of = |i: usize| {
+            let s = &v.spec.sensors[i];
+            (s.anti_alias_hz, s.bandwidth_hz)
+        };
+        let mut groups: Vec<Vec<(usize, f64)>> = Vec::new();
+        for &(i, w) in &weighed {
+            match groups.iter_mut().find(|g| filters_of(g[0].0) == filters_of(i)) {
+                Some(g) => g.push((i, w)),
+                None => groups.push(vec![(i, w)]),
+            }
+        }
         let reading = |i: usize| {
             let sensor = &v.spec.sensors[i];
             Signal::Measurement { plane, sensor: Part::new(i, &sensor.name), kind: sensor.kind }
         };
-        let outs: Vec<usize> = measured.iter().map(|&i| index(&sys.outputs, reading(i))).collect::<Result<_, _>>()?;
+        // Each output of the raw plant: (linearization output row, weight) terms.
+        let raw: Vec<Vec<(usize, f64)>> = std::iter::once(Ok(vec![(index(&sys.outputs, reading(ins_sensor))?, 1.0)]))
+            .chain(groups.iter().map(|g| {
+                g.iter().map(|&(i, w)| Ok((index(&sys.outputs, reading(i))?, w))).collect::<Result<Vec<_>, String>>()
+            }))
+            .collect::<Result<_, String>>()?;
         let wind = index(&sys.inputs, Signal::WindAlpha(plane))?;
         // Column 0: the command to every burning engine; column 1: the wind.
         let input = |m: &DMatrix<f64>, r: usize, k: usize| {
             if k == 0 { cols.iter().map(|&c| m[(r, c)]).sum::<f64>() } else { m[(r, wind)] }
         };
-        let plant = Lti {
-            a: DMatrix::from_fn(rows.len(), rows.len(), |i, j| sys.a[(rows[i], rows[j])]),
-            b: DMatrix::from_fn(rows.len(), 2, |i, k| input(&sys.b, rows[i], k)),
-            c: DMatrix::from_fn(outs.len(), rows.len(), |i, j| sys.c[(outs[i], rows[j])]),
-            d: DMatrix::from_fn(outs.len(), 2, |i, k| input(&sys.d, outs[i], k)),
-            dt: None,
-            states: rows.iter().map(|&i| sys.states[i].clone()).collect(),
-            inputs: vec![Signal::GimbalCommand { plane, engine: None }, Signal::WindAlpha(plane)],
-            outputs: outs.iter().map(|&i| sys.outputs[i].clone()).collect(),
-        };
-        let err = |e: crate::lti::LtiError| format!("t = {t_s} s, {p}: design model: {e}");
-        let channels: Vec<Lti> = measured
-            .iter()
-            .map(|&i| sensor_channel(Part::new(i, &v.spec.sensors[i].name), &v.spec.sensors[i], plane))
-            .collect();
-        let sensed = series(&plant, &diag(&channels)).map_err(err)?;
-        // The attitude, and the rate as the blend of the gyros' filtered readings (fc-core blends
-        // the samples).
-        let rows_of = DMatrix::from_fn(2, measured.len(), |r, k| match (r, k) {
-            (0, 0) => 1.0,
-            (1, k) if k > 0 => weighed[k - 1].1,
-            _ => 0.0,
-        });
+        let weigh =
+            |terms: &[(usize, f64)], at: &dyn Fn(usize) -> f64| terms.iter().map(|&(r, w)| w * at(r)).sum::<f64>();
         let rate = match weighed.as_slice() {
             [(i, _)] => reading(*i),
             _ => Signal::Named(format!(
@@ -157,6 +154,25 @@ impl PlaneLoop {
                     .join(" + ")
             )),
         };
+        let plant = Lti {
+            a: DMatrix::from_fn(rows.len(), rows.len(), |i, j| sys.a[(rows[i], rows[j])]),
+            b: DMatrix::from_fn(rows.len(), 2, |i, k| input(&sys.b, rows[i], k)),
+            c: DMatrix::from_fn(raw.len(), rows.len(), |i, j| weigh(&raw[i], &|r| sys.c[(r, rows[j])])),
+            d: DMatrix::from_fn(raw.len(), 2, |i, k| weigh(&raw[i], &|r| input(&sys.d, r, k))),
+            dt: None,
+            states: rows.iter().map(|&i| sys.states[i].clone()).collect(),
+            inputs: vec![Signal::GimbalCommand { plane, engine: None }, Signal::WindAlpha(plane)],
+            outputs: raw.iter().map(|terms| sys.outputs[terms[0].0].clone()).collect(),
+        };
+        let err = |e: crate::lti::LtiError| format!("t = {t_s} s, {p}: design model: {e}");
+        let channels: Vec<Lti> = std::iter::once(ins_sensor)
+            .chain(groups.iter().map(|g| g[0].0))
+            .map(|i| sensor_channel(Part::new(i, &v.spec.sensors[i].name), &v.spec.sensors[i], plane))
+            .collect();
+        let sensed = series(&plant, &diag(&channels)).map_err(err)?;
+        // The attitude, and the rate as the sum of the groups' filtered blends (fc-core blends
+        // the filtered samples: the same, the filters being linear).
+        let rows_of = DMatrix::from_fn(2, raw.len(), |r, k| if (r == 0) == (k == 0) { 1.0 } else { 0.0 });
         let plant = Lti {
             c: &rows_of * &sensed.c,
             d: &rows_of * &sensed.d,
