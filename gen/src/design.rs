@@ -857,7 +857,12 @@ impl MarginsReport {
         let blended = points.iter().filter(|t| t.gyro_weights.iter().filter(|w| **w != 0.0).count() > 1).count();
         if blended == 0 {
             let first = self.rate_gyros.first().map_or("-", String::as_str);
-            return format!("rate measurement: {first} alone (no blend of gyros cancels bending mode 1)\n");
+            let why = if self.rate_gyros.len() < 2 {
+                "the vehicle's only rate gyro"
+            } else {
+                "no two gyros see bending mode 1 with opposite slopes, or design.blend_gyros = false"
+            };
+            return format!("rate measurement: {first} alone ({why})\n");
         }
         let terms: Vec<String> = (self.rate_gyros.iter().enumerate())
             .filter_map(|(g, name)| {
