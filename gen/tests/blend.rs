@@ -28,9 +28,9 @@ fn rate_gain(l: &PlaneLoop, w: f64) -> f64 {
 }
 
 /// At max q the blend of the forward and aft gyros (opposite slopes of mode 1) weighs both in
-/// (0, 1), adds up to 1, reads the rigid rate with unit gain and no bending mode 1: the rate
-/// channel's resonance at mode 1 falls by more than 20 times against the forward gyro alone,
-/// while mode 2 stays seen.
+/// (0, 1), adds up to 1, reads the rigid rate with unit gain and no bending mode 1 in pitch and
+/// yaw: the rate channel's resonance at mode 1 falls by more than 20 times against the forward
+/// gyro alone, while mode 2 stays seen.
 #[test]
 fn the_blend_cancels_bending_mode_1_and_keeps_the_rigid_rate() {
     let t = 60.6;
@@ -43,20 +43,25 @@ fn the_blend_cancels_bending_mode_1_and_keeps_the_rigid_rate() {
     let alone = PlaneLoop::new(&v, &sys, Plane::Pitch, &burning, t, GyroBlend::FIRST).unwrap();
     // The readings before the filters: the blend of each gyro's row of the linearization.
     let gyros: Vec<usize> = gyro_sensors(&v).map(|(i, _)| i).collect();
-    let blended = |b: &GyroBlend, state: Signal| {
+    let blended = |b: &GyroBlend, plane: Plane, state: Signal| {
         let j = sys.states.iter().position(|s| *s == state).unwrap();
         let row = |i: usize| {
             let s = &v.spec.sensors[i];
-            let reading = Signal::Measurement { plane: Plane::Pitch, sensor: Part::new(i, &s.name), kind: s.kind };
+            let reading = Signal::Measurement { plane, sensor: Part::new(i, &s.name), kind: s.kind };
             sys.outputs.iter().position(|o| *o == reading).unwrap()
         };
         b.weighed().map(|(g, w)| w * sys.c[(row(gyros[g]), j)]).sum::<f64>()
     };
-    let mode_1 = Signal::Bending { plane: Plane::Pitch, mode: 1, rate: true };
-    assert!((blended(&blend, Signal::Rate(Plane::Pitch)) - 1.0).abs() < 1e-12);
-    let alone_slope = blended(&GyroBlend::FIRST, mode_1.clone());
-    assert!(alone_slope.abs() > 1e-5, "{alone_slope}");
-    assert!(blended(&blend, mode_1.clone()).abs() < 1e-12 * alone_slope.abs(), "{}", blended(&blend, mode_1));
+    // The weights come from the pitch plane and hold in yaw too (the structure is axisymmetric;
+    // the two planes' linearizations agree to about 1e-11 of the slope, hence the bound).
+    for plane in [Plane::Pitch, Plane::Yaw] {
+        let mode_1 = Signal::Bending { plane, mode: 1, rate: true };
+        assert!((blended(&blend, plane, Signal::Rate(plane)) - 1.0).abs() < 1e-12);
+        let alone_slope = blended(&GyroBlend::FIRST, plane, mode_1.clone());
+        assert!(alone_slope.abs() > 1e-5, "{alone_slope}");
+        let slope = blended(&blend, plane, mode_1);
+        assert!(slope.abs() < 1e-9 * alone_slope.abs(), "{plane:?}: {slope}");
+    }
     let omega = |l: &PlaneLoop, name: &str| l.modes.iter().find(|m| m.name == name).unwrap().omega_rad_s;
     let w1 = omega(&alone, "bending 1");
     let peak = |l: &PlaneLoop, w: f64| rate_gain(l, w) / rate_gain(l, 0.7 * w);
