@@ -881,7 +881,6 @@ impl MarginsReport {
     /// targets on it alone, and the worst.
     fn fallback_lines(&self) -> String {
         let mut gyros: Vec<&str> = self.fallback.iter().map(|c| c.gyro.as_str()).collect();
-        gyros.dedup();
         gyros.sort_unstable();
         gyros.dedup();
         let mut s = String::new();

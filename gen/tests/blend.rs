@@ -3,9 +3,9 @@
 //! where no blend can cancel the mode or the vehicle file turns it off.
 
 use lvgen::lti::freqresp::Evaluator;
-use lvgen::lti::{Lti, Part, Signal};
+use lvgen::lti::{Lti, Signal};
 use lvgen::synth::blend::{GyroBlend, gyro_sensors};
-use lvgen::synth::plane::PlaneLoop;
+use lvgen::synth::plane::{PlaneLoop, reading};
 use nalgebra::Complex;
 use plant_sim::linearize::Plane;
 use plant_sim::{Model, Vehicle};
@@ -38,18 +38,14 @@ fn the_blend_cancels_bending_mode_1_and_keeps_the_rigid_rate() {
     let blend = GyroBlend::cancelling_first_mode(&v, &sys);
     let [fwd, aft, ..] = blend.weights;
     assert!(fwd > 0.3 && fwd < 0.7 && (fwd + aft - 1.0).abs() < 1e-12, "{:?}", blend.weights);
-    assert!(blend.is_blend());
+    assert_eq!(blend.weighed().count(), 2);
     let mixed = PlaneLoop::new(&v, &sys, Plane::Pitch, &burning, t, blend).unwrap();
     let alone = PlaneLoop::new(&v, &sys, Plane::Pitch, &burning, t, GyroBlend::FIRST).unwrap();
     // The readings before the filters: the blend of each gyro's row of the linearization.
     let gyros: Vec<usize> = gyro_sensors(&v).map(|(i, _)| i).collect();
     let blended = |b: &GyroBlend, plane: Plane, state: Signal| {
         let j = sys.states.iter().position(|s| *s == state).unwrap();
-        let row = |i: usize| {
-            let s = &v.spec.sensors[i];
-            let reading = Signal::Measurement { plane, sensor: Part::new(i, &s.name), kind: s.kind };
-            sys.outputs.iter().position(|o| *o == reading).unwrap()
-        };
+        let row = |i: usize| sys.outputs.iter().position(|o| *o == reading(&v, i, plane)).unwrap();
         b.weighed().map(|(g, w)| w * sys.c[(row(gyros[g]), j)]).sum::<f64>()
     };
     // The weights come from the pitch plane and hold in yaw too (the structure is axisymmetric;

@@ -37,11 +37,16 @@ fn pitch_loop_at(t: f64) -> (Vehicle, PlaneLoop) {
 fn pitch_loop_measuring(t: f64, blend: fn(&Vehicle, &Lti) -> GyroBlend) -> (Vehicle, PlaneLoop) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/launcher/kestrel2.toml");
     let v = Vehicle::load(&path).unwrap();
-    let model = Model::new(&v);
-    let lin = lvgen::linearize::along_reference(&model, &[t], &[Plane::Pitch, Plane::Yaw], 4).unwrap();
-    let system = &lin.models[0].system;
-    let pl = PlaneLoop::new(&v, system, Plane::Pitch, &model.burn.burning_at(t), t, blend(&v, system)).unwrap();
+    let pl = pitch_loop_of(&v, t, blend);
     (v, pl)
+}
+
+/// `v`'s pitch loop at `t`, its rate measurement the gyros' `blend`.
+fn pitch_loop_of(v: &Vehicle, t: f64, blend: fn(&Vehicle, &Lti) -> GyroBlend) -> PlaneLoop {
+    let model = Model::new(v);
+    let lin = lvgen::linearize::along_reference(&model, &[t], &[Plane::Pitch], 4).unwrap();
+    let system = &lin.models[0].system;
+    PlaneLoop::new(v, system, Plane::Pitch, &model.burn.burning_at(t), t, blend(v, system)).unwrap()
 }
 
 /// Roles, not names: an idle engine whose name ends with the burning engine's name (which the
@@ -55,18 +60,8 @@ fn an_idle_engine_named_like_the_burning_one_stays_out_of_the_design_model() {
     let v = Vehicle::from_text(&text.replace("S2 vacuum engine", "upper S1 engine cluster"), "kestrel2.toml", &dir)
         .unwrap();
     let idle = v.spec.engines.iter().position(|e| e.name == "upper S1 engine cluster").unwrap();
-    let model = Model::new(&v);
-    assert!(!model.burn.burning_at(60.0)[idle]);
-    let lin = lvgen::linearize::along_reference(&model, &[60.0], &[Plane::Pitch], 4).unwrap();
-    let pl = PlaneLoop::new(
-        &v,
-        &lin.models[0].system,
-        Plane::Pitch,
-        &model.burn.burning_at(60.0),
-        60.0,
-        GyroBlend::cancelling_first_mode(&v, &lin.models[0].system),
-    )
-    .unwrap();
+    assert!(!Model::new(&v).burn.burning_at(60.0)[idle]);
+    let pl = pitch_loop_of(&v, 60.0, GyroBlend::cancelling_first_mode);
     let (_, nominal) = pitch_loop_at(60.0);
     assert_eq!(pl.design.order(), nominal.design.order(), "{:?}", pl.design.states);
     assert!(pl.design.states.iter().all(|s| !matches!(
@@ -544,10 +539,7 @@ fn the_loop_plant_sees_through_the_sensors_filters() {
         .iter()
         .map(|t_text| {
             let v = Vehicle::from_text(t_text, "kestrel2.toml", path.parent().unwrap()).unwrap();
-            let model = Model::new(&v);
-            let lin = lvgen::linearize::along_reference(&model, &[t], &[Plane::Pitch], 4).unwrap();
-            PlaneLoop::new(&v, &lin.models[0].system, Plane::Pitch, &model.burn.burning_at(t), t, GyroBlend::FIRST)
-                .unwrap()
+            pitch_loop_of(&v, t, |_, _| GyroBlend::FIRST)
         })
         .collect();
     let (flown, unfiltered) = (&loops[0], &loops[1]);
@@ -648,17 +640,7 @@ fn the_softened_linkage_is_the_vehicle_flown_with_a_softer_actuator() {
     }
     assert!(!text.contains("actuator_load_damping") && softened.matches("actuator_load_damping").count() == 2);
     let v = Vehicle::from_text(&softened, "kestrel2.toml", &dir).unwrap();
-    let model = Model::new(&v);
-    let lin = lvgen::linearize::along_reference(&model, &[60.0], &[Plane::Pitch], 4).unwrap();
-    let flown = PlaneLoop::new(
-        &v,
-        &lin.models[0].system,
-        Plane::Pitch,
-        &model.burn.burning_at(60.0),
-        60.0,
-        GyroBlend::cancelling_first_mode(&v, &lin.models[0].system),
-    )
-    .unwrap();
+    let flown = pitch_loop_of(&v, 60.0, GyroBlend::cancelling_first_mode);
     let (_, nominal) = pitch_loop_at(60.0);
     let scaled = with_linkage(&nominal.plant, rho);
     assert_eq!(scaled.states, flown.plant.states);

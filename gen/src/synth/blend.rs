@@ -11,7 +11,8 @@
 //! such pair (or one gyro, or `design.blend_gyros = false`) the first gyro measures alone.
 //! Weights lie in [0, 1] by construction, which fc-core's loader requires.
 
-use crate::lti::{Lti, Part, Signal};
+use crate::lti::{Lti, Signal};
+use crate::synth::plane::reading;
 use fc_core::msg::MAX_GYROS;
 use plant_sim::linearize::Plane;
 use plant_sim::vehicle::Vehicle;
@@ -37,7 +38,7 @@ impl GyroBlend {
         let mode = sys.states.iter().position(|s| *s == Signal::Bending { plane, mode: 1, rate: true });
         let gyros: Vec<(f64, f64)> = gyro_sensors(v)
             .map(|(i, s)| {
-                let reading = Signal::Measurement { plane, sensor: Part::new(i, &s.name), kind: s.kind };
+                let reading = reading(v, i, plane);
                 let slope =
                     (mode.zip(sys.outputs.iter().position(|o| *o == reading))).map_or(0.0, |(j, r)| sys.c[(r, j)]);
                 (slope, s.noise_std)
@@ -94,11 +95,6 @@ impl GyroBlend {
     /// The weighed gyros: (frame slot, weight), in slot order.
     pub fn weighed(&self) -> impl Iterator<Item = (usize, f64)> + '_ {
         self.weights.iter().copied().enumerate().filter(|(_, w)| *w != 0.0)
-    }
-
-    /// Whether more than one gyro is weighed.
-    pub fn is_blend(&self) -> bool {
-        self.weighed().count() > 1
     }
 
     /// The rate noise the estimator is designed for (rad/s): the largest of the blend's (each

@@ -58,6 +58,12 @@ pub struct PlaneLoop {
     pub noise: Noise,
 }
 
+/// Sensor `i` of `[[sensors]]` as a linearization names its reading in `plane`.
+pub fn reading(v: &Vehicle, i: usize, plane: Plane) -> Signal {
+    let sensor = &v.spec.sensors[i];
+    Signal::Measurement { plane, sensor: Part::new(i, &sensor.name), kind: sensor.kind }
+}
+
 /// The controller's sensors: the first INS (attitude) and the first rate gyro.
 pub fn controller_sensors(v: &Vehicle) -> Result<[&Sensor; 2], String> {
     Ok(controller_sensor_indices(v)?.map(|i| &v.spec.sensors[i]))
@@ -126,10 +132,7 @@ impl PlaneLoop {
                 None => groups.push(vec![(i, w)]),
             }
         }
-        let reading = |i: usize| {
-            let sensor = &v.spec.sensors[i];
-            Signal::Measurement { plane, sensor: Part::new(i, &sensor.name), kind: sensor.kind }
-        };
+        let reading = |i: usize| reading(v, i, plane);
         // Each output of the raw plant: (linearization output row, weight) terms.
         let raw: Vec<Vec<(usize, f64)>> = std::iter::once(Ok(vec![(index(&sys.outputs, reading(ins_sensor))?, 1.0)]))
             .chain(groups.iter().map(|g| {
@@ -199,7 +202,7 @@ impl PlaneLoop {
 
     /// The same loop with another full-order plant (same states), its modes found again.
     pub fn with_plant(&self, plant: Lti) -> Self {
-        Self { modes: plant_modes(&plant), plant, design: self.design.clone(), ..self.clone() }
+        Self { modes: plant_modes(&plant), plant, design: self.design.clone(), blend: self.blend, noise: self.noise }
     }
 }
 
